@@ -1,0 +1,58 @@
+"""The ``susp`` command line: a thin typer app over the layers below.
+
+Each sub-command lives in ``susp_cli/commands/<name>.py`` and exposes
+``register(app)``.  ``main`` turns input errors into one line on stderr and
+exit code 2 (no traceback).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+import typer
+
+from susp_cli.errors import InputError
+
+app = typer.Typer(
+    name="susp",
+    help=(
+        "Rheology of dense bidisperse non-Brownian suspensions: particle simulations "
+        "(lubrication + critical-load friction), jamming-point fits and the "
+        "Wyart-Cates x packing model.  Stresses are sigma/sigma0 with "
+        "sigma0 = F0/(6 pi a_S^2)."
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+# Sub-commands register themselves; the order here is the order in --help.
+from susp_cli.commands import predict as _predict  # noqa: E402
+
+for _mod in (_predict,):
+    _mod.register(app)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except InputError as exc:
+        print(f"Error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    except click.exceptions.Abort:
+        print("Aborted.", file=sys.stderr)
+        sys.exit(130)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.ClickException as exc:
+        # Usage errors (unknown option, bad type): one line, exit code 2.
+        msg = exc.format_message().replace("\n", " ")
+        print(f"Error: {msg}", file=sys.stderr)
+        sys.exit(exc.exit_code if exc.exit_code else 2)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,67 @@
+"""Parameters of one simulation job: the single source of truth for their
+names, defaults, units and allowed ranges.  The run spec (``susp_cli.spec``)
+and the ``susp simulate`` options take their defaults from here.
+
+Units (PHYSICS.md): length a_S, force F0 (critical load), viscosity eta0,
+stress sigma0 = F0/(6 pi a_S^2), rate F0/(6 pi eta0 a_S^2), strain 1.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class SimParams(BaseModel):
+    """One state point and realization, plus the numerics to simulate it."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    # --- state point --------------------------------------------------------
+    delta: float = Field(4.0, ge=1.0, le=20.0, description="size ratio a_L/a_S [1], in [1, 20]")
+    alpha: float = Field(0.25, ge=0.0, le=1.0,
+                         description="volume fraction of the solids that is small particles [1], in [0, 1]")
+    phi: float = Field(0.55, gt=0.0, le=0.7, description="total solids volume fraction [1], in (0, 0.7]")
+    stress: float = Field(100.0, gt=0.0, description="imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)], > 0, finite")
+    n_particles: int = Field(500, ge=2, le=200_000, description="number of particles N [1], in [2, 200000]")
+    seed: int = Field(1, ge=0, description="seed of the initial configuration (and any randomness) [1], >= 0")
+
+    # --- contact model ------------------------------------------------------
+    mu: float = Field(1.0, ge=0.0, description="Coulomb friction coefficient [1], >= 0 (critical load model)")
+    kn: Optional[float] = Field(None, gt=0.0,
+                                description="normal stiffness k_n [F0/a_S^2] (force = k_n abar overlap); "
+                                            "None: automatic from target_overlap")
+    kt_ratio: float = Field(0.5, gt=0.0, le=10.0, description="tangential/normal stiffness ratio k_t/k_n [1]")
+    target_overlap: float = Field(0.03, gt=0.0, lt=0.5,
+                                  description="target mean-of-largest overlap |h|/abar for automatic k_n [1]")
+
+    # --- hydrodynamics ------------------------------------------------------
+    lub_max_gap: float = Field(0.5, gt=0.0, le=2.0,
+                               description="lubrication cut-off gap, in units of the pair's lubrication length [1]")
+    lub_regularization: float = Field(1e-3, gt=0.0, lt=0.1,
+                                      description="delta_lub: regularisation of the dimensionless gap xi [1]")
+
+    # --- run length and numerics --------------------------------------------
+    strain: float = Field(6.0, gt=0.0, description="total strain to reach [1], > 0")
+    transient_strain: float = Field(2.0, ge=0.0, description="strain discarded before averaging [1], >= 0")
+    disp_max: float = Field(1e-3, gt=0.0, lt=0.1, description="largest displacement per step [a_S]")
+    output_interval: float = Field(0.01, gt=0.0, description="strain between time-series samples [1]")
+    snapshot_interval: Optional[float] = Field(None, gt=0.0,
+                                               description="strain between configuration snapshots [1]; None: none")
+    checkpoint_interval: float = Field(0.5, gt=0.0, description="strain between checkpoints [1]")
+    max_steps: int = Field(50_000_000, ge=1, description="hard cap on the number of time steps [1]")
+    jam_strain_window: float = Field(0.02, gt=0.0,
+                                     description="jamming test: strain window over which the shear rate is tracked [1]")
+    jam_rate_drop: float = Field(1e-4, gt=0.0, lt=1.0,
+                                 description="jamming test: the suspension is jammed when the shear rate falls below "
+                                             "this fraction of the solvent rate stress/1 and stays there [1]")
+
+    @model_validator(mode="after")
+    def _check(self) -> "SimParams":
+        if not math.isfinite(self.stress):
+            raise ValueError("stress must be finite for a simulation (inf is a model limit only)")
+        if self.transient_strain >= self.strain:
+            raise ValueError(f"transient_strain = {self.transient_strain} must be < strain = {self.strain}")
+        return self
