@@ -1,0 +1,2 @@
+"""File formats written and read by ``susp`` outside the NetCDF datasets
+(configuration snapshots in extended XYZ)."""
