@@ -1,0 +1,493 @@
+"""The paper's rheology figures, drawn from a results dataset (``results.nc``,
+dims ``delta, alpha, phi, stress, realization``; :mod:`susp_cli.schema`) or a
+jamming dataset (``jamming.nc``, dims ``delta, alpha``).
+
+* :func:`flow_curves`: eta_r against stress, one line per alpha or per phi (Fig. 1b-c);
+* :func:`eta_alpha`: eta_r against alpha, one line per phi or per stress (Fig. 1d-e);
+* :func:`jamming_points`: phi_J^0 and phi_J^mu against alpha per delta, with
+  the Yu-Standish curves (Fig. 2a-b);
+* :func:`contact_contributions`: eta_r^LL, eta_r^LS, eta_r^SS over eta_r
+  against alpha (Fig. 4a).
+
+Statistics over realizations (:func:`realization_stats`): the point is the
+mean over the realizations that flowed (status ``ok``) and the error bar its
+standard error (std with ddof 1 over sqrt(n)); with a single realization the
+error bar is that job's own block-averaging error (``eta_r_sem``).  A point is
+*jammed* when any of its finished realizations jammed (its mean eta_r is then
+infinite): it is drawn as an upward triangle at the top edge of the axes, in
+the colour of its line, never hidden.  Missing and failed jobs are left out;
+a point with none finished is a gap.
+
+Units: stress sigma/sigma0 with sigma0 = F0/(6 pi a_S^2); eta_r = eta/eta0.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import matplotlib
+import matplotlib.ticker
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+
+from susp_cli.errors import InputError  # noqa: E402
+from susp_cli.plotting.common import STYLE, save  # noqa: E402
+
+__all__ = ["flow_curves", "eta_alpha", "jamming_points", "contact_contributions", "realization_stats",
+           "yu_standish_from_endpoints", "save", "JAMMED_GID", "STRESS_LABEL"]
+
+STRESS_LABEL = r"$\sigma/\sigma_0$,  $\sigma_0 = F_0/6\pi a_S^2$"
+ETA_LABEL = r"relative viscosity $\eta_r = \eta/\eta_0$"
+ALPHA_LABEL = r"$\alpha$ (small-particle fraction of the solids volume)"
+SYMBOL = {"delta": r"\Delta", "alpha": r"\alpha", "phi": r"\phi", "stress": r"\sigma/\sigma_0"}
+#: gid of the Line2D that carries the jammed markers of one series.
+JAMMED_GID = "jammed"
+JAMMED_Y = 0.965  # axes fraction of the jammed markers: just under the top edge
+PAIRS = (("LL", "#0072B2", "s"), ("LS", "#009E73", "o"), ("SS", "#E69F00", "D"))
+
+# ---------------------------------------------------------------------------
+# selection and statistics
+# ---------------------------------------------------------------------------
+
+
+def _fmt(v: float) -> str:
+    return f"{float(v):g}"
+
+
+def pick(ds: xr.Dataset, dim: str, value: float | None, why: str = "") -> float:
+    """The coordinate value of ``dim`` matching ``value``.
+
+    ``None`` picks the only value when there is one.  Otherwise InputError
+    naming the option ``--dim`` and listing the available values.
+    """
+    coord = np.asarray(ds[dim].values, dtype=float)
+    avail = ", ".join(_fmt(v) for v in coord)
+    if value is None:
+        if len(coord) == 1:
+            return float(coord[0])
+        raise InputError(f"--{dim}: required{why} (available: {avail})")
+    hit = np.nonzero(np.isclose(coord, float(value), rtol=1e-6, atol=1e-12))[0]
+    if len(hit) == 0:
+        raise InputError(f"--{dim} = {_fmt(value)}: not in the dataset (available: {avail})")
+    return float(coord[hit[0]])
+
+
+def _status(ds: xr.Dataset) -> xr.DataArray:
+    if "status" in ds:
+        return ds["status"].astype(str)
+    # no status variable: infer it from eta_r (inf jammed, finite ok, NaN missing)
+    eta = ds["eta_r"]
+    return xr.where(np.isinf(eta), "jammed", xr.where(np.isfinite(eta), "ok", "missing"))
+
+
+def realization_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = None) -> dict[str, np.ndarray]:
+    """Mean, error bar, jammed flag and count over ``realization``.
+
+    ``ds`` is a selection whose only dimensions besides ``realization`` are
+    the ones of the curve.  ``var`` is a data variable, or ``over`` given:
+    the ratio ``var / over`` taken realization by realization (e.g. the
+    contact share ``eta_r_contact_LS / eta_r``).  Returns numpy arrays
+    ``mean``, ``err``, ``jammed`` (bool), ``n`` (flowing realizations used).
+
+    err: the standard error over realizations for n >= 2; for n == 1 the
+    job's own error, ``<var>_sem`` if the dataset has it (``eta_r_sem`` for
+    eta_r), combined in quadrature with the relative error of ``over`` for a
+    ratio; NaN when no such variable exists.
+    """
+    status = _status(ds)
+    ok = status == "ok"
+    jammed_r = (status == "jammed") | (np.isinf(ds["eta_r"]) & (status != "failed") & (status != "missing"))
+    values = ds[var] if over is None else ds[var] / ds[over]
+    good = ok & np.isfinite(values)
+    v = values.where(good)
+    n = good.sum("realization")
+    mean = v.mean("realization", skipna=True)
+    std = v.std("realization", ddof=1, skipna=True)
+    sem_multi = std / np.sqrt(n.where(n > 1))
+
+    def own_sem(name: str) -> xr.DataArray | None:
+        sem_name = "eta_r_sem" if name == "eta_r" else f"{name}_sem"
+        return ds[sem_name].where(good) if sem_name in ds else None
+
+    s_var = own_sem(var)
+    if over is None:
+        single = s_var.max("realization") if s_var is not None else xr.full_like(mean, np.nan)
+    else:
+        s_over = own_sem(over)
+        rel_var = (s_var / ds[var]) if s_var is not None else 0.0 * ds[var]
+        rel_over = (s_over / ds[over]) if s_over is not None else 0.0 * ds[over]
+        if s_var is None and s_over is None:
+            single = xr.full_like(mean, np.nan)
+        else:
+            single = (np.abs(values) * np.sqrt(rel_var ** 2 + rel_over ** 2)).where(good).max("realization")
+    err = xr.where(n > 1, sem_multi, xr.where(n == 1, single, np.nan))
+    jammed = jammed_r.any("realization")
+    mean = mean.where(~jammed & (n > 0))
+    err = err.where(~jammed & (n > 0))
+    return {"mean": np.asarray(mean.values, dtype=float), "err": np.asarray(err.values, dtype=float),
+            "jammed": np.asarray(jammed.values, dtype=bool), "n": np.asarray(n.values, dtype=int)}
+
+
+# ---------------------------------------------------------------------------
+# drawing helpers
+# ---------------------------------------------------------------------------
+
+
+def _styled(func):
+    """Run a figure function under the house style (rcParams are read when
+    artists are created, so the whole drawing happens inside the context)."""
+    import functools
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with matplotlib.rc_context(STYLE):
+            return func(*args, **kwargs)
+
+    return wrapper
+
+
+class _LogLabels(matplotlib.ticker.LogFormatterSciNotation):
+    """Log-axis labels: plain numbers (20, 40, 100) on an axis spanning less
+    than two decades, where '4 x 10^1' is hard to read; powers of ten otherwise."""
+
+    def __call__(self, x, pos=None):
+        label = super().__call__(x, pos)
+        if not label or self.axis is None:
+            return label
+        lo, hi = sorted(abs(v) for v in self.axis.get_view_interval())
+        if lo > 0 and np.log10(hi / lo) < 2 and 1e-3 <= abs(x) < 1e5:
+            return f"{x:g}"
+        return label
+
+
+def _log_axes(ax: Axes, which: str = "xy") -> None:
+    for name in which:
+        axis = ax.xaxis if name == "x" else ax.yaxis
+        (ax.set_xscale if name == "x" else ax.set_yscale)("log")
+        axis.set_major_formatter(_LogLabels())
+        axis.set_minor_formatter(_LogLabels(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
+
+
+def _new_figure(ncols: int = 1, width: float | None = None) -> tuple[Figure, list[Axes]]:
+    fig = Figure(figsize=(width or 4.8 * ncols, 3.0), dpi=200, layout="constrained")
+    axes = [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
+    return fig, axes
+
+
+def _series_colors(n: int, cmap: str = "viridis") -> list:
+    cm = matplotlib.colormaps[cmap]
+    top = 0.78 if cmap == "plasma" else 0.85  # stop before the colours too pale on white
+    return [cm(x) for x in (np.linspace(0.0, top, n) if n > 1 else [0.35])]
+
+
+def _plot_series(ax: Axes, x, stats, color, label, marker="o", jammed=True, ls="-") -> bool:
+    """One curve with error bars, and its jammed points as triangles at the top
+    edge.  Returns whether anything was drawn."""
+    x = np.asarray(x, dtype=float)
+    mean, err = stats["mean"], stats["err"]
+    has_data = bool(np.isfinite(mean).any())
+    if has_data:
+        # error bars where known; points without one are still drawn
+        yerr = np.where(np.isfinite(err), err, 0.0)
+        ax.errorbar(x, mean, yerr=yerr, color=color, marker=marker, ls=ls, capsize=2, elinewidth=0.8,
+                    label=label, zorder=3)
+    jam = stats["jammed"]
+    if jammed and jam.any():
+        _mark_jammed(ax, x, jam, color)
+        if not has_data:
+            # a series that only jammed still gets its legend entry
+            ax.plot([], [], color=color, marker=marker, label=label)
+    return has_data or bool(jam.any())
+
+
+def _mark_jammed(ax: Axes, x, jam, color) -> None:
+    """Upward triangles at the top edge of ``ax`` at the jammed x (one Line2D
+    with gid :data:`JAMMED_GID`)."""
+    x = np.asarray(x, dtype=float)[jam]
+    line = ax.plot(x, np.full(len(x), JAMMED_Y), ls="", marker="^", ms=6, mfc=color, mec="black", mew=0.5,
+                   transform=ax.get_xaxis_transform(), clip_on=False, zorder=4)[0]
+    line.set_gid(JAMMED_GID)
+
+
+def _finish(ax: Axes, any_jammed: bool = False, n_real: int | None = None) -> None:
+    """Legend outside on the right: the series, what the error bars are, and
+    the jammed marker when there is one."""
+    handles, labels = ax.get_legend_handles_labels()
+    handles.append(Line2D([], [], color="0.4", marker="|", ms=7, ls="", mew=0.8))
+    real = f" ({n_real})" if n_real else ""
+    labels.append(f"error bar: s.e.m. over\nrealizations{real}")
+    if any_jammed:
+        handles.append(Line2D([], [], ls="", marker="^", ms=6, mfc="0.6", mec="black", mew=0.5))
+        labels.append("jammed")
+    ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+              frameon=False, handlelength=1.8)
+
+
+def _value_label(dim: str, v: float) -> str:
+    return f"${SYMBOL[dim]} = {_fmt(v)}$"
+
+
+def _title(**fixed: float) -> str:
+    return ",  ".join(_value_label(k, v) for k, v in fixed.items())
+
+
+def _check_results(ds: xr.Dataset, needs: tuple[str, ...] = ("eta_r",)) -> None:
+    from susp_cli.schema import check_results
+
+    check_results(ds, source="results dataset", required=needs)
+
+
+def _need_values(stats_list: list[dict], what: str) -> None:
+    if not any(np.isfinite(s["mean"]).any() or s["jammed"].any() for s in stats_list):
+        raise InputError(f"no finished state points {what} (all missing or failed)")
+
+
+# ---------------------------------------------------------------------------
+# Fig. 1b-c: flow curves
+# ---------------------------------------------------------------------------
+
+
+@_styled
+def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
+                alpha: float | None = None, per: str = "alpha") -> Figure:
+    """eta_r against stress (log-log), one line per alpha at fixed (delta, phi)
+    (Fig. 1c) or per phi at fixed (delta, alpha) (Fig. 1b)."""
+    _check_results(ds)
+    if per not in ("alpha", "phi"):
+        raise InputError(f"--per = {per}: must be alpha or phi for a flow curve")
+    fixed_dim = "phi" if per == "alpha" else "alpha"
+    d = pick(ds, "delta", delta)
+    f = pick(ds, fixed_dim, phi if fixed_dim == "phi" else alpha, f" for a flow curve per {per}")
+    sub = ds.sel(delta=d, **{fixed_dim: f})
+    stress = np.asarray(ds["stress"].values, dtype=float)
+    fig, (ax,) = _new_figure()
+    values = np.asarray(ds[per].values, dtype=float)
+    stats = [realization_stats(sub.sel({per: v}).transpose("stress", "realization")) for v in values]
+    _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
+    any_jam = False
+    for v, st, c in zip(values, stats, _series_colors(len(values))):
+        _plot_series(ax, stress, st, c, _value_label(per, v))
+        any_jam |= bool(st["jammed"].any())
+    _log_axes(ax, "xy")
+    ax.set_xlabel(STRESS_LABEL)
+    ax.set_ylabel(ETA_LABEL)
+    ax.set_title(_title(delta=d, **{fixed_dim: f}))
+    _finish(ax, any_jammed=any_jam, n_real=ds.sizes["realization"])
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# Fig. 1d-e: eta_r(alpha)
+# ---------------------------------------------------------------------------
+
+
+@_styled
+def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
+              stress: float | None = None, per: str = "phi") -> Figure:
+    """eta_r against alpha (log y), one line per phi at fixed (delta, stress)
+    (Fig. 1d) or per stress at fixed (delta, phi) (Fig. 1e)."""
+    _check_results(ds)
+    if per not in ("phi", "stress"):
+        raise InputError(f"--per = {per}: must be phi or stress for eta_r against alpha")
+    fixed_dim = "stress" if per == "phi" else "phi"
+    d = pick(ds, "delta", delta)
+    f = pick(ds, fixed_dim, stress if fixed_dim == "stress" else phi, f" for eta_r against alpha per {per}")
+    sub = ds.sel(delta=d, **{fixed_dim: f})
+    alpha = np.asarray(ds["alpha"].values, dtype=float)
+    values = np.asarray(ds[per].values, dtype=float)
+    stats = [realization_stats(sub.sel({per: v}).transpose("alpha", "realization")) for v in values]
+    _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
+    fig, (ax,) = _new_figure()
+    any_jam = False
+    colors = _series_colors(len(values), "plasma" if per == "stress" else "viridis")
+    for v, st, c in zip(values, stats, colors):
+        _plot_series(ax, alpha, st, c, _value_label(per, v))
+        any_jam |= bool(st["jammed"].any())
+    _log_axes(ax, "y")
+    ax.set_xlim(-0.04, 1.04)
+    ax.set_xlabel(ALPHA_LABEL)
+    ax.set_ylabel(ETA_LABEL)
+    ax.set_title(_title(delta=d, **{fixed_dim: f}))
+    _finish(ax, any_jammed=any_jam, n_real=ds.sizes["realization"])
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# Fig. 4a: contact contributions
+# ---------------------------------------------------------------------------
+
+
+@_styled
+def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
+                          stress: float | None = None) -> Figure:
+    """eta_r^XX / eta_r for contact pairs XX = LL, LS, SS against alpha at
+    fixed (delta, phi, stress) (Fig. 4a), with the share of all contacts
+    (``eta_r_contact``) in grey; the rest of eta_r is solvent + lubrication."""
+    names = tuple(f"eta_r_contact_{p}" for p, _, _ in PAIRS)
+    _check_results(ds, ("eta_r",) + names)
+    d = pick(ds, "delta", delta)
+    p = pick(ds, "phi", phi, " for the contact contributions")
+    s = pick(ds, "stress", stress, " for the contact contributions")
+    sub = ds.sel(delta=d, phi=p, stress=s).transpose("alpha", "realization")
+    alpha = np.asarray(ds["alpha"].values, dtype=float)
+    stats = [realization_stats(sub, name, over="eta_r") for name in names]
+    _need_values(stats, f"at delta = {_fmt(d)}, phi = {_fmt(p)}, stress = {_fmt(s)}")
+    fig, (ax,) = _new_figure()
+    if "eta_r_contact" in sub:
+        _plot_series(ax, alpha, realization_stats(sub, "eta_r_contact", over="eta_r"), "0.55",
+                     "all contacts", marker="", jammed=False, ls="--")
+    for (pair, color, marker), st in zip(PAIRS, stats):
+        _plot_series(ax, alpha, st, color, rf"$\eta_r^{{\rm {pair}}}/\eta_r$", marker=marker, jammed=False)
+    # the jammed flag is eta_r's, shared by every pair: one grey mark per point
+    any_jam = bool(stats[0]["jammed"].any())
+    if any_jam:
+        _mark_jammed(ax, alpha, stats[0]["jammed"], "0.6")
+    ax.set_xlim(-0.04, 1.04)
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel(ALPHA_LABEL)
+    ax.set_ylabel(r"contact share $\eta_r^{XX}/\eta_r$")
+    ax.set_title(_title(delta=d, phi=p, stress=s))
+    _finish(ax, any_jammed=any_jam, n_real=ds.sizes["realization"])
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# Fig. 2a-b: jamming points with Yu-Standish
+# ---------------------------------------------------------------------------
+
+YS = Callable[[float, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def yu_standish_from_endpoints(jam: xr.Dataset, constants: str = "1991") -> YS:
+    """Yu-Standish curves whose pure-species values are the fitted ones.
+
+    For each delta and branch, phi_L is the fitted jamming point at alpha = 0
+    and phi_S the one at alpha = 1 (either alone stands for both: the
+    monodisperse jamming point does not depend on size).  Returns
+    ``ys(delta, alpha) -> (phi_j0, phi_jmu)``, NaN for a branch with neither
+    endpoint fitted.
+    """
+    from susp_cli.model.packing import YuStandish
+
+    def endpoint(var: str, delta: float, a: float) -> float:
+        if var not in jam or not np.isclose(jam["alpha"].values, a).any():
+            return np.nan
+        idx = int(np.argmin(np.abs(jam["alpha"].values - a)))
+        return float(jam[var].sel(delta=delta).isel(alpha=idx))
+
+    def ys(delta: float, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        out = []
+        for var in ("phi_j0", "phi_jmu"):
+            phi_l, phi_s = endpoint(var, delta, 0.0), endpoint(var, delta, 1.0)
+            if not np.isfinite(phi_l):
+                phi_l = phi_s
+            if not np.isfinite(phi_s):
+                phi_s = phi_l
+            if np.isfinite(phi_l) and 0 < phi_l < 1 and 0 < phi_s < 1:
+                out.append(YuStandish(phi_l, phi_s, constants).phi_j(delta, alpha))
+            else:
+                out.append(np.full(np.shape(alpha), np.nan))
+        return out[0], out[1]
+
+    return ys
+
+
+def _overlay_sampled(ax: Axes, results: xr.Dataset, delta: float, stress: float, color, shift: float) -> None:
+    """The (alpha, phi) state points of ``results`` at one stress: hollow
+    circles where they flowed, crosses where they jammed (shifted by
+    ``shift`` in alpha so that several deltas stay apart)."""
+    sub = results.sel(delta=delta, stress=stress)
+    status = _status(sub)
+    jam = ((status == "jammed") | np.isinf(sub["eta_r"])).any("realization").transpose("alpha", "phi").values
+    flow = (status == "ok").any("realization").transpose("alpha", "phi").values & ~jam
+    aa, pp = np.meshgrid(np.asarray(results["alpha"].values, dtype=float) + shift, results["phi"].values,
+                         indexing="ij")
+    if flow.any():
+        ax.plot(aa[flow], pp[flow], ls="", marker="o", ms=3, mfc="none", mec=color, mew=0.6,
+                gid="sampled-flowing", zorder=1)
+    if jam.any():
+        ax.plot(aa[jam], pp[jam], ls="", marker="x", ms=3.5, color=color, mew=0.8, gid="sampled-jammed", zorder=1)
+
+
+@_styled
+def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset | None = None,
+                   delta: float | None = None, ys_label: str = "Yu-Standish") -> Figure:
+    """phi_J^0 (a) and phi_J^mu (b) against alpha, one colour per delta:
+    fitted points with their error bars (``phi_j0_err``, ``phi_jmu_err``)
+    joined by solid lines, the packing model dashed (Fig. 2a-b).
+
+    ``ys(delta, alpha_array) -> (phi_j0_array, phi_jmu_array)`` gives the
+    model curves (default: :func:`yu_standish_from_endpoints`); ``results``
+    adds the sampled (alpha, phi) state points of the lowest stress to (a) and
+    of the highest to (b), hollow where they flowed and crossed where they
+    jammed.  ``delta`` restricts the plot to one size ratio.
+    """
+    for need in ("delta", "alpha"):
+        if need not in jam.dims:
+            raise InputError(f"jamming dataset: lacks dimension {need} "
+                             "(needs phi_j0, phi_jmu over (delta, alpha))")
+    for var in ("phi_j0", "phi_jmu"):
+        if var not in jam:
+            raise InputError(f"jamming dataset: lacks variable {var}")
+    deltas = np.asarray(jam["delta"].values, dtype=float)
+    if delta is not None:
+        deltas = np.array([pick(jam, "delta", delta)])
+    if ys is None:
+        ys = yu_standish_from_endpoints(jam)
+    if results is not None:
+        _check_results(results)
+    alpha = np.asarray(jam["alpha"].values, dtype=float)
+    fine = np.linspace(0.0, 1.0, 201)
+    fig, axes = _new_figure(2, width=7.2)
+    colors = _series_colors(len(deltas), "plasma")
+    drawn = False
+    for j, (d, c) in enumerate(zip(deltas, colors)):
+        model = ys(float(d), fine)
+        for k, (ax, var) in enumerate(zip(axes, ("phi_j0", "phi_jmu"))):
+            y = np.asarray(jam[var].sel(delta=d).values, dtype=float)
+            e_name = f"{var}_err"
+            e = (np.asarray(jam[e_name].sel(delta=d).values, dtype=float) if e_name in jam
+                 else np.full_like(y, np.nan))
+            ok = np.isfinite(y)
+            if ok.any():
+                drawn = True
+                ax.errorbar(alpha[ok], y[ok], yerr=np.where(np.isfinite(e[ok]), e[ok], 0.0), color=c,
+                            marker="o", capsize=2, elinewidth=0.8, label=_value_label("delta", d), zorder=3)
+            m = np.asarray(model[k], dtype=float)
+            if np.isfinite(m).any():
+                ax.plot(fine, m, color=c, ls="--", lw=1.0, gid="model", zorder=2)
+            if results is not None:
+                hit = np.nonzero(np.isclose(results["delta"].values, d))[0]
+                if len(hit):
+                    stresses = np.asarray(results["stress"].values, dtype=float)
+                    _overlay_sampled(ax, results, float(results["delta"].values[hit[0]]),
+                                     float(stresses.min() if k == 0 else stresses.max()), c,
+                                     shift=0.012 * (j - 0.5 * (len(deltas) - 1)))
+    if not drawn:
+        raise InputError("jamming dataset: no finite phi_j0 or phi_jmu to plot")
+    for ax, sym, tag in zip(axes, (r"\phi_J^0", r"\phi_J^\mu"), ("(a) frictionless", "(b) frictional")):
+        ax.set_xlim(-0.04, 1.04)
+        ax.set_xlabel(ALPHA_LABEL)
+        ax.set_ylabel(f"jamming point ${sym}$")
+        ax.set_title(f"{tag}: ${sym}$", loc="left")
+    # one legend for both panels, below them
+    by_label = {}
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            by_label.setdefault(lab, h)
+    handles, labels = list(by_label.values()), list(by_label)
+    handles += [Line2D([], [], color="0.3", marker="o", ms=3.5), Line2D([], [], color="0.3", ls="--", lw=1.0)]
+    labels += ["simulation (fit, ± s.e.)", f"{ys_label} model"]
+    if results is not None:
+        handles += [Line2D([], [], ls="", marker="o", ms=3, mfc="none", mec="0.3"),
+                    Line2D([], [], ls="", marker="x", ms=3.5, color="0.3")]
+        labels += ["sampled $\\phi$, flowing (a: lowest, b: highest $\\sigma$)", "sampled $\\phi$, jammed"]
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 4), frameon=False,
+               handlelength=1.8)
+    return fig
