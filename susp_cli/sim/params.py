@@ -53,10 +53,12 @@ class SimParams(BaseModel):
     checkpoint_interval: float = Field(0.5, gt=0.0, description="strain between checkpoints [1]")
     max_steps: int = Field(50_000_000, ge=1, description="hard cap on the number of time steps [1]")
     jam_strain_window: float = Field(0.02, gt=0.0,
-                                     description="jamming test: strain window over which the shear rate is tracked [1]")
-    jam_rate_drop: float = Field(1e-4, gt=0.0, lt=1.0,
-                                 description="jamming test: the suspension is jammed when the shear rate falls below "
-                                             "this fraction of the solvent rate stress/1 and stays there [1]")
+                                     description="jamming test: strain the suspension must advance [1] while the "
+                                                 "solvent alone would advance jam_eta_r times as much")
+    jam_eta_r: float = Field(1e5, gt=10.0,
+                             description="jamming test: a mean eta_r above this over such a window means jammed [1]")
+    neighbor_skin: float = Field(0.6, gt=0.0, le=5.0,
+                                 description="neighbour-list skin added to the lubrication range [a_S]")
 
     @model_validator(mode="after")
     def _check(self) -> "SimParams":

@@ -1,0 +1,210 @@
+"""Per-step assembly: pair geometry, the resistance matrix values in a reused
+upper-triangular CSR pattern, and the strain forcing (R_FE : E).
+
+Degrees of freedom are interleaved per particle, (u_x, u_y, u_z, w_x, w_y,
+w_z), so particle i owns rows 6i..6i+5.  The pattern holds one dense 6x6
+block per particle and one per pair of the neighbour list (pairs inside the
+skin but beyond the lubrication range carry explicit zeros), so it only
+changes when the neighbour list is rebuilt.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from susp_cli.sim.box import pair_displacement
+from susp_cli.sim.lubrication import (
+    N_CONST,
+    lub_coefficients,
+    lub_length,
+    pair_blocks,
+    pair_constants,
+    pair_strain_forcing,
+)
+
+
+def constants_table(a_small: float, a_large: float) -> np.ndarray:
+    """Lubrication constants for the four ordered species pairs (s_i*2 + s_j).
+
+    Species 0 = small (radius a_small), 1 = large.  Shape (4, N_CONST).
+    """
+    radii = (a_small, a_large)
+    tab = np.empty((4, N_CONST))
+    for si in range(2):
+        for sj in range(2):
+            tab[si * 2 + sj] = pair_constants(radii[si], radii[sj])
+    return tab
+
+
+@njit(cache=True)
+def drag_diagonal(radius):
+    """Diagonal of the one-body Stokes drag: a (translation), 4/3 a^3 (rotation) [6 pi eta0]."""
+    n = radius.shape[0]
+    d = np.empty(6 * n)
+    for i in range(n):
+        a = radius[i]
+        for k in range(3):
+            d[6 * i + k] = a
+            d[6 * i + 3 + k] = (4.0 / 3.0) * a * a * a
+    return d
+
+
+@njit(cache=True)
+def build_pattern(n, pi, pj):
+    """Upper-triangular CSR pattern of the 6N x 6N matrix for pair list (pi < pj, sorted).
+
+    Returns (indptr, indices, diag_ptr[N,6], pair_ptr[M,6]): ``diag_ptr[i,a]``
+    is the data index of entry (6i+a, 6i+a) (the row continues with columns
+    6i+a+1 .. 6i+5); ``pair_ptr[p,a]`` the index of (6 pi[p] + a, 6 pj[p]),
+    followed by the 5 next columns.
+    """
+    m = pi.shape[0]
+    deg = np.zeros(n, np.int64)
+    for p in range(m):
+        deg[pi[p]] += 1
+    first = np.zeros(n + 1, np.int64)  # first pair index of particle i as pi
+    for i in range(n):
+        first[i + 1] = first[i] + deg[i]
+    indptr = np.zeros(6 * n + 1, np.int64)
+    for i in range(n):
+        for a in range(6):
+            r = 6 * i + a
+            indptr[r + 1] = indptr[r] + (6 - a) + 6 * deg[i]
+    nnz = indptr[6 * n]
+    indices = np.empty(nnz, np.int64)
+    diag_ptr = np.empty((n, 6), np.int64)
+    pair_ptr = np.empty((m, 6), np.int64)
+    for i in range(n):
+        for a in range(6):
+            r = 6 * i + a
+            k = indptr[r]
+            diag_ptr[i, a] = k
+            for b in range(a, 6):
+                indices[k] = 6 * i + b
+                k += 1
+            for p in range(first[i], first[i + 1]):
+                pair_ptr[p, a] = k
+                j = pj[p]
+                for b in range(6):
+                    indices[k] = 6 * j + b
+                    k += 1
+    return indptr, indices, diag_ptr, pair_ptr
+
+
+@njit(cache=True)
+def pair_geometry(pos, radius, L, offset, pi, pj, nvec, dist, gap, img):
+    """Centre distance, unit vector i->j, surface gap h and LE image index per pair."""
+    for p in range(pi.shape[0]):
+        i = pi[p]
+        j = pj[p]
+        dx, dy, dz, m = pair_displacement(pos[i], pos[j], L, offset)
+        r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        dist[p] = r
+        nvec[p, 0] = dx / r
+        nvec[p, 1] = dy / r
+        nvec[p, 2] = dz / r
+        gap[p] = r - radius[i] - radius[j]
+        img[p] = m
+
+
+@njit(cache=True)
+def assemble(radius, species, pi, pj, nvec, gap, consts, lub_max_gap, delta_lub,
+             diag_ptr, pair_ptr, data, b_strain, lub, loglub, active):
+    """Fill the matrix values and the strain forcing for the current geometry.
+
+    ``data`` (nnz) is overwritten with drag + lubrication; ``b_strain`` (6N) with
+    R_FE:E_hat (forces/torques per unit shear rate).  Per pair, ``lub``,
+    ``loglub`` and ``active`` (inside the lubrication range or in contact) are
+    stored for the stress computation.
+    """
+    n = radius.shape[0]
+    data[:] = 0.0
+    b_strain[:] = 0.0
+    for i in range(n):
+        a = radius[i]
+        for k in range(3):
+            data[diag_ptr[i, k]] += a
+            data[diag_ptr[i, 3 + k]] += (4.0 / 3.0) * a * a * a
+    blk = np.empty((12, 12))
+    frc = np.empty(12)
+    for p in range(pi.shape[0]):
+        i = pi[p]
+        j = pj[p]
+        ai = radius[i]
+        aj = radius[j]
+        h = gap[p]
+        if h >= lub_max_gap * lub_length(ai, aj):
+            active[p] = False
+            lub[p] = 0.0
+            loglub[p] = 0.0
+            continue
+        active[p] = True
+        lc, llc = lub_coefficients(h, ai, aj, delta_lub)
+        lub[p] = lc
+        loglub[p] = llc
+        c = consts[species[i] * 2 + species[j]]
+        n_p = nvec[p]
+        pair_blocks(n_p, lc, llc, c, blk)
+        for a_ in range(6):
+            di = diag_ptr[i, a_]
+            dj = diag_ptr[j, a_]
+            po = pair_ptr[p, a_]
+            for b_ in range(a_, 6):
+                data[di + b_ - a_] += blk[a_, b_]
+                data[dj + b_ - a_] += blk[6 + a_, 6 + b_]
+            for b_ in range(6):
+                data[po + b_] = blk[a_, 6 + b_]
+        pair_strain_forcing(n_p, lc, llc, c, frc)
+        for k in range(6):
+            b_strain[6 * i + k] += frc[k]
+            b_strain[6 * j + k] += frc[6 + k]
+
+
+@njit(cache=True)
+def upper_matvec(indptr, indices, data, x, y):
+    """y = A x for a symmetric A stored as its upper triangle (CSR)."""
+    nrow = indptr.shape[0] - 1
+    y[:] = 0.0
+    for r in range(nrow):
+        acc = 0.0
+        xr = x[r]
+        for k in range(indptr[r], indptr[r + 1]):
+            c = indices[k]
+            v = data[k]
+            acc += v * x[c]
+            if c != r:
+                y[c] += v * xr
+        y[r] += acc
+
+
+def lubricated_pairs_dense(pos, radius, L, offset, lub_max_gap, delta_lub):
+    """Brute-force list of lubricated pairs and their 12x12 blocks (tests, benchmarks)."""
+    from susp_cli.sim.neighbors import neighbor_pairs
+
+    pi, pj = neighbor_pairs(pos, radius, L, offset, lub_max_gap, 0.0)
+    a_s = float(radius.min())
+    a_l = float(radius.max())
+    species = (radius > 0.5 * (a_s + a_l)).astype(np.int64) if a_l > a_s else np.zeros(len(radius), np.int64)
+    tab = constants_table(a_s, a_l)
+    m = len(pi)
+    nvec = np.empty((m, 3))
+    dist = np.empty(m)
+    gap = np.empty(m)
+    img = np.empty(m, np.int64)
+    pair_geometry(pos, radius, L, offset, pi, pj, nvec, dist, gap, img)
+    keep = []
+    blocks = []
+    blk = np.empty((12, 12))
+    for p in range(m):
+        ai, aj = radius[pi[p]], radius[pj[p]]
+        if gap[p] >= lub_max_gap * lub_length(ai, aj):
+            continue
+        lc, llc = lub_coefficients(gap[p], ai, aj, delta_lub)
+        pair_blocks(nvec[p], lc, llc, tab[species[pi[p]] * 2 + species[pj[p]]], blk)
+        keep.append(p)
+        blocks.append(blk.copy())
+    keep = np.asarray(keep, dtype=np.int64)
+    return pi[keep], pj[keep], np.asarray(blocks).reshape(-1, 12, 12)

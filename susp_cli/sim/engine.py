@@ -1,0 +1,478 @@
+"""The stress-controlled time loop (LF-DEM under imposed shear stress).
+
+Each step: neighbour list (rebuilt when needed), pair geometry, resistance
+matrix and strain forcing, contact forces; one factorisation, two solves:
+
+    R U1 = R_FE : E_hat        (velocities per unit shear rate)
+    R U_C = F_C                (velocities driven by the contacts)
+
+The shear stress is linear in the shear rate, ``sigma_xy = rate * A + B``
+(A: solvent + lubrication stresslets of U1 and M:E; B: contact virial +
+lubrication stresslets of U_C), and the rate that meets the imposed stress is
+``rate = (stress - B) / A``.  Then ``U' = rate U1 + U_C``, an adaptive
+explicit Euler step moves positions, the Lees-Edwards offset and the
+tangential springs.
+
+Observables are integrated over time within fixed strain intervals
+(``output_interval``), so that per-sample and steady-state means are exact
+ratios of integrals: ``eta_r = stress * dt_total / strain_total`` and the
+contributions (solvent + hydro + contact, by pair class) sum to it exactly.
+
+Units: lengths a_S, forces F0, stress sigma0 = F0/(6 pi a_S^2), time
+6 pi eta0 a_S^2 / F0 (so rate 1 = F0/(6 pi eta0 a_S^2)).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from susp_cli.sim.assembly import assemble, build_pattern, constants_table, pair_geometry
+from susp_cli.sim.box import le_offset, wrap_positions
+from susp_cli.sim.contacts import (
+    CRITICAL_LOAD,
+    contact_forces,
+    contact_virial,
+    sliding_velocities,
+)
+from susp_cli.sim.lubrication import XX, XY, YY, ZZ
+from susp_cli.sim.neighbors import needs_rebuild, neighbor_pairs
+from susp_cli.sim.packing import random_packing, species_counts
+from susp_cli.sim.params import SimParams
+from susp_cli.sim.solver import SPDSolver
+from susp_cli.sim.stress import CLASS_NAMES, hydro_stresslets, pair_classes
+
+SIX_PI = 6.0 * math.pi
+
+# Per-sample accumulator layout (time integrals unless said otherwise).
+A_TIME, A_STRAIN = 0, 1
+A_SIG = 2            # 6 components of the particle stress (sigma0), time-integrated
+A_HYD = 8            # 3 classes, xy of the lubrication stress
+A_CON = 11           # 3 classes, xy of the contact stress
+A_LFDEM = 14         # xy of contact + lubrication stress of the contact-driven velocities
+A_NCON = 15          # 3 classes, number of contacts (time-integrated)
+A_NFRIC = 18         # 3 classes, frictional contacts (time-integrated)
+A_OVSUM = 21         # sum over steps of the per-step largest overlap
+A_OVMAX = 22         # largest overlap in the sample
+A_STEPS = 23         # steps in the sample
+N_ACC = 24
+
+SAMPLE_FIELDS = (
+    "strain", "time", "shear_rate", "eta_r", "eta_r_hydro", "eta_r_contact",
+    "eta_r_hydro_SS", "eta_r_hydro_LS", "eta_r_hydro_LL",
+    "eta_r_contact_SS", "eta_r_contact_LS", "eta_r_contact_LL", "eta_r_contact_lfdem",
+    "sigma_xx", "sigma_xy", "sigma_xz", "sigma_yy", "sigma_yz", "sigma_zz",
+    "N1", "N2", "pressure", "contacts_per_particle", "frictional_fraction",
+    "contacts_SS", "contacts_LS", "contacts_LL",
+    "max_overlap", "mean_max_overlap", "kn", "n_steps",
+)
+
+
+@njit(cache=True)
+def _advance(pos, vel, shear_rate, dt, n):
+    """Euler step of the positions with the affine flow rate*y e_x plus U'."""
+    for i in range(n):
+        pos[i, 0] += (shear_rate * pos[i, 1] + vel[6 * i + 0]) * dt
+        pos[i, 1] += vel[6 * i + 1] * dt
+        pos[i, 2] += vel[6 * i + 2] * dt
+
+
+@njit(cache=True)
+def _max_speed(vel, n):
+    """Largest non-affine translational speed [a_S x rate]."""
+    vmax = 0.0
+    for i in range(n):
+        s = math.sqrt(vel[6 * i] ** 2 + vel[6 * i + 1] ** 2 + vel[6 * i + 2] ** 2)
+        if s > vmax:
+            vmax = s
+    return vmax
+
+
+@njit(cache=True)
+def _carry_springs(old_i, old_j, old_ut, new_i, new_j, new_ut):
+    """Copy tangential stretches of pairs present in both (sorted) pair lists."""
+    new_ut[:] = 0.0
+    a = 0
+    na = old_i.shape[0]
+    for b in range(new_i.shape[0]):
+        while a < na and (old_i[a] < new_i[b] or (old_i[a] == new_i[b] and old_j[a] < new_j[b])):
+            a += 1
+        if a < na and old_i[a] == new_i[b] and old_j[a] == new_j[b]:
+            new_ut[b, 0] = old_ut[a, 0]
+            new_ut[b, 1] = old_ut[a, 1]
+            new_ut[b, 2] = old_ut[a, 2]
+
+
+@njit(cache=True)
+def _count_contacts(gap, frictional, pair_class, out_n, out_f):
+    for p in range(gap.shape[0]):
+        if gap[p] < 0.0:
+            c = pair_class[p]
+            out_n[c] += 1.0
+            if frictional[p]:
+                out_f[c] += 1.0
+
+
+class JammedError(Exception):
+    """Internal signal: the jamming criterion was met."""
+
+
+@dataclass
+class SimState:
+    """Everything needed to continue a run bit for bit (checkpoint content)."""
+
+    pos: np.ndarray
+    radius: np.ndarray
+    species: np.ndarray
+    L: float
+    strain: float = 0.0
+    time: float = 0.0
+    step: int = 0
+    kn: float = 1.0
+    pi: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    pj: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    ut: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    samples: np.ndarray = field(default_factory=lambda: np.zeros((0, len(SAMPLE_FIELDS))))
+    jam_tau_mark: float = 0.0
+    jam_strain_mark: float = 0.0
+    max_overlap: float = 0.0
+    status: str = "running"
+    alpha_realized: float = float("nan")
+    phi_realized: float = float("nan")
+    wall_time: float = 0.0
+
+    ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples")
+    SCALARS = ("L", "strain", "time", "step", "kn", "jam_tau_mark", "jam_strain_mark",
+               "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time")
+
+    def to_dict(self) -> dict:
+        d = {k: np.array(getattr(self, k)) for k in self.ARRAYS}
+        d.update({k: getattr(self, k) for k in self.SCALARS})
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "SimState":
+        kw = {k: np.array(d[k]) for k in cls.ARRAYS}
+        for k in cls.SCALARS:
+            v = d[k]
+            v = v.item() if hasattr(v, "item") else v
+            kw[k] = str(v) if k == "status" else (int(v) if k == "step" else float(v))
+        return cls(**kw)
+
+
+def initial_state(params: SimParams) -> SimState:
+    """Random non-overlapping packing for the job's state point and seed."""
+    pk = random_packing(params.n_particles, params.phi, params.delta, params.alpha, params.seed)
+    radius = np.asarray(pk["radius"], dtype=np.float64)
+    # random_packing lists the small particles first; labels also hold at delta = 1
+    n_small, n_large, _ = species_counts(params.n_particles, params.alpha, params.delta)
+    species = np.concatenate([np.zeros(n_small, np.int64), np.ones(n_large, np.int64)])
+    kn = params.kn if params.kn is not None else max(10.0, 100.0 * params.stress)
+    return SimState(pos=np.ascontiguousarray(pk["pos"], dtype=np.float64), radius=radius,
+                    species=species, L=float(pk["L"]), kn=float(kn),
+                    alpha_realized=float(pk["alpha_realized"]), phi_realized=float(pk["phi_realized"]))
+
+
+class Simulation:
+    """One stress-controlled simulation.  ``run()`` advances to ``params.strain``."""
+
+    def __init__(self, params: SimParams, state: SimState | None = None, solver: str = "auto"):
+        self.p = params
+        self.s = state if state is not None else initial_state(params)
+        s = self.s
+        self.n = s.radius.shape[0]
+        self.volume = s.L ** 3
+        self.stress_factor = SIX_PI / self.volume
+        # species 0 has radius 1 (a_S), species 1 radius delta
+        self.consts = constants_table(1.0, float(params.delta))
+        self.solver = SPDSolver(solver)
+        self.kn_fixed = params.kn is not None
+        self._acc = np.zeros(N_ACC)
+        self._pos_at_build = None
+        self._offset_at_build = 0.0
+        n6 = 6 * self.n
+        self._b = np.zeros((n6, 2))
+        self._data = None
+        self._next_sample = (math.floor(s.strain / params.output_interval + 1e-9) + 1) * params.output_interval
+        self._force_rebuild = True
+        self.last_eta_r = float("nan")
+        self.last_shear_rate = float("nan")
+
+    # -- neighbour list -------------------------------------------------------
+    def _rebuild(self) -> None:
+        s, p = self.s, self.p
+        offset = le_offset(s.strain, s.L)
+        pi, pj = neighbor_pairs(s.pos, s.radius, s.L, offset, p.lub_max_gap, p.neighbor_skin)
+        ut = np.zeros((len(pi), 3))
+        if len(s.pi):
+            _carry_springs(s.pi, s.pj, s.ut, pi, pj, ut)
+        s.pi, s.pj, s.ut = pi, pj, ut
+        m = len(pi)
+        self._nvec = np.zeros((m, 3))
+        self._dist = np.zeros(m)
+        self._gap = np.zeros(m)
+        self._img = np.zeros(m, np.int64)
+        self._lub = np.zeros(m)
+        self._loglub = np.zeros(m)
+        self._active = np.zeros(m, np.bool_)
+        self._fn = np.zeros(m)
+        self._ft = np.zeros((m, 3))
+        self._fric = np.zeros(m, np.int64)
+        self._vt = np.zeros((m, 3))
+        self._class = np.zeros(m, np.int64)
+        pair_classes(s.species, pi, pj, self._class)
+        indptr, indices, self._diag_ptr, self._pair_ptr = build_pattern(self.n, pi, pj)
+        self._data = np.zeros(len(indices))
+        self.solver.set_pattern(indptr, indices, 6 * self.n)
+        self._pos_at_build = s.pos.copy()
+        self._offset_at_build = offset
+        self._force_rebuild = False
+
+    # -- one step -------------------------------------------------------------
+    def step(self) -> None:
+        s, p = self.s, self.p
+        n = self.n
+        offset = le_offset(s.strain, s.L)
+        if self._force_rebuild or needs_rebuild(s.pos, self._pos_at_build, s.L, offset,
+                                                self._offset_at_build, p.neighbor_skin):
+            self._rebuild()
+        pair_geometry(s.pos, s.radius, s.L, offset, s.pi, s.pj, self._nvec, self._dist, self._gap, self._img)
+        b = self._b
+        b_strain = np.zeros(6 * n)
+        assemble(s.radius, s.species, s.pi, s.pj, self._nvec, self._gap, self.consts,
+                 p.lub_max_gap, p.lub_regularization, self._diag_ptr, self._pair_ptr,
+                 self._data, b_strain, self._lub, self._loglub, self._active)
+        b_con = np.zeros(6 * n)
+        max_ov = contact_forces(s.radius, s.pi, s.pj, self._nvec, self._dist, self._gap, s.ut,
+                                s.kn, p.kt_ratio * s.kn, p.mu, CRITICAL_LOAD, b_con,
+                                self._fn, self._ft, self._fric)
+        b[:, 0] = b_strain
+        b[:, 1] = b_con
+        self.solver.factorize(self._data)
+        x = self.solver.solve(b)
+        u1 = np.ascontiguousarray(x[:, 0])
+        uc = np.ascontiguousarray(x[:, 1])
+        rate_h = np.zeros((3, 6))
+        con_h = np.zeros((3, 6))
+        vir = np.zeros((3, 6))
+        hydro_stresslets(s.pi, s.pj, self._nvec, self._lub, self._loglub, self._active, s.species,
+                         self.consts, self._class, u1, uc, rate_h, con_h)
+        contact_virial(s.pi, s.pj, self._nvec, self._dist, self._gap, self._fn, self._ft, self._class, vir)
+        f = self.stress_factor
+        coef_a = 1.0 + f * rate_h[:, XY].sum()
+        coef_b = f * (con_h[:, XY].sum() + vir[:, XY].sum())
+        rate = (p.stress - coef_b) / coef_a
+        if rate < 0.0:
+            rate = 0.0  # cannot flow at this stress right now; the jam test decides
+        vel = rate * u1 + uc
+        vslide = sliding_velocities(s.radius, s.pi, s.pj, self._nvec, self._gap, vel, rate, self._vt)
+        vmax = max(_max_speed(vel, n), vslide, rate, p.stress / p.jam_eta_r)
+        dt = p.disp_max / vmax
+
+        # --- time integrals of the observables --------------------------------
+        acc = self._acc
+        acc[A_TIME] += dt
+        acc[A_STRAIN] += rate * dt
+        sig = f * (rate * rate_h.sum(axis=0) + con_h.sum(axis=0) + vir.sum(axis=0))
+        acc[A_SIG:A_SIG + 6] += sig * dt
+        acc[A_HYD:A_HYD + 3] += f * (rate * rate_h[:, XY] + con_h[:, XY]) * dt
+        acc[A_CON:A_CON + 3] += f * vir[:, XY] * dt
+        acc[A_LFDEM] += f * (con_h[:, XY].sum() + vir[:, XY].sum()) * dt
+        ncon = np.zeros(3)
+        nfric = np.zeros(3)
+        _count_contacts(self._gap, self._fric, self._class, ncon, nfric)
+        acc[A_NCON:A_NCON + 3] += ncon * dt
+        acc[A_NFRIC:A_NFRIC + 3] += nfric * dt
+        acc[A_OVSUM] += max_ov
+        acc[A_OVMAX] = max(acc[A_OVMAX], max_ov)
+        acc[A_STEPS] += 1
+        s.max_overlap = max(s.max_overlap, max_ov)
+        self.last_eta_r = p.stress / rate if rate > 0 else float("inf")
+        self.last_shear_rate = rate
+
+        # --- Euler update -------------------------------------------------------
+        s.ut += self._vt * dt
+        _advance(s.pos, vel, rate, dt, n)
+        s.strain += rate * dt
+        s.time += dt
+        s.step += 1
+        wrap_positions(s.pos, s.L, le_offset(s.strain, s.L))
+
+    # -- samples ----------------------------------------------------------------
+    def _close_sample(self) -> None:
+        s, p, acc = self.s, self.p, self._acc
+        t = acc[A_TIME]
+        g = acc[A_STRAIN]
+        sig = acc[A_SIG:A_SIG + 6] / t
+        ncon = acc[A_NCON:A_NCON + 3] / t
+        nfric = acc[A_NFRIC:A_NFRIC + 3] / t
+        eta = p.stress * t / g if g > 0 else math.inf
+        hyd = acc[A_HYD:A_HYD + 3] / g if g > 0 else np.full(3, np.nan)
+        con = acc[A_CON:A_CON + 3] / g if g > 0 else np.full(3, np.nan)
+        lfd = acc[A_LFDEM] / g if g > 0 else np.nan
+        ntot = ncon.sum()
+        row = {
+            "strain": s.strain, "time": s.time, "shear_rate": g / t, "eta_r": eta,
+            "eta_r_hydro": hyd.sum(), "eta_r_contact": con.sum(),
+            "eta_r_hydro_SS": hyd[0], "eta_r_hydro_LS": hyd[1], "eta_r_hydro_LL": hyd[2],
+            "eta_r_contact_SS": con[0], "eta_r_contact_LS": con[1], "eta_r_contact_LL": con[2],
+            "eta_r_contact_lfdem": lfd,
+            "sigma_xx": sig[0], "sigma_xy": sig[1], "sigma_xz": sig[2],
+            "sigma_yy": sig[3], "sigma_yz": sig[4], "sigma_zz": sig[5],
+            "N1": sig[XX] - sig[YY], "N2": sig[YY] - sig[ZZ], "pressure": -(sig[XX] + sig[YY] + sig[ZZ]) / 3.0,
+            "contacts_per_particle": 2.0 * ntot / self.n,
+            "frictional_fraction": nfric.sum() / ntot if ntot > 0 else np.nan,
+            "contacts_SS": ncon[0], "contacts_LS": ncon[1], "contacts_LL": ncon[2],
+            "max_overlap": acc[A_OVMAX], "mean_max_overlap": acc[A_OVSUM] / acc[A_STEPS],
+            "kn": s.kn, "n_steps": acc[A_STEPS],
+        }
+        s.samples = np.vstack([s.samples, np.array([[row[k] for k in SAMPLE_FIELDS]])])
+        # automatic stiffness: steer the overlap to its target during the transient only
+        if not self.kn_fixed and s.strain < p.transient_strain and row["mean_max_overlap"] > 0:
+            factor = math.sqrt(row["mean_max_overlap"] / p.target_overlap)
+            s.kn *= min(1.4, max(0.7, factor))
+        self._acc[:] = 0.0
+
+    def _check_jammed(self) -> bool:
+        s, p = self.s, self.p
+        tau = p.stress * s.time  # strain the solvent alone would have reached
+        if tau - s.jam_tau_mark >= p.jam_eta_r * p.jam_strain_window:
+            if s.strain - s.jam_strain_mark < p.jam_strain_window:
+                return True
+            s.jam_tau_mark = tau
+            s.jam_strain_mark = s.strain
+        return False
+
+    # -- driver -------------------------------------------------------------------
+    def run(self, progress=None, checkpoint=None, snapshot=None, progress_every: float = 0.5) -> SimState:
+        """Advance to ``params.strain`` or until jammed.
+
+        ``checkpoint(state)`` is called at strain multiples of
+        ``checkpoint_interval`` (sample boundaries, accumulators empty);
+        ``snapshot(state)`` every ``snapshot_interval``; ``progress(info)``
+        every ``progress_every`` seconds of wall time.
+        """
+        s, p = self.s, self.p
+        t_wall0 = _time.perf_counter() - s.wall_time
+        t_last = -1e9
+        ck_next = (math.floor(s.strain / p.checkpoint_interval + 1e-9) + 1) * p.checkpoint_interval
+        sn_next = None
+        if p.snapshot_interval:
+            sn_next = (math.floor(s.strain / p.snapshot_interval + 1e-9) + 1) * p.snapshot_interval
+            if s.step == 0 and snapshot is not None:
+                snapshot(s)
+        while s.strain < p.strain and s.status == "running":
+            if s.step >= p.max_steps:
+                raise RuntimeError(f"step cap max_steps = {p.max_steps} reached at strain {s.strain:.4f}")
+            self.step()
+            if self._check_jammed():
+                s.status = "jammed"
+            if s.strain >= self._next_sample or s.status != "running" or s.strain >= p.strain:
+                if self._acc[A_STEPS] > 0:
+                    self._close_sample()
+                self._next_sample = (math.floor(s.strain / p.output_interval + 1e-9) + 1) * p.output_interval
+                if sn_next is not None and snapshot is not None and s.strain >= sn_next:
+                    snapshot(s)
+                    sn_next = (math.floor(s.strain / p.snapshot_interval + 1e-9) + 1) * p.snapshot_interval
+                if checkpoint is not None and s.strain >= ck_next and s.strain < p.strain and s.status == "running":
+                    s.wall_time = _time.perf_counter() - t_wall0
+                    checkpoint(s)
+                    # identical neighbour lists after a restart: rebuild here too
+                    self._force_rebuild = True
+                    ck_next = (math.floor(s.strain / p.checkpoint_interval + 1e-9) + 1) * p.checkpoint_interval
+            now = _time.perf_counter()
+            if progress is not None and now - t_last >= progress_every:
+                t_last = now
+                progress(self.progress_info(now - t_wall0))
+        if s.status == "running":
+            s.status = "ok"
+        s.wall_time = _time.perf_counter() - t_wall0
+        if progress is not None:
+            progress(self.progress_info(s.wall_time))
+        return s
+
+    def progress_info(self, wall: float) -> dict:
+        s = self.s
+        eta_mean = float("nan")
+        if len(s.samples):
+            col = SAMPLE_FIELDS.index
+            t = s.samples[:, col("time")]
+            dt = np.diff(np.concatenate([[0.0], t]))
+            dg = np.diff(np.concatenate([[0.0], s.samples[:, col("strain")]]))
+            sel = s.samples[:, col("strain")] > self.p.transient_strain
+            if sel.any() and dg[sel].sum() > 0:
+                eta_mean = self.p.stress * dt[sel].sum() / dg[sel].sum()
+        return {"strain": s.strain, "strain_target": self.p.strain, "eta_r": self.last_eta_r,
+                "eta_r_mean": eta_mean, "shear_rate": self.last_shear_rate, "steps": s.step,
+                "wall": wall, "status": s.status}
+
+
+def block_sem(values: np.ndarray, weights: np.ndarray, n_blocks: int) -> float:
+    """Standard error of a weighted mean from n_blocks contiguous block means."""
+    m = len(values)
+    if m < 2 or n_blocks < 2:
+        return float("nan")
+    n_blocks = min(n_blocks, m)
+    edges = np.linspace(0, m, n_blocks + 1).round().astype(int)
+    means = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        w = weights[a:b]
+        if b > a and w.sum() > 0:
+            means.append(np.sum(values[a:b] * w) / w.sum())
+    if len(means) < 2:
+        return float("nan")
+    return float(np.std(means, ddof=1) / math.sqrt(len(means)))
+
+
+def summarize(params: SimParams, state: SimState) -> dict:
+    """Steady-state summary (names of ``susp_cli.schema.SUMMARY_VARS``)."""
+    col = SAMPLE_FIELDS.index
+    S = state.samples
+    out = {k: float("nan") for k in (
+        "eta_r", "eta_r_sem", "eta_r_std", "shear_rate", "eta_r_solvent", "eta_r_hydro", "eta_r_contact",
+        "eta_r_contact_LL", "eta_r_contact_LS", "eta_r_contact_SS", "eta_r_hydro_LL", "eta_r_hydro_LS",
+        "eta_r_hydro_SS", "eta_r_contact_lfdem", "frictional_fraction", "contacts_per_particle",
+        "N1", "N2", "pressure", "mean_max_overlap")}
+    out.update({"max_overlap": state.max_overlap, "kn": state.kn, "alpha_realized": state.alpha_realized,
+                "phi_realized": state.phi_realized, "strain_reached": state.strain,
+                "n_steps": float(state.step), "wall_time": state.wall_time})
+    if len(S) == 0:
+        return out
+    t_end = S[:, col("time")]
+    g_end = S[:, col("strain")]
+    dt = np.diff(np.concatenate([[0.0], t_end]))
+    dg = np.diff(np.concatenate([[0.0], g_end]))
+    if state.status == "jammed":
+        out["eta_r"] = math.inf
+        last = slice(max(0, len(S) - 5), len(S))
+        out["shear_rate"] = float(dg[last].sum() / dt[last].sum())
+        return out
+    sel = g_end > params.transient_strain + 1e-12
+    if not sel.any():
+        sel = np.ones(len(S), bool)
+    T = dt[sel].sum()
+    G = dg[sel].sum()
+    out["eta_r"] = params.stress * T / G
+    out["shear_rate"] = G / T
+    out["eta_r_solvent"] = 1.0
+    for name in ("eta_r_hydro", "eta_r_contact", "eta_r_contact_lfdem") + tuple(
+            f"eta_r_{kind}_{c}" for kind in ("hydro", "contact") for c in CLASS_NAMES):
+        out[name] = float(np.sum(S[sel, col(name)] * dg[sel]) / G)
+    for name in ("N1", "N2", "pressure", "contacts_per_particle", "mean_max_overlap"):
+        out[name] = float(np.sum(S[sel, col(name)] * dt[sel]) / T)
+    ncon = sum(np.sum(S[sel, col(f"contacts_{c}")] * dt[sel]) for c in CLASS_NAMES)
+    # frictional_fraction per sample is nfric/ncon; weight by contacts * time
+    w = sum(S[sel, col(f"contacts_{c}")] for c in CLASS_NAMES) * dt[sel]
+    ff = S[sel, col("frictional_fraction")]
+    ok = np.isfinite(ff)
+    out["frictional_fraction"] = float(np.sum(ff[ok] * w[ok]) / np.sum(w[ok])) if ncon > 0 and ok.any() else 0.0
+    eta_s = S[sel, col("eta_r")]
+    out["eta_r_std"] = float(np.std(eta_s)) if len(eta_s) > 1 else float("nan")
+    steady = G
+    n_blocks = int(min(10, max(2, math.floor(steady / 1.0 + 1e-9)))) if steady >= 2.0 else 5
+    out["eta_r_sem"] = block_sem(eta_s, dg[sel], n_blocks)
+    return out
