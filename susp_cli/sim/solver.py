@@ -1,0 +1,499 @@
+"""Sparse symmetric positive definite solver for the resistance matrix R_FU.
+
+Every time step solves ``R U = b`` for two right-hand sides with the same
+6N x 6N SPD block-sparse matrix (dimensionless: the entries are in the drag
+units of ``susp_cli.sim``, lengths in a_S). The values change at every step,
+the sparsity pattern only when the neighbour list is rebuilt, so the work is
+split in three calls:
+
+- ``set_pattern`` once per neighbour-list rebuild: symbolic analysis and
+  fill-reducing ordering, where the backend can keep them;
+- ``factorize`` once per step: numeric factorization only;
+- ``solve`` once or twice per step.
+
+The input is always the UPPER triangle (incl. diagonal) in CSR form. Read as
+CSC, the same three arrays are the LOWER triangle of the symmetric matrix,
+which is what CHOLMOD takes; MKL PARDISO takes upper CSR directly.
+
+Backends (``SPDSolver.name``), fastest first as measured by
+``benchmarks/solvers.py`` on the 2-core development machine:
+
+- ``pardiso``: MKL PARDISO through the ``mkl_rt`` library that ``pypardiso``
+  loads; analysis once per pattern (phase 11), numeric refactorization
+  (phase 22) every step, multithreaded (``threads``).
+- ``cholmod``: CHOLMOD supernodal Cholesky from ``cvxopt``; symbolic once
+  per pattern, numeric every step.
+- ``cholespy``: CHOLMOD through ``cholespy``; it re-runs the ordering and
+  symbolic analysis at every factorization (its constructor is the only
+  entry point), so it loses to the two above.
+- ``qdldl``: QDLDL (simplicial LDL^T, AMD ordering), numeric refactor via
+  ``update``.
+- ``superlu``: scipy's SuperLU with a symmetric ordering and no pivoting;
+  always available, re-orders at every factorization.
+- ``cg``: block-Jacobi (6x6) preconditioned conjugate gradients, warm-started
+  from the previous solution, relative tolerance ``cg_rtol``. Never chosen by
+  ``auto``: the lubrication singularity (entries ~1e3 x the drag) makes it need
+  hundreds of iterations.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+# Order in which "auto" tries the backends (fastest first, from the benchmark).
+AUTO_ORDER: tuple[str, ...] = ("pardiso", "cholmod", "cholespy", "qdldl", "superlu")
+BACKENDS: tuple[str, ...] = AUTO_ORDER + ("cg",)
+
+
+class SolverError(RuntimeError):
+    """The factorization failed (matrix not positive definite) or the solver was misused."""
+
+
+def _upper_to_full(indptr: np.ndarray, indices: np.ndarray, n: int):
+    """Pattern of the full symmetric matrix from its upper triangle.
+
+    Returns (indptr, indices, src) of the full CSR (sorted), where
+    ``full_data = upper_data[src]``. The pattern is symmetric, so the same
+    arrays are also the full matrix in CSC form.
+    """
+    nnz = indices.size
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    off = rows != indices
+    r = np.concatenate([rows, indices[off]])
+    c = np.concatenate([indices, rows[off]])
+    src = np.concatenate([np.arange(nnz, dtype=np.int64), np.flatnonzero(off)])
+    # Sort entries by (row, col): a stable full CSR with no duplicates.
+    order = np.lexsort((c, r))
+    full_indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(r, minlength=n), out=full_indptr[1:])
+    return full_indptr, c[order], src[order]
+
+
+def _upper_csr_to_upper_csc(indptr: np.ndarray, indices: np.ndarray, n: int):
+    """Upper triangle as CSC: (indptr, indices, src) with ``csc_data = csr_data[src]``."""
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    order = np.lexsort((rows, indices))  # by column, then row
+    csc_indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(indices, minlength=n), out=csc_indptr[1:])
+    return csc_indptr, rows[order], order
+
+
+class _Backend:
+    """Common interface: set_pattern(indptr, indices, n), factorize(data), solve(b).
+
+    solve gets b of shape (n,) or (n, k), float64, C-contiguous, and returns x
+    of the same shape.
+    """
+
+    name = ""
+
+
+# --------------------------------------------------------------------------- MKL PARDISO
+
+_MKL_DOMAIN_PARDISO = 4
+
+
+class _PardisoBackend(_Backend):
+    """MKL PARDISO, real SPD (mtype 2), upper-triangle CSR, zero-based indices."""
+
+    name = "pardiso"
+    _lib = None
+
+    def __init__(self, threads: int | None = None):
+        import pypardiso  # locates and loads mkl_rt
+
+        if _PardisoBackend._lib is None:
+            lib = pypardiso.PyPardisoSolver().libmkl
+            f = lib.pardiso
+            pi32 = ctypes.POINTER(ctypes.c_int32)
+            f.argtypes = [ctypes.c_void_p, pi32, pi32, pi32, pi32, pi32, ctypes.c_void_p,
+                          ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, pi32,
+                          ctypes.c_void_p, pi32, ctypes.c_void_p, ctypes.c_void_p, pi32]
+            f.restype = None
+            _PardisoBackend._lib = lib
+        self._f = _PardisoBackend._lib.pardiso
+        if threads is not None:
+            # Thread count for PARDISO only; leaves MKL's BLAS settings alone.
+            _PardisoBackend._lib.MKL_Domain_Set_Num_Threads(
+                ctypes.c_int(int(threads)), ctypes.c_int(_MKL_DOMAIN_PARDISO))
+        self._pt = np.zeros(64, dtype=np.int64)  # opaque solver handle, must persist
+        self._iparm = np.zeros(64, dtype=np.int32)
+        ip = self._iparm
+        ip[0] = 1    # we set iparm ourselves
+        ip[1] = 2    # METIS nested-dissection ordering
+        ip[9] = 8    # pivot perturbation 1e-8 (unused for SPD, set for completeness)
+        ip[17] = -1  # report nnz(L)
+        ip[23] = 1   # two-level parallel factorization: faster solve with 2 threads
+        ip[34] = 1   # zero-based indices
+        self._n = 0
+        self._active = False
+        self._factored = False
+
+    def _call(self, phase: int, data, nrhs: int = 1, b=None, x=None) -> None:
+        err = ctypes.c_int32(0)
+        one = ctypes.c_int32(1)
+        self._f(self._pt.ctypes.data, ctypes.byref(one), ctypes.byref(one),
+                ctypes.byref(ctypes.c_int32(2)), ctypes.byref(ctypes.c_int32(phase)),
+                ctypes.byref(ctypes.c_int32(self._n)),
+                None if data is None else data.ctypes.data,
+                self._ia.ctypes.data, self._ja.ctypes.data, None,
+                ctypes.byref(ctypes.c_int32(nrhs)), self._iparm.ctypes.data,
+                ctypes.byref(ctypes.c_int32(0)),
+                None if b is None else b.ctypes.data, None if x is None else x.ctypes.data,
+                ctypes.byref(err))
+        if err.value != 0:
+            if err.value == -4:
+                raise SolverError("PARDISO: zero pivot, the matrix is not positive definite")
+            raise SolverError(f"PARDISO failed in phase {phase} with error {err.value}")
+
+    def _release(self) -> None:
+        if self._active:
+            self._call(-1, None)
+            self._active = False
+            self._factored = False
+
+    def set_pattern(self, indptr, indices, n):
+        self._release()
+        self._n = int(n)
+        self._ia = np.ascontiguousarray(indptr, dtype=np.int32)
+        self._ja = np.ascontiguousarray(indices, dtype=np.int32)
+        # Phase 11 (ordering + symbolic) does not read the values for SPD
+        # matrices without scaling/matching; the identity-like ones keep it safe.
+        self._call(11, np.ones(self._ja.size))
+        self._active = True
+
+    def factorize(self, data):
+        self._data = data  # PARDISO may read A again in the solve (refinement)
+        self._call(22, data)
+        self._factored = True
+
+    def solve(self, b):
+        nrhs = 1 if b.ndim == 1 else b.shape[1]
+        bf = np.asfortranarray(b)
+        x = np.empty_like(bf, order="F")
+        self._call(33, self._data, nrhs, bf, x)
+        return np.ascontiguousarray(x)
+
+    def __del__(self):
+        try:
+            self._release()
+        except Exception:  # interpreter shutdown: nothing left to free
+            pass
+
+
+# --------------------------------------------------------------------------- CHOLMOD (cvxopt)
+
+
+class _CvxoptCholmodBackend(_Backend):
+    name = "cholmod"
+
+    def __init__(self):
+        import cvxopt
+        import cvxopt.cholmod
+
+        self._cvx = cvxopt
+        self._chol = cvxopt.cholmod
+
+    def set_pattern(self, indptr, indices, n):
+        cvx = self._cvx
+        # Upper CSR read as CSC is the lower triangle: column c = row c of the upper.
+        cols = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+        self._A = cvx.spmatrix(np.ones(indices.size), cvx.matrix(indices.astype(np.int64)),
+                               cvx.matrix(cols), (int(n), int(n)))
+        # spmatrix stores CCS sorted by (col, row): same order as our data
+        # because the column indices of each upper row are sorted.
+        self._chol.options["supernodal"] = 2
+        self._chol.options["postorder"] = True
+        self._F = self._chol.symbolic(self._A, uplo="L")
+        self._n = int(n)
+
+    def factorize(self, data):
+        self._A.V = self._cvx.matrix(data)
+        try:
+            self._chol.numeric(self._A, self._F)
+        except ArithmeticError as e:
+            raise SolverError(f"CHOLMOD: matrix not positive definite (column {e.args[0]})") from e
+
+    def solve(self, b):
+        B = self._cvx.matrix(np.asfortranarray(b.reshape(self._n, -1)))
+        self._chol.solve(self._F, B)
+        return np.array(B).reshape(b.shape)
+
+
+# --------------------------------------------------------------------------- cholespy
+
+
+class _CholespyBackend(_Backend):
+    name = "cholespy"
+
+    def __init__(self):
+        import cholespy
+
+        self._mod = cholespy
+
+    def set_pattern(self, indptr, indices, n):
+        self._ip = np.ascontiguousarray(indptr, dtype=np.int32)
+        self._ix = np.ascontiguousarray(indices, dtype=np.int32)
+        self._n = int(n)
+
+    def factorize(self, data):
+        try:
+            # CHOLMOD with stype -1 inside: our upper CSR is its lower CSC.
+            self._s = self._mod.CholeskySolverD(self._n, self._ip, self._ix,
+                                                np.ascontiguousarray(data, dtype=np.float64),
+                                                self._mod.MatrixType.CSC)
+        except ValueError as e:
+            raise SolverError(f"cholespy: {e}") from e
+
+    def solve(self, b):
+        x = np.empty_like(b)
+        self._s.solve(b, x)
+        return x
+
+
+# --------------------------------------------------------------------------- QDLDL
+
+
+class _QdldlBackend(_Backend):
+    name = "qdldl"
+
+    def __init__(self):
+        import qdldl
+
+        self._mod = qdldl
+
+    def set_pattern(self, indptr, indices, n):
+        self._cp, self._ri, self._src = _upper_csr_to_upper_csc(indptr, indices, n)
+        self._n = int(n)
+        self._s = None
+
+    def _csc(self, data):
+        return sp.csc_matrix((data[self._src], self._ri, self._cp), shape=(self._n, self._n))
+
+    def factorize(self, data):
+        A = self._csc(data)
+        try:
+            if self._s is None:
+                # AMD ordering + symbolic once per pattern, inside the constructor.
+                self._s = self._mod.Solver(A, upper=True)
+            else:
+                self._s.update(A, upper=True)
+        except ValueError as e:
+            self._s = None
+            raise SolverError(f"qdldl: {e}") from e
+        # LDL^T factors indefinite matrices too: SPD <=> all pivots D > 0.
+        if not np.all(self._s.factors()[1] > 0):
+            raise SolverError("qdldl: non-positive pivot, the matrix is not positive definite")
+
+    def solve(self, b):
+        if b.ndim == 1:
+            return np.asarray(self._s.solve(b))
+        return np.column_stack([self._s.solve(np.ascontiguousarray(b[:, k]))
+                                for k in range(b.shape[1])])
+
+
+# --------------------------------------------------------------------------- SuperLU (scipy)
+
+
+class _SuperLUBackend(_Backend):
+    name = "superlu"
+
+    def set_pattern(self, indptr, indices, n):
+        self._fp, self._fi, self._src = _upper_to_full(indptr, indices, n)
+        self._n = int(n)
+
+    def factorize(self, data):
+        A = sp.csc_matrix((data[self._src], self._fi, self._fp), shape=(self._n, self._n))
+        try:
+            # Symmetric minimum-degree ordering on A+A^T and diagonal pivots: the
+            # right settings for SPD (the default COLAMD with partial pivoting is
+            # several times slower here).
+            self._lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                 options={"SymmetricMode": True})
+        except RuntimeError as e:
+            raise SolverError(f"SuperLU: {e}") from e
+        # No pivoting (perm_r = perm_c), so the pivots are the diagonal of U:
+        # all positive <=> the symmetric matrix is positive definite.
+        if not np.all(self._lu.U.diagonal() > 0):
+            raise SolverError("SuperLU: non-positive pivot, the matrix is not positive definite")
+
+    def solve(self, b):
+        return self._lu.solve(b)
+
+
+# --------------------------------------------------------------------------- block-Jacobi CG
+
+
+class _CGBackend(_Backend):
+    """Preconditioned CG, warm-started from the last solution of each column."""
+
+    name = "cg"
+
+    def __init__(self, rtol: float = 1e-10, maxiter: int = 20000, block: int = 6):
+        self.rtol = rtol
+        self.maxiter = maxiter
+        self.block = block
+        self.iterations: list[int] = []  # per column, last solve
+
+    def set_pattern(self, indptr, indices, n):
+        self._fp, self._fi, self._src = _upper_to_full(indptr, indices, n)
+        self._n = int(n)
+        bs = self.block if n % self.block == 0 else 1
+        self._bs = bs
+        rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(self._fp))
+        inblock = rows // bs == self._fi // bs
+        self._bpos = np.flatnonzero(inblock)  # positions in the full data
+        self._bidx = (rows[inblock] // bs, rows[inblock] % bs, self._fi[inblock] % bs)
+        self._x0 = None
+
+    def factorize(self, data):
+        full = data[self._src]
+        self._A = sp.csr_matrix((full, self._fi, self._fp), shape=(self._n, self._n))
+        nb, bs = self._n // self._bs, self._bs
+        D = np.zeros((nb, bs, bs))
+        D[self._bidx] = full[self._bpos]
+        try:
+            Dinv = np.linalg.inv(np.linalg.cholesky(D))  # L^-1 per block
+        except np.linalg.LinAlgError as e:
+            raise SolverError("cg: a diagonal block is not positive definite") from e
+        Dinv = np.einsum("bki,bkj->bij", Dinv, Dinv)  # (L L^T)^-1 = L^-T L^-1
+        # Block-diagonal sparse matrix: one compiled SpMV per application.
+        self._M = sp.bsr_matrix((Dinv, np.arange(nb), np.arange(nb + 1)),
+                                shape=(self._n, self._n)).tocsr()
+
+    def solve(self, b):
+        B = b.reshape(self._n, -1)
+        if self._x0 is None or self._x0.shape != B.shape:
+            self._x0 = np.zeros_like(B)
+        X = np.empty_like(B)
+        self.iterations = []
+        for k in range(B.shape[1]):
+            it = [0]
+
+            def count(_xk, it=it):
+                it[0] += 1
+
+            x, info = spla.cg(self._A, B[:, k], x0=self._x0[:, k], rtol=self.rtol, atol=0.0,
+                              maxiter=self.maxiter, M=self._M, callback=count)
+            if info != 0:
+                raise SolverError(f"cg: no convergence to rtol {self.rtol} in {self.maxiter} iterations")
+            X[:, k] = x
+            self.iterations.append(it[0])
+        self._x0 = X.copy()
+        return X.reshape(b.shape)
+
+
+_FACTORIES = {
+    "pardiso": _PardisoBackend,
+    "cholmod": _CvxoptCholmodBackend,
+    "cholespy": _CholespyBackend,
+    "qdldl": _QdldlBackend,
+    "superlu": _SuperLUBackend,
+    "cg": _CGBackend,
+}
+
+
+def available_backends() -> list[str]:
+    """Names of the backends whose libraries import on this machine."""
+    out = []
+    for name in BACKENDS:
+        try:
+            _make(name, None)
+        except ImportError:
+            continue
+        out.append(name)
+    return out
+
+
+def _make(name: str, threads: int | None) -> _Backend:
+    if name == "pardiso":
+        return _PardisoBackend(threads)
+    return _FACTORIES[name]()
+
+
+class SPDSolver:
+    """Factor-once, solve-many sparse SPD solver with a reusable pattern.
+
+    backend: "auto" (the fastest backend that imports, in ``AUTO_ORDER``) or a
+    name from ``BACKENDS``. threads: thread count for the multithreaded
+    backend (pardiso); None keeps the library default (all cores).
+    """
+
+    def __init__(self, backend: str = "auto", threads: int | None = None):
+        if backend != "auto" and backend not in _FACTORIES:
+            raise ValueError(f"backend = {backend!r}: must be 'auto' or one of {', '.join(BACKENDS)}")
+        if backend == "auto":
+            for cand in AUTO_ORDER:
+                try:
+                    self._b = _make(cand, threads)
+                    break
+                except (ImportError, OSError, AttributeError):
+                    # Missing package or a broken shared library: try the next one.
+                    continue
+        else:
+            self._b = _make(backend, threads)
+        self.name: str = self._b.name
+        self._n: int | None = None
+        self._nnz = 0
+        self._factored = False
+
+    @property
+    def backend(self) -> _Backend:
+        """The backend object (for diagnostics, e.g. CG iteration counts)."""
+        return self._b
+
+    def set_pattern(self, indptr: np.ndarray, indices: np.ndarray, n: int) -> None:
+        """CSR pattern of the UPPER triangle (incl. diagonal), sorted column indices
+        per row, int64. Called after each neighbour-list rebuild; does the
+        symbolic analysis/ordering once."""
+        indptr = np.ascontiguousarray(indptr, dtype=np.int64)
+        indices = np.ascontiguousarray(indices, dtype=np.int64)
+        n = int(n)
+        if indptr.shape != (n + 1,) or indptr[0] != 0 or indptr[-1] != indices.size:
+            raise ValueError(f"indptr must have length n + 1 = {n + 1}, start at 0 and end at nnz")
+        if indices.size:
+            rows = np.repeat(np.arange(n), np.diff(indptr))
+            if np.any(indices < rows) or np.any(indices >= n):
+                raise ValueError("indices must lie in the upper triangle, in [row, n)")
+            first = indptr[:-1][np.diff(indptr) > 0]
+            step = np.diff(indices)
+            step[first[first > 0] - 1] = 1  # row boundaries may go down
+            if np.any(step <= 0):
+                raise ValueError("column indices must be sorted and unique within each row")
+        diag_present = np.zeros(n, dtype=bool)
+        diag_present[indices[indices == np.repeat(np.arange(n), np.diff(indptr))]] = True
+        if not diag_present.all():
+            raise ValueError("the pattern must contain the whole diagonal")
+        self._b.set_pattern(indptr, indices, n)
+        self._n, self._nnz = n, indices.size
+        self._factored = False
+
+    def factorize(self, data: np.ndarray) -> None:
+        """Numeric factorization for values in the pattern's order (float64).
+        Raises SolverError if the matrix is not positive definite."""
+        if self._n is None:
+            raise SolverError("factorize() called before set_pattern()")
+        data = np.ascontiguousarray(data, dtype=np.float64)
+        if data.shape != (self._nnz,):
+            raise ValueError(f"data must have shape ({self._nnz},), got {data.shape}")
+        self._factored = False
+        self._b.factorize(data)
+        self._factored = True
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """b of shape (n,) or (n, k); returns x with the same shape."""
+        if not self._factored:
+            raise SolverError("solve() called before a successful factorize()")
+        b = np.ascontiguousarray(b, dtype=np.float64)
+        if b.ndim not in (1, 2) or b.shape[0] != self._n:
+            raise ValueError(f"b must have shape ({self._n},) or ({self._n}, k), got {b.shape}")
+        x = self._b.solve(b)
+        # Cheap last guard: some backends (PARDISO on a diagonal matrix) let a
+        # negative pivot through as NaN instead of an error.
+        if not np.all(np.isfinite(x)):
+            raise SolverError(f"{self.name}: non-finite solution, the matrix is not positive definite")
+        return x
