@@ -1,0 +1,335 @@
+"""``susp predict``: the bidisperse Wyart-Cates model x a packing model.
+
+Three scenarios: ``fines`` (add small particles to a suspension of large
+ones, the paper's Fig. 3b-d), ``coarse`` (add large particles to small ones,
+Fig. 3e-g) and ``flow-curve`` (eta_r against stress).  Each validates every
+option first, computes, and only then writes its outputs (atomically).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+
+from susp_cli.errors import InputError, check_range
+
+STRESS_HELP_UNIT = "sigma/sigma0 with sigma0 = F0/(6 pi a_S^2)"
+DEFAULT_PHI_J0 = 0.64
+DEFAULT_PHI_JMU = 0.58
+
+# --- option declarations shared by the three scenarios -----------------------------------------
+DeltaOpt = Annotated[float, typer.Option("--delta", help="size ratio a_L/a_S, >= 1")]
+StressOpt = Annotated[Optional[list[float]], typer.Option(
+    "--stress", help=f"shear stress {STRESS_HELP_UNIT}, in [0, inf]; 'inf' (frictional limit) and 0 "
+                     "(frictionless limit) allowed; repeat for several")]
+PhiJ0Opt = Annotated[float, typer.Option(
+    "--phi-j0", help="frictionless jamming point of monodisperse spheres (default 0.64, as reported by "
+                     "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
+PhiJmuOpt = Annotated[float, typer.Option(
+    "--phi-jmu", help="frictional (mu = 1) jamming point of monodisperse spheres (default 0.58, as reported by "
+                      "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
+PackingOpt = Annotated[str, typer.Option(
+    "--packing", help="packing model for phi_J(delta, alpha): yu-standish, de-larrard, or fitted "
+                      "(jamming points from `susp fit`, needs --jamming); others can be registered")]
+JammingOpt = Annotated[Optional[str], typer.Option(
+    "--jamming", help="jamming.nc written by `susp fit` (with --packing fitted)")]
+YSOpt = Annotated[Optional[str], typer.Option(
+    "--ys-constants", help="Yu-Standish constant set: 1991 (default) or 1996 (with --packing yu-standish)")]
+OutputOpt = Annotated[Optional[str], typer.Option("--output", help="write the prediction to this NetCDF file (.nc)")]
+PlotOpt = Annotated[Optional[str], typer.Option("--plot", help="draw the figure to this file (.png, .pdf or .svg)")]
+PhiInitOpt = Annotated[Optional[list[float]], typer.Option(
+    "--phi-init", help="solids fraction of the initial monodisperse suspension, in (0, 1); repeat for several "
+                       "(default 0.50, 0.55, 0.57)")]
+PathOpt = Annotated[str, typer.Option(
+    "--path", help="what is held fixed while particles are added: fixed-liquid (default: dry particles added "
+                   "to the same liquid, phi grows), replace-liquid (total volume fixed: the added particles "
+                   "displace an equal volume of liquid, phi grows faster), constant-phi (the added particles "
+                   "replace the initial species, phi stays phi_init)")]
+NAlphaOpt = Annotated[int, typer.Option("--n-alpha", help="number of alpha points in [0, 1], in [3, 100001]")]
+
+
+def _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot,
+                     default_stress=(math.inf,)):
+    from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
+    from susp_cli.model.packing import get_packing
+
+    check_range("--delta", delta, 1.0, math.inf, hi_open=True)
+    stresses = list(default_stress) if not stress else list(stress)
+    for s in stresses:
+        check_range("--stress", s, 0.0, None)
+    check_range("--phi-j0", phi_j0, 0.0, 1.0, lo_open=True, hi_open=True)
+    check_range("--phi-jmu", phi_jmu, 0.0, 1.0, lo_open=True, hi_open=True)
+    get_packing(packing)
+    if packing == "fitted" and jamming is None:
+        raise InputError("--jamming: required with --packing fitted (a jamming.nc written by `susp fit`)")
+    if packing != "fitted" and jamming is not None:
+        raise InputError(f"--jamming = {jamming}: only used with --packing fitted (got --packing {packing})")
+    if ys_constants is not None and packing != "yu-standish":
+        raise InputError(f"--ys-constants = {ys_constants}: only used with --packing yu-standish")
+    if output is not None:
+        check_output_path(output, "--output", (".nc",))
+    if plot is not None:
+        check_output_path(plot, "--plot", FIGURE_SUFFIXES)
+    if output is not None and plot is not None and Path(output).resolve() == Path(plot).resolve():
+        raise InputError(f"--plot = {plot}: same file as --output")
+    return sorted(set(float(s) for s in stresses))
+
+
+def build_model(packing: str, phi_j0: float, phi_jmu: float, jamming: str | None = None,
+                ys_constants: str | None = None):
+    """The Wyart-Cates model over the chosen packing model (one instance per branch)."""
+    from susp_cli.model.packing import make_packing
+    from susp_cli.model.wyart_cates import WyartCates
+
+    options: dict = {}
+    if packing == "yu-standish":
+        options["constants"] = ys_constants or "1991"
+    if packing == "fitted":
+        from susp_cli.model.io import open_jamming
+
+        options["jamming"] = open_jamming(jamming)
+        options["source"] = str(jamming)
+    return WyartCates(make_packing(packing, "0", phi_j0, **options),
+                      make_packing(packing, "mu", phi_jmu, **options))
+
+
+def _attrs(packing, phi_j0, phi_jmu, jamming, ys_constants) -> dict:
+    attrs = {"packing": packing}
+    if packing == "fitted":
+        attrs["jamming_file"] = str(jamming)
+        attrs["packing_summary"] = f"fitted jamming points from {Path(str(jamming)).name} (PCHIP in alpha)"
+    else:
+        attrs.update(pure_phi_j0=float(phi_j0), pure_phi_jmu=float(phi_jmu))
+        name = {"yu-standish": "Yu-Standish", "de-larrard": "de Larrard"}.get(packing, packing)
+        if packing == "yu-standish":
+            attrs["ys_constants"] = ys_constants or "1991"
+            name += f" ({attrs['ys_constants']} constants)"
+        attrs["packing_summary"] = (f"{name} packing, monodisperse phi_J^0 = {phi_j0:g}, "
+                                    f"phi_J^mu = {phi_jmu:g}")
+    return attrs
+
+
+def _console():
+    from rich.console import Console
+
+    console = Console()
+    return console if console.is_terminal else Console(width=140)
+
+
+def _fmt_eta(x: float) -> str:
+    if math.isinf(x):
+        return "jammed"
+    if math.isnan(x):
+        return "-"
+    return f"{x:.4g}"
+
+
+def _fmt_stress(s: float) -> str:
+    return "inf" if math.isinf(s) else f"{s:.4g}"
+
+
+def _write_outputs(ds, fig, output, plot, console):
+    from susp_cli.model.io import figure_writer, netcdf_writer, write_all_atomic
+
+    writers = {}
+    if output is not None:
+        writers[Path(output)] = netcdf_writer(ds)
+    if plot is not None:
+        writers[Path(plot)] = figure_writer(fig, plot)
+    if writers:
+        write_all_atomic(writers)
+    for p in writers:
+        console.print(f"wrote {p}")
+
+
+def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, path,
+              n_alpha, output, plot) -> None:
+    from rich.table import Table
+
+    from susp_cli.model.packing import FittedPacking
+    from susp_cli.model.scenarios import PATHS, path_summary, predict_addition
+
+    stresses = _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot)
+    p0s = [0.50, 0.55, 0.57] if not phi_init else list(phi_init)
+    for p in p0s:
+        check_range("--phi-init", p, 0.0, 1.0, lo_open=True, hi_open=True)
+    p0s = sorted(set(float(p) for p in p0s))
+    if path not in PATHS:
+        raise InputError(f"--path = {path}: must be one of {', '.join(PATHS)}")
+    check_range("--n-alpha", n_alpha, 3, 100001)
+    model = build_model(packing, phi_j0, phi_jmu, jamming, ys_constants)
+    if isinstance(model.frictionless, FittedPacking):
+        for m in (model.frictionless, model.frictional):
+            m.phi_j(delta, np.array([0.0, 1.0]))  # InputError unless the file covers alpha in [0, 1]
+    ds = predict_addition(model, scenario, delta, p0s, stresses, n_alpha=int(n_alpha), path=path)
+    ds.attrs.update(_attrs(packing, phi_j0, phi_jmu, jamming, ys_constants))
+    fig = None
+    if plot is not None:
+        from susp_cli.model.figures import addition_figure
+
+        fig = addition_figure(ds)
+    console = _console()
+
+    what = "small particles added to large" if scenario == "fines" else "large particles added to small"
+    summary = Table(title=f"susp predict {scenario}: {what}, delta = {delta:g}, path {path}",
+                    caption=model.describe(), title_justify="left", caption_justify="left")
+    for col in ("phi_init", "stress", "eta_r start", "lowest eta_r", "at alpha", "phi there",
+                "start/lowest", "flows for alpha in"):
+        summary.add_column(col, justify="right")
+    for r in path_summary(ds):
+        lo, hi = r["alpha_flow"]
+        summary.add_row(f"{r['phi_init']:.3g}", _fmt_stress(r["stress"]), _fmt_eta(r["eta_start"]),
+                        _fmt_eta(r["eta_min"]), f"{r['alpha_min']:.3f}", f"{r['phi_min']:.4f}",
+                        "-" if math.isnan(r["reduction"]) else ("inf" if math.isinf(r["reduction"])
+                                                                else f"{r['reduction']:.3g}x"),
+                        "nowhere" if math.isnan(lo) else f"[{lo:.3f}, {hi:.3f}]")
+    console.print(summary)
+    alpha = ds["alpha"].values
+    picks = sorted(set(int(np.argmin(np.abs(alpha - a))) for a in np.linspace(0, 1, 11)))
+    if scenario == "coarse":
+        picks = picks[::-1]
+    for s in stresses:
+        t = Table(title=f"along the path at stress = {_fmt_stress(s)} ({STRESS_HELP_UNIT}): eta_r (phi)",
+                  title_justify="left")
+        t.add_column("alpha", justify="right")
+        t.add_column("phi_m", justify="right")
+        for p in p0s:
+            t.add_column(f"phi_init {p:.3g}", justify="right")
+        sub = ds.sel(stress=s)
+        for i in picks:
+            cells = [f"{alpha[i]:.2f}", f"{float(sub['phi_m'].values[0, i]):.4f}"]
+            for k in range(len(p0s)):
+                phi = float(sub["phi"].values[k, i])
+                cells.append(f"{_fmt_eta(float(sub['eta_r'].values[k, i]))} ({'-' if math.isnan(phi) else f'{phi:.3f}'})")
+            t.add_row(*cells)
+        console.print(t)
+    _write_outputs(ds, fig, output, plot, console)
+
+
+def fines(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: StressOpt = None,
+          phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
+          packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
+          path: PathOpt = "fixed-liquid", n_alpha: NAlphaOpt = 201, output: OutputOpt = None,
+          plot: PlotOpt = None) -> None:
+    """Add small particles (fines) to a monodisperse suspension of large ones (paper Fig. 3b-d).
+
+    alpha runs from 0 upward; with the default path the liquid volume is fixed, so
+    phi = phi_init/(phi_init + (1-alpha)(1-phi_init)).  Stress defaults to inf.
+    """
+    _addition("fines", delta, phi_init, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, path,
+              n_alpha, output, plot)
+
+
+def coarse(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: StressOpt = None,
+           phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
+           packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
+           path: PathOpt = "fixed-liquid", n_alpha: NAlphaOpt = 201, output: OutputOpt = None,
+           plot: PlotOpt = None) -> None:
+    """Add large particles (coarse) to a monodisperse suspension of small ones (paper Fig. 3e-g).
+
+    alpha runs from 1 downward; with the default path the liquid volume is fixed, so
+    phi = phi_init/(phi_init + alpha(1-phi_init)).  Stress defaults to inf.
+    """
+    _addition("coarse", delta, phi_init, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, path,
+              n_alpha, output, plot)
+
+
+def flow_curve(
+    delta: DeltaOpt = 4.0,
+    alpha: Annotated[Optional[list[float]], typer.Option(
+        "--alpha", help="small-particle fraction of the solids, in [0, 1]; repeat for several (required)")] = None,
+    phi: Annotated[Optional[list[float]], typer.Option(
+        "--phi", help="solids volume fraction, in (0, 1); repeat for several (required)")] = None,
+    stress: StressOpt = None,
+    stress_range: Annotated[Optional[tuple[float, float]], typer.Option(
+        "--stress-range", help=f"log-spaced stresses from LO to HI ({STRESS_HELP_UNIT}), 0 < LO < HI < inf; "
+                               "with neither this nor --stress: 0.01 to 1000 plus the limits 0 and inf")] = None,
+    n_stress: Annotated[int, typer.Option("--n-stress", help="number of stresses in --stress-range, in [2, 10000]")] = 50,
+    phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
+    packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
+    output: OutputOpt = None, plot: PlotOpt = None,
+) -> None:
+    """eta_r against stress at given (alpha, phi): the bidisperse flow curve.
+
+    The onset of friction moves with composition: sigma0_eff/sigma0 = 1/(alpha + (1-alpha) delta)^2.
+    """
+    from rich.table import Table
+
+    from susp_cli.model.scenarios import predict_flow_curve
+
+    listed = list(stress) if stress else []
+    stresses = _validate_common(delta, listed, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot,
+                                default_stress=())
+    if not alpha:
+        raise InputError("--alpha: required (small-particle fraction of the solids, in [0, 1]; repeatable)")
+    if not phi:
+        raise InputError("--phi: required (solids volume fraction, in (0, 1); repeatable)")
+    for a in alpha:
+        check_range("--alpha", a, 0.0, 1.0)
+    for p in phi:
+        check_range("--phi", p, 0.0, 1.0, lo_open=True, hi_open=True)
+    check_range("--n-stress", n_stress, 2, 10000)
+    if stress_range is not None:
+        lo, hi = stress_range
+        check_range("--stress-range LO", lo, 0.0, math.inf, lo_open=True, hi_open=True)
+        check_range("--stress-range HI", hi, lo, math.inf, lo_open=True, hi_open=True)
+        stresses = sorted(set(stresses) | set(np.logspace(math.log10(lo), math.log10(hi), int(n_stress)).tolist()))
+    elif not listed:
+        stresses = sorted({0.0, math.inf} | set(np.logspace(-2, 3, int(n_stress)).tolist()))
+    alphas = sorted(set(float(a) for a in alpha))
+    phis = sorted(set(float(p) for p in phi))
+    model = build_model(packing, phi_j0, phi_jmu, jamming, ys_constants)
+    model.jamming_points(delta, np.asarray(alphas))  # InputError if a fitted file does not cover them
+    ds = predict_flow_curve(model, delta, alphas, phis, stresses)
+    ds.attrs.update(_attrs(packing, phi_j0, phi_jmu, jamming, ys_constants))
+    fig = None
+    if plot is not None:
+        from susp_cli.model.figures import flow_curve_figure
+
+        fig = flow_curve_figure(ds)
+    console = _console()
+
+    info = Table(title=f"susp predict flow-curve: delta = {delta:g}", caption=model.describe(),
+                 title_justify="left", caption_justify="left")
+    for col in ("alpha", "phi", "sigma0_eff", "phi_J^0", "phi_J^mu", "eta_r(stress->0)", "eta_r(stress->inf)"):
+        info.add_column(col, justify="right")
+    combos = [(a, p) for a in alphas for p in phis]
+    for a, p in combos:
+        st = model.evaluate(delta, a, p, np.array([0.0, math.inf]))
+        info.add_row(f"{a:g}", f"{p:g}", f"{float(st.sigma0_eff[0]):.4g}", f"{float(st.phi_j0[0]):.4f}",
+                     f"{float(st.phi_jmu[0]):.4f}", _fmt_eta(float(st.eta_r[0])), _fmt_eta(float(st.eta_r[1])))
+    console.print(info)
+    s_all = ds["stress"].values
+    if len(s_all) > 16:  # a readable sample: the limits, and about a dozen log-spaced stresses
+        fin = np.nonzero(np.isfinite(s_all) & (s_all > 0))[0]
+        keep = set(np.nonzero(~(np.isfinite(s_all) & (s_all > 0)))[0].tolist())
+        keep |= set(fin[np.unique(np.linspace(0, len(fin) - 1, 12).round().astype(int))].tolist()) if fin.size else set()
+        rows = sorted(keep)
+    else:
+        rows = list(range(len(s_all)))
+    t = Table(title=f"eta_r against stress ({STRESS_HELP_UNIT})", title_justify="left")
+    t.add_column("stress", justify="right")
+    for a, p in combos:
+        t.add_column(f"alpha {a:g}, phi {p:g}", justify="right")
+    for i in rows:
+        t.add_row(_fmt_stress(float(s_all[i])),
+                  *[_fmt_eta(float(ds["eta_r"].sel(alpha=a, phi=p).values[i])) for a, p in combos])
+    console.print(t)
+    _write_outputs(ds, fig, output, plot, console)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``susp predict fines|coarse|flow-curve`` to the app."""
+    predict_app = typer.Typer(
+        help=("Predict eta_r with the bidisperse Wyart-Cates model: phi_m = f phi_J^mu + (1-f) phi_J^0, "
+              "f = exp(-sigma0_eff/stress), phi_J from a packing model.  Stresses in " + STRESS_HELP_UNIT + "."),
+        no_args_is_help=True, rich_markup_mode=None,
+    )
+    predict_app.command("fines")(fines)
+    predict_app.command("coarse")(coarse)
+    predict_app.command("flow-curve")(flow_curve)
+    app.add_typer(predict_app, name="predict")

@@ -1,0 +1,96 @@
+"""Reading the model's input files and writing its outputs atomically.
+
+Outputs are written to a temporary file in the target directory and moved
+into place with :func:`os.replace`, so a failed command never leaves a
+partial file behind.  :func:`check_output_path` lets a command refuse a bad
+output path before it computes anything.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import xarray as xr
+
+from susp_cli.errors import InputError
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def open_dataset(path, option: str, what: str) -> xr.Dataset:
+    """Open a NetCDF file fully into memory; InputError naming ``option`` if it is missing or unreadable."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{option} = {path}: file not found (needs {what})")
+    try:
+        with xr.open_dataset(p) as ds:
+            return ds.load()
+    except Exception as exc:  # netCDF4/h5 raise many types; the user only needs to know it is unreadable
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(f"{option} = {path}: not a readable NetCDF file ({msg})") from None
+
+
+def open_jamming(path) -> xr.Dataset:
+    """The jamming dataset written by ``susp fit`` (``--jamming FILE``)."""
+    return open_dataset(path, "--jamming", "a jamming.nc written by `susp fit`")
+
+
+def check_output_path(path, option: str, suffixes: tuple[str, ...] | None = None) -> Path:
+    """Validate an output path before any work: its folder exists, its suffix is allowed."""
+    p = Path(path)
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise InputError(f"{option} = {path}: the file name must end in {' or '.join(suffixes)}")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{option} = {path}: folder {parent} does not exist")
+    if p.is_dir():
+        raise InputError(f"{option} = {path}: is a folder, not a file name")
+    return p
+
+
+def _temp_in(target: Path) -> Path:
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or ".")
+    os.close(fd)
+    return Path(tmp)
+
+
+def write_all_atomic(writers: dict[Path, Callable[[Path], None]]) -> None:
+    """Write every output to a temporary file first, then move them all into place.
+
+    ``writers`` maps a target path to a function that writes that output to
+    the path it is given.  If any writer fails, no target is touched.
+    """
+    temps: dict[Path, Path] = {}
+    try:
+        for target, write in writers.items():
+            tmp = _temp_in(Path(target))
+            temps[Path(target)] = tmp
+            write(tmp)
+        for target, tmp in temps.items():
+            os.replace(tmp, target)
+    finally:
+        for tmp in temps.values():
+            if tmp.exists():
+                tmp.unlink()
+
+
+def netcdf_writer(ds: xr.Dataset) -> Callable[[Path], None]:
+    """A writer for :func:`write_all_atomic` that stores ``ds`` as NetCDF-4."""
+
+    def write(tmp: Path) -> None:
+        ds.to_netcdf(tmp, engine="netcdf4")
+
+    return write
+
+
+def figure_writer(fig, target, dpi: int = 200) -> Callable[[Path], None]:
+    """A writer for :func:`write_all_atomic` that saves a matplotlib figure in the format of ``target``'s suffix."""
+    fmt = Path(target).suffix.lower().lstrip(".") or "png"
+
+    def write(tmp: Path) -> None:
+        fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
+
+    return write

@@ -1,0 +1,312 @@
+"""Packing models: the jamming point phi_J(delta, alpha) of a binary mixture.
+
+One small interface, :class:`PackingModel`, with one method
+``phi_j(delta, alpha) -> ndarray`` (numpy broadcasting over both arguments),
+and a registry by name so that users can add a model without touching the
+rest of ``susp``::
+
+    from susp_cli.model.packing import LinearMixturePacking, register_packing
+
+    @register_packing("my-model")
+    class MyModel(LinearMixturePacking):
+        def interaction(self, r):          # r = a_S/a_L = 1/delta
+            return (1 - r) ** 3, (1 - r) ** 2   # (f, g)
+
+``susp predict --packing my-model`` then finds it once the module defining it
+is imported, or without any import if a package announces it under the entry
+point group ``susp.packing_models`` (``name = "module:Class"``).
+
+Notation (MODEL.md): ``delta = a_L/a_S >= 1``, ``r = 1/delta``, ``alpha`` =
+volume fraction of the solids that is small particles, specific volumes
+``V = 1/phi``.  All quantities are dimensionless volume fractions.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import ClassVar
+
+import numpy as np
+
+from susp_cli.errors import InputError
+
+BRANCHES = ("0", "mu")  # frictionless (phi_J^0) and frictional (phi_J^mu) jamming
+
+
+class PackingModel(ABC):
+    """The jamming point of a binary mixture of spheres.
+
+    Subclasses implement :meth:`phi_j`; :meth:`for_branch` builds the model of
+    one Wyart-Cates branch (``"0"``: frictionless, ``"mu"``: frictional) from
+    the pure-species jamming point of that branch.
+    """
+
+    name: ClassVar[str] = ""
+
+    @abstractmethod
+    def phi_j(self, delta, alpha) -> np.ndarray:
+        """Jamming volume fraction [1] at size ratio ``delta`` [1] and small fraction ``alpha`` [1]."""
+
+    @classmethod
+    def for_branch(cls, branch: str, phi_pure: float, **options) -> "PackingModel":
+        """The model of one branch, given the monodisperse jamming point ``phi_pure`` of that branch."""
+        return cls(phi_pure, phi_pure, **options)
+
+    def describe(self) -> str:
+        """One line saying what the model is, for dataset attributes and tables."""
+        return self.name
+
+
+_REGISTRY: dict[str, type[PackingModel]] = {}
+ENTRY_POINT_GROUP = "susp.packing_models"
+
+
+def register_packing(name: str) -> Callable[[type[PackingModel]], type[PackingModel]]:
+    """Class decorator: make a :class:`PackingModel` available as ``--packing NAME``."""
+
+    def deco(cls: type[PackingModel]) -> type[PackingModel]:
+        if not (isinstance(cls, type) and issubclass(cls, PackingModel)):
+            raise TypeError(f"{cls!r} is not a PackingModel subclass")
+        cls.name = name
+        _REGISTRY[name] = cls
+        return cls
+
+    return deco
+
+
+def _load_entry_points() -> None:
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name not in _REGISTRY:
+            cls = ep.load()
+            register_packing(ep.name)(cls)
+
+
+def packing_names() -> list[str]:
+    """Names of the available packing models (built-in, registered, and from entry points)."""
+    _load_entry_points()
+    return sorted(_REGISTRY)
+
+
+def get_packing(name: str, option: str = "--packing") -> type[PackingModel]:
+    """The packing-model class registered as ``name``; InputError naming the choices otherwise."""
+    if name not in _REGISTRY:
+        _load_entry_points()
+    if name not in _REGISTRY:
+        raise InputError(f"{option} = {name}: must be one of {', '.join(packing_names())}")
+    return _REGISTRY[name]
+
+
+def make_packing(name: str, branch: str, phi_pure: float, **options) -> PackingModel:
+    """Build the packing model ``name`` for one branch (``"0"`` or ``"mu"``)."""
+    if branch not in BRANCHES:
+        raise ValueError(f"branch must be one of {BRANCHES}, not {branch!r}")
+    return get_packing(name).for_branch(branch, phi_pure, **options)
+
+
+# ---------------------------------------------------------------------------
+# The linear-mixture model (Yu & Standish 1991; de Larrard's interaction functions)
+# ---------------------------------------------------------------------------
+
+def linear_mixture_phi_j(phi_l, phi_s, alpha, f, g) -> np.ndarray:
+    """Jamming point of the binary linear-mixture packing model [1].
+
+    ``phi_l``, ``phi_s``: pure-species jamming points of the large and small
+    species; ``alpha``: small fraction of the solids; ``f``, ``g``: the
+    interaction functions at ``r = 1/delta`` (``f = g = 1`` at ``r = 0``,
+    ``f = g = 0`` at ``r = 1``).  With ``V = 1/phi`` and ``X_S = alpha``::
+
+        V_large_dominant = V_L X_L + V_S (1 - f) X_S
+        V_small_dominant = (V_L - (V_L - 1) g) X_L + V_S X_S
+        phi_J = 1 / max(V_large_dominant, V_small_dominant)
+
+    MODEL.md writes the fines term of the large-dominant branch with V_L; that
+    is the same for equal pure values (the only case its checks use), but only
+    V_S makes ``alpha = 1`` give ``phi_S`` and ``delta = 1`` the linear mix
+    ``V_L X_L + V_S X_S`` when the pure values differ (de Larrard's form).
+    """
+    v_l = 1.0 / np.asarray(phi_l, dtype=float)
+    v_s = 1.0 / np.asarray(phi_s, dtype=float)
+    x_s = np.asarray(alpha, dtype=float)
+    x_l = 1.0 - x_s
+    v_large = v_l * x_l + v_s * (1.0 - f) * x_s
+    v_small = (v_l - (v_l - 1.0) * g) * x_l + v_s * x_s
+    return 1.0 / np.maximum(v_large, v_small)
+
+
+def _check_pure(name: str, value: float) -> float:
+    v = float(value)
+    if not (0.0 < v < 1.0):
+        raise InputError(f"{name} = {value}: must be in (0, 1)")
+    return v
+
+
+class LinearMixturePacking(PackingModel):
+    """Binary linear-mixture model with interaction functions ``f(r)``, ``g(r)``.
+
+    ``phi_l``, ``phi_s``: monodisperse jamming points [1] of the large and the
+    small species (equal for size-invariant spheres in the same state).
+    """
+
+    def __init__(self, phi_l: float = 0.64, phi_s: float | None = None):
+        self.phi_l = _check_pure("phi_L", phi_l)
+        self.phi_s = self.phi_l if phi_s is None else _check_pure("phi_S", phi_s)
+
+    @abstractmethod
+    def interaction(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(f, g)`` at size ratio ``r = a_S/a_L`` in [0, 1]."""
+
+    def phi_j(self, delta, alpha) -> np.ndarray:
+        delta = np.asarray(delta, dtype=float)
+        r = 1.0 / delta
+        f, g = self.interaction(r)
+        return linear_mixture_phi_j(self.phi_l, self.phi_s, alpha, f, g)
+
+    def describe(self) -> str:
+        return f"{self.name} (phi_L = {self.phi_l:g}, phi_S = {self.phi_s:g})"
+
+
+# Yu-Standish constants (MODEL.md): f = (1-r)^a + b r (1-r)^c, g = (1-r)^d + e r (1-r)^h.
+YS_CONSTANTS: dict[str, tuple[float, float, float, float, float, float]] = {
+    "1991": (3.33, 2.81, 2.77, 1.97, 0.36, 3.67),
+    "1996": (3.3, 2.8, 2.7, 2.0, 0.4, 3.7),
+}
+
+
+@register_packing("yu-standish")
+class YuStandish(LinearMixturePacking):
+    """Yu & Standish (1991) linear-mixture model; ``constants`` "1991" (default) or "1996"."""
+
+    def __init__(self, phi_l: float = 0.64, phi_s: float | None = None, constants: str = "1991"):
+        super().__init__(phi_l, phi_s)
+        if str(constants) not in YS_CONSTANTS:
+            raise InputError(f"--ys-constants = {constants}: must be one of {', '.join(YS_CONSTANTS)}")
+        self.constants = str(constants)
+
+    def interaction(self, r):
+        a, b, c, d, e, h = YS_CONSTANTS[self.constants]
+        q = 1.0 - np.asarray(r, dtype=float)
+        return q**a + b * r * q**c, q**d + e * r * q**h
+
+    def describe(self) -> str:
+        return (f"yu-standish (constants {self.constants}, phi_L = {self.phi_l:g}, "
+                f"phi_S = {self.phi_s:g})")
+
+
+@register_packing("de-larrard")
+class DeLarrard(LinearMixturePacking):
+    """de Larrard's interaction functions in the same linear model.
+
+    Loosening ``a = sqrt(1 - (1-r)^1.02)``, wall effect ``b = 1 - (1-r)^1.5``;
+    ``f = 1 - a``, ``g = 1 - b``.
+    """
+
+    def interaction(self, r):
+        q = 1.0 - np.asarray(r, dtype=float)
+        return 1.0 - np.sqrt(1.0 - q**1.02), q**1.5
+
+
+# ---------------------------------------------------------------------------
+# Jamming points fitted to simulations (the output of `susp fit`)
+# ---------------------------------------------------------------------------
+
+@register_packing("fitted")
+class FittedPacking(PackingModel):
+    """Monotone-cubic (PCHIP) interpolation in alpha of fitted jamming points.
+
+    Built from a jamming dataset (``schema.empty_jamming``: ``phi_j0`` and
+    ``phi_jmu`` over ``(delta, alpha)``).  Only the deltas in the file are
+    available (no interpolation in delta); alpha must lie within the range of
+    the finite fitted values at that delta.  NaN entries (failed fits) are
+    skipped.
+    """
+
+    def __init__(self, knots: dict[float, tuple[np.ndarray, np.ndarray]], source: str = "jamming file",
+                 variable: str = "phi_j"):
+        from scipy.interpolate import PchipInterpolator
+
+        self.source = source
+        self.variable = variable
+        self.knots = {}
+        self._interp = {}
+        for delta, (alpha, phi) in knots.items():
+            alpha = np.asarray(alpha, dtype=float)
+            phi = np.asarray(phi, dtype=float)
+            ok = np.isfinite(alpha) & np.isfinite(phi)
+            alpha, phi = alpha[ok], phi[ok]
+            order = np.argsort(alpha)
+            alpha, phi = alpha[order], phi[order]
+            self.knots[float(delta)] = (alpha, phi)
+            if len(alpha) >= 2:
+                self._interp[float(delta)] = PchipInterpolator(alpha, phi, extrapolate=False)
+
+    @classmethod
+    def from_dataset(cls, ds, variable: str, source: str = "jamming file") -> "FittedPacking":
+        """Read ``variable`` (``phi_j0`` or ``phi_jmu``) of a jamming dataset."""
+        for need in ("delta", "alpha"):
+            if need not in ds.dims:
+                raise InputError(f"{source}: lacks dimension {need} (needs a jamming dataset "
+                                 f"from `susp fit` with phi_j0, phi_jmu over (delta, alpha))")
+        if variable not in ds.data_vars:
+            raise InputError(f"{source}: lacks variable {variable} (needs a jamming dataset "
+                             f"from `susp fit` with phi_j0, phi_jmu over (delta, alpha))")
+        da = ds[variable].transpose("delta", "alpha")
+        alpha = np.asarray(ds["alpha"].values, dtype=float)
+        knots = {float(d): (alpha, np.asarray(da.sel(delta=d).values, dtype=float))
+                 for d in ds["delta"].values}
+        return cls(knots, source=source, variable=variable)
+
+    @classmethod
+    def for_branch(cls, branch: str, phi_pure: float, jamming=None, source: str | None = None,
+                   **options) -> "FittedPacking":
+        """``jamming``: path of a jamming.nc or an opened dataset; ``phi_pure`` is not used."""
+        if options:
+            raise TypeError(f"unexpected options {sorted(options)} for the fitted packing model")
+        if jamming is None:
+            raise InputError("--jamming: required with --packing fitted (a jamming.nc written by `susp fit`)")
+        variable = "phi_j0" if branch == "0" else "phi_jmu"
+        if isinstance(jamming, str) or hasattr(jamming, "__fspath__"):
+            from susp_cli.model.io import open_jamming
+
+            return cls.from_dataset(open_jamming(jamming), variable, source=source or str(jamming))
+        return cls.from_dataset(jamming, variable, source=source or "jamming dataset")
+
+    def _delta_key(self, delta: float) -> float:
+        for d in self.knots:
+            if math.isclose(d, delta, rel_tol=1e-9, abs_tol=1e-12):
+                return d
+        have = ", ".join(f"{d:g}" for d in sorted(self.knots))
+        raise InputError(f"--delta = {delta:g}: not in {self.source} (--packing fitted needs one of: {have})")
+
+    def alpha_range(self, delta: float) -> tuple[float, float]:
+        """The alpha interval [1] covered by finite fitted values at ``delta``."""
+        alpha, _ = self.knots[self._delta_key(delta)]
+        if len(alpha) < 2:
+            return (math.nan, math.nan)
+        return float(alpha[0]), float(alpha[-1])
+
+    def phi_j(self, delta, alpha) -> np.ndarray:
+        delta_b, alpha_b = np.broadcast_arrays(np.asarray(delta, dtype=float), np.asarray(alpha, dtype=float))
+        out = np.empty(delta_b.shape)
+        for d in np.unique(delta_b):
+            key = self._delta_key(float(d))
+            a_knots, _ = self.knots[key]
+            if key not in self._interp:
+                raise InputError(f"{self.source}: {self.variable} at delta = {key:g} has fewer than two "
+                                 f"fitted alphas; cannot interpolate (--packing fitted)")
+            sel = delta_b == d
+            a = alpha_b[sel]
+            lo, hi = a_knots[0], a_knots[-1]
+            tol = 1e-9
+            bad = (a < lo - tol) | (a > hi + tol) | ~np.isfinite(a)
+            if bad.any():
+                raise InputError(f"alpha = {a[bad][0]:g}: outside the fitted range [{lo:g}, {hi:g}] of "
+                                 f"{self.variable} at delta = {key:g} in {self.source} (--packing fitted)")
+            out[sel] = self._interp[key](np.clip(a, lo, hi))
+        return out
+
+    def describe(self) -> str:
+        return f"fitted ({self.variable} from {self.source}, PCHIP in alpha)"
