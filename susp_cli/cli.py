@@ -35,6 +35,10 @@ for _mod in (_predict,):
     _mod.register(app)
 
 
+# typer >= 0.2x vendors click: its usage errors derive from typer.TyperException, not click's.
+_USAGE_ERRORS = (click.ClickException, getattr(typer, "TyperException", click.ClickException))
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
     try:
@@ -47,11 +51,11 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(130)
     except click.exceptions.Exit as exc:
         sys.exit(exc.exit_code)
-    except click.ClickException as exc:
+    except _USAGE_ERRORS as exc:
         # Usage errors (unknown option, bad type): one line, exit code 2.
-        msg = exc.format_message().replace("\n", " ")
+        msg = getattr(exc, "format_message", lambda: str(exc))().replace("\n", " ")
         print(f"Error: {msg}", file=sys.stderr)
-        sys.exit(exc.exit_code if exc.exit_code else 2)
+        sys.exit(getattr(exc, "exit_code", 2) or 2)
 
 
 if __name__ == "__main__":  # pragma: no cover
