@@ -1,0 +1,384 @@
+"""The run spec of a campaign (``susp run SPEC.yaml``): pydantic models and the YAML loader.
+
+A spec has five sections::
+
+    name: delta4-quick                       # campaign name: the output goes to runs/<name>/
+    system:   {n_particles: 500, mu: 1.0}    # the suspension and the contact / lubrication model
+    grid:                                    # the state points: every combination is run
+      delta: [4]                             # size ratio a_L/a_S [1]
+      alpha: [0.0, 0.25, 0.5]                # small-particle fraction of the solids volume [1]
+      phi: [0.55]                            # solids volume fraction [1]
+      stress: [0.1, 1, 10, 100]              # sigma/sigma0, sigma0 = F0/(6 pi a_S^2)
+      realizations: 2                        # independent initial configurations per point
+    run:      {strain: 6, transient_strain: 2, seed: 1}   # run length [strain units] and seed
+    execution: {workers: 2}                  # or {scheduler: "tcp://127.0.0.1:8786"}
+
+Defaults, units, descriptions and allowed ranges of every simulation field are
+taken from :class:`susp_cli.sim.params.SimParams` (the single source of truth),
+so a spec, ``susp simulate`` and the engine never disagree.  Unknown keys are
+errors.  Every error names the YAML path and what is allowed, e.g.
+``grid.alpha[3] = 1.2: must be in [0, 1]``, and is raised as
+:class:`susp_cli.errors.InputError` (exit code 2 from the CLI).
+
+This module must not import numba: validating a spec is instant.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import annotated_types as at
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+from pydantic.fields import FieldInfo
+
+from susp_cli.errors import InputError
+from susp_cli.sim.params import SimParams
+
+# Which SimParams fields go where in the spec (each in exactly one place).
+GRID_FIELDS = ("delta", "alpha", "phi", "stress")
+# The suspension and its interaction model; every other SimParams field (run
+# length, seed, numerics) goes to `run`, so a new engine parameter appears in
+# the spec by itself, with its default, unit and range.
+SYSTEM_FIELDS = tuple(f for f in ("n_particles", "mu", "kn", "kt_ratio", "target_overlap", "lub_max_gap",
+                                  "lub_regularization") if f in SimParams.model_fields)
+RUN_FIELDS = tuple(f for f in SimParams.model_fields if f not in GRID_FIELDS + SYSTEM_FIELDS)
+
+SCHEDULER_RE = re.compile(r"^(tcp|tls|ucx|inproc|ws|wss)://[^\s/:]+(:\d+)?/?$")
+NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+
+
+def _sim_field(name: str) -> FieldInfo:
+    """A copy of SimParams' field (default, description with unit, range), finite floats only."""
+    info = copy.deepcopy(SimParams.model_fields[name])
+    if info.annotation in (float, Optional[float]):
+        info.metadata.append(at.Predicate(_finite_or_none))
+    return info
+
+
+def _finite_or_none(v: Any) -> bool:
+    return v is None or math.isfinite(v)
+
+
+def _item_type(name: str):
+    """The type of one grid value: SimParams' constraints, finite."""
+    meta = SimParams.model_fields[name].metadata
+    return Annotated[(float, *meta, Field(allow_inf_nan=False))]
+
+
+def _grid_list(name: str) -> FieldInfo:
+    desc = SimParams.model_fields[name].description
+    return Field(..., min_length=1, description=f"list of values of {desc}; every combination of the grid is run")
+
+
+def _scalar_to_list(v: Any) -> Any:
+    # `delta: 4` means `delta: [4]`.
+    return [v] if isinstance(v, (int, float, str)) and not isinstance(v, bool) else v
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _sim_section(name: str, doc: str, fields: tuple[str, ...], **extra) -> type[_Section]:
+    """A spec section whose fields are copies of SimParams' (default, unit, range)."""
+    defs = {f: (SimParams.model_fields[f].annotation, _sim_field(f)) for f in fields}
+    defs.update(extra)
+    return create_model(name, __base__=_Section, __doc__=doc, __module__=__name__, **defs)
+
+
+SystemSpec = _sim_section(
+    "SystemSpec", "The suspension and its interaction model (the same for every grid point).", SYSTEM_FIELDS,
+    n_particles_by_delta=(dict[float, Annotated[(int, *SimParams.model_fields["n_particles"].metadata)]], Field(
+        default_factory=dict,
+        description="number of particles N [1] for particular size ratios, overriding n_particles, "
+                    "e.g. {12: 12000} (larger delta needs more particles for the same number of large ones)")),
+)
+
+RunSpec = _sim_section("RunSpec", "Run length, seed and numerics of every job.", RUN_FIELDS)
+
+
+class GridSpec(_Section):
+    """The state points: the campaign runs every (delta, alpha, phi, stress, realization)."""
+
+    delta: list[_item_type("delta")] = _grid_list("delta")
+    alpha: list[_item_type("alpha")] = _grid_list("alpha")
+    phi: list[_item_type("phi")] = _grid_list("phi")
+    stress: list[_item_type("stress")] = _grid_list("stress")
+    realizations: int = Field(1, ge=1, le=1000,
+                              description="number of independent initial configurations per state point [1], "
+                                          "in [1, 1000]; realization r uses a seed derived from run.seed and r")
+
+    @field_validator(*GRID_FIELDS, mode="before")
+    @classmethod
+    def _wrap_scalar(cls, v: Any) -> Any:
+        return _scalar_to_list(v)
+
+
+class ExecutionSpec(_Section):
+    """Where the jobs run (not part of any job's identity: changing it never reruns a job)."""
+
+    workers: Optional[int] = Field(None, ge=1, le=4096,
+                                   description="local pool: number of worker processes [1]; "
+                                               "None: one per core (at most one per job)")
+    threads_per_worker: Optional[int] = Field(None, ge=1, le=1024,
+                                              description="numba threads per worker [1]; None: cores // workers, "
+                                                          "so that workers x threads <= cores")
+    scheduler: Optional[str] = Field(None,
+                                     description="address of a dask.distributed scheduler, e.g. "
+                                                 "'tcp://10.0.0.5:8786'; None: the local process pool")
+
+    @field_validator("scheduler")
+    @classmethod
+    def _check_scheduler(cls, v: Optional[str]) -> Optional[str]:
+        if v is not None and not SCHEDULER_RE.match(v):
+            raise ValueError("must be a dask scheduler address such as tcp://HOST:PORT")
+        return v
+
+
+class SweepSpec(_Section):
+    """A campaign: the grid of state points, the system, the run length and where to run."""
+
+    name: str = Field(..., min_length=1, max_length=100,
+                      description="campaign name: letters, digits, '.', '_', '-' (the default output folder "
+                                  "is runs/<name>/)")
+    system: SystemSpec = Field(default_factory=SystemSpec, description="the suspension and its interaction model")
+    grid: GridSpec = Field(..., description="the state points")
+    run: RunSpec = Field(default_factory=RunSpec, description="run length, seed and numerics")
+    execution: ExecutionSpec = Field(default_factory=ExecutionSpec, description="where the jobs run")
+
+    @field_validator("name")
+    @classmethod
+    def _check_name(cls, v: str) -> str:
+        if not NAME_RE.match(v):
+            raise ValueError("must start with a letter or digit and hold only letters, digits, '.', '_', '-'")
+        return v
+
+    @model_validator(mode="after")
+    def _check(self) -> "SweepSpec":
+        errors = []
+        for key in GRID_FIELDS:
+            values = getattr(self.grid, key)
+            seen = set()
+            for i, v in enumerate(values):
+                if v in seen:
+                    errors.append(f"grid.{key}[{i}] = {_fmt(v)}: duplicate value (each value once)")
+                seen.add(v)
+        if self.run.transient_strain >= self.run.strain:
+            errors.append(f"run.transient_strain = {_fmt(self.run.transient_strain)}: must be < run.strain "
+                          f"= {_fmt(self.run.strain)}")
+        for d in self.system.n_particles_by_delta:
+            if d not in self.grid.delta:
+                errors.append(f"system.n_particles_by_delta.{_fmt(d)}: not in grid.delta "
+                              f"({', '.join(map(_fmt, self.grid.delta))})")
+        if errors:
+            # Plain ValueError text is turned into the path-named message by load_spec.
+            raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
+        return self
+
+    # ------------------------------------------------------------------ helpers
+    def n_particles_for(self, delta: float) -> int:
+        """Number of particles N [1] used at size ratio ``delta``."""
+        return int(self.system.n_particles_by_delta.get(delta, self.system.n_particles))
+
+    def sim_params(self, delta: float, alpha: float, phi: float, stress: float, seed: int) -> SimParams:
+        """The resolved parameters of one job (the seed already derived for its realization)."""
+        fields = {k: getattr(self.system, k) for k in SYSTEM_FIELDS}
+        fields.update({k: getattr(self.run, k) for k in RUN_FIELDS})
+        fields.update(delta=delta, alpha=alpha, phi=phi, stress=stress, seed=seed,
+                      n_particles=self.n_particles_for(delta))
+        return SimParams(**fields)
+
+
+_MODEL_ERROR_MARK = "\x00spec:"
+
+# ----------------------------------------------------------------------------- error messages
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, str):
+        return repr(v)
+    return str(v)
+
+
+def _path(loc: tuple) -> str:
+    out = ""
+    for i, part in enumerate(loc):
+        if isinstance(part, (int, float)) and i > 0 and loc[i - 1] == "n_particles_by_delta":
+            out += f".{_fmt(part)}"  # a mapping key, not a list index
+        elif isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "(top level)"
+
+
+def _bounds_text(metadata: list, is_int: bool) -> str:
+    lo = hi = None
+    lo_open = hi_open = False
+    for m in metadata:
+        if isinstance(m, at.Ge):
+            lo, lo_open = m.ge, False
+        elif isinstance(m, at.Gt):
+            lo, lo_open = m.gt, True
+        elif isinstance(m, at.Le):
+            hi, hi_open = m.le, False
+        elif isinstance(m, at.Lt):
+            hi, hi_open = m.lt, True
+    kind = "an integer" if is_int else "a finite number"
+    if lo is None and hi is None:
+        return f"must be {kind}"
+    left = "(" if lo_open or lo is None else "["
+    right = ")" if hi_open or hi is None else "]"
+    lo_s = "-inf" if lo is None else f"{lo:g}"
+    hi_s = "inf" if hi is None else f"{hi:g}"
+    if is_int:
+        return f"must be an integer in {left}{lo_s}, {hi_s}{right}"
+    return f"must be a number in {left}{lo_s}, {hi_s}{right}"
+
+
+def _field_at(loc: tuple) -> tuple[type[BaseModel] | None, FieldInfo | None]:
+    """The model and field that a pydantic error location points at (list indices skipped)."""
+    model: type[BaseModel] | None = SweepSpec
+    info = None
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        if model is None or part not in model.model_fields:
+            return model, None
+        info = model.model_fields[part]
+        ann = info.annotation
+        model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+    return model, info
+
+
+def _allowed(loc: tuple) -> str | None:
+    """What a value at ``loc`` must be, in words, from the field's constraints."""
+    _, info = _field_at(loc)
+    if info is None:
+        return None
+    leaf = [p for p in loc if not isinstance(p, int)][-1]
+    in_list = isinstance(loc[-1], int)
+    if leaf in GRID_FIELDS:
+        meta = SimParams.model_fields[leaf].metadata
+        text = _bounds_text(meta, False)
+        return text if in_list else f"must be a list of numbers, each {text.removeprefix('must be ')}"
+    if leaf == "n_particles_by_delta":
+        if in_list:  # a value (pydantic gives the dict key as the last location part)
+            return _bounds_text(SimParams.model_fields["n_particles"].metadata, True)
+        return "must be a mapping {size ratio in grid.delta: number of particles}"
+    ann = info.annotation
+    is_int = ann in (int, Optional[int])
+    if ann in (int, float, Optional[float], Optional[int]):
+        text = _bounds_text(info.metadata, is_int)
+        if ann in (Optional[float], Optional[int]):
+            text += " or null"
+        return text
+    if ann in (str, Optional[str]):
+        return (info.description or "must be a string")
+    return None
+
+
+def _message(err: dict) -> str:
+    loc = tuple(err["loc"])
+    typ = err["type"]
+    # A model-level check raised its own path-named text.
+    msg = err.get("msg", "")
+    if _MODEL_ERROR_MARK in msg:
+        return msg.split(_MODEL_ERROR_MARK, 1)[1]
+    if "[key]" in loc:
+        path = _path(tuple(p for p in loc if p != "[key]"))
+        return f"{path}: the key must be a size ratio listed in grid.delta"
+    # Union/dict validators put the type name in the location; drop it.
+    loc = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p in ("int", "float", "str", "none"))))
+    path = _path(loc)
+    if typ == "extra_forbidden":
+        model, _ = _field_at(loc[:-1])
+        allowed = list(model.model_fields) if model is not None else []
+        close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        return f"{path}: unknown key{hint}; allowed keys: {', '.join(allowed)}"
+    if typ == "missing":
+        _, info = _field_at(loc)
+        desc = f" ({info.description})" if info is not None and info.description else ""
+        return f"{path}: missing{desc}"
+    value = err.get("input")
+    allowed = _allowed(loc)
+    if typ in ("model_type", "model_attributes_type", "dict_type"):
+        model, _ = _field_at(loc)
+        keys = f" with keys {', '.join(model.model_fields)}" if model is not None else ""
+        return f"{path} = {_fmt(value)}: must be a mapping{keys}"
+    if typ == "too_short" and allowed:
+        return f"{path}: must not be empty; {allowed}"
+    if typ == "finite_number" and allowed:
+        hint = ""
+        if loc and loc[0] == "grid" and "stress" in loc:
+            hint = " (stress = inf is a limit of the model, not a simulation: use a large stress such as 1000)"
+        return f"{path} = {_fmt(value)}: {allowed}{hint}"
+    if typ == "value_error":
+        text = msg.removeprefix("Value error, ")
+        return f"{path} = {_fmt(value)}: {text}"
+    if allowed:
+        return f"{path} = {_fmt(value)}: {allowed}"
+    return f"{path} = {_fmt(value)}: {msg}"
+
+
+def format_validation_error(exc: ValidationError, source: str | None = None) -> str:
+    """One line naming every bad YAML path and what it allows."""
+    msgs = []
+    for err in exc.errors():
+        m = _message(err)
+        if m not in msgs:
+            msgs.append(m)
+    text = "; ".join(msgs)
+    return f"{source}: {text}" if source else text
+
+
+# ----------------------------------------------------------------------------- loading
+
+
+def parse_spec(data: Any, source: str | None = None) -> SweepSpec:
+    """Validate a spec given as a (YAML-loaded) mapping; raise InputError on any problem."""
+    prefix = f"{source}: " if source else ""
+    if not isinstance(data, dict):
+        raise InputError(f"{prefix}a run spec must be a YAML mapping with keys "
+                         f"{', '.join(SweepSpec.model_fields)} (see configs/example.yaml)")
+    try:
+        return SweepSpec.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(format_validation_error(exc, source)) from None
+
+
+def load_spec(path: str | Path) -> tuple[SweepSpec, str]:
+    """Read and validate a YAML run spec; return it with the file's text (kept as provenance)."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"SPEC = {path}: no such file (a YAML run spec; see configs/example.yaml)")
+    text = p.read_text()
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise InputError(f"{path}: not valid YAML{where}: {problem}") from None
+    return parse_spec(data, str(path)), text
+
+
+def describe_spec() -> str:
+    """A plain-text reference of every spec key, with its default and unit (for --help and docs)."""
+    lines = []
+    for section, model in (("system", SystemSpec), ("grid", GridSpec), ("run", RunSpec),
+                           ("execution", ExecutionSpec)):
+        lines.append(f"{section}:")
+        for key, info in model.model_fields.items():
+            default = "required" if info.is_required() else f"default {_fmt(info.get_default(call_default_factory=True))}"
+            lines.append(f"  {key}: {info.description} ({default})")
+    return "\n".join(lines)

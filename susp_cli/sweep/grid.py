@@ -1,0 +1,79 @@
+"""Grid expansion: a spec becomes a list of jobs, each with a stable id.
+
+One job is one state point (delta, alpha, phi, stress) and one realization.
+Its id is a hash of its resolved :class:`SimParams` (the derived seed
+included), so the same physics always has the same id: rerunning a spec, or a
+spec that shares points with another, finds the finished jobs by name.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from susp_cli.sim.params import SimParams
+from susp_cli.spec import SweepSpec
+
+# Parameters that change what a job writes besides its result, not the
+# result itself (the engine's continued run equals an uninterrupted one):
+# leaving them out of the id means changing them never reruns finished jobs.
+NON_IDENTITY_FIELDS = frozenset({"checkpoint_interval", "snapshot_interval"})
+
+JOB_ID_LENGTH = 16  # hex digits of sha256: 64 bits, no collision in any feasible campaign
+
+
+def realization_seed(seed: int, realization: int) -> int:
+    """Seed [1] of realization ``realization`` of a campaign with ``run.seed = seed``.
+
+    Derived with numpy's SeedSequence from (seed, realization), so different
+    realizations (and campaigns with different seeds) get independent initial
+    configurations; a job can be rerun alone with ``susp simulate --seed`` and
+    this value (``susp run --dry-run`` lists it).
+    """
+    return int(np.random.SeedSequence([int(seed), int(realization)]).generate_state(1, dtype=np.uint32)[0])
+
+
+def job_id(params: SimParams) -> str:
+    """Stable id of a job: sha256 of its resolved parameters (canonical JSON, sorted keys)."""
+    data = params.model_dump(mode="json", exclude=set(NON_IDENTITY_FIELDS))
+    blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()[:JOB_ID_LENGTH]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One simulation of a campaign: a grid point, a realization, its parameters and its id."""
+
+    job_id: str
+    delta: float
+    alpha: float
+    phi: float
+    stress: float
+    realization: int
+    params: SimParams
+
+    @property
+    def point(self) -> dict:
+        """Grid coordinates (delta, alpha, phi, stress, realization) of the job."""
+        return {"delta": self.delta, "alpha": self.alpha, "phi": self.phi, "stress": self.stress,
+                "realization": self.realization}
+
+    def label(self) -> str:
+        """Short human-readable description of the state point."""
+        return (f"delta={self.delta:g} alpha={self.alpha:g} phi={self.phi:g} stress={self.stress:g} "
+                f"r={self.realization}")
+
+
+def expand(spec: SweepSpec) -> list[Job]:
+    """Every job of the spec, in grid order (delta, alpha, phi, stress, realization)."""
+    g = spec.grid
+    jobs = []
+    for delta, alpha, phi, stress, r in itertools.product(g.delta, g.alpha, g.phi, g.stress,
+                                                          range(g.realizations)):
+        params = spec.sim_params(delta, alpha, phi, stress, realization_seed(spec.run.seed, r))
+        jobs.append(Job(job_id(params), delta, alpha, phi, stress, r, params))
+    return jobs

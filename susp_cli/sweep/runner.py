@@ -1,0 +1,374 @@
+"""The campaign runner behind ``susp run``: resume, execute, record, combine.
+
+:func:`run_campaign` takes the lock of the output folder, skips finished jobs,
+submits the others (checkpointed ones first, then the costliest first) to one
+executor (local pool or dask: the same code path), shows progress, records
+failures with their tracebacks, and rebuilds ``results.nc`` from the job files
+at the end (and every few minutes on the way).
+
+Exit codes: 0 every job finished (ok or jammed); 1 some jobs failed; 130
+interrupted with Ctrl-C (SIGINT); 143 stopped with SIGTERM (e.g. a Slurm time
+limit).  After an interruption ``results.nc`` is still rebuilt from what
+finished, and rerunning the same command continues.
+
+Ctrl-C once: no new job starts; the running ones finish.  Ctrl-C twice (or
+SIGTERM): the running ones are stopped now and continue from their last
+checkpoint next time.
+"""
+
+from __future__ import annotations
+
+import logging
+import signal
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from susp_cli.spec import SweepSpec
+from susp_cli.sweep.cost import CostModel, load_cost_model
+from susp_cli.sweep.display import CampaignProgress, Display, fmt_duration, fmt_eta_r
+from susp_cli.sweep.executors import (DEFAULT_JOB_FN, DaskExecutor, Executor, JobFn, JobTask, LocalPoolExecutor,
+                                      WorkerLost, plan_local)
+from susp_cli.sweep.grid import Job, expand
+from susp_cli.sweep.lock import RunLock
+from susp_cli.sweep.storage import CampaignDir, SummaryCache, combine, remove_stale_temporaries, write_failure
+
+EXIT_OK, EXIT_FAILED, EXIT_SIGINT, EXIT_SIGTERM = 0, 1, 130, 143
+COMBINE_EVERY_S = 300.0
+MAX_LOST = 2  # a job whose worker dies this many times is recorded as failed
+
+
+def default_output(spec: SweepSpec) -> Path:
+    """``runs/<spec name>/`` in the current directory."""
+    return Path("runs") / spec.name
+
+
+def _task(job: Job, campdir: CampaignDir) -> JobTask:
+    p = campdir.paths(job.job_id)
+    return JobTask(job_id=job.job_id, params_json=job.params.model_dump_json(), point=job.point,
+                   output=str(p.output), checkpoint=str(p.checkpoint),
+                   snapshots=str(p.snapshots) if job.params.snapshot_interval else None, failure=str(p.failure))
+
+
+def _logger(campdir: CampaignDir) -> tuple[logging.Logger, logging.Handler]:
+    log = logging.getLogger(f"susp.run.{id(campdir)}")
+    log.setLevel(logging.INFO)
+    log.propagate = False
+    handler = logging.FileHandler(campdir.log)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+    log.addHandler(handler)
+    return log, handler
+
+
+@dataclass
+class Plan:
+    """The jobs of a spec and what the output folder already holds of them."""
+
+    jobs: list[Job]
+    states: dict[str, str]      # job id -> done / checkpoint / failed / todo
+    cost: CostModel
+
+    def seconds(self, job: Job) -> float:
+        return self.cost.job_seconds(job.params.n_particles, job.params.strain)
+
+    def to_run(self) -> list[Job]:
+        """Unfinished jobs: checkpointed ones first (they are part-way), then the costliest first."""
+        todo = [j for j in self.jobs if self.states[j.job_id] != "done"]
+        return sorted(todo, key=lambda j: (self.states[j.job_id] != "checkpoint", -self.seconds(j)))
+
+
+def plan(spec: SweepSpec, output: str | Path, cost_csv: str | Path | None = None) -> Plan:
+    """Expand the spec and look at the output folder (reads nothing but file names)."""
+    campdir = CampaignDir(output)
+    jobs = expand(spec)
+    return Plan(jobs, {j.job_id: campdir.state(j) for j in jobs}, load_cost_model(cost_csv))
+
+
+# ----------------------------------------------------------------------------- dry run
+
+
+def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, scheduler: str | None = None,
+            console: Console | None = None, cost_csv: str | Path | None = None) -> int:
+    """Print the jobs, which are done, and the cost estimate; start nothing, write nothing."""
+    console = console or Console(highlight=False)
+    p = plan(spec, output, cost_csv)
+    table = Table(title=f"{spec.name}: {len(p.jobs)} jobs -> {output}", title_justify="left")
+    for col in ("job id", "delta", "alpha", "phi", "stress", "r", "seed", "N", "state", "estimate"):
+        table.add_column(col, justify="right" if col not in ("job id", "state") else "left")
+    for j in p.jobs:
+        state = p.states[j.job_id]
+        label = {"done": "done", "checkpoint": "resume (checkpoint)", "failed": "retry (failed before)",
+                 "todo": "to run"}[state]
+        est = "-" if state == "done" else fmt_duration(p.seconds(j))
+        table.add_row(j.job_id, f"{j.delta:g}", f"{j.alpha:g}", f"{j.phi:g}", f"{j.stress:g}", str(j.realization),
+                      str(j.params.seed), str(j.params.n_particles), label, est)
+    console.print(table)
+    todo = p.to_run()
+    counts = {s: sum(1 for v in p.states.values() if v == s) for s in ("done", "checkpoint", "failed", "todo")}
+    cpu = sum(p.seconds(j) for j in todo)
+    console.print(f"done: {counts['done']}, to resume from a checkpoint: {counts['checkpoint']}, "
+                  f"to retry (failed): {counts['failed']}, to run: {counts['todo']}")
+    console.print(f"cost model: {p.cost.source}")
+    if not todo:
+        console.print("nothing to run: every job is done (susp run rebuilds results.nc)")
+    elif scheduler:
+        console.print(f"estimate: {fmt_duration(cpu)} of job time in total ({cpu / 3600:.1f} job-hours at the "
+                      f"benchmark's threads per job), spread over the workers of {scheduler}")
+    else:
+        w, t, notes = plan_local(len(todo), workers, spec.execution.threads_per_worker)
+        longest = max(p.seconds(j) for j in todo)
+        wall = max(cpu / w, longest)  # costliest-first scheduling is within this bound plus one job
+        console.print(f"estimate: {fmt_duration(cpu)} of job time; about {fmt_duration(wall)} on {w} worker(s) x "
+                      f"{t} thread(s)" + (f" ({'; '.join(notes)})" if notes else ""))
+    return EXIT_OK
+
+
+# ----------------------------------------------------------------------------- the run
+
+
+class _Signals:
+    """SIGINT: level 1 then 2; SIGTERM: level 2. Installed only in the main thread."""
+
+    def __init__(self):
+        self.level = 0
+        self.code = EXIT_OK
+        self._old = {}
+
+    def _handler(self, signum, frame):  # noqa: ARG002
+        if signum == signal.SIGTERM:
+            self.level, self.code = 2, EXIT_SIGTERM
+        else:
+            self.level = min(2, self.level + 1)
+            self.code = self.code or EXIT_SIGINT
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+def make_executor(n_jobs: int, *, workers: int | None, threads: int | None, scheduler: str | None,
+                  job_fn: JobFn) -> tuple[Executor, list[str]]:
+    """The executor for this run: a dask Client if a scheduler is given, else the local pool."""
+    if scheduler:
+        return DaskExecutor(scheduler, job_fn=job_fn, threads=threads), []
+    w, t, notes = plan_local(n_jobs, workers, threads)
+    return LocalPoolExecutor(w, t, job_fn=job_fn), notes
+
+
+def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = None, *,
+                 workers: int | None = None, scheduler: str | None = None, job_fn: JobFn = DEFAULT_JOB_FN,
+                 console: Console | None = None, poll_s: float = 0.2,
+                 combine_every_s: float = COMBINE_EVERY_S, cost_csv: str | Path | None = None) -> int:
+    """Run (or continue) the campaign of ``spec`` in ``output``; return the exit code.
+
+    ``workers``/``scheduler`` override ``spec.execution``; ``job_fn`` (a
+    callable or 'module:attr', default the engine's run_job) runs one job
+    with the engine contract's signature.
+    """
+    console = console or Console(highlight=False)
+    output = Path(output) if output is not None else default_output(spec)
+    workers = workers if workers is not None else spec.execution.workers
+    scheduler = scheduler or spec.execution.scheduler
+    threads = spec.execution.threads_per_worker
+    campdir = CampaignDir(output)
+    campdir.create()
+    with RunLock(campdir.root, spec.name) as lock:
+        log, handler = _logger(campdir)
+        try:
+            return _run_locked(spec, spec_text, campdir, lock, log, console, workers, scheduler, threads, job_fn,
+                               poll_s, combine_every_s, cost_csv)
+        finally:
+            log.removeHandler(handler)
+            handler.close()
+
+
+def _run_locked(spec, spec_text, campdir, lock, log, console, workers, scheduler, threads, job_fn, poll_s,
+                combine_every_s, cost_csv) -> int:
+    if lock.took_over:
+        msg = (f"took over the lock of a runner that is gone (pid {lock.took_over.get('pid')} on "
+               f"{lock.took_over.get('host')})")
+        log.warning(msg)
+        console.print(msg, markup=False)
+    remove_stale_temporaries(campdir.root, older_than_s=60)
+    remove_stale_temporaries(campdir.jobs, older_than_s=60)
+    p = plan(spec, campdir.root, cost_csv)
+    jobs_by_id = {j.job_id: j for j in p.jobs}
+    todo = p.to_run()
+    n_done = sum(1 for s in p.states.values() if s == "done")
+    n_ckpt = sum(1 for s in p.states.values() if s == "checkpoint")
+    log.info("campaign %s: %d jobs, %d done, %d to run (%d from checkpoints), output %s",
+             spec.name, len(p.jobs), n_done, len(todo), n_ckpt, campdir.root)
+    cache = SummaryCache()
+    signals = _Signals()
+    interrupted_msg = None
+    with signals:
+        if todo:
+            interrupted_msg = _execute(todo, p, jobs_by_id, campdir, log, console, signals, workers, scheduler,
+                                       threads, job_fn, poll_s, combine_every_s, spec, spec_text, cache)
+        else:
+            console.print(f"{spec.name}: all {len(p.jobs)} jobs are done; rebuilding {campdir.results}",
+                          markup=False)
+        ds = combine(spec, spec_text, p.jobs, campdir, cache, log)
+    counts = {k: int(ds.attrs[f"n_{k}"]) for k in ("ok", "jammed", "failed", "missing")}
+    log.info("wrote %s: %s", campdir.results, counts)
+    console.print(f"results: {campdir.results}  (ok {counts['ok']}, jammed {counts['jammed']}, "
+                  f"failed {counts['failed']}, missing {counts['missing']})", markup=False)
+    if counts["failed"]:
+        console.print(f"{counts['failed']} job(s) failed: tracebacks in {campdir.log} and "
+                      f"{campdir.jobs}/<job id>.failed.json; rerun the same command to retry them", markup=False)
+    if signals.code:
+        console.print(interrupted_msg or "interrupted", markup=False)
+        log.info("interrupted (exit code %d)", signals.code)
+        return signals.code
+    return EXIT_FAILED if counts["failed"] else EXIT_OK
+
+
+def _execute(todo, p, jobs_by_id, campdir, log, console, signals, workers, scheduler, threads, job_fn, poll_s,
+             combine_every_s, spec, spec_text, cache) -> str | None:
+    """Submit and follow the jobs; return a message if interrupted."""
+    executor, notes = make_executor(len(todo), workers=workers, threads=threads, scheduler=scheduler, job_fn=job_fn)
+    for n in notes:
+        log.warning(n)
+        console.print(f"note: {n}", markup=False)
+    state = CampaignProgress(jobs=jobs_by_id, cost={j.job_id: p.seconds(j) for j in todo}, total=len(p.jobs),
+                             already_done=len(p.jobs) - len(todo), to_run=[j.job_id for j in todo])
+    started: set[str] = set()
+    lost: dict[str, int] = {}
+    pending: dict = {}
+    message = None
+    desc = executor.describe()
+    log.info("executor: %s", desc)
+    console.print(f"{spec.name}: running {len(todo)} of {len(p.jobs)} jobs on {desc}; output {campdir.root}",
+                  markup=False)
+
+    def submit(job: Job) -> None:
+        pending[executor.submit(_task(job, campdir))] = job
+
+    def on_result(job: Job, res: dict) -> None:
+        if res.get("ok"):
+            state.finish(job.job_id, True, res.get("status"), res.get("eta_r"), res.get("eta_r_sem"))
+            log.info("job %s done (%s): status %s, eta_r %s +- %s, %.1f s on %s", job.job_id, job.label(),
+                     res.get("status"), res.get("eta_r"), res.get("eta_r_sem"), res.get("wall", 0.0),
+                     res.get("host"))
+            if display.live is None:
+                display.line(f"done   {job.job_id} {job.label()}: {res.get('status')}, eta_r = "
+                             f"{fmt_eta_r(res.get('eta_r'))} +- {fmt_eta_r(res.get('eta_r_sem'))} "
+                             f"({fmt_duration(res.get('wall'))})")
+        else:
+            state.finish(job.job_id, False, error=res.get("error"))
+            log.error("job %s FAILED (%s) on %s: %s\n%s", job.job_id, job.label(), res.get("host"),
+                      res.get("error"), res.get("traceback", ""))
+            display.line(f"FAILED {job.job_id} {job.label()}: {res.get('error')}")
+
+    def record_lost(job: Job, why: str) -> None:
+        write_failure(campdir.paths(job.job_id).failure, f"WorkerLost: {why}", "", job_id=job.job_id,
+                      point=job.point, params_json=job.params.model_dump_json())
+        on_result(job, {"ok": False, "error": f"WorkerLost: {why}", "traceback": ""})
+
+    last_combine = time.time()
+    finished_since_combine = 0
+    with Display(state, console) as display:
+        for job in todo:
+            submit(job)
+        try:
+            while pending:
+                for msg in executor.drain():
+                    jid = msg.get("job")
+                    if jid not in jobs_by_id:
+                        continue
+                    if msg.get("event") == "start":
+                        started.add(jid)
+                        state.start(jid, str(msg.get("host", "")), bool(msg.get("resumed")))
+                        log.info("job %s started on %s pid %s%s", jid, msg.get("host"), msg.get("pid"),
+                                 " (from its checkpoint)" if msg.get("resumed") else "")
+                    elif msg.get("event") == "progress":
+                        state.progress(jid, msg)
+                broken = None
+                for handle in [h for h in pending if executor.done(h)]:
+                    job = pending.pop(handle)
+                    if handle.cancelled():
+                        continue
+                    try:
+                        res = executor.result(handle)
+                    except WorkerLost as exc:
+                        if executor.kind != "local":  # dask already retried it on other workers
+                            record_lost(job, str(exc))
+                            finished_since_combine += 1
+                            continue
+                        broken = exc
+                        pending[handle] = job  # dealt with below, with the rest of the broken pool
+                        break
+                    except Exception as exc:  # noqa: BLE001 - e.g. the task could not be sent or unpickled
+                        import traceback as tb
+
+                        res = {"ok": False, "error": f"{type(exc).__name__}: {exc}",
+                               "traceback": "".join(tb.format_exception(exc))}
+                        write_failure(campdir.paths(job.job_id).failure, res["error"], res["traceback"],
+                                      job_id=job.job_id, point=job.point, params_json=job.params.model_dump_json())
+                    on_result(job, res)
+                    finished_since_combine += 1
+                if broken is not None:
+                    _recover(executor, pending, started, lost, state, log, display, broken, record_lost, submit)
+                if signals.level >= 1 and state.stopping is None:
+                    n = 0
+                    for handle, job in list(pending.items()):
+                        if job.job_id not in started and executor.cancel(handle):
+                            pending.pop(handle)
+                            n += 1
+                    state.stopping = (f"stopping: {n} queued job(s) cancelled; waiting for the running ones "
+                                      f"(Ctrl-C again to stop them now: they continue from their checkpoints next "
+                                      f"time)")
+                    log.info("SIGINT: %d queued jobs cancelled, waiting for %d", n, len(pending))
+                    display.line(state.stopping)
+                    message = "interrupted: rerun the same command to continue"
+                if signals.level >= 2:
+                    log.info("stopping now: %d running job(s) stopped (they continue from checkpoints)",
+                             len(pending))
+                    display.line(f"stopping now: {len(pending)} job(s) stopped; rerun the same command to "
+                                 f"continue")
+                    executor.terminate()
+                    pending.clear()
+                    message = "stopped: rerun the same command to continue"
+                    break
+                if finished_since_combine and time.time() - last_combine >= combine_every_s:
+                    combine(spec, spec_text, p.jobs, campdir, cache, log)
+                    last_combine, finished_since_combine = time.time(), 0
+                display.refresh()
+                if pending:
+                    time.sleep(poll_s)
+        finally:
+            executor.close()
+    return message
+
+
+def _recover(executor, pending, started, lost, state, log, display, exc, record_lost, submit) -> None:
+    """A local worker died: the pool is then broken for every queued job; restart it and resubmit.
+
+    Jobs that had started get another try (they continue from their
+    checkpoint); a job lost ``MAX_LOST`` times is recorded as failed.
+    """
+    log.warning("%s", exc)
+    display.line(f"warning: {exc}")
+    jobs = list(pending.values())
+    pending.clear()
+    executor.restart()
+    for job in jobs:
+        if job.job_id in started:
+            lost[job.job_id] = lost.get(job.job_id, 0) + 1
+            started.discard(job.job_id)
+            state.forget(job.job_id)
+            if lost[job.job_id] >= MAX_LOST:
+                record_lost(job, f"its worker process died {MAX_LOST} times (killed, out of memory or crashed)")
+                continue
+        submit(job)
+

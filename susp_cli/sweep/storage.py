@@ -1,0 +1,330 @@
+"""Per-job storage and the combined ``results.nc`` of a campaign.
+
+Layout of an output folder (``runs/<name>/`` by default)::
+
+    jobs/<job_id>.nc           finished job (written atomically by the engine's run_job)
+    jobs/<job_id>.ckpt         checkpoint of an unfinished job (the engine continues from it)
+    jobs/<job_id>.xyz          configuration snapshots, when run.snapshot_interval is set
+    jobs/<job_id>.failed.json  the error and traceback of a job that raised (removed once it succeeds)
+    results.nc                 the campaign's grid (susp_cli.schema), rebuilt from jobs/
+    run.log                    what happened, with tracebacks of failed jobs
+    susp-run.lock              the lock of the runner working on this folder
+
+Every file is written to a temporary file in the same folder and renamed over
+its final name, so a killed writer leaves the old file or the new one, never a
+half-written one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import platform
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+import susp_cli
+from susp_cli.schema import SUMMARY_VARS, empty_results
+from susp_cli.sim.params import SimParams
+from susp_cli.spec import SweepSpec
+from susp_cli.sweep.grid import Job, job_id
+
+RESULTS_NAME = "results.nc"
+LOG_NAME = "run.log"
+JOBS_DIR = "jobs"
+TMP_PREFIX = ".tmp-"
+
+LIBRARIES = ("numpy", "scipy", "numba", "xarray", "netCDF4", "pydantic", "dask", "distributed", "cholespy")
+
+
+# ----------------------------------------------------------------------------- atomic writes
+
+
+def _fsync_dir(folder: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path):
+    """Yield a temporary path in the folder of ``path``; on success rename it over ``path``.
+
+    The temporary file is flushed to disk before the rename (so a crash after
+    the rename never exposes an empty file) and removed if the body raises.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{path.name}.", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+        _fsync_dir(path.parent)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+def atomic_to_netcdf(ds: xr.Dataset, path: str | Path) -> None:
+    """Write ``ds`` to NetCDF at ``path`` atomically (temporary file + rename)."""
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp)
+
+
+def remove_stale_temporaries(folder: Path, older_than_s: float = 0.0) -> int:
+    """Delete temporary files a killed writer left behind; return how many."""
+    n = 0
+    now = time.time()
+    for p in folder.glob(f"{TMP_PREFIX}*"):
+        with contextlib.suppress(OSError):
+            if now - p.stat().st_mtime >= older_than_s:
+                p.unlink()
+                n += 1
+    return n
+
+
+# ----------------------------------------------------------------------------- per-job files
+
+
+@dataclass(frozen=True)
+class JobPaths:
+    """Where one job's files live."""
+
+    output: Path
+    checkpoint: Path
+    snapshots: Path
+    failure: Path
+
+
+class CampaignDir:
+    """The output folder of a campaign."""
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root).absolute()
+        self.jobs = self.root / JOBS_DIR
+        self.results = self.root / RESULTS_NAME
+        self.log = self.root / LOG_NAME
+
+    def create(self) -> None:
+        self.jobs.mkdir(parents=True, exist_ok=True)
+
+    def paths(self, job_id: str) -> JobPaths:
+        return JobPaths(output=self.jobs / f"{job_id}.nc", checkpoint=self.jobs / f"{job_id}.ckpt",
+                        snapshots=self.jobs / f"{job_id}.xyz", failure=self.jobs / f"{job_id}.failed.json")
+
+    def state(self, job: Job) -> str:
+        """``done``, ``checkpoint``, ``failed`` (will be retried) or ``todo``, from the files alone.
+
+        A job file only ever appears complete (atomic rename), so its
+        existence means the job finished.
+        """
+        p = self.paths(job.job_id)
+        if p.output.exists():
+            return "done"
+        if p.checkpoint.exists():
+            return "checkpoint"
+        if p.failure.exists():
+            return "failed"
+        return "todo"
+
+
+def write_failure(path: str | Path, error: str, traceback_text: str, *, job_id: str, point: dict,
+                  params_json: str, **extra) -> None:
+    """Record a failed job (its error line, traceback and parameters) atomically as JSON."""
+    record = {"job_id": job_id, "error": error, "traceback": traceback_text,
+              "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "host": socket.gethostname(), "pid": os.getpid(),
+              "point": point, "params": json.loads(params_json)}
+    record.update(extra)
+    atomic_write_text(path, json.dumps(record, indent=1))
+
+
+def read_failure(path: str | Path) -> dict | None:
+    """The failure record of a job, or None if there is none (or it cannot be read)."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+@dataclass
+class JobSummary:
+    """What the combine step takes from a finished job file."""
+
+    status: str
+    values: dict[str, float]
+    code_version: str | None
+
+
+class JobFileError(Exception):
+    """A job file that cannot be read or does not belong to its job."""
+
+
+def read_job_summary(path: str | Path, expected_id: str | None = None) -> JobSummary:
+    """Read the status and the steady-state scalars of one job file.
+
+    Raises JobFileError if the file is unreadable, or if its ``params_json``
+    hashes to another id than ``expected_id``.
+    """
+    try:
+        with xr.open_dataset(path, cache=False) as ds:
+            attrs = dict(ds.attrs)
+            if "status" in ds.variables:
+                status = str(np.asarray(ds["status"].values).item())
+            else:
+                status = str(attrs.get("status", ""))
+            values = {}
+            for name in SUMMARY_VARS:
+                if name in ds.variables and ds[name].ndim == 0:
+                    values[name] = float(ds[name].values)
+    except (OSError, ValueError, RuntimeError, KeyError) as exc:
+        raise JobFileError(f"{path}: cannot be read ({exc})") from exc
+    if status not in ("ok", "jammed"):
+        raise JobFileError(f"{path}: status {status!r} is neither 'ok' nor 'jammed'")
+    if expected_id is not None:
+        pj = attrs.get("params_json")
+        try:
+            got = job_id(SimParams.model_validate_json(pj)) if pj else None
+        except ValueError:
+            got = None
+        if got != expected_id:
+            raise JobFileError(f"{path}: its params_json does not hash to job id {expected_id}")
+    return JobSummary(status=status, values=values, code_version=attrs.get("code_version"))
+
+
+# ----------------------------------------------------------------------------- provenance
+
+
+def code_version() -> str:
+    """susp's version, with the git commit (and '-dirty') when run from a checkout."""
+    version = susp_cli.__version__
+    repo = Path(susp_cli.__file__).resolve().parent.parent
+    if (repo / ".git").exists():
+        try:
+            commit = subprocess.run(["git", "-C", str(repo), "describe", "--always", "--dirty", "--abbrev=10"],
+                                    capture_output=True, text=True, timeout=5).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            commit = ""
+        if commit:
+            version += f"+g{commit}"
+    return version
+
+
+def library_versions() -> dict[str, str]:
+    """Versions of Python and of the libraries a result depends on."""
+    out = {"python": platform.python_version()}
+    for lib in LIBRARIES:
+        try:
+            out[lib] = metadata.version(lib)
+        except metadata.PackageNotFoundError:
+            out[lib] = "not installed"
+    return out
+
+
+# ----------------------------------------------------------------------------- combine
+
+
+class SummaryCache:
+    """Job summaries read once per file version (keyed by path, size and mtime)."""
+
+    def __init__(self):
+        self._cache: dict[str, tuple[tuple, JobSummary]] = {}
+
+    def get(self, path: Path, expected_id: str) -> JobSummary:
+        st = path.stat()
+        key = (st.st_size, st.st_mtime_ns)
+        hit = self._cache.get(str(path))
+        if hit is not None and hit[0] == key:
+            return hit[1]
+        summary = read_job_summary(path, expected_id)
+        self._cache[str(path)] = (key, summary)
+        return summary
+
+
+def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignDir,
+            cache: SummaryCache | None = None, log=None, extra_attrs: dict | None = None) -> xr.Dataset:
+    """Build ``results.nc`` from the job files and write it atomically; return the dataset.
+
+    Each grid point gets ``ok`` / ``jammed`` (from its job file), ``failed``
+    (a failure record and no job file) or ``missing``.  A job file that cannot
+    be read is moved aside to ``<id>.nc.corrupt`` (so the next run redoes the
+    job) and its point is ``missing``.
+    """
+    cache = cache or SummaryCache()
+    g = spec.grid
+    ds = empty_results(g.delta, g.alpha, g.phi, g.stress, g.realizations)
+    dims = ("delta", "alpha", "phi", "stress", "realization")
+    index = {d: {float(v) if d != "realization" else int(v): i for i, v in enumerate(ds[d].values)} for d in dims}
+    arrays = {name: ds[name].values for name in list(SUMMARY_VARS) + ["status", "job_id"]}
+    counts = {"ok": 0, "jammed": 0, "failed": 0, "missing": 0}
+    failed: dict[str, str] = {}
+    job_versions: set[str] = set()
+    for job in jobs:
+        pt = job.point
+        idx = tuple(index[d][pt[d]] for d in dims)
+        arrays["job_id"][idx] = job.job_id
+        paths = campdir.paths(job.job_id)
+        status = "missing"
+        if paths.output.exists():
+            try:
+                summary = cache.get(paths.output, job.job_id)
+            except (JobFileError, OSError) as exc:
+                if log is not None:
+                    log.warning("job %s: %s; moved aside, it will be rerun", job.job_id, exc)
+                with contextlib.suppress(OSError):
+                    os.replace(paths.output, paths.output.with_name(paths.output.name + ".corrupt"))
+            else:
+                status = summary.status
+                for name, value in summary.values.items():
+                    arrays[name][idx] = value
+                if summary.code_version:
+                    job_versions.add(summary.code_version)
+        if status == "missing" and paths.failure.exists():
+            status = "failed"
+            rec = read_failure(paths.failure) or {}
+            failed[job.job_id] = str(rec.get("error", "unknown error"))
+        arrays["status"][idx] = status
+        counts[status] += 1
+    attrs = {
+        "spec_name": spec.name,
+        "spec_yaml": spec_text,
+        "spec_json": spec.model_dump_json(),
+        "code_version": code_version(),
+        "job_code_versions": " ".join(sorted(job_versions)),
+        "library_versions": json.dumps(library_versions()),
+        "job_ids": " ".join(j.job_id for j in jobs),
+        "failed_jobs": json.dumps(failed),
+        "n_jobs": len(jobs),
+        **{f"n_{k}": v for k, v in counts.items()},
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "host": socket.gethostname(),
+        "jobs_folder": str(campdir.jobs),
+        "command": " ".join(sys.argv),
+    }
+    if extra_attrs:
+        attrs.update(extra_attrs)
+    ds.attrs.update(attrs)
+    atomic_to_netcdf(ds, campdir.results)
+    return ds
