@@ -1,0 +1,130 @@
+"""``susp fit RESULTS.nc``: jamming points phi_J^0 and phi_J^mu per (delta, alpha).
+
+Reads a results dataset (``susp_cli.schema``), fits eta_r = (1 - phi/phi_J)^-2
+on its low- and high-stress branches (``susp_cli.model.fit``), prints a
+table, and writes the jamming dataset that ``susp predict --packing fitted``
+reads.  Outputs are written only after everything succeeded, atomically.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+
+from susp_cli.errors import InputError
+
+DEFAULT_PHI_J0 = 0.64
+DEFAULT_PHI_JMU = 0.58
+
+
+def yu_standish_curves(jam, n_alpha: int = 201) -> dict:
+    """Yu-Standish phi_J(alpha) per (branch, delta) for the jamming figure.
+
+    The pure-species values are the fitted ones at alpha = 0 (large) and
+    alpha = 1 (small) where those exist, else the monodisperse defaults
+    (0.64 frictionless, 0.58 frictional).
+    """
+    from susp_cli.model.packing import YuStandish
+
+    alpha = np.linspace(0.0, 1.0, n_alpha)
+    curves = {}
+    a = jam["alpha"].values
+    for branch, var, default in (("0", "phi_j0", DEFAULT_PHI_J0), ("mu", "phi_jmu", DEFAULT_PHI_JMU)):
+        for d in jam["delta"].values:
+            y = jam[var].sel(delta=d).values
+
+            def pure(at):
+                k = np.nonzero(np.isclose(a, at))[0]
+                return float(y[k[0]]) if k.size and np.isfinite(y[k[0]]) else default
+
+            model = YuStandish(pure(0.0), pure(1.0))
+            curves[(branch, float(d))] = (alpha, model.phi_j(float(d), alpha))
+    return curves
+
+
+def fit(
+    results: Annotated[str, typer.Argument(help="results.nc of a campaign (dims delta, alpha, phi, stress, "
+                                                "realization; variable eta_r)", show_default=False)],
+    output: Annotated[Optional[str], typer.Option("--output", help="write the jamming points to this NetCDF "
+                                                                   "file (jamming.nc)")] = None,
+    plot: Annotated[Optional[str], typer.Option("--plot", help="draw phi_J^0 and phi_J^mu against alpha per delta "
+                                                               "with the Yu-Standish prediction (.png, .pdf, .svg)")] = None,
+    low_stress: Annotated[Optional[float], typer.Option(
+        "--low-stress", help="stress of the frictionless branch (sigma/sigma0, one of the file's stresses; "
+                             "default the lowest)")] = None,
+    high_stress: Annotated[Optional[float], typer.Option(
+        "--high-stress", help="stress of the frictional branch (sigma/sigma0, one of the file's stresses; "
+                              "default the highest)")] = None,
+) -> None:
+    """Fit the jamming points phi_J^0 (low stress) and phi_J^mu (high stress) per (delta, alpha).
+
+    On each branch eta_r is averaged over realizations and eta_r^-1/2 = a + b phi is fitted by
+    weighted least squares; phi_J = -a/b, with its standard error and the number of flowing
+    points used.  Jammed points bound phi_J from above.
+    """
+    from rich.console import Console
+    from rich.table import Table
+
+    from susp_cli.model.fit import fit_jamming
+    from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path, figure_writer, netcdf_writer, open_dataset
+    from susp_cli.model.io import write_all_atomic
+
+    if output is not None:
+        check_output_path(output, "--output", (".nc",))
+    if plot is not None:
+        check_output_path(plot, "--plot", FIGURE_SUFFIXES)
+    for name, v in (("--low-stress", low_stress), ("--high-stress", high_stress)):
+        if v is not None and (math.isnan(v) or v < 0):
+            raise InputError(f"{name} = {v}: must be in [0, inf] and one of the results file's stresses")
+    if results is not None and output is not None and Path(results).resolve() == Path(output).resolve():
+        raise InputError(f"--output = {output}: same file as RESULTS")
+    ds = open_dataset(results, "RESULTS", "a results.nc of a campaign (see `susp run`)")
+    jam, fits = fit_jamming(ds, low_stress=low_stress, high_stress=high_stress, source=str(results))
+    fig = None
+    if plot is not None:
+        from susp_cli.model.figures import jamming_figure
+
+        fig = jamming_figure(jam, yu_standish_curves(jam))
+
+    console = Console()
+    if not console.is_terminal:
+        console = Console(width=140)
+    t = Table(title=f"susp fit {results}: eta_r = (1 - phi/phi_J)^-2 per (delta, alpha)",
+              caption=(f"phi_J^0 from stress {jam.attrs['low_stress']:g}, phi_J^mu from stress "
+                       f"{jam.attrs['high_stress']:g} (sigma/sigma0); n = flowing phi values used"),
+              title_justify="left", caption_justify="left")
+    for col in ("delta", "alpha", "phi_J^0", "n", "phi_J^mu", "n", "notes"):
+        t.add_column(col, justify="left" if col == "notes" else "right")
+
+    def cell(v, e):
+        if not math.isfinite(v):
+            return "-"
+        return f"{v:.4f} ± {e:.2g}" if math.isfinite(e) else f"{v:.4f}"
+
+    for d in jam["delta"].values:
+        for a in jam["alpha"].values:
+            p = jam.sel(delta=d, alpha=a)
+            notes = [f"{lab}: {str(p[v + '_note'].values)}" for lab, v in (("0", "phi_j0"), ("mu", "phi_jmu"))
+                     if str(p[v + "_note"].values) != "ok"]
+            t.add_row(f"{d:g}", f"{a:g}", cell(float(p["phi_j0"]), float(p["phi_j0_err"])),
+                      f"{int(p['phi_j0_npoints'])}", cell(float(p["phi_jmu"]), float(p["phi_jmu_err"])),
+                      f"{int(p['phi_jmu_npoints'])}", "; ".join(notes))
+    console.print(t)
+    writers = {}
+    if output is not None:
+        writers[Path(output)] = netcdf_writer(jam)
+    if plot is not None:
+        writers[Path(plot)] = figure_writer(fig, plot)
+    if writers:
+        write_all_atomic(writers)
+    for p in writers:
+        console.print(f"wrote {p}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``susp fit`` to the app."""
+    app.command("fit")(fit)

@@ -1,0 +1,215 @@
+"""Jamming points phi_J^0 and phi_J^mu fitted to simulation results.
+
+For each (delta, alpha) of a results dataset (``schema.empty_results``):
+
+1. take eta_r(phi) on the low-stress branch (default: the lowest stress in
+   the data; the frictionless limit) and on the high-stress branch (default:
+   the highest stress; the frictional limit);
+2. average over realizations.  A phi where any realization jammed
+   (eta_r = inf or status "jammed") has an infinite mean: it is a jammed
+   point.  Failed and missing points (NaN) are left out;
+3. fit ``eta_r = (1 - phi/phi_J)^-2`` by weighted least squares of the line
+   ``eta_r^-1/2 = a + b phi`` through the flowing points; phi_J = -a/b is
+   where the line reaches zero, its standard error follows from the
+   covariance of (a, b).  Weights are 1/var(eta_r^-1/2), propagated from the
+   standard error of the realization mean (the larger of the spread between
+   realizations and the reported ``eta_r_sem``); with no uncertainty at all
+   the fit is unweighted and its covariance scaled by the residuals;
+4. jammed points bound phi_J from above: a fitted phi_J above the smallest
+   jammed phi is clipped to it and flagged.
+
+Fewer than two flowing points (or a line that does not fall with phi) give
+NaN and a reason for that (delta, alpha); only a dataset where nothing at
+all can be fitted is an error.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from susp_cli import __version__
+from susp_cli.errors import InputError
+from susp_cli.schema import check_results, empty_jamming
+
+
+@dataclass(frozen=True)
+class BranchFit:
+    """phi_J of one branch at one (delta, alpha)."""
+
+    phi_j: float            # fitted jamming point [1] (NaN if it could not be fitted)
+    err: float              # its standard error [1]
+    npoints: int            # flowing phi values used
+    jammed_bound: float     # smallest jammed phi [1] (inf if none)
+    note: str               # "ok", or why it is NaN / flagged
+
+
+def wls_line(x, y, sigma=None) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted least-squares line ``y = a + b x``: returns ``([a, b], cov)``.
+
+    ``sigma`` [units of y]: absolute standard errors of y (cov unscaled);
+    ``None``: unweighted, cov scaled by the residual variance (needs 3+ points;
+    NaN cov with 2).
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    w = np.ones_like(x) if sigma is None else 1.0 / np.asarray(sigma, dtype=float) ** 2
+    A = np.stack([np.ones_like(x), x], axis=1)
+    normal = A.T @ (w[:, None] * A)
+    cov = np.linalg.inv(normal)
+    coef = cov @ (A.T @ (w * y))
+    if sigma is None:
+        dof = len(x) - 2
+        if dof > 0:
+            resid = y - A @ coef
+            cov = cov * float(resid @ resid) / dof
+        else:
+            cov = np.full((2, 2), np.nan)
+    return coef, cov
+
+
+def fit_branch(phi, eta_mean, eta_sem=None) -> BranchFit:
+    """Fit ``eta_r = (1 - phi/phi_J)^-2`` to one branch.
+
+    ``phi`` [1]; ``eta_mean`` [1] realization means (inf: jammed, NaN: no
+    data); ``eta_sem`` [1] their standard errors (NaN or None: unknown).
+    """
+    phi = np.asarray(phi, dtype=float)
+    eta = np.asarray(eta_mean, dtype=float)
+    sem = np.full_like(eta, np.nan) if eta_sem is None else np.asarray(eta_sem, dtype=float)
+    jammed = np.isposinf(eta)
+    jammed_bound = float(phi[jammed].min()) if jammed.any() else math.inf
+    flowing = np.isfinite(eta) & (eta > 0) & np.isfinite(phi)
+    n = int(flowing.sum())
+    if n < 2:
+        return BranchFit(math.nan, math.nan, n, jammed_bound,
+                         f"fewer than two flowing points ({n})")
+    x = phi[flowing]
+    y = eta[flowing] ** -0.5
+    s = sem[flowing]
+    if np.all(np.isfinite(s) & (s > 0)):
+        # var(eta^-1/2) = (d eta^-1/2 / d eta)^2 var(eta) = (eta^-3/2 / 2)^2 var(eta)
+        sigma_y = 0.5 * eta[flowing] ** -1.5 * s
+    else:
+        sigma_y = None
+    (a, b), cov = wls_line(x, y, sigma_y)
+    if not b < 0:
+        return BranchFit(math.nan, math.nan, n, jammed_bound, "eta_r does not increase with phi")
+    phi_j = -a / b
+    # delta method for phi_J = -a/b
+    grad = np.array([-1.0 / b, a / b**2])
+    var = float(grad @ cov @ grad)
+    err = math.sqrt(var) if var >= 0 else math.nan
+    notes = []
+    if phi_j > jammed_bound:
+        if phi_j - jammed_bound > 1e-9:  # beyond round-off: the data disagree with the bound
+            notes.append(f"fit {phi_j:.4f} above the smallest jammed phi; clipped to it")
+        phi_j = jammed_bound
+    if phi_j <= x.max():
+        notes.append(f"phi_J below the largest flowing phi {x.max():g}")
+    return BranchFit(float(phi_j), err, n, jammed_bound, "; ".join(notes) or "ok")
+
+
+def realization_mean(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
+    """Mean eta_r over realizations and its standard error.
+
+    Jammed points (eta_r = inf or status "jammed") make the mean inf;
+    NaN (failed / missing) realizations are left out.  The standard error is
+    the larger of the spread between realizations (std/sqrt(n), n >= 2) and
+    the propagated per-realization ``eta_r_sem`` (sqrt(sum sem^2)/n).
+    """
+    eta = ds["eta_r"].astype(float)
+    if "status" in ds:
+        status = ds["status"].astype(str)
+        eta = xr.where(status == "jammed", np.inf, eta)
+        eta = xr.where(status.isin(["failed", "missing"]), np.nan, eta)
+    valid = eta.notnull()
+    n = valid.sum("realization")
+    any_jam = np.isposinf(eta).any("realization")
+    finite = eta.where(np.isfinite(eta))
+    mean = finite.mean("realization", skipna=True)
+    mean = xr.where(any_jam, np.inf, mean)
+    mean = xr.where(n > 0, mean, np.nan)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        spread = finite.std("realization", ddof=1, skipna=True) / np.sqrt(n)
+        spread = xr.where(n >= 2, spread, np.nan)
+        if "eta_r_sem" in ds:
+            sem = ds["eta_r_sem"].where(np.isfinite(eta))
+            prop = np.sqrt((sem**2).sum("realization", min_count=1)) / n
+        else:
+            prop = xr.full_like(spread, np.nan)
+    sem = xr.concat([spread, prop], "k").max("k", skipna=True)
+    return mean, sem
+
+
+def _pick_stress(stresses: np.ndarray, value: float | None, option: str, lowest: bool) -> float:
+    """The stress coordinate of a branch: the lowest/highest one by default, else the one equal to ``value``."""
+    if value is None:
+        return float(stresses.min() if lowest else stresses.max())
+    for s in stresses:
+        if s == value or math.isclose(float(s), float(value), rel_tol=1e-9, abs_tol=1e-12):
+            return float(s)
+    have = ", ".join(f"{s:g}" for s in stresses)
+    raise InputError(f"{option} = {value:g}: not a stress in the results file (has {have})")
+
+
+def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: float | None = None,
+                source: str = "results file") -> tuple[xr.Dataset, dict]:
+    """phi_J^0 and phi_J^mu per (delta, alpha) of a results dataset.
+
+    Returns the jamming dataset (``schema.empty_jamming`` plus
+    ``phi_j0_note``, ``phi_jmu_note`` and the jammed bounds) and a dict of
+    per-(delta, alpha) :class:`BranchFit` under keys ``("0"|"mu", delta, alpha)``.
+    ``low_stress``/``high_stress`` [sigma0]: branches to use (default the
+    lowest/highest stress in the data).
+    """
+    check_results(ds, source=source)
+    stresses = np.asarray(ds["stress"].values, dtype=float)
+    if len(stresses) == 0:
+        raise InputError(f"{source}: has no stress values")
+    s_lo = _pick_stress(stresses, low_stress, "--low-stress", lowest=True)
+    s_hi = _pick_stress(stresses, high_stress, "--high-stress", lowest=False)
+    mean, sem = realization_mean(ds)
+    out = empty_jamming(ds["delta"].values, ds["alpha"].values, attrs={
+        "source": str(source),
+        "method": ("per (delta, alpha): realization mean of eta_r on a stress branch, weighted least-squares line "
+                   "eta_r^-1/2 = a + b phi through the flowing points, phi_J = -a/b, error from the fit covariance; "
+                   "jammed points bound phi_J from above (fits above the bound are clipped and flagged)"),
+        "low_stress": s_lo,
+        "high_stress": s_hi,
+        "stress_unit": "sigma0 = F0/(6 pi a_S^2)",
+        "susp_version": __version__,
+    })
+    shape = (out.sizes["delta"], out.sizes["alpha"])
+    notes = {b: np.full(shape, "", dtype=object) for b in ("0", "mu")}
+    bounds = {b: np.full(shape, np.nan) for b in ("0", "mu")}
+    fits: dict = {}
+    phi = np.asarray(ds["phi"].values, dtype=float)
+    for branch, s in (("0", s_lo), ("mu", s_hi)):
+        m = mean.sel(stress=s).transpose("delta", "alpha", "phi").values
+        e = sem.sel(stress=s).transpose("delta", "alpha", "phi").values
+        key = f"phi_j{branch}"
+        for i, d in enumerate(out["delta"].values):
+            for j, a in enumerate(out["alpha"].values):
+                bf = fit_branch(phi, m[i, j], e[i, j])
+                fits[(branch, float(d), float(a))] = bf
+                out[key].values[i, j] = bf.phi_j
+                out[key + "_err"].values[i, j] = bf.err
+                out[key + "_npoints"].values[i, j] = bf.npoints
+                out[key + "_stress"].values[i, j] = s
+                notes[branch][i, j] = bf.note
+                bounds[branch][i, j] = bf.jammed_bound
+    for branch, label in (("0", "phi_j0"), ("mu", "phi_jmu")):
+        out[label + "_note"] = (("delta", "alpha"), notes[branch].astype(str),
+                                {"units": "1", "long_name": f"fit status of {label}: ok, or why it is NaN or flagged"})
+        out[label + "_bound"] = (("delta", "alpha"), bounds[branch],
+                                 {"units": "1", "long_name": f"smallest jammed phi on the {label} branch "
+                                                             "(upper bound on it; inf if none jammed)"})
+    if not (np.isfinite(out["phi_j0"].values).any() or np.isfinite(out["phi_jmu"].values).any()):
+        reasons = sorted({bf.note for bf in fits.values()})
+        raise InputError(f"{source}: nothing to fit: no (delta, alpha) has two flowing points on either "
+                         f"stress branch ({'; '.join(reasons)})")
+    return out, fits

@@ -1,0 +1,180 @@
+"""Jamming-point fits recover known phi_J from synthetic results datasets."""
+
+import numpy as np
+import pytest
+
+from susp_cli.errors import InputError
+from susp_cli.model.fit import fit_branch, fit_jamming, realization_mean, wls_line
+from susp_cli.schema import empty_results
+
+DELTAS = (2.0, 4.0)
+ALPHAS = (0.0, 0.25, 0.5, 0.75, 1.0)
+STRESSES = (0.01, 1.0, 100.0)
+PHIS = np.round(np.arange(0.40, 0.80, 0.02), 4)
+
+
+def true_phi_j(branch, delta, alpha):
+    """A smooth non-monotonic phi_J(alpha), larger at larger delta (like the paper's Fig. 2)."""
+    base = 0.70 if branch == "0" else 0.62
+    return base + 0.012 * delta * np.sin(np.pi * alpha) * (1 - 0.4 * alpha)
+
+
+def synthetic(seed, noise=0.03, realizations=3, phis=PHIS, stresses=STRESSES):
+    """eta_r = (1 - phi/phi_J)^-2 (1 + noise xi); jammed (inf, status 'jammed') at phi >= phi_J.
+
+    The lowest stress carries phi_J^0, the highest phi_J^mu, the middle one a value in between.
+    """
+    rng = np.random.default_rng(seed)
+    ds = empty_results(DELTAS, ALPHAS, phis, stresses, realizations)
+    shape = ds["eta_r"].shape
+    eta = np.empty(shape)
+    sem = np.empty(shape)
+    status = np.empty(shape, dtype=object)
+    phi = ds["phi"].values
+    for i, d in enumerate(ds["delta"].values):
+        for j, a in enumerate(ds["alpha"].values):
+            pj0, pjmu = true_phi_j("0", d, a), true_phi_j("mu", d, a)
+            for k in range(len(ds["stress"])):
+                w = k / (len(ds["stress"]) - 1)
+                pj = (1 - w) * pj0 + w * pjmu
+                with np.errstate(divide="ignore"):
+                    clean = np.where(phi < pj, (1 - phi / pj) ** -2, np.inf)
+                for r in range(realizations):
+                    xi = rng.standard_normal(len(phi))
+                    eta[i, j, :, k, r] = np.where(phi < pj, clean * (1 + noise * xi), np.inf)
+                    sem[i, j, :, k, r] = np.where(phi < pj, noise * clean, np.nan)
+                    status[i, j, :, k, r] = np.where(phi < pj, "ok", "jammed")
+    ds["eta_r"].values[:] = eta
+    ds["eta_r_sem"].values[:] = sem
+    ds["status"].values[:] = status
+    return ds
+
+
+def test_wls_line_exact_and_covariance():
+    x = np.linspace(0, 1, 7)
+    coef, cov = wls_line(x, 2 - 3 * x, sigma=np.full(7, 0.1))
+    np.testing.assert_allclose(coef, [2, -3], atol=1e-12)
+    # brute force: cov = (A^T W A)^-1
+    A = np.stack([np.ones(7), x], 1)
+    np.testing.assert_allclose(cov, np.linalg.inv(A.T @ A / 0.01), rtol=1e-12)
+
+
+def test_noise_free_recovers_exactly():
+    ds = synthetic(0, noise=1e-12)
+    jam, _ = fit_jamming(ds)
+    for d in DELTAS:
+        for a in ALPHAS:
+            p = jam.sel(delta=d, alpha=a)
+            assert float(p["phi_j0"]) == pytest.approx(true_phi_j("0", d, a), abs=1e-9)
+            assert float(p["phi_jmu"]) == pytest.approx(true_phi_j("mu", d, a), abs=1e-9)
+            n_flow = int(np.sum(PHIS < true_phi_j("0", d, a)))
+            assert int(p["phi_j0_npoints"]) == n_flow
+            assert str(p["phi_j0_note"].values) == "ok"
+    assert jam.attrs["low_stress"] == 0.01 and jam.attrs["high_stress"] == 100.0
+    np.testing.assert_array_equal(jam["phi_jmu_stress"].values, 100.0)
+
+
+def test_noisy_recovery_is_within_the_reported_error():
+    """Over many seeds the errors (fit - truth)/err behave like unit normals."""
+    z = []
+    for seed in range(6):
+        jam, _ = fit_jamming(synthetic(seed, noise=0.03))
+        for d in DELTAS:
+            for a in ALPHAS:
+                for branch, var in (("0", "phi_j0"), ("mu", "phi_jmu")):
+                    p = jam.sel(delta=d, alpha=a)
+                    err = float(p[var + "_err"])
+                    assert 0 < err < 0.01
+                    z.append((float(p[var]) - true_phi_j(branch, d, a)) / err)
+    z = np.array(z)  # 120 fits
+    assert np.all(np.abs(z) < 5)
+    assert abs(z.mean()) < 4 / np.sqrt(len(z))  # unbiased to 4 standard errors of the mean
+    assert 0.6 < z.std() < 1.5                   # the error bars are neither far too small nor too large
+
+
+def test_more_noise_gives_larger_errors():
+    e_small = fit_jamming(synthetic(1, noise=0.01))[0]["phi_j0_err"].values
+    e_large = fit_jamming(synthetic(1, noise=0.05))[0]["phi_j0_err"].values
+    assert np.all(e_large > e_small)
+
+
+def test_branch_selection():
+    ds = synthetic(2, noise=1e-12)
+    jam, _ = fit_jamming(ds, low_stress=1.0, high_stress=1.0)
+    mid = 0.5 * (true_phi_j("0", 4.0, 0.5) + true_phi_j("mu", 4.0, 0.5))
+    assert float(jam["phi_j0"].sel(delta=4.0, alpha=0.5)) == pytest.approx(mid, abs=1e-9)
+    assert float(jam["phi_jmu"].sel(delta=4.0, alpha=0.5)) == pytest.approx(mid, abs=1e-9)
+    with pytest.raises(InputError, match=r"--low-stress = 3: not a stress in the results file \(has 0.01, 1, 100\)"):
+        fit_jamming(ds, low_stress=3.0)
+
+
+def test_jammed_points_bound_phi_j_from_above():
+    phi = np.array([0.50, 0.54, 0.58, 0.62, 0.64])
+    # flowing points follow phi_J = 0.66, but 0.64 jammed: the fit is clipped and flagged
+    eta = (1 - phi / 0.66) ** -2
+    eta[-1] = np.inf
+    bf = fit_branch(phi, eta)
+    assert bf.phi_j == 0.64 and bf.jammed_bound == 0.64
+    assert "clipped" in bf.note
+    assert bf.npoints == 4
+    # consistent data: no clipping
+    eta2 = (1 - phi / 0.63) ** -2
+    eta2[phi >= 0.63] = np.inf
+    bf2 = fit_branch(phi, eta2)
+    assert bf2.phi_j == pytest.approx(0.63) and bf2.note == "ok" and bf2.jammed_bound == 0.64
+
+
+def test_fewer_than_two_flowing_points_is_nan_with_reason():
+    ds = synthetic(3, noise=1e-12)
+    # leave only one flowing phi at (delta 2, alpha 0) on the high-stress branch
+    sub = ds["eta_r"].sel(delta=2.0, alpha=0.0, stress=100.0)
+    flowing = np.isfinite(sub.values[:, 0])
+    keep = np.nonzero(flowing)[0][-1]
+    vals = ds["eta_r"].values
+    i, j, k = 0, 0, 2
+    for m in np.nonzero(flowing)[0]:
+        if m != keep:
+            vals[i, j, m, k, :] = np.nan
+            ds["status"].values[i, j, m, k, :] = "failed"
+    jam, _ = fit_jamming(ds)
+    p = jam.sel(delta=2.0, alpha=0.0)
+    assert np.isnan(float(p["phi_jmu"])) and np.isnan(float(p["phi_jmu_err"]))
+    assert int(p["phi_jmu_npoints"]) == 1
+    assert "fewer than two flowing points (1)" in str(p["phi_jmu_note"].values)
+    # the other branch and the other compositions are unaffected
+    assert np.isfinite(float(p["phi_j0"]))
+    assert np.isfinite(jam["phi_jmu"].values).sum() == len(DELTAS) * len(ALPHAS) - 1
+
+
+def test_nothing_fittable_is_an_input_error():
+    ds = empty_results(DELTAS, ALPHAS, PHIS, STRESSES, 1)
+    with pytest.raises(InputError, match="nothing to fit"):
+        fit_jamming(ds, source="empty.nc")
+
+
+def test_dataset_lacking_eta_r_is_an_input_error():
+    ds = synthetic(0).drop_vars("eta_r")
+    with pytest.raises(InputError, match="lacks variables eta_r"):
+        fit_jamming(ds, source="bad.nc")
+
+
+def test_realization_mean_jammed_and_failed():
+    ds = synthetic(4, noise=0.02, realizations=3)
+    # one realization of one flowing point jams: the mean is inf (a jammed point); a failed one is skipped
+    sel = dict(delta=0, alpha=2, stress=0)
+    ds["eta_r"].values[0, 2, 0, 0, 1] = 1e9
+    ds["status"].values[0, 2, 0, 0, 1] = "jammed"
+    ds["eta_r"].values[0, 2, 1, 0, 2] = 123.0
+    ds["status"].values[0, 2, 1, 0, 2] = "failed"
+    mean, sem = realization_mean(ds)
+    m = mean.isel(**sel).values
+    assert np.isposinf(m[0])
+    assert m[1] == pytest.approx(ds["eta_r"].values[0, 2, 1, 0, :2].mean())
+    assert np.isfinite(sem.isel(**sel).values[1])
+
+
+def test_output_schema_and_units():
+    jam, _ = fit_jamming(synthetic(5))
+    for name in list(jam.data_vars) + list(jam.coords):
+        assert "units" in jam[name].attrs and "long_name" in jam[name].attrs, name
+    assert jam.attrs["schema"] == "susp-jamming-1"
