@@ -71,7 +71,7 @@ def pick(ds: xr.Dataset, dim: str, value: float | None, why: str = "") -> float:
     if value is None:
         if len(coord) == 1:
             return float(coord[0])
-        raise InputError(f"--{dim}: required{why} (available: {avail})")
+        raise InputError(f"--{dim}: required{why}, the dataset has several values (available: {avail})")
     hit = np.nonzero(np.isclose(coord, float(value), rtol=1e-6, atol=1e-12))[0]
     if len(hit) == 0:
         raise InputError(f"--{dim} = {_fmt(value)}: not in the dataset (available: {avail})")
@@ -487,7 +487,7 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     if results is not None:
         handles += [Line2D([], [], ls="", marker="o", ms=3, mfc="none", mec="0.3"),
                     Line2D([], [], ls="", marker="x", ms=3.5, color="0.3")]
-        labels += ["sampled $\\phi$, flowing (a: lowest, b: highest $\\sigma$)", "sampled $\\phi$, jammed"]
-    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 4), frameon=False,
+        labels += ["state point flowed (a: lowest, b: highest $\\sigma$)", "state point jammed"]
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 3), frameon=False,
                handlelength=1.8)
     return fig

@@ -1,0 +1,145 @@
+"""``susp plot``: the paper's figures from a results or a jamming dataset.
+
+    susp plot results.nc --kind flow-curve --delta 4 --phi 0.57 --per alpha --output fig1c.png
+    susp plot results.nc --kind flow-curve --delta 4 --alpha 0.25 --per phi --output fig1b.png
+    susp plot results.nc --kind eta-alpha  --delta 4 --stress 100 --per phi --output fig1d.png
+    susp plot results.nc --kind eta-alpha  --delta 4 --phi 0.57 --per stress --output fig1e.png
+    susp plot jamming.nc --kind jamming [--results results.nc] --output fig2ab.png
+    susp plot results.nc --kind contacts   --delta 4 --phi 0.57 --stress 100 --output fig4a.png
+
+A selection option may be left out when the dataset has a single value of it.
+Everything is checked before the figure is drawn; the figure is written
+atomically.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Optional
+
+import typer
+
+from susp_cli.errors import InputError
+
+KINDS = {
+    "flow-curve": "eta_r against stress per alpha or per phi (Fig. 1b-c)",
+    "eta-alpha": "eta_r against alpha per phi or per stress (Fig. 1d-e)",
+    "jamming": "phi_J^0 and phi_J^mu against alpha per delta with Yu-Standish (Fig. 2a-b)",
+    "contacts": "contact contributions eta_r^LL, LS, SS over eta_r against alpha (Fig. 4a)",
+}
+# which selection options each kind (and --per) uses
+PER_CHOICES = {"flow-curve": ("alpha", "phi"), "eta-alpha": ("phi", "stress")}
+PER_DEFAULT = {"flow-curve": "alpha", "eta-alpha": "phi"}
+RESULTS_SCHEMA, JAMMING_SCHEMA = "susp-results-1", "susp-jamming-1"
+
+
+def dataset_kind(ds) -> str:
+    """``"results"`` or ``"jamming"``: from the ``schema`` attribute, else from the dimensions."""
+    from susp_cli.schema import DIMS
+
+    schema = str(ds.attrs.get("schema", ""))
+    if schema == RESULTS_SCHEMA:
+        return "results"
+    if schema == JAMMING_SCHEMA:
+        return "jamming"
+    if all(d in ds.dims for d in DIMS):
+        return "results"
+    if set(ds.dims) == {"delta", "alpha"} and ("phi_j0" in ds or "phi_jmu" in ds):
+        return "jamming"
+    return "unknown"
+
+
+def _used_options(kind: str, per: str | None) -> set[str]:
+    if kind == "flow-curve":
+        return {"--delta", "--per", "--phi" if per == "alpha" else "--alpha"}
+    if kind == "eta-alpha":
+        return {"--delta", "--per", "--stress" if per == "phi" else "--phi"}
+    if kind == "contacts":
+        return {"--delta", "--phi", "--stress"}
+    return {"--delta", "--results", "--ys-constants"}
+
+
+def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stress=None, per=None,
+                results: str | None = None, ys_constants: str | None = None):
+    """Validate the request, open the data and draw the figure (not saved)."""
+    from susp_cli.model.io import open_dataset
+
+    if kind not in KINDS:
+        raise InputError(f"--kind = {kind}: must be one of {', '.join(KINDS)}")
+    if per is not None and kind in PER_CHOICES and per not in PER_CHOICES[kind]:
+        raise InputError(f"--per = {per}: must be {' or '.join(PER_CHOICES[kind])} for --kind {kind}")
+    if kind in PER_CHOICES and per is None:
+        per = PER_DEFAULT[kind]
+    given = {"--delta": delta, "--phi": phi, "--alpha": alpha, "--stress": stress, "--per": per,
+             "--results": results, "--ys-constants": ys_constants}
+    used = _used_options(kind, per)
+    for name, value in given.items():
+        if value is not None and name not in used:
+            how = f" --per {per}" if kind in PER_CHOICES else ""
+            raise InputError(f"{name}: not used by --kind {kind}{how} (it uses {', '.join(sorted(used))})")
+    if ys_constants is not None:
+        from susp_cli.model.packing import YS_CONSTANTS
+
+        if ys_constants not in YS_CONSTANTS:
+            raise InputError(f"--ys-constants = {ys_constants}: must be one of {', '.join(YS_CONSTANTS)}")
+
+    what = "a results.nc from `susp run` or a jamming.nc from `susp fit`"
+    ds = open_dataset(file, "FILE", what)
+    have = dataset_kind(ds)
+    need = "jamming" if kind == "jamming" else "results"
+    if have != need:
+        found = {"results": "a results dataset", "jamming": "a jamming dataset"}.get(
+            have, "neither a results nor a jamming dataset")
+        wanted = ("a jamming dataset (jamming.nc from `susp fit`)" if need == "jamming"
+                  else "a results dataset (results.nc from `susp run`)")
+        raise InputError(f"FILE = {file}: is {found}; --kind {kind} needs {wanted}")
+
+    from susp_cli.plotting import results as rp
+
+    if kind == "flow-curve":
+        return rp.flow_curves(ds, delta=delta, phi=phi, alpha=alpha, per=per)
+    if kind == "eta-alpha":
+        return rp.eta_alpha(ds, delta=delta, phi=phi, stress=stress, per=per)
+    if kind == "contacts":
+        return rp.contact_contributions(ds, delta=delta, phi=phi, stress=stress)
+    res = None
+    if results is not None:
+        res = open_dataset(results, "--results", "a results.nc from `susp run`")
+        if dataset_kind(res) != "results":
+            raise InputError(f"--results = {results}: is not a results dataset (needs a results.nc from `susp run`)")
+    ys = rp.yu_standish_from_endpoints(ds, ys_constants or "1991")
+    return rp.jamming_points(ds, ys=ys, results=res, delta=delta,
+                             ys_label=f"Yu-Standish ({ys_constants or '1991'})")
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("plot")
+    def plot(
+        file: Annotated[str, typer.Argument(help="results.nc (from `susp run`) or jamming.nc (from `susp fit`)",
+                                            show_default=False)],
+        kind: Annotated[str, typer.Option("--kind", help="figure: " + "; ".join(f"{k}: {v}" for k, v in KINDS.items()),
+                                          show_default=False)],
+        output: Annotated[str, typer.Option("--output", "-o", help="image to write (.png, .pdf or .svg)",
+                                            show_default=False)],
+        delta: Annotated[Optional[float], typer.Option("--delta", help="size ratio a_L/a_S to show (needed when "
+                                                       "the file has several; jamming: all when left out)")] = None,
+        phi: Annotated[Optional[float], typer.Option("--phi", help="solids volume fraction held fixed")] = None,
+        alpha: Annotated[Optional[float], typer.Option("--alpha", help="small-particle fraction of the solids "
+                                                       "held fixed (flow-curve --per phi)")] = None,
+        stress: Annotated[Optional[float], typer.Option("--stress", help="stress sigma/sigma0 held fixed, "
+                                                        "sigma0 = F0/(6 pi a_S^2)")] = None,
+        per: Annotated[Optional[str], typer.Option("--per", help="one line per: alpha or phi (flow-curve, "
+                                                   "default alpha); phi or stress (eta-alpha, default phi)")] = None,
+        results: Annotated[Optional[str], typer.Option("--results", help="jamming: also show the sampled "
+                                                       "(alpha, phi) state points of this results.nc")] = None,
+        ys_constants: Annotated[Optional[str], typer.Option("--ys-constants", help="jamming: Yu-Standish "
+                                                            "constant set, 1991 (default) or 1996")] = None,
+    ) -> None:
+        """Draw one of the paper's figures from a results or jamming dataset."""
+        from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
+        from susp_cli.plotting.common import save
+
+        check_output_path(output, "--output", FIGURE_SUFFIXES)
+        fig = make_figure(file, kind, delta=delta, phi=phi, alpha=alpha, stress=stress, per=per,
+                          results=results, ys_constants=ys_constants)
+        save(fig, output)
+        typer.echo(f"wrote {output} ({kind})")
