@@ -310,7 +310,7 @@ def test_snapshot_discs_have_true_size_and_species_colours(tmp_path):
     L = 20.0
     pos = np.array([[10.0, 10.0, 10.0], [5.0, 5.0, 10.0], [15.0, 15.0, 3.0]])
     radius = np.array([4.0, 1.0, 1.0])
-    fig = plot_snapshot(pos, radius, L, tmp_path / "s.png", title="t")
+    fig = plot_snapshot(pos, radius, L, tmp_path / "s.png", title="t", shade=False)
     assert (tmp_path / "s.png").stat().st_size > 0
     coll, offsets, r = _discs(fig)
     assert len(offsets) == 3
@@ -325,6 +325,12 @@ def test_snapshot_discs_have_true_size_and_species_colours(tmp_path):
     # depth order: the particle at z = 3 (farthest from a viewer on +z) is drawn first
     np.testing.assert_allclose(offsets[0], [15.0, 15.0])
     assert fig.axes[0].get_aspect() == 1.0
+
+    # depth shading: the nearest disc keeps its colour, farther ones are blended toward white
+    faces = _discs(plot_snapshot(pos, radius, L))[0].get_facecolors()
+    small = to_rgba(SMALL_COLOR)
+    np.testing.assert_allclose(faces[-1], small)            # z = 10, nearest small one, drawn last
+    np.testing.assert_allclose(faces[0][:3], np.array(small[:3]) + 0.4 * (1 - np.array(small[:3])))
 
 
 def test_snapshot_periodic_and_lees_edwards_images():

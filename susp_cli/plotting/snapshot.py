@@ -86,9 +86,21 @@ def _visible_discs(pos, radius, L, slab, z0, le_offset):
             np.concatenate(ids), np.concatenate(ds))
 
 
+def _depth_shaded(is_large: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """RGBA face colours: the species colour, blended toward white with distance from the viewer."""
+    from matplotlib.colors import to_rgba_array
+
+    base = np.where(is_large[:, None], to_rgba_array(LARGE_COLOR), to_rgba_array(SMALL_COLOR))
+    span = float(depth.max() - depth.min()) if len(depth) else 0.0
+    far = (depth.max() - depth) / span if span > 0 else np.zeros(len(depth))
+    out = base.copy()
+    out[:, :3] = base[:, :3] + 0.4 * far[:, None] * (1.0 - base[:, :3])
+    return out
+
+
 def plot_snapshot(pos, radius, L: float, path_png=None, *, slab: float | None = None,
                   z0: float | None = None, le_offset: float = 0.0, species=None,
-                  title: str | None = None, dpi: int = 200) -> Figure:
+                  title: str | None = None, shade: bool = True, dpi: int = 200) -> Figure:
     """Draw the x-y (flow-gradient) plane of a configuration; save it to
     ``path_png`` if given, and return the Figure.
 
@@ -100,7 +112,9 @@ def plot_snapshot(pos, radius, L: float, path_png=None, *, slab: float | None = 
     centre to the slab (0 if inside); ``slab=0`` is the plane section.
     ``le_offset`` (a_S) places the Lees-Edwards images of particles cut by the
     y boundaries.  ``species`` (codes 0 small / 1 large) overrides the
-    classification from the radii (:func:`classify_large`).
+    classification from the radii (:func:`classify_large`).  ``shade``
+    lightens the farther discs (up to 40 % toward white) so that overlapping
+    discs at different depths stay apart.
     """
     pos = np.asarray(pos, dtype=float)
     radius = np.asarray(radius, dtype=float)
@@ -128,8 +142,9 @@ def plot_snapshot(pos, radius, L: float, path_png=None, *, slab: float | None = 
     # circles in data units (true size) through one collection: fast for 1e4+
     coll = EllipseCollection(2 * r, 2 * r, np.zeros_like(r), units="xy", offsets=np.column_stack([cx, cy]),
                              offset_transform=ax.transData,
-                             facecolors=np.where(is_large, LARGE_COLOR, SMALL_COLOR),
-                             edgecolors=np.where(is_large, LARGE_EDGE, SMALL_EDGE), linewidths=0.3, zorder=2)
+                             facecolors=_depth_shaded(is_large, depth[order]) if shade
+                             else np.where(is_large, LARGE_COLOR, SMALL_COLOR),
+                             edgecolors=np.where(is_large, LARGE_EDGE, SMALL_EDGE), linewidths=0.4, zorder=2)
     coll.set_gid("particles")
     ax.add_collection(coll)
     clip = Rectangle((0, 0), L, L, transform=ax.transData)
@@ -161,7 +176,7 @@ def plot_snapshot(pos, radius, L: float, path_png=None, *, slab: float | None = 
     ax.text(-0.012, 0.5, "y (gradient) $\\rightarrow$", transform=ax.transAxes, ha="right", va="center",
             rotation=90, fontsize=7)
     if title:
-        fig.suptitle(title, fontsize=10, y=0.985)
+        fig.suptitle(title, fontsize=10, y=0.955)
     if path_png is not None:
         save(fig, path_png)
     return fig
