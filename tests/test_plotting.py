@@ -111,6 +111,10 @@ def test_flow_curves_errorbars_are_realization_sem_and_jammed_are_marked():
     assert int(jammed.sum()) == 4
     assert len(jammed_x(ax)) == 4
     np.testing.assert_array_equal(jammed_x(ax), sorted([1.0, 10.0, 100.0, 100.0]))
+    # two series jammed at stress 100: stacked, both visible
+    ys = [y for ln in ax.lines if ln.get_gid() == JAMMED_GID
+          for x, y in zip(ln.get_xdata(), ln.get_ydata()) if x == 100.0]
+    assert len(set(ys)) == 2
     assert "jammed" in [t.get_text() for t in ax.get_legend().get_texts()]
 
 

@@ -49,6 +49,7 @@ SYMBOL = {"delta": r"\Delta", "alpha": r"\alpha", "phi": r"\phi", "stress": r"\s
 #: gid of the Line2D that carries the jammed markers of one series.
 JAMMED_GID = "jammed"
 JAMMED_Y = 0.965  # axes fraction of the jammed markers: just under the top edge
+JAMMED_STEP = 0.045  # axes fraction between jammed markers of several series at one x
 PAIRS = (("LL", "#0072B2", "s"), ("LS", "#009E73", "o"), ("SS", "#E69F00", "D"))
 
 # ---------------------------------------------------------------------------
@@ -208,9 +209,16 @@ def _plot_series(ax: Axes, x, stats, color, label, marker="o", jammed=True, ls="
 
 def _mark_jammed(ax: Axes, x, jam, color) -> None:
     """Upward triangles at the top edge of ``ax`` at the jammed x (one Line2D
-    with gid :data:`JAMMED_GID`)."""
+    with gid :data:`JAMMED_GID`); series jammed at the same x stack downward
+    so that each one stays visible."""
     x = np.asarray(x, dtype=float)[jam]
-    line = ax.plot(x, np.full(len(x), JAMMED_Y), ls="", marker="^", ms=6, mfc=color, mec="black", mew=0.5,
+    stack = ax.__dict__.setdefault("_susp_jammed_stack", {})
+    y = []
+    for xv in x:
+        k = stack.get(round(float(xv), 12), 0)
+        stack[round(float(xv), 12)] = k + 1
+        y.append(JAMMED_Y - JAMMED_STEP * k)
+    line = ax.plot(x, y, ls="", marker="^", ms=6, mfc=color, mec="black", mew=0.5,
                    transform=ax.get_xaxis_transform(), clip_on=False, zorder=4)[0]
     line.set_gid(JAMMED_GID)
 
@@ -218,6 +226,16 @@ def _mark_jammed(ax: Axes, x, jam, color) -> None:
 def _finish(ax: Axes, any_jammed: bool = False, n_real: int | None = None) -> None:
     """Legend outside on the right: the series, what the error bars are, and
     the jammed marker when there is one."""
+    stack = ax.__dict__.get("_susp_jammed_stack")
+    if stack:
+        # headroom above the data for the band of jammed markers
+        ax.autoscale_view()
+        lo, hi = ax.get_ylim()
+        frac = (1 - JAMMED_Y) + JAMMED_STEP * max(stack.values()) + 0.02
+        if ax.get_yscale() == "log":
+            ax.set_ylim(lo, hi * (hi / lo) ** (frac / (1 - frac)))
+        else:
+            ax.set_ylim(lo, hi + (hi - lo) * frac / (1 - frac))
     handles, labels = ax.get_legend_handles_labels()
     handles.append(Line2D([], [], color="0.4", marker="|", ms=7, ls="", mew=0.8))
     real = f" ({n_real})" if n_real else ""
