@@ -193,8 +193,7 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
     if scenario == "coarse":
         picks = picks[::-1]
     for s in stresses:
-        t = Table(title=f"along the path at stress = {_fmt_stress(s)} ({STRESS_HELP_UNIT}): eta_r (phi)",
-                  title_justify="left")
+        t = Table(title=f"eta_r (phi) along the path, stress = {_fmt_stress(s)}", title_justify="left")
         t.add_column("alpha", justify="right")
         t.add_column("phi_m", justify="right")
         for p in p0s:
@@ -311,7 +310,8 @@ def flow_curve(
         rows = sorted(keep)
     else:
         rows = list(range(len(s_all)))
-    t = Table(title=f"eta_r against stress ({STRESS_HELP_UNIT})", title_justify="left")
+    t = Table(title="eta_r against stress", caption=f"stress = {STRESS_HELP_UNIT}", title_justify="left",
+              caption_justify="left")
     t.add_column("stress", justify="right")
     for a, p in combos:
         t.add_column(f"alpha {a:g}, phi {p:g}", justify="right")

@@ -276,24 +276,31 @@ def jamming_figure(jam, ys_curves: dict | None = None):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
     for ax, (branch, var, title) in zip(axes, (("0", "phi_j0", r"(a) frictionless $\phi_J^0$ (low-stress branch)"),
                                                 ("mu", "phi_jmu", r"(b) frictional $\phi_J^\mu$ (high-stress branch)"))):
+        any_flagged = False
         for d, c in zip(deltas, colors):
             y = jam[var].sel(delta=d).values
             e = jam[var + "_err"].sel(delta=d).values
             ok = np.isfinite(y)
             ax.errorbar(alpha[ok], y[ok], yerr=np.where(np.isfinite(e[ok]), e[ok], 0), color=c, marker="o",
                         ms=5, lw=1.6, capsize=3, label=rf"$\Delta = {d:g}$ (fit)")
+            if var + "_note" in jam:
+                flagged = ok & (jam[var + "_note"].sel(delta=d).values.astype(str) != "ok")
+                if flagged.any():  # clipped to the jammed bound, or otherwise doubtful
+                    ax.plot(alpha[flagged], y[flagged], "o", ms=8, mfc="white", mec=c, mew=1.5, zorder=5)
+                    any_flagged = True
             if ys_curves and (branch, float(d)) in ys_curves:
                 a_m, p_m = ys_curves[(branch, float(d))]
                 ax.plot(a_m, p_m, color=c, ls="--", lw=1.2)
-        if ys_curves:
-            from matplotlib.lines import Line2D
+        from matplotlib.lines import Line2D
 
-            handles, labels = ax.get_legend_handles_labels()
+        handles, labels = ax.get_legend_handles_labels()
+        if ys_curves:
             handles.append(Line2D([], [], color="0.4", ls="--", lw=1.2))
             labels.append("Yu-Standish")
-            ax.legend(handles, labels, fontsize=8, frameon=False)
-        else:
-            ax.legend(fontsize=8, frameon=False)
+        if any_flagged:
+            handles.append(Line2D([], [], color="0.4", ls="none", marker="o", ms=8, mfc="white", mew=1.5))
+            labels.append("flagged (e.g. clipped to a jammed point)")
+        ax.legend(handles, labels, fontsize=8, frameon=False)
         stress = jam[var + "_stress"].values
         s = stress[np.isfinite(stress)]
         sub = f" ($\\sigma/\\sigma_0 = {s.flat[0]:g}$)" if s.size else ""
