@@ -13,8 +13,9 @@ For each (delta, alpha) of a results dataset (``schema.empty_results``):
    where the line reaches zero, its standard error follows from the
    covariance of (a, b).  Weights are 1/var(eta_r^-1/2), propagated from the
    standard error of the realization mean (the larger of the spread between
-   realizations and the reported ``eta_r_sem``); with no uncertainty at all
-   the fit is unweighted and its covariance scaled by the residuals;
+   realizations and the reported ``eta_r_sem``); where any point has no
+   uncertainty the fit is unweighted and its covariance scaled by the
+   residuals (which needs three or more points);
 4. jammed points bound phi_J from above: a fitted phi_J above the smallest
    jammed phi is clipped to it and flagged.
 
