@@ -177,12 +177,28 @@ def upper_pattern(A: sp.csr_matrix):
     return U
 
 
-def build_system(n: int, seed: int, nvariants: int, synthetic: bool):
+def build_system(n: int, seed: int, nvariants: int, synthetic: bool, state: str | None = None):
     """(kind, U0, [data_k], [b_k]) with U0 the upper CSR pattern, data_k the
-    values of nvariants successive steps, b_k (6N, 2) right-hand sides."""
+    values of nvariants successive steps, b_k (6N, 2) right-hand sides.
+    state: a `susp simulate` checkpoint (.npz) whose sheared configuration
+    replaces the fresh packing (n is then ignored)."""
     real = None if synthetic else _real_builders()
     rng = np.random.default_rng(seed + 1)
-    if real is not None:
+    if state is not None:
+        if real is None:
+            raise SystemExit("--state needs susp_cli.sim.lubrication")
+        from susp_cli.sim.box import le_offset
+
+        resistance_matrix_csr = real[0]
+        with np.load(state, allow_pickle=False) as z:
+            pos, radius, L = z["pos"].copy(), z["radius"].copy(), float(z["L"])
+            offset = le_offset(float(z["strain"]), L)
+            strain = float(z["strain"])
+
+        def matrix(p):
+            return resistance_matrix_csr(p, radius, L, offset, LUB_MAX_GAP, LUB_REG)
+        kind = f"sheared (strain {strain:.2f})"
+    elif real is not None:
         resistance_matrix_csr, random_packing = real
         pk = random_packing(n, 0.55, 4.0, 0.25, seed)
         pos, radius, L = pk["pos"], pk["radius"], pk["L"]
@@ -263,6 +279,18 @@ def bench_backend(name, threads, U0, datas, rhs, repeat):
             1e3 * float(np.median(cpu[1:])), res, iters)
 
 
+def condition_number(U0, data):
+    """2-norm condition number from the extreme eigenvalues (Lanczos)."""
+    from scipy.sparse.linalg import eigsh
+
+    U = U0.copy()
+    U.data = data
+    A = (U + sp.triu(U, 1).T).tocsc()
+    hi = eigsh(A, 1, which="LA", return_eigenvectors=False)[0]
+    lo = eigsh(A, 1, sigma=0, which="LM", return_eigenvectors=False)[0]
+    return hi / lo
+
+
 def machine_info():
     model = "unknown"
     try:
@@ -282,6 +310,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--backends", nargs="+", default=None)
     ap.add_argument("--synthetic", action="store_true", help="use the synthetic matrix even if the real one exists")
+    ap.add_argument("--state", default=None,
+                    help="benchmark on the sheared configuration of this simulation checkpoint instead")
     ap.add_argument("--max-ms", type=float, default=1000.0,
                     help="skip a backend at larger N once one step took longer than this")
     ap.add_argument("--out", default=str(RESULTS / "solvers.csv"))
@@ -302,12 +332,15 @@ def main(argv=None):
     info += ", load average before=%.2f" % os.getloadavg()[0]
     print(info)
     rows, slow = [], set()
-    for n in args.sizes:
+    for n in args.sizes if args.state is None else [0]:
         t = time.perf_counter()
-        kind, U0, datas, rhs = build_system(n, seed=n, nvariants=args.repeat + 1, synthetic=args.synthetic)
+        kind, U0, datas, rhs = build_system(n, seed=n, nvariants=args.repeat + 1, synthetic=args.synthetic,
+                                            state=args.state)
+        n = U0.shape[0] // 6
         npairs = (U0.nnz - 21 * n) // 36
         print(f"N={n}: {kind} matrix 6N={6 * n}, nnz(upper)={U0.nnz}, ~{npairs} pairs "
-              f"({2 * npairs / n:.1f} per particle), built in {time.perf_counter() - t:.1f} s")
+              f"({2 * npairs / n:.1f} per particle), cond ~ {condition_number(U0, datas[0]):.1e}, "
+              f"built in {time.perf_counter() - t:.1f} s")
         for name, threads in configs:
             label = name if threads is None else f"{name}-{threads}t"
             if label in slow:
