@@ -201,6 +201,8 @@ class Simulation:
         self._force_rebuild = True
         self.last_eta_r = float("nan")
         self.last_shear_rate = float("nan")
+        self.last_sigma_xy = float("nan")
+        self.last_dt = float("nan")
 
     # -- neighbour list -------------------------------------------------------
     def _rebuild(self) -> None:
@@ -293,6 +295,8 @@ class Simulation:
         s.max_overlap = max(s.max_overlap, max_ov)
         self.last_eta_r = p.stress / rate if rate > 0 else float("inf")
         self.last_shear_rate = rate
+        self.last_sigma_xy = rate + sig[XY]  # solvent + particles [sigma0]; = stress unless rate was clipped
+        self.last_dt = dt
 
         # --- Euler update -------------------------------------------------------
         s.ut += self._vt * dt

@@ -204,6 +204,15 @@ def lub_coefficients(h, a0, a1, delta_lub):
     return lub, math.log(lub)
 
 
+@njit(cache=True, inline="always")
+def _eps_n(a, b, n):
+    """([n]x)_ab = eps_abl n_l."""
+    if a == b:
+        return 0.0
+    k = 3 - a - b
+    return n[k] if (a, b) in ((0, 1), (1, 2), (2, 0)) else -n[k]
+
+
 @njit(cache=True)
 def pair_blocks(n, lub, loglub, c, out):
     """The pair's 12x12 resistance matrix, rows/cols (u_i, w_i, u_j, w_j).
@@ -211,19 +220,6 @@ def pair_blocks(n, lub, loglub, c, out):
     ``out`` (12, 12) is overwritten.  Forces and torques on the pair are
     ``-out @ (u_i, w_i, u_j, w_j)`` (velocities relative to the imposed flow).
     """
-    nn = np.empty((3, 3))
-    tp = np.empty((3, 3))  # I - n n
-    ex = np.zeros((3, 3))  # [n]x : ex[i,k] = eps_ikl n_l
-    for a in range(3):
-        for b in range(3):
-            nn[a, b] = n[a] * n[b]
-            tp[a, b] = (1.0 if a == b else 0.0) - nn[a, b]
-    ex[0, 1] = n[2]
-    ex[0, 2] = -n[1]
-    ex[1, 0] = -n[2]
-    ex[1, 2] = n[0]
-    ex[2, 0] = n[1]
-    ex[2, 1] = -n[0]
     xa11 = c[K_XA11] * lub
     xa12 = c[K_XA12] * lub
     xa22 = c[K_XA22] * lub
@@ -239,21 +235,24 @@ def pair_blocks(n, lub, loglub, c, out):
     yc22 = c[K_YC22] * loglub
     for a in range(3):
         for b in range(3):
+            nn = n[a] * n[b]
+            tp = (1.0 if a == b else 0.0) - nn
+            ex = _eps_n(a, b, n)
             # translation-translation
-            out[a, b] = xa11 * nn[a, b] + ya11 * tp[a, b]
-            out[a, 6 + b] = xa12 * nn[a, b] + ya12 * tp[a, b]
+            out[a, b] = xa11 * nn + ya11 * tp
+            out[a, 6 + b] = xa12 * nn + ya12 * tp
             out[6 + a, b] = out[a, 6 + b]
-            out[6 + a, 6 + b] = xa22 * nn[a, b] + ya22 * tp[a, b]
+            out[6 + a, 6 + b] = xa22 * nn + ya22 * tp
             # rotation-rotation
-            out[3 + a, 3 + b] = yc11 * tp[a, b]
-            out[3 + a, 9 + b] = yc12 * tp[a, b]
-            out[9 + a, 3 + b] = yc12 * tp[a, b]
-            out[9 + a, 9 + b] = yc22 * tp[a, b]
+            out[3 + a, 3 + b] = yc11 * tp
+            out[3 + a, 9 + b] = yc12 * tp
+            out[9 + a, 3 + b] = yc12 * tp
+            out[9 + a, 9 + b] = yc22 * tp
             # torque from translation: B_ab ; force from rotation: Bt_ab = (B_ba)^T
-            out[3 + a, b] = yb11 * ex[a, b]          # T_i <- u_i
-            out[3 + a, 6 + b] = yb12 * ex[a, b]      # T_i <- u_j
-            out[9 + a, b] = yb21 * ex[a, b]          # T_j <- u_i
-            out[9 + a, 6 + b] = yb22 * ex[a, b]      # T_j <- u_j
+            out[3 + a, b] = yb11 * ex          # T_i <- u_i
+            out[3 + a, 6 + b] = yb12 * ex      # T_i <- u_j
+            out[9 + a, b] = yb21 * ex          # T_j <- u_i
+            out[9 + a, 6 + b] = yb22 * ex      # T_j <- u_j
     for a in range(3):
         for b in range(3):
             out[a, 3 + b] = out[3 + b, a]            # F_i <- w_i  = (B_11)^T
@@ -301,15 +300,15 @@ def pair_strain_forcing(n, lub, loglub, c, out):
     out[11] = yh_j * c2
 
 
-@njit(cache=True)
-def _sym_add(s, w, p, q):
+@njit(cache=True, inline="always")
+def _sym_add(s, w, p0, p1, p2, q0, q1, q2):
     """s += w * (p q^T + q p^T) in (xx, xy, xz, yy, yz, zz) storage."""
-    s[XX] += w * 2.0 * p[0] * q[0]
-    s[XY] += w * (p[0] * q[1] + q[0] * p[1])
-    s[XZ] += w * (p[0] * q[2] + q[0] * p[2])
-    s[YY] += w * 2.0 * p[1] * q[1]
-    s[YZ] += w * (p[1] * q[2] + q[1] * p[2])
-    s[ZZ] += w * 2.0 * p[2] * q[2]
+    s[XX] += w * 2.0 * p0 * q0
+    s[XY] += w * (p0 * q1 + q0 * p1)
+    s[XZ] += w * (p0 * q2 + q0 * p2)
+    s[YY] += w * 2.0 * p1 * q1
+    s[YZ] += w * (p1 * q2 + q1 * p2)
+    s[ZZ] += w * 2.0 * p2 * q2
 
 
 @njit(cache=True)
@@ -340,20 +339,20 @@ def pair_velocity_stresslet(n, lub, loglub, c, ui, wi, uj, wj, s):
     yhj = yh_i_j + yh_j_j
     nui = n[0] * ui[0] + n[1] * ui[1] + n[2] * ui[2]
     nuj = n[0] * uj[0] + n[1] * uj[1] + n[2] * uj[2]
+    n0, n1, n2 = n[0], n[1], n[2]
     # X^G part: -(xg nui + xgj nuj) n n
     cx = -(xg * nui + xgj * nuj)
-    _sym_add(s, 0.5 * cx, n, n)
+    _sym_add(s, 0.5 * cx, n0, n1, n2, n0, n1, n2)
     # Y^G part: -(ygi (n ui + ui n - 2 nn nui) + ygj (...uj))
-    tvec = np.empty(3)
-    for k in range(3):
-        tvec[k] = ygi * (ui[k] - n[k] * nui) + ygj * (uj[k] - n[k] * nuj)
-    _sym_add(s, -1.0, n, tvec)
-    # Y^H part
-    wxn = np.empty(3)
-    wxn[0] = yhi * (wi[1] * n[2] - wi[2] * n[1]) + yhj * (wj[1] * n[2] - wj[2] * n[1])
-    wxn[1] = yhi * (wi[2] * n[0] - wi[0] * n[2]) + yhj * (wj[2] * n[0] - wj[0] * n[2])
-    wxn[2] = yhi * (wi[0] * n[1] - wi[1] * n[0]) + yhj * (wj[0] * n[1] - wj[1] * n[0])
-    _sym_add(s, -1.0, n, wxn)
+    t0 = ygi * (ui[0] - n0 * nui) + ygj * (uj[0] - n0 * nuj)
+    t1 = ygi * (ui[1] - n1 * nui) + ygj * (uj[1] - n1 * nuj)
+    t2 = ygi * (ui[2] - n2 * nui) + ygj * (uj[2] - n2 * nuj)
+    _sym_add(s, -1.0, n0, n1, n2, t0, t1, t2)
+    # Y^H part: -(YH ((W x n) n + n (W x n)))
+    w0 = yhi * (wi[1] * n2 - wi[2] * n1) + yhj * (wj[1] * n2 - wj[2] * n1)
+    w1 = yhi * (wi[2] * n0 - wi[0] * n2) + yhj * (wj[2] * n0 - wj[0] * n2)
+    w2 = yhi * (wi[0] * n1 - wi[1] * n0) + yhj * (wj[0] * n1 - wj[1] * n0)
+    _sym_add(s, -1.0, n0, n1, n2, w0, w1, w2)
 
 
 @njit(cache=True)
@@ -361,14 +360,11 @@ def pair_strain_stresslet(n, lub, loglub, c, s):
     """Adds to ``s`` (6,) the stresslets (M:E_hat) of both spheres, per unit shear rate."""
     xm = (c[K_XM11] + 2.0 * c[K_XM12] + c[K_XM22]) * lub
     ym = (c[K_YM11] + 2.0 * c[K_YM12] + c[K_YM22]) * loglub
-    nEn = n[0] * n[1]
-    En = np.empty(3)
-    En[0] = 0.5 * n[1]
-    En[1] = 0.5 * n[0]
-    En[2] = 0.0
-    # (3/2) XM n n (nEn) + YM (n (E n) + (E n) n - 2 n n (nEn))
-    _sym_add(s, 0.5 * (1.5 * xm * nEn - 2.0 * ym * nEn), n, n)
-    _sym_add(s, ym, n, En)
+    n0, n1, n2 = n[0], n[1], n[2]
+    nEn = n0 * n1
+    # (3/2) XM n n (nEn) + YM (n (E n) + (E n) n - 2 n n (nEn)),  E n = (n1/2, n0/2, 0)
+    _sym_add(s, 0.5 * (1.5 * xm * nEn - 2.0 * ym * nEn), n0, n1, n2, n0, n1, n2)
+    _sym_add(s, ym, n0, n1, n2, 0.5 * n1, 0.5 * n0, 0.0)
 
 
 def resistance_matrix_csr(pos, radius, L, offset, lub_max_gap=0.5, lub_regularization=1e-3):

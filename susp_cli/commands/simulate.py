@@ -1,0 +1,124 @@
+"""``susp simulate``: one state point from the command line.
+
+Defaults come from :class:`susp_cli.sim.params.SimParams` (the one source of
+truth); the sweep runner calls the same :func:`susp_cli.jobrun.run_job`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+from pydantic import ValidationError
+
+from susp_cli.errors import InputError
+from susp_cli.sim.params import SimParams
+
+F = SimParams.model_fields
+
+
+def _help(name: str) -> str:
+    return f"{F[name].description} (default {F[name].default})"
+
+
+def params_from_options(**kw) -> SimParams:
+    """SimParams from CLI options; pydantic errors become one-line InputErrors naming the option."""
+    try:
+        return SimParams(**{k: v for k, v in kw.items() if v is not None})
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = err["loc"][0] if err["loc"] else ""
+        opt = f"--{str(loc).replace('_', '-')}" if loc else "options"
+        value = kw.get(loc, err.get("input"))
+        raise InputError(f"{opt} = {value}: {err['msg'].replace('Value error, ', '')} "
+                         f"[{F[loc].description if loc in F else ''}]") from None
+
+
+def simulate(
+    delta: Annotated[float, typer.Option(help=_help("delta"))] = F["delta"].default,
+    alpha: Annotated[float, typer.Option(help=_help("alpha"))] = F["alpha"].default,
+    phi: Annotated[float, typer.Option(help=_help("phi"))] = F["phi"].default,
+    stress: Annotated[float, typer.Option(help=_help("stress"))] = F["stress"].default,
+    n_particles: Annotated[int, typer.Option("--n-particles", help=_help("n_particles"))] = F["n_particles"].default,
+    strain: Annotated[float, typer.Option(help=_help("strain"))] = F["strain"].default,
+    transient_strain: Annotated[float, typer.Option(help=_help("transient_strain"))] = F["transient_strain"].default,
+    seed: Annotated[int, typer.Option(help=_help("seed"))] = F["seed"].default,
+    mu: Annotated[float, typer.Option(help=_help("mu"))] = F["mu"].default,
+    kn: Annotated[Optional[float], typer.Option(help="fixed normal stiffness k_n [F0/a_S^2]; default: automatic "
+                                                     "from --target-overlap")] = None,
+    target_overlap: Annotated[float, typer.Option(help=_help("target_overlap"))] = F["target_overlap"].default,
+    output_interval: Annotated[float, typer.Option(help=_help("output_interval"))] = F["output_interval"].default,
+    snapshot_interval: Annotated[Optional[float], typer.Option(
+        help="strain between extended-XYZ snapshots [1] (default: none)")] = None,
+    snapshots: Annotated[Optional[Path], typer.Option(
+        help="extended-XYZ file for snapshots (default: OUTPUT with .xyz when --snapshot-interval is set)")] = None,
+    snapshot_png: Annotated[Optional[Path], typer.Option(
+        help="PNG picture of the final configuration, particles coloured by species")] = None,
+    checkpoint: Annotated[Optional[Path], typer.Option(
+        help="checkpoint file: saved every --checkpoint-interval strain; an existing one is continued")] = None,
+    checkpoint_interval: Annotated[float, typer.Option(help=_help("checkpoint_interval"))] = F["checkpoint_interval"].default,
+    solver: Annotated[str, typer.Option(help="sparse solver backend: auto, pardiso, cholespy, superlu, ...")] = "auto",
+    output: Annotated[Path, typer.Option(help="per-job NetCDF dataset to write")] = Path("job.nc"),
+) -> None:
+    """Simulate one state point (delta, alpha, phi, stress) and one realization (seed).
+
+    Stress-controlled lubrication + critical-load-model contacts in a
+    Lees-Edwards box.  Stress in sigma0 = F0/(6 pi a_S^2).  Prints a progress
+    bar and a one-line summary; writes OUTPUT (NetCDF, atomically).
+    """
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from susp_cli.jobrun import run_job
+
+    params = params_from_options(delta=delta, alpha=alpha, phi=phi, stress=stress, n_particles=n_particles,
+                                 strain=strain, transient_strain=transient_strain, seed=seed, mu=mu, kn=kn,
+                                 target_overlap=target_overlap, output_interval=output_interval,
+                                 snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval)
+    if output.suffix != ".nc":
+        raise InputError(f"--output = {output}: must be a .nc file")
+    if not output.parent.exists():
+        raise InputError(f"--output = {output}: folder {output.parent} does not exist")
+    if snapshots is None and snapshot_interval is not None:
+        snapshots = output.with_suffix(".xyz")
+
+    with Progress(TextColumn("[bold]strain {task.completed:.3f}/{task.total:.2f}"), BarColumn(),
+                  TextColumn("eta_r {task.fields[eta]}"), TextColumn("steps {task.fields[steps]}"),
+                  TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), transient=False) as bar:
+        task = bar.add_task("sim", total=params.strain, eta="-", steps=0)
+
+        def progress(info: dict) -> None:
+            eta = info["eta_r"]
+            mean = info["eta_r_mean"]
+            txt = f"{eta:.3g}" if math.isfinite(eta) else "inf"
+            if math.isfinite(mean):
+                txt += f" (mean {mean:.3g})"
+            bar.update(task, completed=min(info["strain"], params.strain), eta=txt, steps=info["steps"])
+
+        ds = run_job(params, output, checkpoint=checkpoint, snapshots=snapshots, progress=progress, solver=solver)
+
+    if snapshot_png is not None:
+        from susp_cli.plotting.snapshot import plot_snapshot
+
+        pos = ds["final_pos"].values
+        radius = ds["radius"].values
+        species = ds["species"].values
+        L = float(ds.attrs["box_length"])
+        off = float(ds.attrs["final_le_offset"])
+        plot_snapshot(pos, radius, L, snapshot_png, le_offset=off, species=species,
+                      title=f"delta {params.delta:g}, alpha {params.alpha:g}, phi {params.phi:g}, "
+                            f"stress {params.stress:g}")
+    eta = float(ds["eta_r"])
+    sem = float(ds["eta_r_sem"])
+    status = str(ds["status"].values)
+    print(f"eta_r = {eta:.4g} +- {sem:.2g} (standard error), status {status}, strain {float(ds['strain_reached']):.3g}, "
+          f"kn {float(ds['kn']):.3g}, max overlap {100 * float(ds['max_overlap']):.1f} % "
+          f"(mean {100 * float(ds['mean_max_overlap']):.1f} %), contacts {100 * float(ds['eta_r_contact']) / eta:.0f} % "
+          f"of eta_r, frictional {100 * float(ds['frictional_fraction']):.1f} %, wall {float(ds['wall_time']):.1f} s"
+          if math.isfinite(eta) else
+          f"eta_r = inf, status {status} at strain {float(ds['strain_reached']):.3g}, wall {float(ds['wall_time']):.1f} s")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("simulate")(simulate)
