@@ -29,9 +29,9 @@ app = typer.Typer(
 )
 
 # Sub-commands register themselves; the order here is the order in --help.
-from susp_cli.commands import fit as _fit, plot as _plot, predict as _predict, simulate as _simulate  # noqa: E402
+from susp_cli.commands import fit as _fit, plot as _plot, predict as _predict, run as _run, show as _show, simulate as _simulate  # noqa: E402,E501
 
-for _mod in (_simulate, _predict, _fit, _plot):
+for _mod in (_simulate, _run, _show, _predict, _fit, _plot):
     _mod.register(app)
 
 

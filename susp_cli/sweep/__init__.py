@@ -1,9 +1,9 @@
 """Campaigns: grid expansion, job identity, executors, per-job storage, combining, resume.
 
-``susp run`` is :func:`susp_cli.sweep.runner.run_campaign`; this package knows
-nothing of the physics: it runs the engine's ``run_job`` (ENGINE_CONTRACT) per job.
+``susp run`` is :func:`susp_cli.sweep.runner.run_campaign`.  This package
+knows nothing of the physics: it runs the engine's ``run_job``
+(``susp_cli.jobrun``) once per job.  Modules: ``grid`` (jobs and their ids),
+``executors`` (local pool, dask), ``storage`` (job files, results.nc),
+``lock``, ``cost`` (dry-run estimates), ``display``, ``runner``.  Nothing is
+imported here, so worker processes load only what a job needs.
 """
-
-from susp_cli.sweep.grid import Job, expand, job_id, realization_seed
-
-__all__ = ["Job", "expand", "job_id", "realization_seed"]

@@ -68,6 +68,7 @@ class CampaignProgress:
     running: dict[str, _Running] = field(default_factory=dict)
     finished: deque = field(default_factory=lambda: deque(maxlen=8))
     finished_ids: set = field(default_factory=set)
+    pid_of: dict = field(default_factory=dict)  # job id -> pid of the worker that started it
     stopping: str | None = None
     _work_done: float = 0.0
 

@@ -108,8 +108,27 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _die_with_parent() -> None:
+    """Linux: get SIGKILL when the runner dies (even by SIGKILL), so no orphan keeps writing
+    files that the next runner also writes.  Elsewhere a no-op: orphans finish their job and exit."""
+    with contextlib.suppress(Exception):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() == 1:  # the parent died before prctl took effect
+            os._exit(1)
+
+
+def _init_manager() -> None:
+    _ignore_sigint()
+    _die_with_parent()
+
+
 def _init_local_worker(threads: int, progress_queue, job_fn: JobFn) -> None:
     _ignore_sigint()
+    _die_with_parent()
     for var in THREAD_ENV_VARS:
         os.environ[var] = str(threads)
     _WORKER["queue"] = progress_queue
@@ -151,6 +170,18 @@ def _set_numba_threads(threads: int | None) -> None:
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
 
 
+def _plain(info: dict) -> dict:
+    """Numbers as Python floats/ints, so any transport (pickle, msgpack) carries them."""
+    out = {}
+    for k, v in info.items():
+        if isinstance(v, (bool, str)) or v is None:
+            out[k] = v
+        else:
+            with contextlib.suppress(TypeError, ValueError):
+                out[k] = int(v) if isinstance(v, (int,)) or type(v).__name__.startswith("int") else float(v)
+    return out
+
+
 def execute_job(task: JobTask, job_fn: JobFn = DEFAULT_JOB_FN, threads: int | None = None,
                 reporter: Callable[[dict], None] | None = None) -> dict:
     """Run one job in a worker; never raises for a failing job.
@@ -175,7 +206,7 @@ def execute_job(task: JobTask, job_fn: JobFn = DEFAULT_JOB_FN, threads: int | No
         now = time.time()
         if report and now - last[0] >= PROGRESS_MIN_INTERVAL_S:
             last[0] = now
-            report({"job": task.job_id, "event": "progress", **info})
+            report({"job": task.job_id, "event": "progress", **_plain(info)})
 
     try:
         _set_numba_threads(threads or _WORKER["threads"])
@@ -214,6 +245,10 @@ class Executor(abc.ABC):
     def submit(self, task: JobTask):
         """Queue ``task``; return a handle (a future)."""
 
+    def capacity(self) -> int | None:
+        """How many jobs to keep submitted at once; None: all of them."""
+        return None
+
     def done(self, handle) -> bool:
         return handle.done()
 
@@ -231,6 +266,10 @@ class Executor(abc.ABC):
 
     def restart(self) -> None:
         """Replace dead workers (after WorkerLost) so the remaining jobs can be resubmitted."""
+
+    def dead_workers(self) -> dict[int, int | None]:
+        """pid -> exit code of the workers lost with a broken pool (empty where unknown)."""
+        return {}
 
     def terminate(self) -> None:
         """Stop running jobs now (they resume from their checkpoints next time)."""
@@ -251,13 +290,16 @@ class LocalPoolExecutor(Executor):
         self.workers, self.threads, self.job_fn = workers, threads, job_fn
         self._ctx = get_context("spawn")
         self._manager = SyncManager(ctx=self._ctx)
-        self._manager.start(_ignore_sigint)
+        self._manager.start(_init_manager)
         self._queue = self._manager.Queue()
         self._pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx, initializer=_init_local_worker,
                                    initargs=(self.threads, self._queue, self.job_fn))
+
+    def capacity(self) -> int:
+        return self.workers
 
     def submit(self, task: JobTask):
         return self._pool.submit(execute_job, task, self.job_fn, None, None)
@@ -277,6 +319,20 @@ class LocalPoolExecutor(Executor):
                 return out
             except (OSError, EOFError, BrokenPipeError):  # the manager is gone: no more progress
                 return out
+
+    def dead_workers(self) -> dict[int, int | None]:
+        """pid -> exit code of the workers of a broken pool (waits briefly for them to be reaped).
+
+        The pool kills the survivors with SIGTERM once one worker dies: the
+        one whose exit code is something else is the one that died first.
+        An empty dict if the pool does not expose its workers.
+        """
+        out = {}
+        for proc in list((getattr(self._pool, "_processes", None) or {}).values()):
+            with contextlib.suppress(Exception):
+                proc.join(10)
+                out[proc.pid] = proc.exitcode
+        return out
 
     def restart(self) -> None:
         self._pool.shutdown(wait=False, cancel_futures=True)

@@ -22,6 +22,8 @@ import logging
 import signal
 import threading
 import time
+import traceback
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,8 +33,8 @@ from rich.table import Table
 from susp_cli.spec import SweepSpec
 from susp_cli.sweep.cost import CostModel, load_cost_model
 from susp_cli.sweep.display import CampaignProgress, Display, fmt_duration, fmt_eta_r
-from susp_cli.sweep.executors import (DEFAULT_JOB_FN, DaskExecutor, Executor, JobFn, JobTask, LocalPoolExecutor,
-                                      WorkerLost, plan_local)
+from susp_cli.sweep.executors import (DaskExecutor, Executor, JobFn, JobTask, LocalPoolExecutor, WorkerLost,
+                                      plan_local)
 from susp_cli.sweep.grid import Job, expand
 from susp_cli.sweep.lock import RunLock
 from susp_cli.sweep.storage import CampaignDir, SummaryCache, combine, remove_stale_temporaries, write_failure
@@ -95,6 +97,7 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
             console: Console | None = None, cost_csv: str | Path | None = None) -> int:
     """Print the jobs, which are done, and the cost estimate; start nothing, write nothing."""
     console = console or Console(highlight=False)
+    workers, scheduler = resolve_execution(spec, workers, scheduler)
     p = plan(spec, output, cost_csv)
     table = Table(title=f"{spec.name}: {len(p.jobs)} jobs -> {output}", title_justify="left")
     for col in ("job id", "delta", "alpha", "phi", "stress", "r", "seed", "N", "state", "estimate"):
@@ -156,6 +159,19 @@ class _Signals:
             signal.signal(sig, old)
 
 
+def resolve_execution(spec: SweepSpec, workers: int | None, scheduler: str | None) -> tuple[int | None, str | None]:
+    """Workers and scheduler from the command line, else from the spec.
+
+    A scheduler wins over workers; ``--workers`` alone means the local pool,
+    even if the spec names a scheduler.
+    """
+    if scheduler:
+        return None, scheduler
+    if workers is not None:
+        return workers, None
+    return spec.execution.workers, spec.execution.scheduler
+
+
 def make_executor(n_jobs: int, *, workers: int | None, threads: int | None, scheduler: str | None,
                   job_fn: JobFn) -> tuple[Executor, list[str]]:
     """The executor for this run: a dask Client if a scheduler is given, else the local pool."""
@@ -166,23 +182,26 @@ def make_executor(n_jobs: int, *, workers: int | None, threads: int | None, sche
 
 
 def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = None, *,
-                 workers: int | None = None, scheduler: str | None = None, job_fn: JobFn = DEFAULT_JOB_FN,
-                 console: Console | None = None, poll_s: float = 0.2,
+                 workers: int | None = None, scheduler: str | None = None, job_fn: JobFn | None = None,
+                 console: Console | None = None, poll_s: float = 0.1,
                  combine_every_s: float = COMBINE_EVERY_S, cost_csv: str | Path | None = None) -> int:
     """Run (or continue) the campaign of ``spec`` in ``output``; return the exit code.
 
-    ``workers``/``scheduler`` override ``spec.execution``; ``job_fn`` (a
-    callable or 'module:attr', default the engine's run_job) runs one job
-    with the engine contract's signature.
+    ``workers``/``scheduler`` override ``spec.execution`` (see
+    :func:`resolve_execution`); ``job_fn`` (a callable or 'module:attr',
+    default the engine's run_job) runs one job with the engine contract's
+    signature.
     """
+    from susp_cli.sweep import executors
+
     console = console or Console(highlight=False)
     output = Path(output) if output is not None else default_output(spec)
-    workers = workers if workers is not None else spec.execution.workers
-    scheduler = scheduler or spec.execution.scheduler
+    workers, scheduler = resolve_execution(spec, workers, scheduler)
+    job_fn = job_fn if job_fn is not None else executors.DEFAULT_JOB_FN  # looked up now: tests may swap it
     threads = spec.execution.threads_per_worker
     campdir = CampaignDir(output)
-    campdir.create()
     with RunLock(campdir.root, spec.name) as lock:
+        campdir.create()
         log, handler = _logger(campdir)
         try:
             return _run_locked(spec, spec_text, campdir, lock, log, console, workers, scheduler, threads, job_fn,
@@ -275,13 +294,31 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, workers, sched
                       point=job.point, params_json=job.params.model_dump_json())
         on_result(job, {"ok": False, "error": f"WorkerLost: {why}", "traceback": ""})
 
+    def finished_meanwhile(job: Job) -> bool:
+        """A lost job whose file was written before its worker was stopped is done."""
+        path = campdir.paths(job.job_id).output
+        if not path.exists():
+            return False
+        try:
+            summary = cache.get(path, job.job_id)
+        except Exception:  # noqa: BLE001 - unreadable: run it again
+            return False
+        on_result(job, {"ok": True, "status": summary.status, "eta_r": summary.values.get("eta_r"),
+                        "eta_r_sem": summary.values.get("eta_r_sem"), "wall": summary.values.get("wall_time")})
+        return True
+
     last_combine = time.time()
     finished_since_combine = 0
+    # The local pool gets at most one job per worker at a time, so stopping is just not
+    # submitting more (nothing queued inside the pool to cancel); a dask cluster gets them
+    # all at once, so that an adaptive cluster sees the whole queue and scales to it.
+    queue = deque(todo)
+    capacity = executor.capacity()
     with Display(state, console) as display:
-        for job in todo:
-            submit(job)
         try:
-            while pending:
+            while pending or (queue and signals.level == 0):
+                while queue and signals.level == 0 and (capacity is None or len(pending) < capacity):
+                    submit(queue.popleft())
                 for msg in executor.drain():
                     jid = msg.get("job")
                     if jid not in jobs_by_id:
@@ -289,6 +326,7 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, workers, sched
                     if msg.get("event") == "start":
                         started.add(jid)
                         state.start(jid, str(msg.get("host", "")), bool(msg.get("resumed")))
+                        state.pid_of[jid] = msg.get("pid")
                         log.info("job %s started on %s pid %s%s", jid, msg.get("host"), msg.get("pid"),
                                  " (from its checkpoint)" if msg.get("resumed") else "")
                     elif msg.get("event") == "progress":
@@ -309,23 +347,22 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, workers, sched
                         pending[handle] = job  # dealt with below, with the rest of the broken pool
                         break
                     except Exception as exc:  # noqa: BLE001 - e.g. the task could not be sent or unpickled
-                        import traceback as tb
-
                         res = {"ok": False, "error": f"{type(exc).__name__}: {exc}",
-                               "traceback": "".join(tb.format_exception(exc))}
+                               "traceback": "".join(traceback.format_exception(exc))}
                         write_failure(campdir.paths(job.job_id).failure, res["error"], res["traceback"],
                                       job_id=job.job_id, point=job.point, params_json=job.params.model_dump_json())
                     on_result(job, res)
                     finished_since_combine += 1
                 if broken is not None:
-                    _recover(executor, pending, started, lost, state, log, display, broken, record_lost, submit)
+                    _recover(executor, pending, queue, started, lost, state, log, display, broken, record_lost,
+                             finished_meanwhile)
                 if signals.level >= 1 and state.stopping is None:
-                    n = 0
+                    n = len(queue)
                     for handle, job in list(pending.items()):
                         if job.job_id not in started and executor.cancel(handle):
                             pending.pop(handle)
                             n += 1
-                    state.stopping = (f"stopping: {n} queued job(s) cancelled; waiting for the running ones "
+                    state.stopping = (f"stopping: {n} queued job(s) will not start; waiting for the running ones "
                                       f"(Ctrl-C again to stop them now: they continue from their checkpoints next "
                                       f"time)")
                     log.info("SIGINT: %d queued jobs cancelled, waiting for %d", n, len(pending))
@@ -351,24 +388,46 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, workers, sched
     return message
 
 
-def _recover(executor, pending, started, lost, state, log, display, exc, record_lost, submit) -> None:
+def _recover(executor, pending, queue, started, lost, state, log, display, exc, record_lost,
+             finished_meanwhile) -> None:
     """A local worker died: the pool is then broken for every queued job; restart it and resubmit.
 
-    Jobs that had started get another try (they continue from their
-    checkpoint); a job lost ``MAX_LOST`` times is recorded as failed.
+    The pool stops the other workers when one dies; the job whose worker died
+    first (by its exit code) is charged, and recorded as failed once that
+    happened ``MAX_LOST`` times; jobs that were merely stopped with it are
+    resubmitted (they continue from their checkpoints).  When the culprit
+    cannot be told, every job that was running is charged.
     """
-    log.warning("%s", exc)
-    display.line(f"warning: {exc}")
+    dead = executor.dead_workers()
+    culprits = {pid for pid, code in dead.items() if code is not None and code != -signal.SIGTERM}
+    codes = ", ".join(f"pid {pid}: {_exit_text(code)}" for pid, code in dead.items() if pid in culprits)
+    why = f"its worker process died ({codes or 'killed, out of memory or crashed'})"
+    log.warning("%s; worker exit codes: %s", exc, dead)
+    display.line(f"warning: a worker process died ({codes or exc}); restarting the pool")
     jobs = list(pending.values())
     pending.clear()
     executor.restart()
+    again = []
     for job in jobs:
         if job.job_id in started:
-            lost[job.job_id] = lost.get(job.job_id, 0) + 1
             started.discard(job.job_id)
             state.forget(job.job_id)
-            if lost[job.job_id] >= MAX_LOST:
-                record_lost(job, f"its worker process died {MAX_LOST} times (killed, out of memory or crashed)")
+            if finished_meanwhile(job):
                 continue
-        submit(job)
+            if not culprits or state.pid_of.get(job.job_id) in culprits:
+                lost[job.job_id] = lost.get(job.job_id, 0) + 1
+                if lost[job.job_id] >= MAX_LOST:
+                    record_lost(job, f"{why} {MAX_LOST} times")
+                    continue
+        again.append(job)
+    queue.extendleft(reversed(again))  # first in line, in their order
 
+
+def _exit_text(code: int) -> str:
+    if code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"killed by {name}" + (" (out of memory?)" if -code == signal.SIGKILL else "")
+    return f"exit code {code}"

@@ -30,14 +30,15 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-import numpy as np
-import xarray as xr
+from typing import TYPE_CHECKING
 
 import susp_cli
-from susp_cli.schema import SUMMARY_VARS, empty_results
-from susp_cli.sim.params import SimParams
-from susp_cli.spec import SweepSpec
-from susp_cli.sweep.grid import Job, job_id
+
+if TYPE_CHECKING:  # the heavy imports stay out of the workers, which only record failures from here
+    import xarray as xr
+
+    from susp_cli.spec import SweepSpec
+    from susp_cli.sweep.grid import Job
 
 RESULTS_NAME = "results.nc"
 LOG_NAME = "run.log"
@@ -88,7 +89,7 @@ def atomic_write_text(path: str | Path, text: str) -> None:
         tmp.write_text(text)
 
 
-def atomic_to_netcdf(ds: xr.Dataset, path: str | Path) -> None:
+def atomic_to_netcdf(ds: "xr.Dataset", path: str | Path) -> None:
     """Write ``ds`` to NetCDF at ``path`` atomically (temporary file + rename)."""
     with atomic_path(path) as tmp:
         ds.to_netcdf(tmp)
@@ -188,6 +189,13 @@ def read_job_summary(path: str | Path, expected_id: str | None = None) -> JobSum
     Raises JobFileError if the file is unreadable, or if its ``params_json``
     hashes to another id than ``expected_id``.
     """
+    import numpy as np
+    import xarray as xr
+
+    from susp_cli.schema import SUMMARY_VARS
+    from susp_cli.sim.params import SimParams
+    from susp_cli.sweep.grid import job_id
+
     try:
         with xr.open_dataset(path, cache=False) as ds:
             attrs = dict(ds.attrs)
@@ -264,7 +272,7 @@ class SummaryCache:
 
 
 def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignDir,
-            cache: SummaryCache | None = None, log=None, extra_attrs: dict | None = None) -> xr.Dataset:
+            cache: SummaryCache | None = None, log=None, extra_attrs: dict | None = None) -> "xr.Dataset":
     """Build ``results.nc`` from the job files and write it atomically; return the dataset.
 
     Each grid point gets ``ok`` / ``jammed`` (from its job file), ``failed``
@@ -272,6 +280,8 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
     be read is moved aside to ``<id>.nc.corrupt`` (so the next run redoes the
     job) and its point is ``missing``.
     """
+    from susp_cli.schema import SUMMARY_VARS, empty_results
+
     cache = cache or SummaryCache()
     g = spec.grid
     ds = empty_results(g.delta, g.alpha, g.phi, g.stress, g.realizations)

@@ -1,0 +1,92 @@
+"""``susp run SPEC.yaml``: run a campaign over the (delta, alpha, phi, stress, realization) grid.
+
+The spec is validated completely before anything starts (``susp_cli.spec``);
+then the runner (``susp_cli.sweep.runner``) takes the output folder's lock,
+skips finished jobs, continues checkpointed ones, runs the rest on a local
+process pool or a dask cluster, and rebuilds ``results.nc``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from susp_cli.errors import InputError
+
+HELP = """Run a campaign: every (delta, alpha, phi, stress, realization) of the spec's grid is one job.
+
+\b
+A spec is a YAML file (every key, its unit and default: configs/example.yaml;
+a laptop-sized one: configs/quick.yaml):
+\b
+    name: delta4-quick                  # output folder runs/<name>/
+    system: {n_particles: 500, mu: 1.0} # suspension and contact model
+    grid:
+      delta: [4]                        # size ratio a_L/a_S
+      alpha: [0.0, 0.25, 0.5]           # small-particle fraction of the solids
+      phi: [0.55]                       # solids volume fraction
+      stress: [0.1, 1, 10, 100]         # sigma/sigma0, sigma0 = F0/(6 pi a_S^2)
+      realizations: 2                   # initial configurations per point
+    run: {strain: 6, transient_strain: 2, seed: 1}
+    execution: {workers: 2}             # or {scheduler: "tcp://HOST:8786"}
+\b
+Unknown keys are errors; every error names the YAML path and what is allowed.
+\b
+DIR (default runs/<name>/) holds jobs/ (one NetCDF per job, written
+atomically; checkpoints; failure records), results.nc (the grid, rebuilt from
+jobs/, read by `susp fit` and `susp show`), run.log and the lock file.
+\b
+Rerunning the same command skips finished jobs and continues checkpointed
+ones; jobs that failed are retried.  One runner per DIR: a second one refuses
+(a lock left by a dead runner is taken over).  Ctrl-C once: no new jobs
+start, running ones finish; twice: they stop now and resume next time.
+Exit codes: 0 all done, 1 some jobs failed, 2 bad input, 130 interrupted.
+"""
+
+
+def run(
+    spec: Annotated[str, typer.Argument(help="the run spec, a YAML file (see configs/example.yaml)",
+                                        show_default=False)],
+    output: Annotated[Optional[str], typer.Option(
+        "--output", "-o", help="output folder (default runs/<spec name>/)")] = None,
+    workers: Annotated[Optional[int], typer.Option(
+        "--workers", help="local pool: number of worker processes, >= 1 (default execution.workers of the spec, "
+                          "else one per core); numba threads per worker are set so workers x threads <= cores")] = None,
+    scheduler: Annotated[Optional[str], typer.Option(
+        "--scheduler", help="run on a dask.distributed cluster at this address, e.g. tcp://HOST:8786 (default "
+                            "execution.scheduler of the spec, else the local pool); see docs/cluster.md")] = None,
+    dry_run: Annotated[bool, typer.Option(
+        "--dry-run", help="list the jobs, which are done, and a cost estimate; run nothing, write nothing")] = False,
+) -> None:
+    from rich.console import Console
+
+    from susp_cli.spec import SCHEDULER_RE, load_spec
+    from susp_cli.sweep import runner
+
+    sweep, text = load_spec(spec)
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers = {workers}: must be an integer >= 1")
+    if scheduler is not None and not SCHEDULER_RE.match(scheduler):
+        raise InputError(f"--scheduler = {scheduler}: must be a dask scheduler address such as tcp://HOST:PORT")
+    if workers is not None and scheduler is not None:
+        raise InputError("--workers: applies to the local pool only; with --scheduler the cluster's workers "
+                         "run the jobs")
+    out = Path(output) if output is not None else runner.default_output(sweep)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--output = {out}: exists and is not a folder")
+    console = Console(highlight=False)
+    if not console.is_terminal:
+        console = Console(highlight=False, width=160)
+    if dry_run:
+        code = runner.dry_run(sweep, out, workers=workers, scheduler=scheduler, console=console)
+    else:
+        code = runner.run_campaign(sweep, text, out, workers=workers, scheduler=scheduler, console=console)
+    # SystemExit carries the code through the CLI (0 done, 1 some failed, 130 interrupted).
+    raise SystemExit(code)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``susp run`` to the app."""
+    app.command("run", help=HELP)(run)

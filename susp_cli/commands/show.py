@@ -1,0 +1,135 @@
+"""``susp show results.nc``: a readable summary of a campaign's results.
+
+The grid, the status counts, and a table of eta_r (or another summary
+variable) averaged over realizations with its standard error, one row per
+(delta, alpha, phi) and one column per stress.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+import xarray as xr
+
+from susp_cli.errors import InputError
+from susp_cli.schema import DIMS, STATUS_VALUES, SUMMARY_VARS
+
+
+def realization_stats(ds: xr.Dataset, var: str = "eta_r") -> xr.Dataset:
+    """Per state point: mean of ``var`` over flowing realizations, its standard error, and counts.
+
+    ``sem`` is std/sqrt(n) over realizations when n >= 2, else the single
+    job's own ``<var>_sem`` when the file has it.  ``n_jammed`` counts
+    jammed realizations (their eta_r is inf and is not averaged).
+    """
+    status = ds["status"].astype(str)
+    values = ds[var].where(status == "ok")
+    n = values.notnull().sum("realization")
+    mean = values.mean("realization", skipna=True)
+    sem = values.std("realization", ddof=1, skipna=True) / np.sqrt(n.where(n >= 2))
+    own = f"{var}_sem"
+    if own in ds:
+        single = ds[own].where(status == "ok").mean("realization", skipna=True)
+        sem = sem.where(n >= 2, single.where(n == 1))
+    return xr.Dataset({"mean": mean, "sem": sem, "n": n,
+                       "n_jammed": (status == "jammed").sum("realization"),
+                       "n_failed": (status == "failed").sum("realization"),
+                       "n_total": status.sizes["realization"] + 0 * n})
+
+
+def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total: int) -> str:
+    if n == 0:
+        if n_jammed:
+            return "jammed"
+        return "failed" if n_failed else "-"
+    text = f"{mean:.4g}"
+    if math.isfinite(sem):
+        text += f" ± {sem:.2g}"
+    notes = []
+    if n_jammed:
+        notes.append(f"{n_jammed} jammed")
+    if n < n_total - n_jammed:
+        notes.append(f"{n}/{n_total}")
+    return text + (f" ({', '.join(notes)})" if notes else "")
+
+
+def show(
+    results: Annotated[str, typer.Argument(help="results.nc of a campaign (written by `susp run`)",
+                                           show_default=False)],
+    var: Annotated[str, typer.Option("--var", help="summary variable to tabulate (default eta_r), e.g. "
+                                                   "shear_rate, eta_r_contact_LS, frictional_fraction")] = "eta_r",
+) -> None:
+    """Summarise a campaign's results.nc: grid, status counts, and VAR (default eta_r) with its standard error
+    over realizations, per (delta, alpha, phi) and stress."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from susp_cli.model.io import open_dataset
+    from susp_cli.schema import check_results
+
+    ds = open_dataset(results, "RESULTS", "a results.nc written by `susp run`")
+    check_results(ds, f"RESULTS = {results}", required=("eta_r", "status"))
+    if var not in ds.data_vars or var in ("status", "job_id") or set(ds[var].dims) != set(DIMS):
+        allowed = [v for v in SUMMARY_VARS if v in ds.data_vars]
+        raise InputError(f"--var = {var}: not a summary variable of {results}; allowed: {', '.join(allowed)}")
+
+    console = Console(highlight=False)
+    if not console.is_terminal:
+        console = Console(highlight=False, width=160)
+    attrs = ds.attrs
+    console.print(f"[bold]{results}[/bold]: campaign {attrs.get('spec_name', '?')}, written "
+                  f"{attrs.get('created', '?')} by susp {attrs.get('code_version', '?')}")
+    grid = Table(title="grid", title_justify="left", show_header=True)
+    grid.add_column("dimension")
+    grid.add_column("n", justify="right")
+    grid.add_column("values")
+    grid.add_column("units")
+    for d in DIMS:
+        vals = ds[d].values
+        text = ", ".join(f"{v:g}" if d != "realization" else str(int(v)) for v in vals)
+        grid.add_row(d, str(len(vals)), text, str(ds[d].attrs.get("units", "")))
+    console.print(grid)
+
+    status = ds["status"].astype(str).values.ravel()
+    counts = Table(title="jobs", title_justify="left")
+    for s in STATUS_VALUES + ("total",):
+        counts.add_column(s, justify="right")
+    counts.add_row(*[str(int(np.sum(status == s))) for s in STATUS_VALUES], str(status.size))
+    console.print(counts)
+
+    failed = json.loads(attrs.get("failed_jobs", "{}") or "{}")
+    if failed:
+        console.print(f"failed jobs ({len(failed)}; tracebacks in run.log):", style="red")
+        for jid, err in list(failed.items())[:10]:
+            console.print(f"  {jid}: {err}", markup=False, highlight=False)
+        if len(failed) > 10:
+            console.print(f"  ... and {len(failed) - 10} more", markup=False)
+
+    st = realization_stats(ds, var)
+    units = ds[var].attrs.get("units", "")
+    table = Table(title=f"{var} [{units}]: mean ± standard error over realizations "
+                        f"(columns: stress sigma/sigma0)", title_justify="left")
+    for col in ("delta", "alpha", "phi"):
+        table.add_column(col, justify="right")
+    stresses = ds["stress"].values
+    for s in stresses:
+        table.add_column(f"{s:g}", justify="right")
+    for d in ds["delta"].values:
+        for a in ds["alpha"].values:
+            for p in ds["phi"].values:
+                pt = st.sel(delta=d, alpha=a, phi=p)
+                cells = [_cell(float(pt["mean"].sel(stress=s)), float(pt["sem"].sel(stress=s)),
+                               int(pt["n"].sel(stress=s)), int(pt["n_jammed"].sel(stress=s)),
+                               int(pt["n_failed"].sel(stress=s)), int(pt["n_total"].sel(stress=s)))
+                         for s in stresses]
+                table.add_row(f"{d:g}", f"{a:g}", f"{p:g}", *cells)
+    console.print(table)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``susp show`` to the app."""
+    app.command("show")(show)

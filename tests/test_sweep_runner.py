@@ -1,0 +1,259 @@
+"""The campaign runner with stand-in jobs (tests/sweep_fakes.py): what runs, what is recorded,
+what a rerun does, failures, crashes, Ctrl-C, the lock, and the executor planning."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rich.console import Console
+
+import susp_cli
+from sweep_fakes import CRASH_STRESS, FAIL_STRESS, JAM_PHI, STEPS, fake_eta_r
+from susp_cli.errors import InputError
+from susp_cli.schema import check_results
+from susp_cli.spec import parse_spec
+from susp_cli.sweep.cost import load_cost_model, placeholder_model
+from susp_cli.sweep.executors import JobTask, execute_job, plan_local
+from susp_cli.sweep.grid import expand
+from susp_cli.sweep.lock import LOCK_NAME, RunLock
+from susp_cli.sweep.runner import MAX_LOST, run_campaign
+
+FAKE = "sweep_fakes:fake_job"
+
+
+def make_spec(alpha=(0.0, 0.5), phi=(0.3,), stress=(1.0, 10.0), realizations=1, name="fake"):
+    data = {"name": name, "system": {"n_particles": 20},
+            "grid": {"delta": [2.0], "alpha": list(alpha), "phi": list(phi), "stress": list(stress),
+                     "realizations": realizations},
+            "run": {"strain": 0.5, "transient_strain": 0.1}}
+    text = yaml.safe_dump(data)
+    return parse_spec(yaml.safe_load(text)), text
+
+
+def quiet() -> Console:
+    return Console(file=io.StringIO(), width=200)
+
+
+def calls(out: Path) -> list[tuple[str, int]]:
+    f = out / "calls.log"
+    if not f.exists():
+        return []
+    return [(a, int(b)) for a, b in (line.split() for line in f.read_text().splitlines())]
+
+
+def results(out: Path) -> xr.Dataset:
+    with xr.open_dataset(out / "results.nc") as ds:
+        return ds.load()
+
+
+def test_campaign_runs_every_job_and_combines_them(tmp_path):
+    spec, text = make_spec(phi=(0.3, JAM_PHI + 0.01), realizations=2)
+    out = tmp_path / "out"
+    assert run_campaign(spec, text, out, workers=2, job_fn=FAKE, console=quiet()) == 0
+    ds = results(out)
+    check_results(ds, required=("eta_r", "status", "job_id"))
+    jobs = expand(spec)
+    assert len(jobs) == 1 * 2 * 2 * 2 * 2
+    assert sorted(i for i, _ in calls(out)) == sorted(j.job_id for j in jobs)  # each ran exactly once
+    for j in jobs:
+        pt = ds.sel(**j.point)
+        jammed = j.phi >= JAM_PHI
+        assert str(pt["status"].values) == ("jammed" if jammed else "ok")
+        assert str(pt["job_id"].values) == j.job_id
+        if jammed:
+            assert math.isinf(float(pt["eta_r"]))
+        else:
+            assert float(pt["eta_r"]) == pytest.approx(fake_eta_r(j.params), rel=1e-12)
+    # provenance
+    assert ds.attrs["spec_yaml"] == text
+    assert set(ds.attrs["job_ids"].split()) == {j.job_id for j in jobs}
+    assert ds.attrs["code_version"].startswith(susp_cli.__version__)
+    assert "numpy" in json.loads(ds.attrs["library_versions"])
+    assert ds.attrs["job_code_versions"] == "fake-1"
+    assert (ds.attrs["n_ok"], ds.attrs["n_jammed"], ds.attrs["n_failed"], ds.attrs["n_missing"]) == (8, 8, 0, 0)
+    for name in ds.data_vars:
+        assert {"units", "long_name"} <= set(ds[name].attrs)
+    assert not (out / LOCK_NAME).exists()  # released
+    assert "campaign fake: 16 jobs, 0 done, 16 to run" in (out / "run.log").read_text()
+
+
+def test_rerun_skips_finished_jobs_retries_failed_ones_and_continues_checkpointed_ones(tmp_path):
+    spec, text = make_spec(stress=(1.0, 10.0, FAIL_STRESS))
+    out = tmp_path / "out"
+    assert run_campaign(spec, text, out, workers=2, job_fn=FAKE, console=quiet()) == 1
+    jobs = expand(spec)
+    failing = {j.job_id for j in jobs if j.stress == FAIL_STRESS}
+    good = [j for j in jobs if j.job_id not in failing]
+    mtimes = {j.job_id: (out / "jobs" / f"{j.job_id}.nc").stat().st_mtime_ns for j in good}
+    first = results(out)
+    # Make one job unfinished but checkpointed at step 3, as a killed run would leave it.
+    victim = good[1]
+    (out / "jobs" / f"{victim.job_id}.nc").unlink()
+    (out / "jobs" / f"{victim.job_id}.ckpt").write_text(json.dumps({"k": 3}))
+    n = len(calls(out))
+    assert run_campaign(spec, text, out, workers=2, job_fn=FAKE, console=quiet()) == 1
+    # the victim ran from its checkpoint, the failed ones were retried (from the checkpoint they
+    # left, after their last step), nothing else ran
+    assert sorted(calls(out)[n:]) == sorted([(victim.job_id, 3)] + [(i, STEPS) for i in failing])
+    assert not (out / "jobs" / f"{victim.job_id}.ckpt").exists()
+    for j in good:
+        if j.job_id != victim.job_id:
+            assert (out / "jobs" / f"{j.job_id}.nc").stat().st_mtime_ns == mtimes[j.job_id]
+    np.testing.assert_array_equal(first["eta_r"].values, results(out)["eta_r"].values)
+    assert f"job {victim.job_id} started" in (out / "run.log").read_text()
+    assert "(from its checkpoint)" in (out / "run.log").read_text()
+
+
+def test_failed_and_crashed_jobs_are_recorded_the_others_finish_exit_code_1(tmp_path):
+    # One job raises, one kills its worker process; the third must still finish.
+    spec, text = make_spec(alpha=(0.0,), stress=(1.0, FAIL_STRESS, CRASH_STRESS))
+    out = tmp_path / "out"
+    assert run_campaign(spec, text, out, workers=2, job_fn=FAKE, console=quiet()) == 1
+    ds = results(out)
+    log = (out / "run.log").read_text()
+    for j in expand(spec):
+        status = str(ds.sel(**j.point)["status"].values)
+        rec_path = out / "jobs" / f"{j.job_id}.failed.json"
+        if j.stress == 1.0:
+            assert status == "ok" and not rec_path.exists()
+            continue
+        assert status == "failed" and j.job_id in json.loads(ds.attrs["failed_jobs"])
+        assert f"job {j.job_id} FAILED" in log
+        rec = json.loads(rec_path.read_text())
+        assert rec["job_id"] == j.job_id and rec["params"]["stress"] == j.stress
+        if j.stress == FAIL_STRESS:
+            assert "ValueError: fake failure" in rec["error"]
+            assert "Traceback" in rec["traceback"] and "sweep_fakes.py" in rec["traceback"]
+            assert "raise ValueError" in log  # the traceback is in the log too
+        else:
+            # its worker died: retried once, then recorded
+            assert "worker process died" in rec["error"] and "exit code 3" in rec["error"]
+            assert sum(1 for i, _ in calls(out) if i == j.job_id) == MAX_LOST
+
+
+def _when(predicate, action, timeout=60.0):
+    """Run ``action`` in a thread as soon as ``predicate()`` holds."""
+    def loop():
+        t0 = time.time()
+        while time.time() - t0 < timeout:
+            if predicate():
+                action()
+                return
+            time.sleep(0.02)
+    th = threading.Thread(target=loop, daemon=True)
+    th.start()
+    return th
+
+
+def test_ctrl_c_stops_submitting_then_combines_and_exits_130(tmp_path, monkeypatch):
+    monkeypatch.setenv("SUSP_FAKE_STEP_S", "0.15")
+    spec, text = make_spec(alpha=(0.0, 0.25, 0.5, 0.75), stress=(1.0, 10.0))
+    out = tmp_path / "out"
+    th = _when(lambda: len(list((out / "jobs").glob("*.nc"))) >= 1, lambda: os.kill(os.getpid(), signal.SIGINT))
+    assert run_campaign(spec, text, out, workers=2, job_fn=FAKE, console=quiet()) == 130
+    th.join()
+    ds = results(out)
+    status = list(ds["status"].values.ravel())
+    assert status.count("ok") >= 1 and status.count("missing") >= 1 and status.count("failed") == 0
+    ran = {i for i, _ in calls(out)}
+    assert len(ran) == status.count("ok")  # running jobs finished; queued ones never started
+    assert "interrupted" in (out / "run.log").read_text()
+    assert not (out / LOCK_NAME).exists()
+
+
+def test_second_ctrl_c_stops_running_jobs_which_resume_from_checkpoints(tmp_path, monkeypatch):
+    monkeypatch.setenv("SUSP_FAKE_STEP_S", "0.3")
+    spec, text = make_spec()
+    out = tmp_path / "out"
+
+    def twice():
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.3)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    th = _when(lambda: len(list((out / "jobs").glob("*.ckpt"))) >= 1, twice)
+    assert run_campaign(spec, text, out, workers=2, job_fn=FAKE, console=quiet()) == 130
+    th.join()
+    assert not list((out / "jobs").glob("*.nc"))  # stopped before any finished
+    ckpts = {p.stem for p in (out / "jobs").glob("*.ckpt")}
+    assert ckpts
+    monkeypatch.setenv("SUSP_FAKE_STEP_S", "0.01")
+    n = len(calls(out))
+    assert run_campaign(spec, text, out, workers=2, job_fn=FAKE, console=quiet()) == 0
+    resumed = {i for i, k in calls(out)[n:] if k > 0}
+    assert resumed == ckpts
+
+
+def test_second_runner_on_the_same_folder_refuses(tmp_path):
+    spec, text = make_spec()
+    out = tmp_path / "out"
+    with RunLock(out, "other"):
+        with pytest.raises(InputError, match=rf"pid {os.getpid()} on host .* is running on .*only one runner"):
+            run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet())
+    assert not (out / "jobs").exists() and not calls(out)  # nothing started
+
+
+def test_execute_job_records_failures_and_clears_them_on_success(tmp_path):
+    spec, _ = make_spec(stress=(FAIL_STRESS,), alpha=(0.0,))
+    job = expand(spec)[0]
+    jobs = tmp_path / "jobs"
+    jobs.mkdir()
+    task = JobTask(job.job_id, job.params.model_dump_json(), job.point, str(jobs / "a.nc"), str(jobs / "a.ckpt"),
+                   None, str(jobs / "a.failed.json"))
+    msgs = []
+    res = execute_job(task, FAKE, reporter=msgs.append)
+    assert not res["ok"] and "fake failure" in res["error"] and "Traceback" in res["traceback"]
+    assert json.loads(Path(task.failure).read_text())["job_id"] == job.job_id
+    assert msgs[0]["event"] == "start" and msgs[0]["job"] == job.job_id
+    assert all(type(v) in (int, float, str, bool) for m in msgs[1:] for v in m.values())  # plain numbers
+    ok_spec, _ = make_spec(alpha=(0.0,), stress=(1.0,))
+    ok = expand(ok_spec)[0]
+    task_ok = JobTask(ok.job_id, ok.params.model_dump_json(), ok.point, task.output, task.checkpoint, None,
+                      task.failure)
+    res = execute_job(task_ok, FAKE)
+    assert res["ok"] and res["status"] == "ok" and res["eta_r"] == pytest.approx(fake_eta_r(ok.params))
+    assert not Path(task.failure).exists()
+
+
+@settings(max_examples=200, deadline=None)
+@given(n_jobs=st.integers(1, 500), workers=st.one_of(st.none(), st.integers(1, 64)),
+       threads=st.one_of(st.none(), st.integers(1, 64)), cores=st.integers(1, 128))
+def test_local_plan_never_oversubscribes_the_cores(n_jobs, workers, threads, cores):
+    w, t, notes = plan_local(n_jobs, workers, threads, cores)
+    assert 1 <= w <= max(1, min(cores, n_jobs)) and t >= 1
+    assert w * t <= cores
+    if workers is None and threads is None:
+        assert w == min(cores, n_jobs) and t == cores // w  # every core used by default
+    if workers is not None and workers <= min(cores, n_jobs) and (threads or 1) * workers <= cores:
+        assert w == workers and not notes
+
+
+def test_cost_model_reads_the_benchmark_and_follows_its_power_law(tmp_path):
+    csv = tmp_path / "engine.csv"
+    rows = ["n_particles,s_per_strain,s_per_step,steps_per_strain,solver"]
+    for n in (250, 500, 1000):
+        rows.append(f"{n},{3e-3 * n ** 1.5},0,0,cholespy")
+        rows.append(f"{n},{1e-2 * n ** 1.5},0,0,slow")  # the fastest solver at each N counts
+    csv.write_text("\n".join(rows) + "\n")
+    m = load_cost_model(csv)
+    assert m.exponent == pytest.approx(1.5, rel=1e-9)
+    for n in (100, 250, 353, 700, 1000, 6000):  # exact: a power law is a line in log-log
+        assert m.seconds_per_strain(n) == pytest.approx(3e-3 * n ** 1.5, rel=1e-9)
+    assert m.job_seconds(500, 4.0) == pytest.approx(4 * 3e-3 * 500 ** 1.5)
+    assert str(csv) in m.source
+    p = load_cost_model(tmp_path / "absent.csv")
+    assert p == placeholder_model() and p.seconds_per_strain(500) == pytest.approx(0.1 * 500)
+    assert p.seconds_per_strain(1000) > 2 * p.seconds_per_strain(500)  # grows faster than N
