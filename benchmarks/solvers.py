@@ -315,7 +315,11 @@ def main(argv=None):
     ap.add_argument("--max-ms", type=float, default=1000.0,
                     help="skip a backend at larger N once one step took longer than this")
     ap.add_argument("--out", default=str(RESULTS / "solvers.csv"))
+    ap.add_argument("--replot", action="store_true", help="only redraw table and figure from --out")
     args = ap.parse_args(argv)
+    if args.replot:
+        replot(args.out)
+        return
 
     avail = available_backends()
     names = args.backends or avail
@@ -382,26 +386,43 @@ def print_table(rows):
 
 
 def plot(rows, path, info):
+    """Log-log time per step vs N: wall time (left) and process CPU time (right;
+    robust to other load on the machine for the single-threaded backends)."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for label in dict.fromkeys(r["backend"] for r in rows):
-        pts = [(r["N"], r["step_ms"]) for r in rows if r["backend"] == label]
-        ax.plot(*zip(*pts), "o-", label=label)
-    nn = sorted(LFDEM_MS)
-    ax.plot(nn, [LFDEM_MS[k] for k in nn], "k--", label="LF_DEM whole step (1 core)")
-    ax.plot(nn, [LFDEM_MS[k] / 2 for k in nn], "k:", label="target: half of LF_DEM step")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("N particles")
-    ax.set_ylabel("factorize + solve(2 rhs) per step [ms]")
-    ax.set_title(f"SPD solver per step ({rows[0]['matrix']} matrices)\n{info}", fontsize=8)
-    ax.legend(fontsize=7)
-    ax.grid(True, which="both", alpha=0.3)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
+    for ax, key, what in ((axes[0], "step_ms", "wall"), (axes[1], "step_cpu_ms", "process CPU")):
+        for label in dict.fromkeys(r["backend"] for r in rows):
+            pts = [(int(r["N"]), float(r[key])) for r in rows if r["backend"] == label]
+            ax.plot(*zip(*pts), "o-", label=label)
+        nn = sorted(LFDEM_MS)
+        ax.plot(nn, [LFDEM_MS[k] for k in nn], "k--", label="LF_DEM whole step (1 core)")
+        ax.plot(nn, [LFDEM_MS[k] / 2 for k in nn], "k:", label="target: half of LF_DEM step")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("N particles")
+        ax.set_title(f"{what} time", fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("factorize + solve(2 rhs) per step [ms]")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"SPD solver per step ({rows[0]['matrix']} matrices, delta 4, alpha 0.25, phi 0.55)\n{info}",
+                 fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     print(f"wrote {path}")
+
+
+def replot(csv_path):
+    """Table and figure again from a CSV written by this script."""
+    with open(csv_path) as f:
+        info = f.readline().lstrip("# ").strip()
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for k in ("set_pattern_ms", "factorize_ms", "solve2_ms", "step_ms", "step_cpu_ms"):
+            r[k] = float(r[k])
+    print_table(rows)
+    plot(rows, Path(csv_path).with_suffix(".png"), info)
 
 
 if __name__ == "__main__":
