@@ -20,7 +20,9 @@ Backends (``SPDSolver.name``), fastest first as measured by
 
 - ``pardiso``: MKL PARDISO through the ``mkl_rt`` library that ``pypardiso``
   loads; analysis once per pattern (phase 11), numeric refactorization
-  (phase 22) every step, multithreaded (``threads``).
+  (phase 22) every step, multithreaded (``threads``; None keeps MKL's default,
+  which follows MKL_NUM_THREADS, else all cores). Two threads help on an idle
+  2-core machine and hurt on a loaded one.
 - ``cholmod``: CHOLMOD supernodal Cholesky from ``cvxopt``; symbolic once
   per pattern, numeric every step.
 - ``cholespy``: CHOLMOD through ``cholespy``; it re-runs the ordering and
@@ -31,9 +33,9 @@ Backends (``SPDSolver.name``), fastest first as measured by
 - ``superlu``: scipy's SuperLU with a symmetric ordering and no pivoting;
   always available, re-orders at every factorization.
 - ``cg``: block-Jacobi (6x6) preconditioned conjugate gradients, warm-started
-  from the previous solution, relative tolerance ``cg_rtol``. Never chosen by
-  ``auto``: the lubrication singularity (entries ~1e3 x the drag) makes it need
-  hundreds of iterations.
+  from the previous solution, relative residual 1e-10. Never chosen by
+  ``auto``: with the lubrication singularity (entries up to ~1e3 x the drag,
+  condition numbers ~3e3) it needs 100-250 iterations, 10-40x a direct solve.
 """
 
 from __future__ import annotations
