@@ -144,10 +144,14 @@ class SimState:
     alpha_realized: float = float("nan")
     phi_realized: float = float("nan")
     wall_time: float = 0.0
+    # the neighbour list is part of the state: a resumed run reuses it, so that
+    # the sparse pattern (and with it every round-off) is the same as without a stop
+    pos_at_build: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    offset_at_build: float = 0.0
 
-    ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples")
+    ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples", "pos_at_build")
     SCALARS = ("L", "strain", "time", "step", "kn", "jam_tau_mark", "jam_strain_mark",
-               "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time")
+               "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time", "offset_at_build")
 
     def to_dict(self) -> dict:
         d = {k: np.array(getattr(self, k)) for k in self.ARRAYS}
@@ -164,6 +168,15 @@ class SimState:
         return cls(**kw)
 
 
+def initial_kn(params: SimParams) -> float:
+    """The fixed k_n, or the automatic choice's starting value [F0/a_S^2].
+
+    About 100 x stress: LF_DEM practice (1e4 at stress 100, 2e5 at 1885 for
+    delta 4, phi 0.55), since contact forces scale with the stress.
+    """
+    return float(params.kn) if params.kn is not None else max(10.0, 100.0 * params.stress)
+
+
 def initial_state(params: SimParams) -> SimState:
     """Random non-overlapping packing for the job's state point and seed."""
     pk = random_packing(params.n_particles, params.phi, params.delta, params.alpha, params.seed)
@@ -171,7 +184,7 @@ def initial_state(params: SimParams) -> SimState:
     # random_packing lists the small particles first; labels also hold at delta = 1
     n_small, n_large, _ = species_counts(params.n_particles, params.alpha, params.delta)
     species = np.concatenate([np.zeros(n_small, np.int64), np.ones(n_large, np.int64)])
-    kn = params.kn if params.kn is not None else max(10.0, 100.0 * params.stress)
+    kn = initial_kn(params)
     return SimState(pos=np.ascontiguousarray(pk["pos"], dtype=np.float64), radius=radius,
                     species=species, L=float(pk["L"]), kn=float(kn),
                     alpha_realized=float(pk["alpha_realized"]), phi_realized=float(pk["phi_realized"]))
@@ -192,13 +205,13 @@ class Simulation:
         self.solver = SPDSolver(solver)
         self.kn_fixed = params.kn is not None
         self._acc = np.zeros(N_ACC)
-        self._pos_at_build = None
-        self._offset_at_build = 0.0
         n6 = 6 * self.n
         self._b = np.zeros((n6, 2))
         self._data = None
         self._next_sample = (math.floor(s.strain / params.output_interval + 1e-9) + 1) * params.output_interval
-        self._force_rebuild = True
+        self._force_rebuild = s.pos_at_build.shape[0] != self.n
+        if not self._force_rebuild:
+            self._install_pairs()
         self.last_eta_r = float("nan")
         self.last_shear_rate = float("nan")
         self.last_sigma_xy = float("nan")
@@ -213,7 +226,15 @@ class Simulation:
         if len(s.pi):
             _carry_springs(s.pi, s.pj, s.ut, pi, pj, ut)
         s.pi, s.pj, s.ut = pi, pj, ut
-        m = len(pi)
+        s.pos_at_build = s.pos.copy()
+        s.offset_at_build = offset
+        self._install_pairs()
+        self._force_rebuild = False
+
+    def _install_pairs(self) -> None:
+        """Work arrays and the sparse pattern for the state's pair list."""
+        s = self.s
+        m = len(s.pi)
         self._nvec = np.zeros((m, 3))
         self._dist = np.zeros(m)
         self._gap = np.zeros(m)
@@ -226,21 +247,18 @@ class Simulation:
         self._fric = np.zeros(m, np.int64)
         self._vt = np.zeros((m, 3))
         self._class = np.zeros(m, np.int64)
-        pair_classes(s.species, pi, pj, self._class)
-        indptr, indices, self._diag_ptr, self._pair_ptr = build_pattern(self.n, pi, pj)
+        pair_classes(s.species, s.pi, s.pj, self._class)
+        indptr, indices, self._diag_ptr, self._pair_ptr = build_pattern(self.n, s.pi, s.pj)
         self._data = np.zeros(len(indices))
         self.solver.set_pattern(indptr, indices, 6 * self.n)
-        self._pos_at_build = s.pos.copy()
-        self._offset_at_build = offset
-        self._force_rebuild = False
 
     # -- one step -------------------------------------------------------------
     def step(self) -> None:
         s, p = self.s, self.p
         n = self.n
         offset = le_offset(s.strain, s.L)
-        if self._force_rebuild or needs_rebuild(s.pos, self._pos_at_build, s.L, offset,
-                                                self._offset_at_build, p.neighbor_skin):
+        if self._force_rebuild or needs_rebuild(s.pos, s.pos_at_build, s.L, offset,
+                                                s.offset_at_build, p.neighbor_skin):
             self._rebuild()
         pair_geometry(s.pos, s.radius, s.L, offset, s.pi, s.pj, self._nvec, self._dist, self._gap, self._img)
         b = self._b
@@ -335,10 +353,14 @@ class Simulation:
             "kn": s.kn, "n_steps": acc[A_STEPS],
         }
         s.samples = np.vstack([s.samples, np.array([[row[k] for k in SAMPLE_FIELDS]])])
-        # automatic stiffness: steer the overlap to its target during the transient only
-        if not self.kn_fixed and s.strain < p.transient_strain and row["mean_max_overlap"] > 0:
+        # automatic stiffness: steer the overlap to its target during the transient
+        # only (averages are then taken at fixed parameters), after the start-up
+        # quarter of it when contacts are still forming; never below half the
+        # initial estimate, which is calibrated on LF_DEM practice (1e4 at stress 100)
+        if (not self.kn_fixed and 0.25 * p.transient_strain <= s.strain < p.transient_strain
+                and row["mean_max_overlap"] > 0):
             factor = math.sqrt(row["mean_max_overlap"] / p.target_overlap)
-            s.kn *= min(1.4, max(0.7, factor))
+            s.kn = max(0.5 * initial_kn(p), s.kn * min(1.5, max(0.8, factor)))
         self._acc[:] = 0.0
 
     def _check_jammed(self) -> bool:
@@ -385,8 +407,6 @@ class Simulation:
                 if checkpoint is not None and s.strain >= ck_next and s.strain < p.strain and s.status == "running":
                     s.wall_time = _time.perf_counter() - t_wall0
                     checkpoint(s)
-                    # identical neighbour lists after a restart: rebuild here too
-                    self._force_rebuild = True
                     ck_next = (math.floor(s.strain / p.checkpoint_interval + 1e-9) + 1) * p.checkpoint_interval
             now = _time.perf_counter()
             if progress is not None and now - t_last >= progress_every:

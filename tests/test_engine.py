@@ -1,0 +1,157 @@
+"""Short stress-controlled simulations: invariants of the time loop.
+
+Small systems and short strains keep this file within a minute or two; the
+physics checks against LF_DEM live in benchmarks/ and docs/validation.md.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from susp_cli.jobrun import run_job
+from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, summarize
+from susp_cli.sim.params import SimParams
+
+COL = SAMPLE_FIELDS.index
+
+
+def small(**kw):
+    base = dict(delta=2.0, alpha=0.5, phi=0.5, stress=10.0, n_particles=40, strain=0.12,
+                transient_strain=0.04, seed=3, kn=2000.0, output_interval=0.01, checkpoint_interval=0.05)
+    base.update(kw)
+    return SimParams(**base)
+
+
+def test_imposed_stress_met_every_step_and_contributions_sum():
+    p = small(stress=50.0, phi=0.55)
+    sim = Simulation(p)
+    for _ in range(150):
+        sim.step()
+        assert sim.last_shear_rate > 0
+        assert sim.last_sigma_xy == pytest.approx(p.stress, rel=1e-9)
+    st = sim.run()
+    S = st.samples
+    total = 1.0 + S[:, COL("eta_r_hydro")] + S[:, COL("eta_r_contact")]
+    np.testing.assert_allclose(total, S[:, COL("eta_r")], rtol=1e-9)
+    by_class = sum(S[:, COL(f"eta_r_{k}_{c}")] for k in ("hydro", "contact") for c in ("SS", "LS", "LL"))
+    np.testing.assert_allclose(1.0 + by_class, S[:, COL("eta_r")], rtol=1e-9)
+    summ = summarize(p, st)
+    parts = summ["eta_r_solvent"] + summ["eta_r_hydro"] + summ["eta_r_contact"]
+    assert parts == pytest.approx(summ["eta_r"], rel=1e-9)
+    assert summ["eta_r_contact_LL"] + summ["eta_r_contact_LS"] + summ["eta_r_contact_SS"] == pytest.approx(
+        summ["eta_r_contact"], rel=1e-9)
+    # each sample's eta_r is stress * time / strain of the sample
+    dt = np.diff(np.r_[0.0, S[:, COL("time")]])
+    dg = np.diff(np.r_[0.0, S[:, COL("strain")]])
+    np.testing.assert_allclose(S[:, COL("eta_r")], p.stress * dt / dg, rtol=1e-12)
+
+
+def test_same_seed_same_trajectory_bit_for_bit():
+    p = small()
+    a = Simulation(p).run()
+    b = Simulation(p).run()
+    assert np.array_equal(a.pos, b.pos)
+    assert np.array_equal(a.samples, b.samples, equal_nan=True)
+    c = Simulation(small(seed=4)).run()
+    assert not np.array_equal(a.pos[: len(c.pos)], c.pos)
+
+
+def test_size_ratio_one_rheology_independent_of_alpha():
+    """At delta = 1 the species are labels only: same trajectory, same eta_r."""
+    res = {}
+    for alpha in (0.0, 0.3, 1.0):
+        p = small(delta=1.0, alpha=alpha, phi=0.5, n_particles=40, stress=20.0)
+        st = Simulation(p).run()
+        res[alpha] = summarize(p, st)
+    ref = res[0.0]["eta_r"]
+    for alpha, s in res.items():
+        assert s["eta_r"] == pytest.approx(ref, rel=1e-9), alpha
+    # the class split does follow the labels
+    assert res[0.0]["eta_r_hydro_SS"] == pytest.approx(0.0, abs=1e-12)
+    assert res[1.0]["eta_r_hydro_LL"] == pytest.approx(0.0, abs=1e-12)
+    assert res[0.3]["eta_r_hydro_LS"] > 0
+
+
+def test_checkpoint_resume_equals_uninterrupted(tmp_path):
+    p = small(strain=0.15, checkpoint_interval=0.05)
+    full = run_job(p, tmp_path / "full.nc")
+
+    class Killed(Exception):
+        pass
+
+    # interrupt after the first checkpoint has been written
+    ck = tmp_path / "job.ckpt"
+    from susp_cli import jobrun
+
+    calls = {"n": 0}
+    real_save = jobrun.save_checkpoint
+
+    def save_then_die(path, params, state):
+        real_save(path, params, state)
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise Killed
+
+    jobrun.save_checkpoint = save_then_die
+    try:
+        with pytest.raises(Killed):
+            run_job(p, tmp_path / "resumed.nc", checkpoint=ck)
+    finally:
+        jobrun.save_checkpoint = real_save
+    assert ck.exists() and not (tmp_path / "resumed.nc").exists()
+    resumed = run_job(p, tmp_path / "resumed.nc", checkpoint=ck)
+    assert not ck.exists()
+    for name in ("ts_eta_r", "ts_strain", "ts_time", "ts_eta_r_contact", "final_pos"):
+        assert np.array_equal(full[name].values, resumed[name].values, equal_nan=True), name
+    assert float(full["eta_r"]) == float(resumed["eta_r"])
+
+
+def test_checkpoint_of_other_params_is_not_used(tmp_path):
+    p = small(strain=0.1, checkpoint_interval=0.05)
+    ck = tmp_path / "job.ckpt"
+    from susp_cli.jobrun import save_checkpoint
+    from susp_cli.sim.engine import initial_state
+
+    other = small(strain=0.1, seed=99)
+    st = initial_state(other)
+    st.strain = 0.05
+    save_checkpoint(ck, other, st)
+    ds = run_job(p, tmp_path / "a.nc", checkpoint=ck)
+    ref = run_job(p, tmp_path / "b.nc")
+    assert np.array_equal(ds["ts_eta_r"].values, ref["ts_eta_r"].values)
+
+
+def test_shear_thickening_and_frictional_contacts():
+    """Above the critical load contacts turn frictional and eta_r rises."""
+    lo = small(delta=1.4, phi=0.58, n_particles=50, stress=0.1, kn=None, strain=0.3, transient_strain=0.15)
+    hi = small(delta=1.4, phi=0.58, n_particles=50, stress=100.0, kn=None, strain=0.3, transient_strain=0.15)
+    s_lo = summarize(lo, Simulation(lo).run())
+    s_hi = summarize(hi, Simulation(hi).run())
+    assert s_lo["frictional_fraction"] < 0.05
+    assert s_hi["frictional_fraction"] > 0.5
+    assert s_hi["eta_r"] > 1.8 * s_lo["eta_r"]
+
+
+def test_dense_frictional_suspension_is_reported_jammed():
+    p = SimParams(delta=1.4, alpha=0.5, phi=0.62, stress=100.0, n_particles=32, strain=2.0,
+                  transient_strain=0.5, seed=1, disp_max=5e-3, jam_eta_r=2e3)
+    st = Simulation(p).run()
+    assert st.status == "jammed"
+    assert st.strain < 1.0
+    assert math.isinf(summarize(p, st)["eta_r"])
+
+
+def test_job_dataset_schema(tmp_path):
+    from susp_cli.schema import SUMMARY_VARS
+
+    ds = run_job(small(), tmp_path / "j.nc")
+    import xarray as xr
+
+    back = xr.open_dataset(tmp_path / "j.nc")
+    for name in SUMMARY_VARS:
+        assert name in back and "units" in back[name].attrs, name
+    assert str(back["status"].values) == "ok"
+    assert back["ts_eta_r"].sizes["sample"] == ds["ts_eta_r"].sizes["sample"] > 5
+    assert float(back["alpha_realized"]) > 0
+    back.close()
