@@ -49,35 +49,26 @@ def _image_x(dx: float, L: float) -> float:
 
 
 @njit(cache=True)
-def pair_displacement(pos_i, pos_j, L, offset):
-    """Minimum-image separation ``r_ij = x_j - x_i`` under Lees-Edwards [a_S].
+def displacement(xi, yi, zi, xj, yj, zj, L, offset):
+    """:func:`pair_displacement` on scalar coordinates (for hot loops: no array views).
 
-    Returns ``(dx, dy, dz, m)``: the components of the vector from i to the
-    nearest image of j, and the integer m in {-1, 0, 1} giving how many boxes
-    in +y that image is from the box (its velocity is
-    ``u_j + m * shear_rate * L * e_x``).
-
-    The y image is chosen first (nearest in y; the image m boxes up is
-    shifted by ``+m * offset`` in x), then x and z nearest image.  That is
-    the true minimum over all Lees-Edwards images whenever the result is
-    shorter than L/2 (any other m has |dy| >= L/2).  Beyond L/2, where the
-    y-first choice can miss a closer image, the other two y images are
-    also tried, so the result is always the exact minimum.
+    Returns ``(dx, dy, dz, m)``, see :func:`pair_displacement`.
     """
-    ddy = pos_j[1] - pos_i[1]
+    ddy = yj - yi
     m = -int(math.floor(ddy / L + 0.5))
     dy = ddy + m * L
-    dx = _image_x(pos_j[0] - pos_i[0] + m * offset, L)
-    dz = _image_x(pos_j[2] - pos_i[2], L)
+    dx = _image_x(xj - xi + m * offset, L)
+    dz = _image_x(zj - zi, L)
     r2 = dx * dx + dy * dy + dz * dz
     if r2 >= 0.25 * L * L:
-        # rare: far pair in a small box; take the best of the neighbouring y images
+        # rare: a far pair in a small box; the nearest y image need not be the
+        # nearest image, so also try the other ones within one box
         m0 = m
-        for mm in (m0 - 1, m0 + 1):
-            if mm < -1 or mm > 1:
+        for mm in range(m0 - 1, m0 + 2):
+            if mm == m0 or mm < -1 or mm > 1:
                 continue
             dy2 = ddy + mm * L
-            dx2 = _image_x(pos_j[0] - pos_i[0] + mm * offset, L)
+            dx2 = _image_x(xj - xi + mm * offset, L)
             s2 = dx2 * dx2 + dy2 * dy2 + dz * dz
             if s2 < r2:
                 r2 = s2
@@ -85,6 +76,26 @@ def pair_displacement(pos_i, pos_j, L, offset):
                 dy = dy2
                 m = mm
     return dx, dy, dz, m
+
+
+@njit(cache=True)
+def pair_displacement(pos_i, pos_j, L, offset):
+    """Minimum-image separation ``r_ij = x_j - x_i`` under Lees-Edwards [a_S].
+
+    Returns ``(dx, dy, dz, m)``: the components of the vector from i to the
+    nearest image of j, and the integer m in {-1, 0, 1} giving how many boxes
+    in +y that image is from the box: the image sits at
+    ``x_j + m * (offset, L, 0)`` (plus whole boxes in x and z) and moves with
+    ``u_j + m * shear_rate * L * e_x``.
+
+    The y image is chosen first (nearest in y), then x and z nearest image.
+    That is the true minimum over all Lees-Edwards images whenever the result
+    is shorter than L/2 (any other m has |dy| >= L/2).  Beyond L/2, where the
+    y-first choice can miss a closer image, the other y images are also
+    tried, so the result is always the exact minimum.  Positions need not be
+    wrapped, as long as their y lie within one box of each other.
+    """
+    return displacement(pos_i[0], pos_i[1], pos_i[2], pos_j[0], pos_j[1], pos_j[2], L, offset)
 
 
 @njit(cache=True)

@@ -6,12 +6,12 @@ A pair (i, j) is a neighbour when the minimum-image centre distance is
 Scheme (PHYSICS.md, performance notes): particles are split into radius
 classes (factor-2 bins above the smallest radius present; a bidisperse
 system has one class per species when delta >= 2).  Each class has its own
-cell grid, with cells as wide as the class's own pair range (or wider when
-the class is sparse, so a grid never has more cells than particles).  A
+cell grid, with cells half as wide as the class's own pair range (wider
+when the class is sparse, so a grid never has more cells than particles).  A
 pair is found once, from the larger particle's side: a particle searches
 the grids of its own class (keeping j > i) and of the smaller classes,
 over the cells its own range reaches.  So small particles search a
-27-ish-cell stencil of small cells, and a large particle searches a wide
+short stencil of small cells, and a large particle searches a wide
 stencil of small cells plus a short one of large cells: the cost per
 particle does not grow with N, and cells never have to be as big as the
 largest pair range.
@@ -35,11 +35,12 @@ import math
 import numpy as np
 from numba import njit
 
-from .box import pair_displacement
+from .box import displacement, pair_displacement
 
 # Cell size relative to a class's own pair range.  1.0 gives the classic
-# 27-cell stencil for same-class pairs.
-_CELL_FACTOR = 1.0
+# 27-cell stencil for same-class pairs; half-size cells test fewer candidates
+# (the z cells of a row are scanned as one run, so more cells cost little).
+_CELL_FACTOR = 0.5
 # Slack added to stencil ranges, relative to L: covers the rounding of
 # cell indices and of image coordinates (positions are O(L), errors O(eps L)).
 _STENCIL_SLACK = 1e-10
@@ -79,6 +80,14 @@ def _range_bound(a_i, lo, hi, gap_factor, skin):
     if lo < 2.0 * a_i and 2.0 * a_i <= hi:
         best = max(best, 3.0 * a_i + 1.5 * gap_factor * a_i + skin)
     return best
+
+
+@njit(cache=True)
+def _within(xi, yi, zi, ai, xj, yj, zj, aj, L, offset, gap_factor, skin):
+    """Is the minimum-image distance of the pair below its neighbour range?"""
+    dx, dy, dz, m = displacement(xi, yi, zi, xj, yj, zj, L, offset)
+    rc = pair_cutoff(ai, aj, gap_factor, skin)
+    return dx * dx + dy * dy + dz * dz < rc * rc
 
 
 @njit(cache=True)
@@ -186,7 +195,8 @@ def neighbor_pairs(pos, radius, L, offset, gap_factor, skin):
         cbase[c + 1] = cbase[c] + ncell[c] ** 3
     ntot = cbase[ncls]
 
-    # counting sort of particles by (class, cell)
+    # counting sort of particles by (class, cell); sorted copies of the
+    # coordinates keep the candidate loop on contiguous memory
     key = np.empty(n, dtype=np.int64)
     for i in range(n):
         c = cls[i]
@@ -203,8 +213,17 @@ def neighbor_pairs(pos, radius, L, offset, gap_factor, skin):
         cstart[k + 1] += cstart[k]
     fill = cstart[:-1].copy()
     order = np.empty(n, dtype=np.int64)
+    sx = np.empty(n)
+    sy = np.empty(n)
+    sz = np.empty(n)
+    sr = np.empty(n)
     for i in range(n):  # in index order, so each cell lists its particles ascending
-        order[fill[key[i]]] = i
+        k = fill[key[i]]
+        order[k] = i
+        sx[k] = pos[i, 0]
+        sy[k] = pos[i, 1]
+        sz[k] = pos[i, 2]
+        sr[k] = radius[i]
         fill[key[i]] += 1
 
     # --- search -------------------------------------------------------------
@@ -221,6 +240,7 @@ def neighbor_pairs(pos, radius, L, offset, gap_factor, skin):
         for q in range(p + 1):
             if ccount[q] == 0:
                 continue
+            same = q == p
             rc = _range_bound(ai, clo[q], chi[q], gap_factor, skin) + slack
             nc = ncell[q]
             s = csize[q]
@@ -229,26 +249,21 @@ def neighbor_pairs(pos, radius, L, offset, gap_factor, skin):
                 # the range wraps around the box: scan the whole class once
                 for k in range(cstart[base], cstart[base + nc * nc * nc]):
                     j = order[k]
-                    if q == p and j <= i:
+                    if same and j <= i:
                         continue
-                    if j == i:
-                        continue
-                    lo = min(i, j)
-                    hi = max(i, j)
-                    dx, dy, dz, m = pair_displacement(pos[lo], pos[hi], L, offset)
-                    rcij = pair_cutoff(ai, radius[j], gap_factor, skin)
-                    if dx * dx + dy * dy + dz * dz < rcij * rcij:
+                    if _within(xi, yi, zi, ai, sx[k], sy[k], sz[k], sr[k], L, offset, gap_factor, skin):
                         if size == lo_buf.shape[0]:
                             lo_buf = _grow(lo_buf, size)
                             hi_buf = _grow(hi_buf, size)
-                        lo_buf[size] = lo
-                        hi_buf[size] = hi
+                        lo_buf[size] = min(i, j)
+                        hi_buf[size] = max(i, j)
                         size += 1
                 continue
             ylo = int(math.floor((yi - rc) / s))
             yhi = int(math.floor((yi + rc) / s))
             zlo = int(math.floor((zi - rc) / s))
-            zhi = int(math.floor((zi + rc) / s))
+            zcnt = int(math.floor((zi + rc) / s)) - zlo + 1
+            czlo = zlo % nc
             for ry in range(ylo, yhi + 1):
                 # rows past the box are the image boxes at +-L, shifted by +-offset in x
                 if ry < 0:
@@ -263,24 +278,29 @@ def neighbor_pairs(pos, radius, L, offset, gap_factor, skin):
                 xlo = int(math.floor((xi - rc - sh) / s))
                 xhi = int(math.floor((xi + rc - sh) / s))
                 for rx in range(xlo, xhi + 1):
-                    cx = rx % nc
-                    for rz in range(zlo, zhi + 1):
-                        cz = rz % nc
-                        cell = base + (cx * nc + cy) * nc + cz
-                        for k in range(cstart[cell], cstart[cell + 1]):
+                    rowbase = base + ((rx % nc) * nc + cy) * nc
+                    # the z cells of a row are contiguous in the sorted arrays:
+                    # one run, or two when the range wraps through z = 0
+                    for run in range(2):
+                        if run == 0:
+                            za = czlo
+                            zb = min(czlo + zcnt, nc)
+                        else:
+                            if czlo + zcnt <= nc:
+                                break
+                            za = 0
+                            zb = czlo + zcnt - nc
+                        for k in range(cstart[rowbase + za], cstart[rowbase + zb]):
                             j = order[k]
-                            if q == p and j <= i:
+                            if same and j <= i:
                                 continue
-                            lo = min(i, j)
-                            hi = max(i, j)
-                            dx, dy, dz, m = pair_displacement(pos[lo], pos[hi], L, offset)
-                            rcij = pair_cutoff(ai, radius[j], gap_factor, skin)
-                            if dx * dx + dy * dy + dz * dz < rcij * rcij:
+                            if _within(xi, yi, zi, ai, sx[k], sy[k], sz[k], sr[k], L, offset,
+                                       gap_factor, skin):
                                 if size == lo_buf.shape[0]:
                                     lo_buf = _grow(lo_buf, size)
                                     hi_buf = _grow(hi_buf, size)
-                                lo_buf[size] = lo
-                                hi_buf[size] = hi
+                                lo_buf[size] = min(i, j)
+                                hi_buf[size] = max(i, j)
                                 size += 1
     return _sort_pairs(lo_buf, hi_buf, size, n)
 
