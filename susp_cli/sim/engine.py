@@ -193,7 +193,8 @@ def initial_state(params: SimParams) -> SimState:
 class Simulation:
     """One stress-controlled simulation.  ``run()`` advances to ``params.strain``."""
 
-    def __init__(self, params: SimParams, state: SimState | None = None, solver: str = "auto"):
+    def __init__(self, params: SimParams, state: SimState | None = None, solver: str = "auto",
+                 solver_threads: int | None = None):
         self.p = params
         self.s = state if state is not None else initial_state(params)
         s = self.s
@@ -202,7 +203,7 @@ class Simulation:
         self.stress_factor = SIX_PI / self.volume
         # species 0 has radius 1 (a_S), species 1 radius delta
         self.consts = constants_table(1.0, float(params.delta))
-        self.solver = SPDSolver(solver)
+        self.solver = SPDSolver(solver, threads=solver_threads)
         self.kn_fixed = params.kn is not None
         self._acc = np.zeros(N_ACC)
         n6 = 6 * self.n
