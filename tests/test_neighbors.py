@@ -59,6 +59,21 @@ def test_cell_list_equals_bruteforce(seed, n, delta, alpha, phi, strain, gap_fac
     assert np.all(np.diff(keys) > 0)
 
 
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), n=st.integers(2, 120), delta=deltas, strain=strains)
+def test_positions_outside_the_box_give_the_same_pairs(seed, n, delta, strain):
+    pos, radius, L, offset = config(seed, n, delta, 0.3, 0.3, strain)
+    rng = np.random.default_rng(seed + 1)
+    # move every particle to a random LE image of itself, up to two boxes away
+    m = rng.integers(-2, 3, size=n)
+    k = rng.integers(-2, 3, size=(n, 2))
+    far = pos + np.stack([m * offset + k[:, 0] * L, m * L, k[:, 1] * L], 1)
+    a = neighbor_pairs(pos, radius, L, offset, 0.5, 0.5)
+    b = neighbor_pairs(far, radius, L, offset, 0.5, 0.5)
+    assert pair_set(*a) == pair_set(*b)
+    np.testing.assert_array_equal(far, pos + np.stack([m * offset + k[:, 0] * L, m * L, k[:, 1] * L], 1))
+
+
 def test_pair_found_only_through_the_lees_edwards_shift():
     # independent hand-built case: particle 1 sits just above the bottom
     # face; its image one box up, shifted by the offset, touches particle 0

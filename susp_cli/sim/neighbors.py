@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .box import displacement, pair_displacement
+from .box import displacement, pair_displacement, wrap_positions
 
 # Cell size relative to a class's own pair range.  1.0 gives the classic
 # 27-cell stencil for same-class pairs; half-size cells test fewer candidates
@@ -144,7 +144,8 @@ def _sort_pairs(lo, hi, size, n):
 def neighbor_pairs(pos, radius, L, offset, gap_factor, skin):
     """All pairs i < j within range, sorted by (i, j), via per-class cell lists.
 
-    ``pos`` (N, 3) in [0, L)^3 [a_S], ``radius`` (N,) [a_S], ``offset`` the
+    ``pos`` (N, 3) [a_S] (wrapped into the box internally, so any LE image
+    of a particle will do), ``radius`` (N,) [a_S], ``offset`` the
     Lees-Edwards x shift of the +y image [a_S], ``gap_factor`` [1] and
     ``skin`` [a_S] >= 0.  A pair is listed when the minimum-image centre
     distance is below :func:`pair_cutoff`.  Returns ``(pi, pj)`` int64
@@ -158,6 +159,9 @@ def neighbor_pairs(pos, radius, L, offset, gap_factor, skin):
     amin = radius.min()
     if not amin > 0.0:
         raise ValueError("neighbor_pairs: radii must be > 0")
+    # the cells need positions in the box; wrapping changes no pair distance
+    pos = pos.copy()
+    wrap_positions(pos, L, offset)
 
     # --- radius classes (factor-2 bins) -------------------------------------
     cls = np.empty(n, dtype=np.int64)
@@ -311,9 +315,12 @@ def neighbor_pairs_bruteforce(pos, radius, L, offset, gap_factor, skin):
 
     For every pair the distance is minimised over the Lees-Edwards images
     ``x_j + m (offset, L, 0) + (k L, 0, l L)``, m, l in {-1, 0, 1} and
-    k in {-2, ..., 2} (the offset shift can take the x separation past L).
+    k in {-2, ..., 2} (the offset shift can take the x separation past L),
+    of the positions wrapped into the box.
     """
     n = pos.shape[0]
+    pos = pos.copy()
+    wrap_positions(pos, L, offset)
     size = 0
     pi = np.empty(16 * n + 64, dtype=np.int64)
     pj = np.empty(16 * n + 64, dtype=np.int64)
