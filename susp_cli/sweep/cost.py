@@ -72,7 +72,8 @@ def load_cost_model(csv_path: str | Path | None = None) -> CostModel:
     path = Path(csv_path) if csv_path is not None else DEFAULT_CSV
     try:
         with open(path, newline="") as fh:
-            rows = list(csv.DictReader(fh))
+            # benchmark files may start with '#' comment lines (machine, load)
+            rows = list(csv.DictReader(line for line in fh if not line.lstrip().startswith("#")))
     except OSError:
         return placeholder_model()
     best: dict[float, float] = {}

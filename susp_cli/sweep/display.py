@@ -21,10 +21,12 @@ from susp_cli.sweep.grid import Job
 
 
 def fmt_duration(seconds: float | None) -> str:
-    """'1h02m', '3m05s', '12s' or '?'."""
+    """'3 d', '1h02m', '3m05s', '12s' or '?'."""
     if seconds is None or not math.isfinite(seconds):
         return "?"
     s = int(round(seconds))
+    if s >= 2 * 86400:
+        return f"{s / 86400:.0f} d"
     if s >= 3600:
         return f"{s // 3600}h{(s % 3600) // 60:02d}m"
     if s >= 60:

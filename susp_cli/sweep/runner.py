@@ -125,7 +125,8 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
         w, t, notes = plan_local(len(todo), workers, spec.execution.threads_per_worker)
         longest = max(p.seconds(j) for j in todo)
         wall = max(cpu / w, longest)  # costliest-first scheduling is within this bound plus one job
-        console.print(f"estimate: {fmt_duration(cpu)} of job time; about {fmt_duration(wall)} on {w} worker(s) x "
+        console.print(f"estimate: {fmt_duration(cpu)} of job time ({cpu / 3600:.3g} job-hours); about "
+                      f"{fmt_duration(wall)} on {w} worker(s) x "
                       f"{t} thread(s)" + (f" ({'; '.join(notes)})" if notes else ""))
     return EXIT_OK
 
@@ -365,8 +366,9 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, workers, sched
                     state.stopping = (f"stopping: {n} queued job(s) will not start; waiting for the running ones "
                                       f"(Ctrl-C again to stop them now: they continue from their checkpoints next "
                                       f"time)")
-                    log.info("SIGINT: %d queued jobs cancelled, waiting for %d", n, len(pending))
-                    display.line(state.stopping)
+                    log.info("SIGINT: %d queued jobs will not start, waiting for %d", n, len(pending))
+                    if display.live is None:  # the live panel shows it in its header
+                        display.line(state.stopping)
                     message = "interrupted: rerun the same command to continue"
                 if signals.level >= 2:
                     log.info("stopping now: %d running job(s) stopped (they continue from checkpoints)",

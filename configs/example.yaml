@@ -1,0 +1,52 @@
+# Every key of a `susp run` spec, with its unit and default.  Copy this file,
+# keep the keys you need (only `name` and `grid` are required) and run:
+#
+#     susp run my.yaml --dry-run     # the jobs and a cost estimate
+#     susp run my.yaml               # output in runs/<name>/
+#
+# Units (PHYSICS.md): lengths in a_S (small-particle radius), forces in F0 (the
+# critical load of the friction model), stress sigma0 = F0/(6 pi a_S^2), rates
+# F0/(6 pi eta0 a_S^2), viscosities relative to the solvent eta0.  Unknown keys
+# are errors.  Every (delta, alpha, phi, stress, realization) of the grid is one
+# job; a job's id is a hash of its parameters, so rerunning the spec (or an
+# edited one) skips the jobs that are done.
+
+name: example                 # campaign name: letters, digits, . _ - ; output folder runs/<name>/
+
+system:                       # the suspension and its interaction model (all grid points)
+  n_particles: 500            # number of particles N [1], in [2, 200000]
+  n_particles_by_delta: {}    # N [1] for particular size ratios, overriding n_particles, e.g. {12: 12000}
+  mu: 1.0                     # Coulomb friction coefficient [1], >= 0 (critical load model)
+  kn: null                    # normal stiffness k_n [F0/a_S^2] (force = k_n abar overlap); null: from target_overlap
+  kt_ratio: 0.5               # tangential / normal stiffness k_t/k_n [1], in (0, 10]
+  target_overlap: 0.03        # target mean largest overlap |h|/abar when kn is automatic [1], in (0, 0.5)
+  lub_max_gap: 0.5            # lubrication cut-off gap, in units of the pair's lubrication length [1], in (0, 2]
+  lub_regularization: 0.001   # delta_lub, regularisation of the dimensionless gap [1], in (0, 0.1)
+
+grid:                         # lists (a single value is a one-element list); every combination is run
+  delta: [4]                  # size ratio a_L/a_S [1], each in [1, 20]
+  alpha: [0.0, 0.25, 0.5]     # volume fraction of the solids that is small particles [1], each in [0, 1]
+  phi: [0.50, 0.55]           # total solids volume fraction [1], each in (0, 0.7]
+  stress: [1, 100]            # imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)], each > 0, finite
+  realizations: 2             # independent initial configurations per state point [1], in [1, 1000];
+                              # realization r uses a seed derived from (run.seed, r) (listed by --dry-run)
+
+run:                          # run length, seed and numerics of every job
+  seed: 1                     # campaign seed [1], >= 0
+  strain: 6.0                 # total strain to reach [1], > 0
+  transient_strain: 2.0       # strain discarded before averaging [1], >= 0 and < strain
+  disp_max: 0.001             # largest particle displacement per time step [a_S], in (0, 0.1)
+  output_interval: 0.01       # strain between time-series samples [1]
+  snapshot_interval: null     # strain between configuration snapshots (jobs/<id>.xyz) [1]; null: none
+  checkpoint_interval: 0.5    # strain between checkpoints (jobs/<id>.ckpt) [1]; a rerun continues from them
+  max_steps: 50000000         # hard cap on the number of time steps [1]
+  jam_strain_window: 0.02     # jamming test: strain the suspension must advance [1] while the solvent
+                              # alone would advance jam_eta_r times as much
+  jam_eta_r: 100000.0         # jamming test: mean eta_r above this over such a window means jammed [1]
+  neighbor_skin: 0.6          # neighbour-list skin added to the lubrication range [a_S]
+
+execution:                    # where the jobs run; never part of a job's identity
+  workers: null               # local pool: worker processes [1]; null: one per core (at most one per job)
+  threads_per_worker: null    # numba threads per worker [1]; null: cores // workers (workers x threads <= cores)
+  scheduler: null             # dask scheduler address, e.g. "tcp://10.0.0.5:8786"; null: the local pool
+                              # (`susp run --scheduler ...` overrides it; see docs/cluster.md)

@@ -1,0 +1,221 @@
+"""`susp run` and `susp show` as a user runs them, on a tiny campaign of the real engine.
+
+* killing the runner (SIGKILL) mid-campaign and rerunning gives exactly the
+  results of an uninterrupted run (the engine is deterministic given the seed,
+  and continues bit for bit from its checkpoints);
+* a dask LocalCluster on 127.0.0.1 (one worker process) gives exactly the results of the local pool;
+* --dry-run, show, the help, bad options, the lock and the exit codes.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from susp_cli.cli import main
+from susp_cli.schema import SUMMARY_VARS
+from susp_cli.spec import load_spec
+from susp_cli.sweep.grid import expand
+from susp_cli.sweep.executors import THREAD_ENV_VARS
+from susp_cli.sweep.lock import RunLock
+
+REPO = Path(__file__).resolve().parent.parent
+
+# Four jobs of 24 particles at low phi, one strain unit, fixed stiffness: seconds each.
+TINY = """\
+name: tiny
+system: {n_particles: 24, kn: 1000}
+grid: {delta: [2], alpha: [0.5], phi: [0.3, 0.35], stress: [1, 100], realizations: 1}
+run: {strain: 1.0, transient_strain: 0.2, checkpoint_interval: 0.2, seed: 3}
+execution: {threads_per_worker: 1}
+"""
+COMPARED = [v for v in SUMMARY_VARS if v != "wall_time"]
+
+
+def susp(*args, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "susp_cli.cli", *args], capture_output=True, text=True,
+                          cwd=kw.pop("cwd", REPO), env={**os.environ, "PYTHONPATH": str(REPO)}, timeout=300, **kw)
+
+
+def load(path: Path) -> xr.Dataset:
+    with xr.open_dataset(path) as ds:
+        return ds.load()
+
+
+def assert_same_results(a: xr.Dataset, b: xr.Dataset) -> None:
+    assert list(a["status"].values.ravel()) == list(b["status"].values.ravel())
+    assert list(a["job_id"].values.ravel()) == list(b["job_id"].values.ravel())
+    for v in COMPARED:
+        np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
+
+
+@pytest.fixture(scope="module")
+def spec_file(tmp_path_factory) -> Path:
+    p = tmp_path_factory.mktemp("spec") / "tiny.yaml"
+    p.write_text(TINY)
+    return p
+
+
+@pytest.fixture(scope="module")
+def reference(spec_file, tmp_path_factory) -> Path:
+    """An uninterrupted run on the local pool."""
+    out = tmp_path_factory.mktemp("ref") / "tiny"
+    r = susp("run", str(spec_file), "--output", str(out), "--workers", "2")
+    assert r.returncode == 0, r.stdout + r.stderr
+    ds = load(out / "results.nc")
+    assert list(ds["status"].values.ravel()) == ["ok"] * 4
+    assert np.all(np.isfinite(ds["eta_r"].values)) and np.all(ds["eta_r"].values > 1)
+    return out
+
+
+def test_killed_campaign_resumes_to_the_results_of_an_uninterrupted_one(spec_file, reference, tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "susp_cli.cli", "run", str(spec_file), "--output", str(out),
+                             "--workers", "2"], cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)},
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.time()
+    while not list((out / "jobs").glob("*.nc")) and proc.poll() is None and time.time() - t0 < 240:
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)  # the runner only: its workers must die with it
+    proc.wait()
+    done = sorted(p.stem for p in (out / "jobs").glob("*.nc"))
+    checkpointed = sorted(p.stem for p in (out / "jobs").glob("*.ckpt"))
+    assert 1 <= len(done) < 4, "the kill should land mid-campaign"
+    for p in (out / "jobs").glob("*.nc"):  # every job file there is complete
+        with xr.open_dataset(p) as ds:
+            assert str(ds["status"].values) == "ok" and np.isfinite(float(ds["eta_r"]))
+    assert not (out / "results.nc").exists() or load(out / "results.nc") is not None
+    r = susp("run", str(spec_file), "--output", str(out), "--workers", "2")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "took over the lock of a runner that is gone" in r.stdout
+    log = (out / "run.log").read_text().split("took over the lock")[1]
+    for jid in done:
+        assert f"job {jid} started" not in log  # finished jobs are not rerun
+    for jid in checkpointed:
+        assert f"job {jid} started" in log and "(from its checkpoint)" in log
+    assert_same_results(load(out / "results.nc"), load(reference / "results.nc"))
+
+
+def test_local_cluster_gives_the_results_of_the_local_pool(spec_file, reference, tmp_path, capsys):
+    from distributed import LocalCluster
+
+    # One worker process with one thread and single-threaded BLAS/OpenMP, as the pool's workers
+    # (docs/cluster.md): the same arithmetic, so the same bits.
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           scheduler_port=0, dashboard_address=None,
+                           env={v: "1" for v in THREAD_ENV_VARS} | {"PYTHONPATH": str(REPO)})
+    try:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        out = tmp_path / "dask"
+        with pytest.raises(SystemExit) as exc:
+            main(["run", str(spec_file), "--output", str(out), "--scheduler", cluster.scheduler_address])
+        assert exc.value.code == 0, capsys.readouterr()
+    finally:
+        cluster.close()
+    assert f"dask scheduler {cluster.scheduler_address}" in (out / "run.log").read_text()
+    assert_same_results(load(out / "results.nc"), load(reference / "results.nc"))
+
+
+def test_dry_run_lists_jobs_their_state_and_a_cost_without_writing(spec_file, reference, tmp_path):
+    spec, _ = load_spec(spec_file)
+    ids = [j.job_id for j in expand(spec)]
+    before = sorted((p.name, p.stat().st_mtime_ns) for p in reference.rglob("*"))
+    r = susp("run", str(spec_file), "--output", str(reference), "--dry-run")
+    assert r.returncode == 0, r.stderr
+    for jid in ids:
+        assert jid in r.stdout
+    assert "done: 4, to resume from a checkpoint: 0, to retry (failed): 0, to run: 0" in r.stdout
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in reference.rglob("*")) == before
+    fresh = tmp_path / "fresh"
+    r = susp("run", str(spec_file), "--output", str(fresh), "--dry-run")
+    assert r.returncode == 0 and "to run: 4" in r.stdout and "estimate:" in r.stdout and "cost model:" in r.stdout
+    assert not fresh.exists()
+    # the default output folder is runs/<name>/ in the current directory
+    r = susp("run", str(spec_file), "--dry-run", cwd=tmp_path)
+    assert "-> runs/tiny" in r.stdout and not (tmp_path / "runs").exists()
+
+
+def exit_code(args: list[str]) -> int:
+    """What `susp ARGS` exits with, run in this process."""
+    try:
+        main(args)
+    except SystemExit as exc:
+        return exc.code or 0
+    return 0
+
+
+def test_show_summarises_grid_status_and_eta_r(reference, capsys):
+    assert exit_code(["show", str(reference / "results.nc")]) == 0
+    out = capsys.readouterr().out
+    ds = load(reference / "results.nc")
+    assert "campaign tiny" in out and "ok" in out and "missing" in out
+    for p in ds["phi"].values:
+        for s in ds["stress"].values:
+            v = float(ds["eta_r"].sel(delta=2.0, alpha=0.5, phi=p, stress=s, realization=0))
+            assert f"{v:.4g}" in out  # one realization: its own value, with the job's standard error
+    assert exit_code(["show", str(reference / "results.nc"), "--var", "frictional_fraction"]) == 0
+    assert "frictional_fraction [1]" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args,message", [
+    (["show", "nope.nc"], "RESULTS = nope.nc: file not found"),
+    (["run", "SPEC", "--workers", "0"], "--workers = 0: must be an integer >= 1"),
+    (["run", "SPEC", "--scheduler", "localhost"], "--scheduler = localhost: must be a dask scheduler address"),
+    (["run", "SPEC", "--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"], "--workers: applies to the local"),
+])
+def test_bad_options_exit_2_with_one_line(spec_file, tmp_path, monkeypatch, capsys, args, message):
+    monkeypatch.chdir(tmp_path)
+    args = [str(spec_file) if a == "SPEC" else a for a in args]
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and message in err and err.count("\n") == 1
+    assert not (tmp_path / "runs").exists()
+
+
+def test_show_rejects_an_unknown_variable(reference, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["show", str(reference / "results.nc"), "--var", "viscosity"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "--var = viscosity: not a summary variable" in err and "eta_r_sem" in err
+
+
+def test_a_second_runner_is_refused_with_exit_2(spec_file, tmp_path, capsys):
+    out = tmp_path / "locked"
+    with RunLock(out, "first"):
+        with pytest.raises(SystemExit) as exc:
+            main(["run", str(spec_file), "--output", str(out)])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "another `susp run`" in err and f"pid {os.getpid()}" in err
+    assert not (out / "jobs").exists()
+
+
+def test_exit_code_1_when_a_job_failed(tmp_path, monkeypatch, capsys):
+    from sweep_fakes import FAIL_STRESS
+
+    import susp_cli.sweep.executors as ex
+
+    monkeypatch.setattr(ex, "DEFAULT_JOB_FN", "sweep_fakes:fake_job")  # a stand-in engine that fails on cue
+    spec = tmp_path / "f.yaml"
+    spec.write_text(TINY.replace("stress: [1, 100]", f"stress: [1, {FAIL_STRESS}]").replace("phi: [0.3, 0.35]",
+                                                                                             "phi: [0.3]"))
+    with pytest.raises(SystemExit) as exc:
+        main(["run", str(spec), "--output", str(tmp_path / "o"), "--workers", "2"])
+    out = capsys.readouterr().out
+    assert exc.value.code == 1 and "1 job(s) failed" in out and "FAILED" in out
+
+
+def test_run_help_explains_the_spec():
+    r = susp("run", "--help")
+    assert r.returncode == 0
+    for words in ("configs/example.yaml", "configs/quick.yaml", "grid:", "realizations", "sigma0",
+                  "runs/<name>/", "Exit codes", "lock"):
+        assert words in r.stdout, words

@@ -1,0 +1,198 @@
+"""The run spec: one source of truth with SimParams, strict keys, and errors that name the YAML path."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+from susp_cli.cli import main
+from susp_cli.errors import InputError
+from susp_cli.sim.params import SimParams
+from susp_cli.spec import (GRID_FIELDS, RUN_FIELDS, SYSTEM_FIELDS, ExecutionSpec, GridSpec, RunSpec, SweepSpec,
+                           SystemSpec, describe_spec, load_spec, parse_spec)
+
+REPO = Path(__file__).resolve().parent.parent
+CONFIGS = REPO / "configs"
+BASE = {"name": "t", "grid": {"delta": [4], "alpha": [0.0, 0.5], "phi": [0.5], "stress": [1, 100]}}
+
+
+def with_(path: str, value):
+    """BASE with the value at a dotted path set (a missing intermediate mapping is created)."""
+    d = copy.deepcopy(BASE)
+    keys = path.split(".")
+    node = d
+    for k in keys[:-1]:
+        node = node.setdefault(k, {})
+    node[keys[-1]] = value
+    return d
+
+
+def without(path: str):
+    d = copy.deepcopy(BASE)
+    keys = path.split(".")
+    node = d
+    for k in keys[:-1]:
+        node = node[k]
+    del node[keys[-1]]
+    return d
+
+
+def test_every_simulation_parameter_has_exactly_one_place_in_the_spec():
+    places = list(GRID_FIELDS) + list(SYSTEM_FIELDS) + list(RUN_FIELDS)
+    assert sorted(places) == sorted(SimParams.model_fields)
+    assert len(places) == len(set(places))
+
+
+@pytest.mark.parametrize("section,fields", [(SystemSpec, SYSTEM_FIELDS), (RunSpec, RUN_FIELDS)])
+def test_defaults_descriptions_and_ranges_come_from_simparams(section, fields):
+    spec = parse_spec(BASE)
+    for f in fields:
+        sim = SimParams.model_fields[f]
+        mine = section.model_fields[f]
+        assert mine.default == sim.default, f
+        assert mine.description == sim.description, f
+        assert [m for m in mine.metadata if type(m).__name__ != "Predicate"] == list(sim.metadata), f
+    # a spec with no system/run sections resolves to SimParams' defaults for every job
+    params = spec.sim_params(4.0, 0.0, 0.5, 1.0, seed=7)
+    default = SimParams(delta=4.0, alpha=0.0, phi=0.5, stress=1.0, seed=7)
+    assert params == default
+
+
+def test_every_field_is_documented_with_a_unit():
+    for model in (SystemSpec, GridSpec, RunSpec, ExecutionSpec, SweepSpec):
+        for name, info in model.model_fields.items():
+            assert info.description, f"{model.__name__}.{name} has no description"
+    for model in (SystemSpec, GridSpec, RunSpec):
+        for name, info in model.model_fields.items():
+            assert "[" in info.description and "]" in info.description, f"{name}: no [unit] in its description"
+    text = describe_spec()
+    for model in (SystemSpec, GridSpec, RunSpec, ExecutionSpec):
+        for name in model.model_fields:
+            assert f"  {name}: " in text
+
+
+def test_a_valid_spec_resolves_to_the_parameters_it_says():
+    d = with_("system", {"n_particles": 300, "mu": 0.5, "kn": 2e4, "n_particles_by_delta": {12: 900}})
+    d["grid"]["delta"] = [4, 12]
+    d["run"] = {"strain": 3, "transient_strain": 1, "seed": 5, "checkpoint_interval": 0.25}
+    spec = parse_spec(d)
+    p = spec.sim_params(4.0, 0.5, 0.5, 100.0, seed=11)
+    assert (p.n_particles, p.mu, p.kn, p.strain, p.transient_strain, p.checkpoint_interval, p.seed) == \
+        (300, 0.5, 2e4, 3.0, 1.0, 0.25, 11)
+    assert spec.sim_params(12.0, 0.5, 0.5, 100.0, seed=11).n_particles == 900
+    # a scalar grid value is a one-element list
+    assert parse_spec(with_("grid.delta", 4)).grid.delta == [4.0]
+
+
+BAD = [
+    (with_("grid.alpha", [0, 0.1, 0.2, 1.2]), "grid.alpha[3] = 1.2: must be a number in [0, 1]"),
+    (with_("grid.phi", [0.5, 0.8]), "grid.phi[1] = 0.8: must be a number in (0, 0.7]"),
+    (with_("grid.phi", [0.5, 0.5]), "grid.phi[1] = 0.5: duplicate value"),
+    (with_("grid.phi", []), "grid.phi: must not be empty"),
+    (with_("grid.phi", "dense"), "grid.phi[0] = 'dense': must be a number in (0, 0.7]"),
+    (with_("grid.stress", [1, -3]), "grid.stress[1] = -3: must be a number in (0, inf)"),
+    (with_("grid.stress", [1, float("inf")]), "grid.stress[1] = inf: must be a number in (0, inf) (stress = inf is"),
+    (with_("grid.delta", [0.5]), "grid.delta[0] = 0.5: must be a number in [1, 20]"),
+    (with_("grid.realizations", 0), "grid.realizations = 0: must be an integer in [1, 1000]"),
+    (without("grid.alpha"), "grid.alpha: missing"),
+    (without("grid"), "grid: missing"),
+    (without("name"), "name: missing"),
+    (with_("name", "my run"), "name = 'my run': must start with a letter or digit"),
+    (with_("system.n_particles", 1), "system.n_particles = 1: must be an integer in [2, 200000]"),
+    (with_("system.n_particles", "many"), "system.n_particles = 'many': must be an integer in [2, 200000]"),
+    (with_("system.mu", -1), "system.mu = -1: must be a number in [0, inf)"),
+    (with_("system.kn", 0), "system.kn = 0: must be a number in (0, inf) or null"),
+    (with_("system.n_particles_by_delta", {4: 1}), "system.n_particles_by_delta.4 = 1: must be an integer in"),
+    (with_("system.n_particles_by_delta", {6: 100}), "system.n_particles_by_delta.6: not in grid.delta (4)"),
+    (with_("system", 5), "system = 5: must be a mapping with keys n_particles"),
+    (with_("run", {"strain": 1, "transient_strain": 2}), "run.transient_strain = 2: must be < run.strain = 1"),
+    (with_("run.seed", -1), "run.seed = -1: must be an integer in [0, inf)"),
+    (with_("run.snapshot_interval", 0), "run.snapshot_interval = 0: must be a number in (0, inf) or null"),
+    (with_("execution.workers", 0), "execution.workers = 0: must be an integer in [1, 4096] or null"),
+    (with_("execution.scheduler", "localhost:8786"),
+     "execution.scheduler = 'localhost:8786': must be a dask scheduler address such as tcp://HOST:PORT"),
+    # unknown keys, at every level, with the allowed ones and a hint
+    (with_("grid.alphas", [0.5]), "grid.alphas: unknown key (did you mean alpha?); allowed keys: delta, alpha"),
+    (with_("system.friction", 1.0), "system.friction: unknown key"),
+    (with_("run.strains", 1.0), "run.strains: unknown key (did you mean strain?)"),
+    (with_("execution.cores", 2), "allowed keys: workers, threads_per_worker, scheduler"),
+    (with_("output", "x"), "output: unknown key; allowed keys: name, system, grid, run, execution"),
+]
+
+
+@pytest.mark.parametrize("data,expected", BAD, ids=[e.split(":")[0] for _, e in BAD])
+def test_a_bad_spec_gets_an_error_naming_its_yaml_path(data, expected):
+    with pytest.raises(InputError) as err:
+        parse_spec(data, "spec.yaml")
+    msg = str(err.value)
+    assert msg.startswith("spec.yaml: ")
+    assert expected in msg
+    assert "\n" not in msg
+
+
+def test_several_errors_are_all_named_on_one_line():
+    d = with_("grid.alpha", [2.0])
+    d["grid"]["phi"] = [0.9]
+    msg = str(pytest.raises(InputError, parse_spec, d).value)
+    assert "grid.alpha[0] = 2" in msg and "grid.phi[0] = 0.9" in msg and "\n" not in msg
+
+
+@pytest.mark.parametrize("data,expected", [BAD[0], BAD[9], BAD[25], BAD[20]], ids=["range", "missing", "unknown",
+                                                                                  "cross-field"])
+def test_susp_run_with_a_bad_spec_exits_2_and_starts_nothing(tmp_path, capsys, monkeypatch, data, expected):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(SystemExit) as exc:
+        main(["run", str(path)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("Error: ") and expected in err and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]  # no runs/, no output of any kind
+
+
+def test_unreadable_specs_get_clear_errors(tmp_path):
+    with pytest.raises(InputError, match=r"SPEC = .*nope.yaml: no such file"):
+        load_spec(tmp_path / "nope.yaml")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("name: x\ngrid: {delta: [4\n")
+    with pytest.raises(InputError, match=r"broken.yaml: not valid YAML at line \d+, column \d+"):
+        load_spec(broken)
+    listy = tmp_path / "list.yaml"
+    listy.write_text("- 1\n- 2\n")
+    with pytest.raises(InputError, match="a run spec must be a YAML mapping with keys name, system, grid"):
+        load_spec(listy)
+
+
+def test_shipped_configs_are_valid_and_example_shows_every_key():
+    names = sorted(p.name for p in CONFIGS.glob("*.yaml"))
+    assert {"example.yaml", "quick.yaml", "fig1_delta4.yaml", "fig2_deltas.yaml"} <= set(names)
+    for p in CONFIGS.glob("*.yaml"):
+        spec, text = load_spec(p)
+        assert isinstance(spec, SweepSpec) and text == p.read_text()
+    raw = yaml.safe_load((CONFIGS / "example.yaml").read_text())
+    assert set(raw) == set(SweepSpec.model_fields)
+    for section, model in (("system", SystemSpec), ("grid", GridSpec), ("run", RunSpec),
+                           ("execution", ExecutionSpec)):
+        missing = set(model.model_fields) - set(raw[section])
+        assert not missing, f"configs/example.yaml lacks {section}.{', '.join(sorted(missing))}"
+    # the example states the defaults it claims
+    for section, model in (("system", SystemSpec), ("run", RunSpec), ("execution", ExecutionSpec)):
+        for key, info in model.model_fields.items():
+            assert raw[section][key] == info.get_default(call_default_factory=True), f"{section}.{key}"
+
+
+def test_paper_figure_specs_use_the_papers_scale():
+    fig1, _ = load_spec(CONFIGS / "fig1_delta4.yaml")
+    assert fig1.grid.delta == [4.0] and fig1.system.n_particles == 6000 and fig1.grid.realizations == 5
+    assert min(fig1.grid.alpha) == 0.0 and max(fig1.grid.alpha) == 1.0
+    assert min(fig1.grid.phi) == 0.50 and max(fig1.grid.phi) == 0.62 and 0.57 in fig1.grid.phi
+    assert 0.01 in fig1.grid.stress and 100 in fig1.grid.stress
+    assert fig1.run.strain - fig1.run.transient_strain >= 5  # 5 strain units averaged
+    fig2, _ = load_spec(CONFIGS / "fig2_deltas.yaml")
+    assert fig2.grid.delta == [2.0, 3.0, 4.0, 6.0, 12.0]
+    assert [fig2.n_particles_for(d) for d in fig2.grid.delta] == [6000, 6000, 6000, 6000, 12000]
+    assert len(fig2.grid.stress) == 2 and len(fig2.grid.phi) >= 5
