@@ -351,18 +351,21 @@ def neighbor_pairs_bruteforce(pos, radius, L, offset, gap_factor, skin):
 def needs_rebuild(pos, pos_at_build, L, offset, offset_at_build, skin):
     """True when a list built at ``pos_at_build`` with ``skin`` may miss a pair now.
 
-    The list holds every pair closer than ``rc + skin`` at build time.  Since
-    then particle i has moved by ``u_i`` (measured as the minimum-image
-    separation of its old and new positions under the current offset, so
-    wrapping through any face, including the Lees-Edwards shift on crossing
-    y, does not count as motion) and the offset by ``d`` (taken modulo L the
-    short way, |d| <= L/2).  The separation to any image of j changes by
-    ``u_j - u_i + m d e_x`` with |m| <= 1 (pairs across the y boundary see
-    the shift; as long as rc + skin < L/2), so the distance of any pair
-    shrank by at most ``u_1 + u_2 + |d|``, with u_1, u_2 the two largest
-    displacements.  A pair not listed was at ``>= rc + skin``, so no pair can
-    have come within rc while ``u_1 + u_2 + |d| <= skin``: rebuild when it
-    exceeds skin.  (This is weaker than "someone moved skin/2", and as safe.)
+    Why it is safe: the list holds every pair closer than ``rc + skin`` at
+    build time (rc the pair's range without skin).  Since then particle i
+    has moved by ``u_i``, measured as the minimum-image separation of its
+    old and new positions under the current offset (so wrapping through any
+    face, with the Lees-Edwards x shift on crossing y, is not motion), and
+    the offset has changed by ``d``, taken modulo L the short way
+    (|d| <= L/2: the image lattice only depends on the offset modulo L).
+    The vector from i to the image of j m boxes up changes by
+    ``u_j - u_i + m d e_x``, with |m| <= 1 for any image within range
+    (assuming rc + skin < L/2, the minimum-image regime).  So no distance
+    shrank by more than ``u_1 + u_2 + |d|``, u_1 and u_2 the two largest
+    displacements, and a pair not listed (at >= rc + skin) is still at
+    >= rc while ``u_1 + u_2 + |d| <= skin``.  Rebuild when that sum exceeds
+    the skin.  This rebuilds less often than "some particle moved more than
+    skin/2", and is as safe.  All lengths in a_S.
     """
     n = pos.shape[0]
     d1 = 0.0
