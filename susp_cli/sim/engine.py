@@ -199,6 +199,14 @@ class Simulation:
         self.s = state if state is not None else initial_state(params)
         s = self.s
         self.n = s.radius.shape[0]
+        a_max = float(s.radius.max())
+        reach = 2.0 * a_max + params.lub_max_gap * a_max + params.neighbor_skin
+        if reach >= 0.5 * s.L:
+            # minimum image would miss pairs that interact through two images
+            raise ValueError(
+                f"box too small: L = {s.L:.3g} a_S but the largest pair range is {reach:.3g} a_S (must be < L/2); "
+                f"use more particles than n_particles = {params.n_particles} at delta = {params.delta:g}, "
+                f"alpha = {params.alpha:g}, phi = {params.phi:g}")
         self.volume = s.L ** 3
         self.stress_factor = SIX_PI / self.volume
         # species 0 has radius 1 (a_S), species 1 radius delta

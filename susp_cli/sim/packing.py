@@ -306,13 +306,17 @@ def _place(rng, radius, n_small, n_large, L):
     n = n_small + n_large
     pos = np.empty((n, 3))
     big = radius[n_small:]
+    if radius[0] == radius[-1]:
+        return rng.uniform(0.0, L, size=(n, 3))
     pos_big = rng.uniform(0.0, L, size=(n_large, 3))
     if n_large > 1 and n_small > 0:
         _relax(pos_big, big, L)  # a jam here is left to the joint quench to sort out
     pos[n_small:] = pos_big
     if n_small == 0:
         return pos
-    if n_large == 0:
+    if n_large == 0 or radius[0] == radius[-1]:
+        # one size (delta = 1: the species are labels only): the start must not
+        # depend on how many are labelled small, so that alpha changes nothing
         pos[:] = rng.uniform(0.0, L, size=(n, 3))
         return pos
     # rejection sampling in batches, in the order drawn: reproducible from the seed
