@@ -1,15 +1,17 @@
-# A laptop-sized campaign (the README's main command): delta = 4, three
-# compositions, two solids fractions, a low and a high stress, one short run
-# each: 12 jobs of N = 150, a few minutes on 2 cores (`susp run configs/quick.yaml
-# --dry-run` prints the estimate).  Enough for `susp fit` to place phi_J^0 and
-# phi_J^mu from two points per branch; too short and too small for numbers to
-# quote: the figure campaigns are fig1_delta4.yaml and fig2_deltas.yaml.
+# A laptop-sized campaign (the README's main command): delta = 4, four
+# compositions from pure large (alpha = 0) to pure small (alpha = 1), two solids
+# fractions, a low and a high stress, one short run each: 16 jobs of N = 150,
+# about 3 to 4 minutes on 2 cores.  Enough for `susp fit` to place phi_J^0 and
+# phi_J^mu from two points per branch at every alpha, and for
+# `susp predict ... --packing fitted` over the whole alpha range; too short and
+# too small for numbers to quote (the figure campaigns are fig1_delta4.yaml and
+# fig2_deltas.yaml).
 name: quick
 system: {n_particles: 150, mu: 1.0}
 grid:
   delta: [4]
-  alpha: [0.0, 0.25, 0.5]
+  alpha: [0.0, 0.25, 0.5, 1.0]
   phi: [0.50, 0.55]
-  stress: [1, 100]            # sigma/sigma0: low (mostly frictionless) and high (frictional)
+  stress: [0.1, 100]          # sigma/sigma0: low (nearly frictionless) and high (frictional) branch
   realizations: 1
-run: {strain: 1.0, transient_strain: 0.3, seed: 1}
+run: {strain: 0.5, transient_strain: 0.1, seed: 1}
