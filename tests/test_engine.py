@@ -17,7 +17,7 @@ COL = SAMPLE_FIELDS.index
 
 
 def small(**kw):
-    base = dict(delta=2.0, alpha=0.5, phi=0.5, stress=10.0, n_particles=40, strain=0.12,
+    base = dict(delta=1.4, alpha=0.5, phi=0.5, stress=10.0, n_particles=60, strain=0.12,
                 transient_strain=0.04, seed=3, kn=2000.0, output_interval=0.01, checkpoint_interval=0.05)
     base.update(kw)
     return SimParams(**base)
@@ -124,17 +124,17 @@ def test_checkpoint_of_other_params_is_not_used(tmp_path):
 
 def test_shear_thickening_and_frictional_contacts():
     """Above the critical load contacts turn frictional and eta_r rises."""
-    lo = small(delta=1.4, phi=0.58, n_particles=50, stress=0.1, kn=None, strain=0.3, transient_strain=0.15)
-    hi = small(delta=1.4, phi=0.58, n_particles=50, stress=100.0, kn=None, strain=0.3, transient_strain=0.15)
+    lo = small(delta=1.4, phi=0.565, n_particles=64, stress=0.1, kn=None, strain=0.3, transient_strain=0.15)
+    hi = small(delta=1.4, phi=0.565, n_particles=64, stress=100.0, kn=None, strain=0.3, transient_strain=0.15)
     s_lo = summarize(lo, Simulation(lo).run())
     s_hi = summarize(hi, Simulation(hi).run())
     assert s_lo["frictional_fraction"] < 0.05
     assert s_hi["frictional_fraction"] > 0.5
-    assert s_hi["eta_r"] > 1.8 * s_lo["eta_r"]
+    assert s_hi["eta_r"] > 3.0 * s_lo["eta_r"]
 
 
 def test_dense_frictional_suspension_is_reported_jammed():
-    p = SimParams(delta=1.4, alpha=0.5, phi=0.62, stress=100.0, n_particles=32, strain=2.0,
+    p = SimParams(delta=1.4, alpha=0.5, phi=0.62, stress=100.0, n_particles=64, strain=2.0,
                   transient_strain=0.5, seed=1, disp_max=5e-3, jam_eta_r=2e3)
     st = Simulation(p).run()
     assert st.status == "jammed"
