@@ -29,11 +29,12 @@ from susp_cli.sweep.lock import RunLock
 
 REPO = Path(__file__).resolve().parent.parent
 
-# Four jobs of 24 particles at low phi, one strain unit, fixed stiffness: seconds each.
+# Four jobs of 48 particles at low phi, one strain unit, fixed stiffness: seconds each
+# (delta 1.5 keeps the box wider than twice the largest pair range with so few particles).
 TINY = """\
 name: tiny
-system: {n_particles: 24, kn: 1000}
-grid: {delta: [2], alpha: [0.5], phi: [0.3, 0.35], stress: [1, 100], realizations: 1}
+system: {n_particles: 48, kn: 1000}
+grid: {delta: [1.5], alpha: [0.5], phi: [0.3, 0.35], stress: [1, 100], realizations: 1}
 run: {strain: 1.0, transient_strain: 0.2, checkpoint_interval: 0.2, seed: 3}
 execution: {threads_per_worker: 1}
 """
@@ -159,7 +160,7 @@ def test_show_summarises_grid_status_and_eta_r(reference, capsys):
     assert "campaign tiny" in out and "ok" in out and "missing" in out
     for p in ds["phi"].values:
         for s in ds["stress"].values:
-            v = float(ds["eta_r"].sel(delta=2.0, alpha=0.5, phi=p, stress=s, realization=0))
+            v = float(ds["eta_r"].sel(delta=1.5, alpha=0.5, phi=p, stress=s, realization=0))
             assert f"{v:.4g}" in out  # one realization: its own value, with the job's standard error
     assert exit_code(["show", str(reference / "results.nc"), "--var", "frictional_fraction"]) == 0
     assert "frictional_fraction [1]" in capsys.readouterr().out

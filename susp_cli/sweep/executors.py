@@ -21,6 +21,7 @@ from __future__ import annotations
 import abc
 import contextlib
 import importlib
+import numbers
 import os
 import queue as queue_mod
 import signal
@@ -178,7 +179,7 @@ def _plain(info: dict) -> dict:
             out[k] = v
         else:
             with contextlib.suppress(TypeError, ValueError):
-                out[k] = int(v) if isinstance(v, (int,)) or type(v).__name__.startswith("int") else float(v)
+                out[k] = int(v) if isinstance(v, numbers.Integral) else float(v)
     return out
 
 
