@@ -371,7 +371,7 @@ class DaskExecutor(Executor):
     kind = "dask"
 
     def __init__(self, address: str, job_fn: JobFn = DEFAULT_JOB_FN, threads: int | None = None,
-                 timeout_s: float = 20.0):
+                 timeout_s: float = 20.0, option: str = "--scheduler"):
         from distributed import Client
 
         self.address, self.job_fn, self.threads = address, job_fn, threads
@@ -380,7 +380,7 @@ class DaskExecutor(Executor):
         except (OSError, TimeoutError) as exc:
             from susp_cli.errors import InputError
 
-            raise InputError(f"--scheduler = {address}: cannot reach a dask scheduler there ({exc})") from None
+            raise InputError(f"{option} = {address}: cannot reach a dask scheduler there ({exc})") from None
         self.topic = f"susp-progress-{uuid.uuid4().hex[:12]}"
         self._events: queue_mod.Queue = queue_mod.Queue()
         with contextlib.suppress(Exception):

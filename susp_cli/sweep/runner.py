@@ -197,22 +197,29 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
 
     console = console or Console(highlight=False)
     output = Path(output) if output is not None else default_output(spec)
+    option = "--scheduler" if scheduler else "execution.scheduler"
     workers, scheduler = resolve_execution(spec, workers, scheduler)
     job_fn = job_fn if job_fn is not None else executors.DEFAULT_JOB_FN  # looked up now: tests may swap it
     threads = spec.execution.threads_per_worker
     campdir = CampaignDir(output)
-    with RunLock(campdir.root, spec.name) as lock:
-        campdir.create()
-        log, handler = _logger(campdir)
-        try:
-            return _run_locked(spec, spec_text, campdir, lock, log, console, workers, scheduler, threads, job_fn,
-                               poll_s, combine_every_s, cost_csv)
-        finally:
-            log.removeHandler(handler)
-            handler.close()
+    # Reach the cluster before touching the folder: a wrong address writes nothing.
+    cluster = DaskExecutor(scheduler, job_fn=job_fn, threads=threads, option=option) if scheduler else None
+    try:
+        with RunLock(campdir.root, spec.name) as lock:
+            campdir.create()
+            log, handler = _logger(campdir)
+            try:
+                return _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, threads,
+                                   job_fn, poll_s, combine_every_s, cost_csv)
+            finally:
+                log.removeHandler(handler)
+                handler.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
 
 
-def _run_locked(spec, spec_text, campdir, lock, log, console, workers, scheduler, threads, job_fn, poll_s,
+def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, threads, job_fn, poll_s,
                 combine_every_s, cost_csv) -> int:
     if lock.took_over:
         msg = (f"took over the lock of a runner that is gone (pid {lock.took_over.get('pid')} on "
@@ -233,8 +240,10 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, scheduler
     interrupted_msg = None
     with signals:
         if todo:
-            interrupted_msg = _execute(todo, p, jobs_by_id, campdir, log, console, signals, workers, scheduler,
-                                       threads, job_fn, poll_s, combine_every_s, spec, spec_text, cache)
+            executor, notes = (cluster, []) if cluster is not None else \
+                make_executor(len(todo), workers=workers, threads=threads, scheduler=None, job_fn=job_fn)
+            interrupted_msg = _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, notes,
+                                       poll_s, combine_every_s, spec, spec_text, cache)
         else:
             console.print(f"{spec.name}: all {len(p.jobs)} jobs are done; rebuilding {campdir.results}",
                           markup=False)
@@ -253,10 +262,9 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, scheduler
     return EXIT_FAILED if counts["failed"] else EXIT_OK
 
 
-def _execute(todo, p, jobs_by_id, campdir, log, console, signals, workers, scheduler, threads, job_fn, poll_s,
-             combine_every_s, spec, spec_text, cache) -> str | None:
-    """Submit and follow the jobs; return a message if interrupted."""
-    executor, notes = make_executor(len(todo), workers=workers, threads=threads, scheduler=scheduler, job_fn=job_fn)
+def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, notes, poll_s, combine_every_s, spec,
+             spec_text, cache) -> str | None:
+    """Submit the jobs to ``executor`` and follow them; return a message if interrupted."""
     for n in notes:
         log.warning(n)
         console.print(f"note: {n}", markup=False)
