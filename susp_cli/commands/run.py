@@ -48,14 +48,14 @@ Exit codes: 0 all done, 1 some jobs failed, 2 bad input, 130 interrupted.
 
 def run(
     spec: Annotated[str, typer.Argument(help="the run spec, a YAML file (see configs/example.yaml)",
-                                        show_default=False)],
+                                        show_default=False, metavar="SPEC.yaml")],
     output: Annotated[Optional[str], typer.Option(
-        "--output", "-o", help="output folder (default runs/<spec name>/)")] = None,
+        "--output", "-o", metavar="DIR", help="output folder (default runs/<spec name>/)")] = None,
     workers: Annotated[Optional[int], typer.Option(
-        "--workers", help="local pool: number of worker processes, >= 1 (default execution.workers of the spec, "
+        "--workers", metavar="N", help="local pool: number of worker processes, >= 1 (default execution.workers of the spec, "
                           "else one per core); numba threads per worker are set so workers x threads <= cores")] = None,
     scheduler: Annotated[Optional[str], typer.Option(
-        "--scheduler", help="run on a dask.distributed cluster at this address, e.g. tcp://HOST:8786 (default "
+        "--scheduler", metavar="tcp://HOST:PORT", help="run on a dask.distributed cluster at this address, e.g. tcp://HOST:8786 (default "
                             "execution.scheduler of the spec, else the local pool); see docs/cluster.md")] = None,
     dry_run: Annotated[bool, typer.Option(
         "--dry-run", help="list the jobs, which are done, and a cost estimate; run nothing, write nothing")] = False,

@@ -59,7 +59,7 @@ def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total
 
 def show(
     results: Annotated[str, typer.Argument(help="results.nc of a campaign (written by `susp run`)",
-                                           show_default=False)],
+                                           show_default=False, metavar="RESULTS.nc")],
     var: Annotated[str, typer.Option("--var", help="summary variable to tabulate (default eta_r), e.g. "
                                                    "shear_rate, eta_r_contact_LS, frictional_fraction")] = "eta_r",
 ) -> None:
@@ -111,8 +111,8 @@ def show(
 
     st = realization_stats(ds, var)
     units = ds[var].attrs.get("units", "")
-    table = Table(title=f"{var} [{units}]: mean ± standard error over realizations "
-                        f"(columns: stress sigma/sigma0)", title_justify="left")
+    table = Table(title=f"{var} [{units}]: mean ± standard error over realizations (one realization: the "
+                        f"job's own error); columns: stress sigma/sigma0", title_justify="left")
     for col in ("delta", "alpha", "phi"):
         table.add_column(col, justify="right")
     stresses = ds["stress"].values
