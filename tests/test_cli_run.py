@@ -220,3 +220,32 @@ def test_run_help_explains_the_spec():
     for words in ("configs/example.yaml", "configs/quick.yaml", "grid:", "realizations", "sigma0",
                   "runs/<name>/", "Exit codes", "lock"):
         assert words in r.stdout, words
+
+
+def test_show_statistics_over_realizations():
+    from susp_cli.commands.show import _cell, realization_stats
+    from susp_cli.schema import empty_results
+
+    ds = empty_results([4], [0.0, 0.5], [0.55], [1.0], 4)
+    rng = np.random.default_rng(1)
+    vals = rng.uniform(5, 50, size=ds["eta_r"].shape)
+    ds["eta_r"].values[...] = vals
+    ds["status"].values[...] = "ok"
+    # alpha = 0.5: one realization jammed (inf, not averaged), one missing
+    ds["eta_r"].values[0, 1, 0, 0, 0] = np.inf
+    ds["status"].values[0, 1, 0, 0, 0] = "jammed"
+    ds["eta_r"].values[0, 1, 0, 0, 1] = np.nan
+    ds["status"].values[0, 1, 0, 0, 1] = "missing"
+    st = realization_stats(ds)
+    full = vals[0, 0, 0, 0, :]
+    pt = st.sel(delta=4, alpha=0.0, phi=0.55, stress=1.0)
+    assert float(pt["mean"]) == pytest.approx(full.mean())
+    assert float(pt["sem"]) == pytest.approx(full.std(ddof=1) / 2.0)
+    part = vals[0, 1, 0, 0, 2:]
+    pt = st.sel(delta=4, alpha=0.5, phi=0.55, stress=1.0)
+    assert (int(pt["n"]), int(pt["n_jammed"])) == (2, 1)
+    assert float(pt["mean"]) == pytest.approx(part.mean())
+    assert float(pt["sem"]) == pytest.approx(part.std(ddof=1) / np.sqrt(2))
+    assert _cell(float(pt["mean"]), float(pt["sem"]), 2, 1, 0, 4) == \
+        f"{part.mean():.4g} ± {part.std(ddof=1) / np.sqrt(2):.2g} (1 jammed, 2/4)"
+    assert _cell(np.nan, np.nan, 0, 3, 0, 3) == "jammed" and _cell(np.nan, np.nan, 0, 0, 2, 2) == "failed"

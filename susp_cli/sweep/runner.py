@@ -228,6 +228,8 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, 
         console.print(msg, markup=False)
     remove_stale_temporaries(campdir.root, older_than_s=60)
     remove_stale_temporaries(campdir.jobs, older_than_s=60)
+    # the engine's own temporaries ('.<name>.*.tmp'); an hour old is surely from a dead writer
+    remove_stale_temporaries(campdir.jobs, older_than_s=3600, pattern=".*.tmp")
     p = plan(spec, campdir.root, cost_csv)
     jobs_by_id = {j.job_id: j for j in p.jobs}
     todo = p.to_run()

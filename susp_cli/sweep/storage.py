@@ -95,11 +95,11 @@ def atomic_to_netcdf(ds: "xr.Dataset", path: str | Path) -> None:
         ds.to_netcdf(tmp)
 
 
-def remove_stale_temporaries(folder: Path, older_than_s: float = 0.0) -> int:
-    """Delete temporary files a killed writer left behind; return how many."""
+def remove_stale_temporaries(folder: Path, older_than_s: float = 0.0, pattern: str = f"{TMP_PREFIX}*") -> int:
+    """Delete temporary files (``pattern``) a killed writer left behind; return how many."""
     n = 0
     now = time.time()
-    for p in folder.glob(f"{TMP_PREFIX}*"):
+    for p in folder.glob(pattern):
         with contextlib.suppress(OSError):
             if now - p.stat().st_mtime >= older_than_s:
                 p.unlink()
