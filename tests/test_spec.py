@@ -196,3 +196,13 @@ def test_paper_figure_specs_use_the_papers_scale():
     assert fig2.grid.delta == [2.0, 3.0, 4.0, 6.0, 12.0]
     assert [fig2.n_particles_for(d) for d in fig2.grid.delta] == [6000, 6000, 6000, 6000, 12000]
     assert len(fig2.grid.stress) == 2 and len(fig2.grid.phi) >= 5
+
+
+def test_validating_a_spec_does_not_import_numba():
+    import subprocess
+    import sys
+
+    code = ("import sys; from susp_cli.spec import load_spec; from susp_cli.sweep.grid import expand; "
+            f"s, _ = load_spec({str(CONFIGS / 'fig1_delta4.yaml')!r}); expand(s); "
+            "assert 'numba' not in sys.modules, 'numba imported'")
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=REPO)

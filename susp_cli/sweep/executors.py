@@ -435,9 +435,7 @@ class DaskExecutor(Executor):
 
     def describe(self) -> str:
         try:
-            info = self.client.scheduler_info()
-            workers = info.get("workers", {})
-            threads = sum(w.get("nthreads", 0) for w in workers.values())
-            return f"dask scheduler {self.address}: {len(workers)} worker(s), {threads} thread(s)"
+            nthreads = self.client.nthreads()  # every worker (scheduler_info() lists only a few)
+            return f"dask scheduler {self.address}: {len(nthreads)} worker(s), {sum(nthreads.values())} thread(s)"
         except Exception:  # noqa: BLE001 - a description only
             return f"dask scheduler {self.address}"
