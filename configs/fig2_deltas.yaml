@@ -4,7 +4,10 @@
 # The limits are approached with stress 0.01 (nearly no frictional contacts) and
 # 1000 sigma0 (nearly all frictional).  N = 6000 for delta <= 6 and 12000 for
 # delta = 12, as in the paper; 5 realizations.  5 x 12 x 10 x 2 x 5 = 6000 jobs:
-# a cluster campaign (docs/cluster.md).  Then
+# a cluster campaign (docs/cluster.md).  Caveat: at delta = 12 and alpha >= 0.4 a
+# box of 12000 particles (at most ~10 of them large) is narrower than twice the
+# range of a large pair, which the engine refuses: those jobs fail at once and are
+# recorded as failed (raise n_particles_by_delta for delta 12 if you need them).  Then
 #     susp fit runs/fig2_deltas/results.nc --output runs/fig2_deltas/jamming.nc --plot fig2.png
 name: fig2_deltas
 system:
