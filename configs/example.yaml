@@ -14,7 +14,9 @@
 name: example                 # campaign name: letters, digits, . _ - ; output folder runs/<name>/
 
 system:                       # the suspension and its interaction model (all grid points)
-  n_particles: 500            # number of particles N [1], in [2, 200000]
+  n_particles: 500            # number of particles N [1], in [2, 200000]; the box must be wider than
+                              # twice the range of a large pair: at delta 4 a mixture with alpha 0.5
+                              # needs ~650 particles (the engine refuses smaller boxes, naming them)
   n_particles_by_delta: {}    # N [1] for particular size ratios, overriding n_particles, e.g. {12: 12000}
   mu: 1.0                     # Coulomb friction coefficient [1], >= 0 (critical load model)
   kn: null                    # normal stiffness k_n [F0/a_S^2] (force = k_n abar overlap); null: from target_overlap
@@ -25,7 +27,7 @@ system:                       # the suspension and its interaction model (all gr
 
 grid:                         # lists (a single value is a one-element list); every combination is run
   delta: [4]                  # size ratio a_L/a_S [1], each in [1, 20]
-  alpha: [0.0, 0.25, 0.5]     # volume fraction of the solids that is small particles [1], each in [0, 1]
+  alpha: [0.0, 0.25, 1.0]     # volume fraction of the solids that is small particles [1], each in [0, 1]
   phi: [0.50, 0.55]           # total solids volume fraction [1], each in (0, 0.7]
   stress: [1, 100]            # imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)], each > 0, finite
   realizations: 2             # independent initial configurations per state point [1], in [1, 1000];

@@ -22,7 +22,7 @@ A spec is a YAML file (every key, its unit and default: configs/example.yaml;
 a laptop-sized one: configs/quick.yaml):
 \b
     name: delta4-quick                  # output folder runs/<name>/
-    system: {n_particles: 500, mu: 1.0} # suspension and contact model
+    system: {n_particles: 1000, mu: 1.0} # suspension and contact model
     grid:
       delta: [4]                        # size ratio a_L/a_S
       alpha: [0.0, 0.25, 0.5]           # small-particle fraction of the solids
