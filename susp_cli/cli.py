@@ -42,7 +42,7 @@ _USAGE_ERRORS = (click.ClickException, getattr(typer, "TyperException", click.Cl
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
     try:
-        app(args=argv, standalone_mode=False)
+        rc = app(args=argv, standalone_mode=False)
     except InputError as exc:
         print(f"Error: {exc}", file=sys.stderr)
         sys.exit(2)
@@ -56,6 +56,9 @@ def main(argv: list[str] | None = None) -> None:
         msg = getattr(exc, "format_message", lambda: str(exc))().replace("\n", " ")
         print(f"Error: {msg}", file=sys.stderr)
         sys.exit(getattr(exc, "exit_code", 2) or 2)
+    # with standalone_mode=False a typer.Exit(code) comes back as the return value
+    if isinstance(rc, int) and rc != 0:
+        sys.exit(rc)
 
 
 if __name__ == "__main__":  # pragma: no cover
