@@ -233,3 +233,72 @@ def test_full_matrix_is_spd():
     np.testing.assert_allclose(A, A.T, atol=1e-12 * np.abs(A).max())
     np.linalg.cholesky(A)  # raises if not positive definite
     assert np.count_nonzero(A - np.diag(np.diag(A))) > 0  # some pairs are lubricated
+
+
+def test_fast_stresslet_loop_equals_pair_functions():
+    """The engine's fused stresslet loop against the pair functions, pair by pair."""
+    from susp_cli.sim.assembly import constants_table
+    from susp_cli.sim.stress import hydro_stresslets
+
+    rng = np.random.default_rng(11)
+    m, n = 25, 20
+    pi = rng.integers(0, n - 1, m)
+    pj = np.minimum(pi + 1 + rng.integers(0, 3, m), n - 1)
+    species = rng.integers(0, 2, n)
+    nvec = rng.normal(size=(m, 3))
+    nvec /= np.linalg.norm(nvec, axis=1)[:, None]
+    lub = rng.uniform(1, 1000, m)
+    loglub = np.log(lub)
+    active = rng.random(m) < 0.8
+    consts = constants_table(1.0, 4.0)
+    cls = species[pi] + species[pj]
+    v1, vc = rng.normal(size=6 * n), rng.normal(size=6 * n)
+    out_r, out_c = np.zeros((3, 6)), np.zeros((3, 6))
+    hydro_stresslets(pi, pj, nvec, lub, loglub, active, species, consts, cls, v1, vc, out_r, out_c)
+    ref_r, ref_c = np.zeros((3, 6)), np.zeros((3, 6))
+    for p in range(m):
+        if not active[p]:
+            continue
+        c = consts[species[pi[p]] * 2 + species[pj[p]]]
+        i, j = pi[p], pj[p]
+        s = np.zeros(6)
+        pair_velocity_stresslet(nvec[p], lub[p], loglub[p], c, v1[6 * i:6 * i + 3], v1[6 * i + 3:6 * i + 6],
+                                v1[6 * j:6 * j + 3], v1[6 * j + 3:6 * j + 6], s)
+        pair_strain_stresslet(nvec[p], lub[p], loglub[p], c, s)
+        ref_r[cls[p]] += s
+        s = np.zeros(6)
+        pair_velocity_stresslet(nvec[p], lub[p], loglub[p], c, vc[6 * i:6 * i + 3], vc[6 * i + 3:6 * i + 6],
+                                vc[6 * j:6 * j + 3], vc[6 * j + 3:6 * j + 6], s)
+        ref_c[cls[p]] += s
+    np.testing.assert_allclose(out_r, ref_r, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(out_c, ref_c, rtol=1e-12, atol=1e-9)
+
+
+def test_engine_assembly_equals_dense_pair_blocks():
+    """The values the engine scatters into its reused CSR pattern equal the
+    brute-force sum of 12x12 pair blocks plus drag (resistance_matrix_csr)."""
+    import scipy.sparse as sp
+
+    from susp_cli.sim.assembly import assemble, build_pattern, constants_table, pair_geometry
+    from susp_cli.sim.neighbors import neighbor_pairs
+    from susp_cli.sim.packing import random_packing
+
+    pk = random_packing(120, 0.5, 2.0, 0.4, 5)
+    pos, radius, L = pk["pos"], pk["radius"], pk["L"]
+    offset = 0.37 * L
+    species = (radius > 1.5).astype(np.int64)
+    pi, pj = neighbor_pairs(pos, radius, L, offset, 0.5, 0.4)  # skin: some pairs carry zeros
+    indptr, indices, dptr, pptr = build_pattern(len(radius), pi, pj)
+    m = len(pi)
+    nvec, dist, gap, img = np.zeros((m, 3)), np.zeros(m), np.zeros(m), np.zeros(m, np.int64)
+    pair_geometry(pos, radius, L, offset, pi, pj, nvec, dist, gap, img)
+    data = np.zeros(len(indices))
+    b = np.zeros(6 * len(radius))
+    lub, loglub, active = np.zeros(m), np.zeros(m), np.zeros(m, np.bool_)
+    assemble(radius, species, pi, pj, nvec, gap, constants_table(1.0, 2.0), 0.5, DELTA_LUB,
+             dptr, pptr, data, b, lub, loglub, active)
+    upper = sp.csr_matrix((data, indices, indptr), shape=(6 * len(radius),) * 2).toarray()
+    full = upper + np.triu(upper, 1).T
+    ref = resistance_matrix_csr(pos, radius, L, offset, 0.5, DELTA_LUB).toarray()
+    np.testing.assert_allclose(full, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    assert active.sum() < m  # the skin pairs were really there and skipped

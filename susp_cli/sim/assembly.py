@@ -17,7 +17,10 @@ from numba import njit
 
 from susp_cli.sim.box import pair_displacement
 from susp_cli.sim.lubrication import (
+    K_XA11, K_XA12, K_XA22, K_YA11, K_YA12, K_YA22, K_YB11, K_YB12, K_YB21, K_YB22,
+    K_YC11, K_YC12, K_YC22,
     N_CONST,
+    _eps_n,
     lub_coefficients,
     lub_length,
     pair_blocks,
@@ -128,7 +131,6 @@ def assemble(radius, species, pi, pj, nvec, gap, consts, lub_max_gap, delta_lub,
         for k in range(3):
             data[diag_ptr[i, k]] += a
             data[diag_ptr[i, 3 + k]] += (4.0 / 3.0) * a * a * a
-    blk = np.empty((12, 12))
     frc = np.empty(12)
     for p in range(pi.shape[0]):
         i = pi[p]
@@ -147,20 +149,52 @@ def assemble(radius, species, pi, pj, nvec, gap, consts, lub_max_gap, delta_lub,
         loglub[p] = llc
         c = consts[species[i] * 2 + species[j]]
         n_p = nvec[p]
-        pair_blocks(n_p, lc, llc, c, blk)
-        for a_ in range(6):
-            di = diag_ptr[i, a_]
-            dj = diag_ptr[j, a_]
-            po = pair_ptr[p, a_]
-            for b_ in range(a_, 6):
-                data[di + b_ - a_] += blk[a_, b_]
-                data[dj + b_ - a_] += blk[6 + a_, 6 + b_]
-            for b_ in range(6):
-                data[po + b_] = blk[a_, 6 + b_]
+        _scatter_pair(n_p, lc, llc, c, diag_ptr[i], diag_ptr[j], pair_ptr[p], data)
         pair_strain_forcing(n_p, lc, llc, c, frc)
         for k in range(6):
             b_strain[6 * i + k] += frc[k]
             b_strain[6 * j + k] += frc[6 + k]
+
+
+@njit(cache=True)
+def _scatter_pair(n, lub, loglub, c, dpi, dpj, ppp, data):
+    """Add the pair's resistance (the blocks of ``pair_blocks``) into the upper CSR values.
+
+    Same entries as :func:`~susp_cli.sim.lubrication.pair_blocks`, written
+    straight into the pattern (the tests compare both).
+    """
+    xa11 = c[K_XA11] * lub
+    xa12 = c[K_XA12] * lub
+    xa22 = c[K_XA22] * lub
+    ya11 = c[K_YA11] * loglub
+    ya12 = c[K_YA12] * loglub
+    ya22 = c[K_YA22] * loglub
+    yb11 = c[K_YB11] * loglub
+    yb12 = c[K_YB12] * loglub
+    yb21 = c[K_YB21] * loglub
+    yb22 = c[K_YB22] * loglub
+    yc11 = c[K_YC11] * loglub
+    yc12 = c[K_YC12] * loglub
+    yc22 = c[K_YC22] * loglub
+    for a in range(3):
+        for b in range(3):
+            nn = n[a] * n[b]
+            tp = (1.0 if a == b else 0.0) - nn
+            ex_ab = _eps_n(a, b, n)
+            ex_ba = -ex_ab
+            if b >= a:
+                data[dpi[a] + b - a] += xa11 * nn + ya11 * tp
+                data[dpj[a] + b - a] += xa22 * nn + ya22 * tp
+                data[dpi[3 + a] + b - a] += yc11 * tp
+                data[dpj[3 + a] + b - a] += yc22 * tp
+            # force <- own rotation: (B_11)^T, (B_22)^T
+            data[dpi[a] + 3 + b - a] += yb11 * ex_ba
+            data[dpj[a] + 3 + b - a] += yb22 * ex_ba
+            # rows of i, columns of j
+            data[ppp[a] + b] = xa12 * nn + ya12 * tp
+            data[ppp[a] + 3 + b] = yb21 * ex_ba        # F_i <- w_j = (B_21)^T
+            data[ppp[3 + a] + b] = yb12 * ex_ab        # T_i <- u_j = B_12
+            data[ppp[3 + a] + 3 + b] = yc12 * tp
 
 
 @njit(cache=True)

@@ -200,13 +200,20 @@ class Simulation:
         s = self.s
         self.n = s.radius.shape[0]
         a_max = float(s.radius.max())
-        reach = 2.0 * a_max + params.lub_max_gap * a_max + params.neighbor_skin
-        if reach >= 0.5 * s.L:
-            # minimum image would miss pairs that interact through two images
+        # Minimum image: contacts (range 2 a_max) must never see two images of a
+        # particle, or forces would be missed: refuse.  The lubrication tail
+        # (up to 2 a_max + lub_max_gap * a_max) may in small boxes reach a second
+        # image at gaps near the cut-off; LF_DEM accepts the same; say so.
+        if 2.0 * a_max >= 0.5 * s.L:
             raise ValueError(
-                f"box too small: L = {s.L:.3g} a_S but the largest pair range is {reach:.3g} a_S (must be < L/2); "
-                f"use more particles than n_particles = {params.n_particles} at delta = {params.delta:g}, "
-                f"alpha = {params.alpha:g}, phi = {params.phi:g}")
+                f"box too small: L = {s.L:.3g} a_S but contacts of the largest particles reach {2 * a_max:.3g} a_S "
+                f"(must be < L/2); use more particles than n_particles = {params.n_particles} at "
+                f"delta = {params.delta:g}, alpha = {params.alpha:g}, phi = {params.phi:g}")
+        reach = 2.0 * a_max + params.lub_max_gap * a_max
+        self.image_note = (
+            "" if reach < 0.5 * s.L else
+            f"box L = {s.L:.3g} a_S < 2 x lubrication range {reach:.3g} a_S of the largest pair: a far lubrication "
+            f"gap can miss the second image of a pair (as in LF_DEM); contacts are unaffected")
         self.volume = s.L ** 3
         self.stress_factor = SIX_PI / self.volume
         # species 0 has radius 1 (a_S), species 1 radius delta
