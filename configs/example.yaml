@@ -45,7 +45,7 @@ run:                          # run length, seed and numerics of every job
   jam_strain_window: 0.02     # jamming test: strain the suspension must advance [1] while the solvent
                               # alone would advance jam_eta_r times as much
   jam_eta_r: 100000.0         # jamming test: mean eta_r above this over such a window means jammed [1]
-  neighbor_skin: 0.6          # neighbour-list skin added to the lubrication range [a_S]
+  neighbor_skin: 0.15         # neighbour-list skin added to the lubrication range [a_S]; small: skin pairs add fill
 
 execution:                    # where the jobs run; never part of a job's identity
   workers: null               # local pool: worker processes [1]; null: one per core (at most one per job)

@@ -57,8 +57,9 @@ class SimParams(BaseModel):
                                                  "solvent alone would advance jam_eta_r times as much")
     jam_eta_r: float = Field(1e5, gt=10.0,
                              description="jamming test: a mean eta_r above this over such a window means jammed [1]")
-    neighbor_skin: float = Field(0.6, gt=0.0, le=5.0,
-                                 description="neighbour-list skin added to the lubrication range [a_S]")
+    neighbor_skin: float = Field(0.15, gt=0.0, le=5.0,
+                                 description="neighbour-list skin added to the lubrication range [a_S]; small, "
+                                             "because skin pairs are explicit zeros that add fill to the factorisation")
 
     @model_validator(mode="after")
     def _check(self) -> "SimParams":
