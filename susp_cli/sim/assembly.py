@@ -17,10 +17,9 @@ from numba import njit
 
 from susp_cli.sim.box import pair_displacement
 from susp_cli.sim.lubrication import (
-    K_XA11, K_XA12, K_XA22, K_YA11, K_YA12, K_YA22, K_YB11, K_YB12, K_YB21, K_YB22,
-    K_YC11, K_YC12, K_YC22,
     N_CONST,
     _eps_n,
+    resistance_scalars,
     lub_coefficients,
     lub_length,
     pair_blocks,
@@ -163,19 +162,8 @@ def _scatter_pair(n, lub, loglub, c, dpi, dpj, ppp, data):
     Same entries as :func:`~susp_cli.sim.lubrication.pair_blocks`, written
     straight into the pattern (the tests compare both).
     """
-    xa11 = c[K_XA11] * lub
-    xa12 = c[K_XA12] * lub
-    xa22 = c[K_XA22] * lub
-    ya11 = c[K_YA11] * loglub
-    ya12 = c[K_YA12] * loglub
-    ya22 = c[K_YA22] * loglub
-    yb11 = c[K_YB11] * loglub
-    yb12 = c[K_YB12] * loglub
-    yb21 = c[K_YB21] * loglub
-    yb22 = c[K_YB22] * loglub
-    yc11 = c[K_YC11] * loglub
-    yc12 = c[K_YC12] * loglub
-    yc22 = c[K_YC22] * loglub
+    (xa11, xa12, xa22, ya11, ya12, ya22, yb11, yb12, yb21, yb22,
+     yc11, yc12, yc22) = resistance_scalars(c, lub, loglub)
     for a in range(3):
         for b in range(3):
             nn = n[a] * n[b]

@@ -213,6 +213,15 @@ def _eps_n(a, b, n):
     return n[k] if (a, b) in ((0, 1), (1, 2), (2, 0)) else -n[k]
 
 
+@njit(cache=True, inline="always")
+def resistance_scalars(c, lub, loglub):
+    """The pair's X^A, Y^A, Y^B, Y^C values at the regularised gap (6 pi eta0 units)."""
+    return (c[K_XA11] * lub, c[K_XA12] * lub, c[K_XA22] * lub,
+            c[K_YA11] * loglub, c[K_YA12] * loglub, c[K_YA22] * loglub,
+            c[K_YB11] * loglub, c[K_YB12] * loglub, c[K_YB21] * loglub, c[K_YB22] * loglub,
+            c[K_YC11] * loglub, c[K_YC12] * loglub, c[K_YC22] * loglub)
+
+
 @njit(cache=True)
 def pair_blocks(n, lub, loglub, c, out):
     """The pair's 12x12 resistance matrix, rows/cols (u_i, w_i, u_j, w_j).
@@ -220,19 +229,8 @@ def pair_blocks(n, lub, loglub, c, out):
     ``out`` (12, 12) is overwritten.  Forces and torques on the pair are
     ``-out @ (u_i, w_i, u_j, w_j)`` (velocities relative to the imposed flow).
     """
-    xa11 = c[K_XA11] * lub
-    xa12 = c[K_XA12] * lub
-    xa22 = c[K_XA22] * lub
-    ya11 = c[K_YA11] * loglub
-    ya12 = c[K_YA12] * loglub
-    ya22 = c[K_YA22] * loglub
-    yb11 = c[K_YB11] * loglub
-    yb12 = c[K_YB12] * loglub
-    yb21 = c[K_YB21] * loglub
-    yb22 = c[K_YB22] * loglub
-    yc11 = c[K_YC11] * loglub
-    yc12 = c[K_YC12] * loglub
-    yc22 = c[K_YC22] * loglub
+    (xa11, xa12, xa22, ya11, ya12, ya22, yb11, yb12, yb21, yb22,
+     yc11, yc12, yc22) = resistance_scalars(c, lub, loglub)
     for a in range(3):
         for b in range(3):
             nn = n[a] * n[b]
