@@ -96,7 +96,12 @@ def simulate(
                 txt += f" (mean {mean:.3g})"
             bar.update(task, completed=min(info["strain"], params.strain), eta=txt, steps=info["steps"])
 
-        ds = run_job(params, output, checkpoint=checkpoint, snapshots=snapshots, progress=progress, solver=solver)
+        try:
+            ds = run_job(params, output, checkpoint=checkpoint, snapshots=snapshots, progress=progress,
+                         solver=solver)
+        except ValueError as exc:
+            # set-up refusals (box too small for the size ratio, packing above jamming): one line, exit 2
+            raise InputError(str(exc)) from None
 
     if snapshot_png is not None:
         from susp_cli.plotting.snapshot import plot_snapshot
