@@ -1,6 +1,6 @@
 # A laptop-sized campaign (the README's main command): size ratio 2, four
-# compositions from pure large (alpha = 0) to pure small (alpha = 1), two solids
-# fractions, a low and a high stress, one short run each: 16 jobs of N = 150,
+# compositions from pure large (alpha = 0) to pure small (alpha = 1), three solids
+# fractions, a low and a high stress, one short run each: 24 jobs of N = 150,
 # a few minutes on 2 cores.  Enough for `susp fit` to place phi_J^0 and
 # phi_J^mu from two points per branch at every alpha, and for
 # `susp predict ... --delta 2 --packing fitted` over the whole alpha range; too
@@ -13,7 +13,7 @@ system: {n_particles: 150, mu: 1.0}
 grid:
   delta: [2]
   alpha: [0.0, 0.25, 0.5, 1.0]
-  phi: [0.50, 0.55]
+  phi: [0.45, 0.50, 0.55]     # three, so that each branch keeps two flowing points even where 0.55 jams
   stress: [0.1, 100]          # sigma/sigma0: low (nearly frictionless) and high (frictional) branch
   realizations: 1
 run: {strain: 0.8, transient_strain: 0.2, seed: 1}

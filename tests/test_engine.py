@@ -155,3 +155,19 @@ def test_job_dataset_schema(tmp_path):
     assert back["ts_eta_r"].sizes["sample"] == ds["ts_eta_r"].sizes["sample"] > 5
     assert float(back["alpha_realized"]) > 0
     back.close()
+
+
+def test_block_standard_error_matches_independent_blocks():
+    from susp_cli.sim.engine import block_sem
+
+    rng = np.random.default_rng(0)
+    # 4 blocks of equal weight: the s.e.m. is that of the 4 block means
+    vals = rng.normal(size=40)
+    w = np.ones(40)
+    means = vals.reshape(4, 10).mean(axis=1)
+    assert block_sem(vals, w, 4) == pytest.approx(means.std(ddof=1) / 2.0)
+    # weights: a block mean is the weighted mean
+    w = rng.uniform(0.5, 2.0, 40)
+    means = [(vals[k:k + 10] * w[k:k + 10]).sum() / w[k:k + 10].sum() for k in range(0, 40, 10)]
+    assert block_sem(vals, w, 4) == pytest.approx(np.std(means, ddof=1) / 2.0)
+    assert math.isnan(block_sem(vals[:1], w[:1], 4))

@@ -468,6 +468,11 @@ def block_sem(values: np.ndarray, weights: np.ndarray, n_blocks: int) -> float:
     return float(np.std(means, ddof=1) / math.sqrt(len(means)))
 
 
+# steady-state means that also get a block-averaged standard error ("<name>_sem")
+SEM_STRAIN_WEIGHTED = ("eta_r_hydro", "eta_r_contact", "eta_r_contact_LL", "eta_r_contact_LS", "eta_r_contact_SS")
+SEM_TIME_WEIGHTED = ("N1", "N2", "pressure")
+
+
 def summarize(params: SimParams, state: SimState) -> dict:
     """Steady-state summary (names of ``susp_cli.schema.SUMMARY_VARS``)."""
     col = SAMPLE_FIELDS.index
@@ -477,6 +482,7 @@ def summarize(params: SimParams, state: SimState) -> dict:
         "eta_r_contact_LL", "eta_r_contact_LS", "eta_r_contact_SS", "eta_r_hydro_LL", "eta_r_hydro_LS",
         "eta_r_hydro_SS", "eta_r_contact_lfdem", "frictional_fraction", "contacts_per_particle",
         "N1", "N2", "pressure", "mean_max_overlap")}
+    out.update({f"{k}_sem": float("nan") for k in SEM_STRAIN_WEIGHTED + SEM_TIME_WEIGHTED})
     out.update({"max_overlap": state.max_overlap, "kn": state.kn, "alpha_realized": state.alpha_realized,
                 "phi_realized": state.phi_realized, "strain_reached": state.strain,
                 "n_steps": float(state.step), "wall_time": state.wall_time})
@@ -512,7 +518,11 @@ def summarize(params: SimParams, state: SimState) -> dict:
     out["frictional_fraction"] = float(np.sum(ff[ok] * w[ok]) / np.sum(w[ok])) if ncon > 0 and ok.any() else 0.0
     eta_s = S[sel, col("eta_r")]
     out["eta_r_std"] = float(np.std(eta_s)) if len(eta_s) > 1 else float("nan")
-    steady = G
-    n_blocks = int(min(10, max(2, math.floor(steady / 1.0 + 1e-9)))) if steady >= 2.0 else 5
+    # block averaging: blocks of about one strain unit (2 to 10), 5 for short runs
+    n_blocks = int(min(10, max(2, math.floor(G + 1e-9)))) if G >= 2.0 else 5
     out["eta_r_sem"] = block_sem(eta_s, dg[sel], n_blocks)
+    for name in SEM_STRAIN_WEIGHTED:
+        out[f"{name}_sem"] = block_sem(S[sel, col(name)], dg[sel], n_blocks)
+    for name in SEM_TIME_WEIGHTED:
+        out[f"{name}_sem"] = block_sem(S[sel, col(name)], dt[sel], n_blocks)
     return out
