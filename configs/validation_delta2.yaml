@@ -1,0 +1,27 @@
+# The delta 2 block of the validation campaign (docs/validation.md): enough
+# phi on each branch to fit the jamming points phi_J^0 and phi_J^mu at two
+# compositions.  Its own spec and folder because a spec's grid is a full
+# product (the delta 4 block is configs/validation.yaml):
+#
+#     susp run configs/validation_delta2.yaml --output docs/data/validation_delta2 --workers 2
+#     susp fit docs/data/validation_delta2/results.nc --output docs/data/validation_delta2/jamming.nc
+name: validation-delta2
+system:
+  # delta 2: a large pair reaches half as far as at delta 4, so 300 particles
+  # pass the engine's box rule at every alpha and phi here, and jobs are cheaper.
+  n_particles: 300
+  mu: 1.0
+grid:
+  delta: [2]
+  alpha: [0.25, 0.5]              # two mixtures (a jamming point needs >= 2 flowing phi per branch)
+  # up to 0.60: phi_J^mu of a delta 2 mixture is near 0.59-0.60, so the top
+  # points jam (or nearly) on the frictional branch and bound the fit; the
+  # frictionless branch (phi_J^0 ~ 0.65) flows at all four.
+  phi: [0.50, 0.55, 0.58, 0.60]
+  stress: [0.1, 100]              # frictionless (0.1) and frictional (100) branches
+  realizations: 1                 # one configuration per point: time for more phi, not more seeds
+run:
+  strain: 4.0                     # as the delta 4 block: 2.5 strain of steady state
+  transient_strain: 1.5
+  seed: 1
+execution: {workers: 2}
