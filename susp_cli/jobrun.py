@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import numpy as np
 import xarray as xr
 
 import susp_cli
+from susp_cli.atomic import atomic_path
 from susp_cli.schema import SUMMARY_VARS
 from susp_cli.sim.box import le_offset
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, SimState, summarize
@@ -50,33 +50,14 @@ def library_versions() -> dict[str, str]:
             "xarray": xr.__version__, "python": platform.python_version()}
 
 
-def atomic_write_bytes(path: Path, writer: Callable[[str], None]) -> None:
-    """Call ``writer(tmp_path)`` on a temporary file in the same folder, then rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        writer(tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def save_checkpoint(path: Path, params: SimParams, state: SimState) -> None:
     d = state.to_dict()
     d["params_json"] = params.model_dump_json()
     d["format"] = CHECKPOINT_FORMAT
 
-    def write(tmp):
+    with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez(fh, **d)
-
-    atomic_write_bytes(path, write)
 
 
 def load_checkpoint(path: Path, params: SimParams) -> SimState | None:
@@ -130,7 +111,8 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
 
 
 def write_dataset(ds: xr.Dataset, path: Path) -> None:
-    atomic_write_bytes(Path(path), lambda tmp: ds.to_netcdf(tmp, engine="netcdf4"))
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
 
 
 def _trim_snapshots(path: Path, strain: float) -> None:

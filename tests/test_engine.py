@@ -171,3 +171,17 @@ def test_block_standard_error_matches_independent_blocks():
     means = [(vals[k:k + 10] * w[k:k + 10]).sum() / w[k:k + 10].sum() for k in range(0, 40, 10)]
     assert block_sem(vals, w, 4) == pytest.approx(np.std(means, ddof=1) / 2.0)
     assert math.isnan(block_sem(vals[:1], w[:1], 4))
+
+
+def test_job_files_are_readable_like_plain_files(tmp_path):
+    """Atomic writes go through mkstemp (mode 0600); outputs must get the usual mode."""
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        run_job(small(strain=0.03, transient_strain=0.01), tmp_path / "j.nc")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "j.nc").stat().st_mode) == 0o644
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".tmp-")]

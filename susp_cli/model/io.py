@@ -15,6 +15,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from susp_cli.atomic import default_file_mode
 from susp_cli.errors import InputError
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
@@ -57,13 +58,6 @@ def _temp_in(target: Path) -> Path:
     return Path(tmp)
 
 
-def _default_mode() -> int:
-    # mkstemp makes 0600 files; give outputs the mode a plain open() would (0666 less the umask)
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
 def write_all_atomic(writers: dict[Path, Callable[[Path], None]]) -> None:
     """Write every output to a temporary file first, then move them all into place.
 
@@ -76,7 +70,7 @@ def write_all_atomic(writers: dict[Path, Callable[[Path], None]]) -> None:
             tmp = _temp_in(Path(target))
             temps[Path(target)] = tmp
             write(tmp)
-        mode = _default_mode()
+        mode = default_file_mode()
         for target, tmp in temps.items():
             os.chmod(tmp, mode)
             os.replace(tmp, target)

@@ -24,7 +24,6 @@ import platform
 import socket
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from importlib import metadata
@@ -43,44 +42,12 @@ if TYPE_CHECKING:  # the heavy imports stay out of the workers, which only recor
 RESULTS_NAME = "results.nc"
 LOG_NAME = "run.log"
 JOBS_DIR = "jobs"
-TMP_PREFIX = ".tmp-"
+from susp_cli.atomic import TMP_PREFIX, atomic_path  # noqa: F401  (re-exported)
 
 LIBRARIES = ("numpy", "scipy", "numba", "xarray", "netCDF4", "pydantic", "dask", "distributed", "cholespy")
 
 
 # ----------------------------------------------------------------------------- atomic writes
-
-
-def _fsync_dir(folder: Path) -> None:
-    with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | Path):
-    """Yield a temporary path in the folder of ``path``; on success rename it over ``path``.
-
-    The temporary file is flushed to disk before the rename (so a crash after
-    the rename never exposes an empty file) and removed if the body raises.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{path.name}.", dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        _fsync_dir(path.parent)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
