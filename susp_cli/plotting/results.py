@@ -382,14 +382,17 @@ def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: fl
 YS = Callable[[float, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
-def yu_standish_from_endpoints(jam: xr.Dataset, constants: str = "1991") -> YS:
+def yu_standish_from_endpoints(jam: xr.Dataset, constants: str = "1991",
+                               fallback: tuple[float | None, float | None] = (None, None)) -> YS:
     """Yu-Standish curves whose pure-species values are the fitted ones.
 
     For each delta and branch, phi_L is the fitted jamming point at alpha = 0
     and phi_S the one at alpha = 1 (either alone stands for both: the
     monodisperse jamming point does not depend on size).  Returns
-    ``ys(delta, alpha) -> (phi_j0, phi_jmu)``, NaN for a branch with neither
-    endpoint fitted.
+    ``ys(delta, alpha) -> (phi_j0, phi_jmu)``.  A branch with neither endpoint
+    fitted (a campaign of mixtures only) uses ``fallback`` = (phi_J^0, phi_J^mu)
+    of monodisperse spheres, e.g. ``susp fit``'s defaults (0.64, 0.58), or is
+    NaN where that is None.
     """
     from susp_cli.model.packing import YuStandish
 
@@ -401,12 +404,14 @@ def yu_standish_from_endpoints(jam: xr.Dataset, constants: str = "1991") -> YS:
 
     def ys(delta: float, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         out = []
-        for var in ("phi_j0", "phi_jmu"):
+        for var, default in zip(("phi_j0", "phi_jmu"), fallback):
             phi_l, phi_s = endpoint(var, delta, 0.0), endpoint(var, delta, 1.0)
             if not np.isfinite(phi_l):
                 phi_l = phi_s
             if not np.isfinite(phi_s):
                 phi_s = phi_l
+            if not np.isfinite(phi_l) and default is not None:
+                phi_l = phi_s = float(default)
             if np.isfinite(phi_l) and 0 < phi_l < 1 and 0 < phi_s < 1:
                 out.append(YuStandish(phi_l, phi_s, constants).phi_j(delta, alpha))
             else:
