@@ -40,7 +40,7 @@ from susp_cli.sim.contacts import (
     sliding_velocities,
 )
 from susp_cli.sim.lubrication import XX, XY, YY, ZZ
-from susp_cli.sim.neighbors import needs_rebuild, neighbor_pairs
+from susp_cli.sim.neighbors import needs_rebuild_sheared, neighbor_pairs, pair_cutoff
 from susp_cli.sim.packing import random_packing, species_counts
 from susp_cli.sim.params import SimParams
 from susp_cli.sim.solver import SPDSolver
@@ -73,12 +73,16 @@ SAMPLE_FIELDS = (
 
 
 @njit(cache=True)
-def _advance(pos, vel, shear_rate, dt, n):
-    """Euler step of the positions with the affine flow rate*y e_x plus U'."""
+def _advance(pos, na_disp, vel, shear_rate, dt, n):
+    """Euler step of the positions with the affine flow rate*y e_x plus U'; the
+    non-affine part is also accumulated (for the neighbour-list test)."""
     for i in range(n):
         pos[i, 0] += (shear_rate * pos[i, 1] + vel[6 * i + 0]) * dt
         pos[i, 1] += vel[6 * i + 1] * dt
         pos[i, 2] += vel[6 * i + 2] * dt
+        na_disp[i, 0] += vel[6 * i + 0] * dt
+        na_disp[i, 1] += vel[6 * i + 1] * dt
+        na_disp[i, 2] += vel[6 * i + 2] * dt
 
 
 @njit(cache=True)
@@ -146,12 +150,13 @@ class SimState:
     wall_time: float = 0.0
     # the neighbour list is part of the state: a resumed run reuses it, so that
     # the sparse pattern (and with it every round-off) is the same as without a stop
-    pos_at_build: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    offset_at_build: float = 0.0
+    # non-affine displacement of each particle and strain since the list was built
+    na_disp: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    strain_at_build: float = 0.0
 
-    ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples", "pos_at_build")
+    ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples", "na_disp")
     SCALARS = ("L", "strain", "time", "step", "kn", "jam_tau_mark", "jam_strain_mark",
-               "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time", "offset_at_build")
+               "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time", "strain_at_build")
 
     def to_dict(self) -> dict:
         d = {k: np.array(getattr(self, k)) for k in self.ARRAYS}
@@ -214,6 +219,7 @@ class Simulation:
             "" if reach < 0.5 * s.L else
             f"box L = {s.L:.3g} a_S < 2 x lubrication range {reach:.3g} a_S of the largest pair: a far lubrication "
             f"gap can miss the second image of a pair (as in LF_DEM); contacts are unaffected")
+        self._rc_max = pair_cutoff(a_max, a_max, params.lub_max_gap, 0.0)
         self.volume = s.L ** 3
         self.stress_factor = SIX_PI / self.volume
         # species 0 has radius 1 (a_S), species 1 radius delta
@@ -225,7 +231,7 @@ class Simulation:
         self._b = np.zeros((n6, 2))
         self._data = None
         self._next_sample = (math.floor(s.strain / params.output_interval + 1e-9) + 1) * params.output_interval
-        self._force_rebuild = s.pos_at_build.shape[0] != self.n
+        self._force_rebuild = s.na_disp.shape[0] != self.n
         if not self._force_rebuild:
             self._install_pairs()
         self.last_eta_r = float("nan")
@@ -242,8 +248,8 @@ class Simulation:
         if len(s.pi):
             _carry_springs(s.pi, s.pj, s.ut, pi, pj, ut)
         s.pi, s.pj, s.ut = pi, pj, ut
-        s.pos_at_build = s.pos.copy()
-        s.offset_at_build = offset
+        s.na_disp = np.zeros((self.n, 3))
+        s.strain_at_build = s.strain
         self._install_pairs()
         self._force_rebuild = False
 
@@ -273,8 +279,8 @@ class Simulation:
         s, p = self.s, self.p
         n = self.n
         offset = le_offset(s.strain, s.L)
-        if self._force_rebuild or needs_rebuild(s.pos, s.pos_at_build, s.L, offset,
-                                                s.offset_at_build, p.neighbor_skin):
+        if self._force_rebuild or needs_rebuild_sheared(s.na_disp, s.strain - s.strain_at_build,
+                                                        self._rc_max, p.neighbor_skin):
             self._rebuild()
         pair_geometry(s.pos, s.radius, s.L, offset, s.pi, s.pj, self._nvec, self._dist, self._gap, self._img)
         b = self._b
@@ -334,7 +340,7 @@ class Simulation:
 
         # --- Euler update -------------------------------------------------------
         s.ut += self._vt * dt
-        _advance(s.pos, vel, rate, dt, n)
+        _advance(s.pos, s.na_disp, vel, rate, dt, n)
         s.strain += rate * dt
         s.time += dt
         s.step += 1

@@ -381,3 +381,36 @@ def needs_rebuild(pos, pos_at_build, L, offset, offset_at_build, skin):
     doff = offset - offset_at_build
     doff -= L * math.floor(doff / L + 0.5)
     return math.sqrt(d1) + math.sqrt(d2) + abs(doff) > skin
+
+
+@njit(cache=True)
+def needs_rebuild_sheared(na_disp, dstrain, rc_max, skin):
+    """Rebuild test that follows the shear: True when the list may miss a pair.
+
+    ``na_disp`` (N, 3) is each particle's NON-AFFINE displacement since the
+    build (velocities relative to the imposed flow, integrated), ``dstrain``
+    the strain since the build, ``rc_max`` the largest pair range without
+    skin [a_S].  Why it is safe: the separation of i and (any image of) j
+    changes by ``(na_j - na_i) + dstrain * dy e_x``, dy their gradient-
+    direction separation along the way (the Lees-Edwards images move with
+    the flow, so this holds across the y boundary).  A pair that ends inside
+    rc has |dy| <= rc + 2 u_1 throughout, so no such distance shrank by more
+    than ``u_1 + u_2 + |dstrain| (rc_max + 2 u_1)`` (u_1 >= u_2 the two
+    largest non-affine displacements); an unlisted pair (>= rc + skin at the
+    build) is still outside rc while that is <= skin.  Unlike
+    :func:`needs_rebuild`, the affine motion of the whole box (up to
+    L x strain) does not count, only that of pairs within range: about
+    L/rc_max times fewer rebuilds.
+    """
+    d1 = 0.0
+    d2 = 0.0
+    for i in range(na_disp.shape[0]):
+        d = na_disp[i, 0] ** 2 + na_disp[i, 1] ** 2 + na_disp[i, 2] ** 2
+        if d > d1:
+            d2 = d1
+            d1 = d
+        elif d > d2:
+            d2 = d
+    u1 = math.sqrt(d1)
+    u2 = math.sqrt(d2)
+    return u1 + u2 + abs(dstrain) * (rc_max + 2.0 * u1) > skin
