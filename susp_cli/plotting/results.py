@@ -238,8 +238,12 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: int | None = None) -> No
             ax.set_ylim(lo, hi + (hi - lo) * frac / (1 - frac))
     handles, labels = ax.get_legend_handles_labels()
     handles.append(Line2D([], [], color="0.4", marker="|", ms=7, ls="", mew=0.8))
-    real = f" ({n_real})" if n_real else ""
-    labels.append(f"error bar: s.e.m. over\nrealizations{real}")
+    if n_real == 1:
+        # one realization: realization_stats uses the job's own (block-averaged) standard error
+        labels.append("error bar: standard error\n(block averages, 1 run)")
+    else:
+        real = f" ({n_real})" if n_real else ""
+        labels.append(f"error bar: s.e.m. over\nrealizations{real}")
     if any_jammed:
         handles.append(Line2D([], [], ls="", marker="^", ms=6, mfc="0.6", mec="black", mew=0.5))
         labels.append("jammed")
