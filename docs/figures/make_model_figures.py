@@ -1,4 +1,4 @@
-"""Regenerate the figures of docs/readme_model.md (run from the repository root).
+"""Regenerate the model figures of README.md (docs/figures/predict_*.png, fit_example.png; run from the repository root).
 
     python docs/figures/make_model_figures.py
 
