@@ -14,10 +14,12 @@ system:
 grid:
   delta: [2]
   alpha: [0.25, 0.5]              # two mixtures (a jamming point needs >= 2 flowing phi per branch)
-  # up to 0.60: phi_J^mu of a delta 2 mixture is near 0.59-0.60, so the top
-  # points jam (or nearly) on the frictional branch and bound the fit; the
-  # frictionless branch (phi_J^0 ~ 0.65) flows at all four.
-  phi: [0.50, 0.55, 0.58, 0.60]
+  # phi close to jamming, where the fit eta_r^-1/2 = a + b phi is steepest and
+  # best determined: phi_J^mu of a delta 2 mixture is near 0.60-0.63 (Yu-Standish
+  # from 0.58: 0.628 at alpha 0.25, 0.615 at 0.5), so the top point jams or
+  # nearly on the frictional branch and bounds the fit; the frictionless branch
+  # (phi_J^0 ~ 0.67-0.69) flows at all three.
+  phi: [0.55, 0.58, 0.60]
   stress: [0.1, 100]              # frictionless (0.1) and frictional (100) branches
   realizations: 1                 # one configuration per point: time for more phi, not more seeds
 run:
