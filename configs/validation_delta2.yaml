@@ -26,4 +26,4 @@ run:
   strain: 4.0                     # as the delta 4 block: 2.5 strain of steady state
   transient_strain: 1.5
   seed: 1
-execution: {workers: 2}
+execution: {workers: 2, threads_per_worker: 1}   # one numba thread per job, also with --workers 1 (two lanes share 2 cores)

@@ -23,4 +23,4 @@ grid:
   stress: [0.1, 100]
   realizations: 1
 run: {strain: 4.0, transient_strain: 1.5, seed: 1}
-execution: {workers: 2}
+execution: {workers: 2, threads_per_worker: 1}   # one numba thread per job, also with --workers 1 (two lanes share 2 cores)
