@@ -14,12 +14,11 @@ system:
 grid:
   delta: [2]
   alpha: [0.25, 0.5]              # two mixtures (a jamming point needs >= 2 flowing phi per branch)
-  # phi close to jamming, where the fit eta_r^-1/2 = a + b phi is steepest and
-  # best determined: phi_J^mu of a delta 2 mixture is near 0.60-0.63 (Yu-Standish
-  # from 0.58: 0.628 at alpha 0.25, 0.615 at 0.5), so the top point jams or
-  # nearly on the frictional branch and bounds the fit; the frictionless branch
-  # (phi_J^0 ~ 0.67-0.69) flows at all three.
-  phi: [0.55, 0.58, 0.60]
+  # phi up to jamming: the frictional branch jams between 0.55 and 0.58 at
+  # alpha 0.25 (measured; Yu-Standish from 0.58 says 0.628), so 0.50 and 0.55
+  # are its two flowing points and 0.58, 0.60 bound the fit from above; the
+  # frictionless branch (phi_J^0 ~ 0.67-0.69) flows at all four.
+  phi: [0.50, 0.55, 0.58, 0.60]
   stress: [0.1, 100]              # frictionless (0.1) and frictional (100) branches
   realizations: 1                 # one configuration per point: time for more phi, not more seeds
 run:
