@@ -70,8 +70,7 @@ def fit(
     from rich.table import Table
 
     from susp_cli.model.fit import fit_jamming
-    from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path, figure_writer, netcdf_writer, open_dataset
-    from susp_cli.model.io import write_all_atomic
+    from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path, open_dataset, write_outputs
 
     if output is not None:
         check_output_path(output, "--output", (".nc",))
@@ -114,15 +113,7 @@ def fit(
                       f"{int(p['phi_j0_npoints'])}", cell(float(p["phi_jmu"]), float(p["phi_jmu_err"])),
                       f"{int(p['phi_jmu_npoints'])}", "; ".join(notes))
     console.print(t)
-    writers = {}
-    if output is not None:
-        writers[Path(output)] = netcdf_writer(jam)
-    if plot is not None:
-        writers[Path(plot)] = figure_writer(fig, plot)
-    if writers:
-        write_all_atomic(writers)
-    for p in writers:
-        console.print(f"wrote {p}")
+    write_outputs(jam, output, fig, plot, console)
 
 
 def register(app: typer.Typer) -> None:

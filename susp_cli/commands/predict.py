@@ -133,17 +133,9 @@ def _fmt_stress(s: float) -> str:
 
 
 def _write_outputs(ds, fig, output, plot, console):
-    from susp_cli.model.io import figure_writer, netcdf_writer, write_all_atomic
+    from susp_cli.model.io import write_outputs
 
-    writers = {}
-    if output is not None:
-        writers[Path(output)] = netcdf_writer(ds)
-    if plot is not None:
-        writers[Path(plot)] = figure_writer(fig, plot)
-    if writers:
-        write_all_atomic(writers)
-    for p in writers:
-        console.print(f"wrote {p}")
+    write_outputs(ds, output, fig, plot, console)
 
 
 def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, path,

@@ -97,3 +97,16 @@ def figure_writer(fig, target, dpi: int = 200) -> Callable[[Path], None]:
         fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
 
     return write
+
+
+def write_outputs(ds, output, fig, plot, console) -> None:
+    """Write the optional NetCDF (``output``) and figure (``plot``) of a command, all or nothing."""
+    writers = {}
+    if output is not None:
+        writers[Path(output)] = netcdf_writer(ds)
+    if plot is not None:
+        writers[Path(plot)] = figure_writer(fig, plot)
+    if writers:
+        write_all_atomic(writers)
+    for p in writers:
+        console.print(f"wrote {p}")
