@@ -185,3 +185,33 @@ def test_job_files_are_readable_like_plain_files(tmp_path):
         os.umask(old)
     assert stat.S_IMODE((tmp_path / "j.nc").stat().st_mode) == 0o644
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".tmp-")]
+
+
+def test_all_large_system_is_the_all_small_one_scaled_by_delta():
+    """alpha = 0 at delta 4 is a monodisperse suspension of radius 4 a_S.
+
+    Scaling every length by 4 at fixed forces (the CLM's F0 does not scale)
+    maps it onto the all-small system (alpha = 1) at 16 x the stress in
+    sigma0 units, with contact stiffness 16 x (force = k_n abar h).  eta_r and
+    the strain per step must be the same step by step; the step size follows
+    the smallest radius present, so the all-large run takes no more steps per
+    unit strain than the all-small one.
+    """
+    big = SimParams(delta=4.0, alpha=0.0, phi=0.55, stress=2.0, n_particles=40, strain=0.05,
+                    transient_strain=0.0, seed=5, kn=200.0, output_interval=0.01)
+    small_p = big.model_copy(update=dict(alpha=1.0, stress=32.0, kn=3200.0))
+    sim_big = Simulation(big)
+    sb = sim_big.s
+    assert np.all(sb.radius == 4.0) and np.all(sb.species == 1)
+    from susp_cli.sim.engine import SimState
+    ss = SimState(pos=sb.pos / 4.0, radius=sb.radius / 4.0, species=np.zeros_like(sb.species),
+                  L=sb.L / 4.0, kn=3200.0)
+    sim_small = Simulation(small_p, state=ss)
+    for _ in range(60):
+        g0_b, g0_s = sim_big.s.strain, sim_small.s.strain
+        sim_big.step()
+        sim_small.step()
+        assert sim_big.last_eta_r == pytest.approx(sim_small.last_eta_r, rel=1e-6)
+        assert sim_big.s.strain - g0_b == pytest.approx(sim_small.s.strain - g0_s, rel=1e-6)
+        assert sim_big.last_shear_rate * 16.0 == pytest.approx(sim_small.last_shear_rate, rel=1e-6)
+    np.testing.assert_allclose(sim_big.s.pos / 4.0, sim_small.s.pos, rtol=0, atol=1e-8)

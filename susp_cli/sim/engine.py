@@ -220,6 +220,10 @@ class Simulation:
             f"box L = {s.L:.3g} a_S < 2 x lubrication range {reach:.3g} a_S of the largest pair: a far lubrication "
             f"gap can miss the second image of a pair (as in LF_DEM); contacts are unaffected")
         self._rc_max = pair_cutoff(a_max, a_max, params.lub_max_gap, 0.0)
+        # disp_max is a fraction of the smallest radius present: a_S, or a_L at
+        # alpha = 0, where a_S-sized steps would cost delta times more for the
+        # same dynamics (the system is then a monodisperse one scaled by delta)
+        self._a_min = float(s.radius.min())
         self.volume = s.L ** 3
         self.stress_factor = SIX_PI / self.volume
         # species 0 has radius 1 (a_S), species 1 radius delta
@@ -312,7 +316,8 @@ class Simulation:
             rate = 0.0  # cannot flow at this stress right now; the jam test decides
         vel = rate * u1 + uc
         vslide = sliding_velocities(s.radius, s.pi, s.pj, self._nvec, self._gap, vel, rate, self._vt)
-        vmax = max(_max_speed(vel, n), vslide, rate, p.stress / p.jam_eta_r)
+        a_min = self._a_min
+        vmax = max(_max_speed(vel, n) / a_min, vslide / a_min, rate, p.stress / p.jam_eta_r)
         dt = p.disp_max / vmax
 
         # --- time integrals of the observables --------------------------------

@@ -46,7 +46,7 @@ class SimParams(BaseModel):
     # --- run length and numerics --------------------------------------------
     strain: float = Field(6.0, gt=0.0, description="total strain to reach [1], > 0")
     transient_strain: float = Field(2.0, ge=0.0, description="strain discarded before averaging [1], >= 0")
-    disp_max: float = Field(1e-3, gt=0.0, lt=0.1, description="largest displacement per step [a_S]")
+    disp_max: float = Field(1e-3, gt=0.0, lt=0.1, description="largest displacement per step [smallest radius present: a_S, a_L at alpha 0]")
     output_interval: float = Field(0.01, gt=0.0, description="strain between time-series samples [1]")
     snapshot_interval: Optional[float] = Field(None, gt=0.0,
                                                description="strain between configuration snapshots [1]; None: none")
