@@ -249,3 +249,29 @@ def test_show_statistics_over_realizations():
     assert _cell(float(pt["mean"]), float(pt["sem"]), 2, 1, 0, 4) == \
         f"{part.mean():.4g} ± {part.std(ddof=1) / np.sqrt(2):.2g} (1 jammed, 2/4)"
     assert _cell(np.nan, np.nan, 0, 3, 0, 3) == "jammed" and _cell(np.nan, np.nan, 0, 0, 2, 2) == "failed"
+
+
+def test_collect_builds_results_from_gathered_job_files_and_runs_nothing(spec_file, reference, tmp_path):
+    """Job files finished elsewhere (another folder or machine) are combined without running anything."""
+    import shutil
+
+    out = tmp_path / "gathered"
+    (out / "jobs").mkdir(parents=True)
+    finished = sorted((reference / "jobs").glob("*.nc"))[:2]
+    for p in finished:
+        shutil.copy(p, out / "jobs" / p.name)
+    r = susp("run", str(spec_file), "--output", str(out), "--collect")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "collecting 2 finished of 4 jobs" in r.stdout
+    assert sorted(p.name for p in (out / "jobs").iterdir()) == sorted(p.name for p in finished)
+    assert " started" not in (out / "run.log").read_text()
+    got, ref = load(out / "results.nc"), load(reference / "results.nc")
+    status = got["status"].values.ravel()
+    assert sorted(status) == ["missing", "missing", "ok", "ok"]
+    ok = status == "ok"
+    assert set(got["job_id"].values.ravel()[ok]) == {p.stem for p in finished}
+    for v in COMPARED:
+        np.testing.assert_array_equal(got[v].values.ravel()[ok], ref[v].values.ravel()[ok], err_msg=v)
+        assert np.all(np.isnan(got[v].values.ravel()[~ok])), v
+    r = susp("run", str(spec_file), "--output", str(out), "--collect", "--dry-run")
+    assert r.returncode == 2 and "--collect" in r.stderr and "Traceback" not in r.stderr

@@ -37,6 +37,8 @@ Unknown keys are errors; every error names the YAML path and what is allowed.
 DIR (default runs/<name>/) holds jobs/ (one NetCDF per job, written
 atomically; checkpoints; failure records), results.nc (the grid, rebuilt from
 jobs/, read by `susp fit` and `susp show`), run.log and the lock file.
+Job files from other folders or machines can be copied into DIR/jobs/;
+--collect then rebuilds results.nc from them without running anything.
 \b
 Rerunning the same command skips finished jobs and continues checkpointed
 ones; jobs that failed are retried.  One runner per DIR: a second one refuses
@@ -59,6 +61,9 @@ def run(
                             "execution.scheduler of the spec, else the local pool); see docs/cluster.md")] = None,
     dry_run: Annotated[bool, typer.Option(
         "--dry-run", help="list the jobs, which are done, and a cost estimate; run nothing, write nothing")] = False,
+    collect: Annotated[bool, typer.Option(
+        "--collect", help="run nothing: rebuild DIR/results.nc for this spec from the job files in DIR/jobs "
+                          "(e.g. gathered from other folders or machines); unfinished points are 'missing'")] = False,
 ) -> None:
     from rich.console import Console
 
@@ -79,10 +84,15 @@ def run(
     console = Console(highlight=False)
     if not console.is_terminal:
         console = Console(highlight=False, width=160)
+    if dry_run and collect:
+        raise InputError("--collect: cannot be combined with --dry-run (--dry-run writes nothing)")
+    if collect and (workers is not None or scheduler is not None):
+        raise InputError("--collect: runs no jobs, so --workers and --scheduler do not apply")
     if dry_run:
         code = runner.dry_run(sweep, out, workers=workers, scheduler=scheduler, console=console)
     else:
-        code = runner.run_campaign(sweep, text, out, workers=workers, scheduler=scheduler, console=console)
+        code = runner.run_campaign(sweep, text, out, workers=workers, scheduler=scheduler, console=console,
+                                   run_jobs=not collect)
     # SystemExit carries the code through the CLI (0 done, 1 some failed, 130 interrupted).
     raise SystemExit(code)
 

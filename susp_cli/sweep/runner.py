@@ -185,13 +185,15 @@ def make_executor(n_jobs: int, *, workers: int | None, threads: int | None, sche
 def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = None, *,
                  workers: int | None = None, scheduler: str | None = None, job_fn: JobFn | None = None,
                  console: Console | None = None, poll_s: float = 0.1,
-                 combine_every_s: float = COMBINE_EVERY_S, cost_csv: str | Path | None = None) -> int:
+                 combine_every_s: float = COMBINE_EVERY_S, cost_csv: str | Path | None = None,
+                 run_jobs: bool = True) -> int:
     """Run (or continue) the campaign of ``spec`` in ``output``; return the exit code.
 
     ``workers``/``scheduler`` override ``spec.execution`` (see
     :func:`resolve_execution`); ``job_fn`` (a callable or 'module:attr',
     default the engine's run_job) runs one job with the engine contract's
-    signature.
+    signature.  ``run_jobs=False`` (``--collect``) runs nothing and only
+    rebuilds ``results.nc`` from the job files already in the folder.
     """
     from susp_cli.sweep import executors
 
@@ -203,14 +205,15 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
     threads = spec.execution.threads_per_worker
     campdir = CampaignDir(output)
     # Reach the cluster before touching the folder: a wrong address writes nothing.
-    cluster = DaskExecutor(scheduler, job_fn=job_fn, threads=threads, option=option) if scheduler else None
+    cluster = DaskExecutor(scheduler, job_fn=job_fn, threads=threads, option=option) \
+        if scheduler and run_jobs else None
     try:
         with RunLock(campdir.root, spec.name) as lock:
             campdir.create()
             log, handler = _logger(campdir)
             try:
                 return _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, threads,
-                                   job_fn, poll_s, combine_every_s, cost_csv)
+                                   job_fn, poll_s, combine_every_s, cost_csv, run_jobs)
             finally:
                 log.removeHandler(handler)
                 handler.close()
@@ -220,7 +223,7 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
 
 
 def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, threads, job_fn, poll_s,
-                combine_every_s, cost_csv) -> int:
+                combine_every_s, cost_csv, run_jobs=True) -> int:
     if lock.took_over:
         msg = (f"took over the lock of a runner that is gone (pid {lock.took_over.get('pid')} on "
                f"{lock.took_over.get('host')})")
@@ -241,7 +244,11 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, 
     signals = _Signals()
     interrupted_msg = None
     with signals:
-        if todo:
+        if todo and not run_jobs:
+            console.print(f"{spec.name}: collecting {n_done} finished of {len(p.jobs)} jobs, running none; "
+                          f"rebuilding {campdir.results}", markup=False)
+            log.info("collect: %d of %d jobs done, none run", n_done, len(p.jobs))
+        elif todo:
             executor, notes = (cluster, []) if cluster is not None else \
                 make_executor(len(todo), workers=workers, threads=threads, scheduler=None, job_fn=job_fn)
             interrupted_msg = _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, notes,
