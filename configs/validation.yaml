@@ -20,7 +20,9 @@ system:
 grid:
   delta: [4]
   alpha: [0.0, 0.1, 0.25, 0.4, 0.5, 0.75, 1.0]
-  phi: [0.50, 0.55]
+  # 0.50 and 0.55 for the jamming fits; 0.58 for the claim that the pure ends
+  # jam there on the frictional branch while intermediate alpha flows
+  phi: [0.50, 0.55, 0.58]
   # stress in sigma0 = F0/(6 pi a_S^2): 0.1 (frictionless branch) to 100
   # (frictional branch), one point per decade across the thickening onset.
   stress: [0.1, 1, 10, 100]

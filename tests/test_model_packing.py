@@ -200,14 +200,33 @@ def test_fitted_reproduces_knots_and_is_smooth_between():
 
 def test_fitted_skips_nan_knots_and_refuses_outside_range():
     alpha = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
-    j0 = np.array([np.nan, 0.72, 0.74, 0.71, 0.66])
+    j0 = np.array([np.nan, 0.72, 0.74, 0.71, np.nan])
     m = FittedPacking.for_branch("0", 0.0, jamming=_jamming(alpha, j0, j0), source="jam.nc")
-    assert m.alpha_range(4.0) == (0.25, 1.0)
+    assert m.alpha_range(4.0) == (0.25, 0.75)
+    assert not m.mirrored
     assert float(m.phi_j(4.0, 0.5)) == pytest.approx(0.74)
-    with pytest.raises(InputError, match=r"alpha = 0.1: outside the fitted range \[0.25, 1\].*jam.nc"):
+    with pytest.raises(InputError, match=r"alpha = 0.1: outside the fitted range \[0.25, 0.75\].*jam.nc"):
         m.phi_j(4.0, [0.1, 0.5])
     with pytest.raises(InputError, match=r"--delta = 2: not in jam.nc .*4"):
         m.phi_j(2.0, 0.5)
+
+
+def test_fitted_pure_ends_are_one_monodisperse_packing():
+    """A missing alpha = 0 (or 1) takes the other end's value: the same packing, scaled."""
+    alpha = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+    j0 = np.array([np.nan, 0.72, 0.74, 0.71, 0.66])
+    m = FittedPacking.for_branch("0", 0.0, jamming=_jamming(alpha, j0, j0), source="jam.nc")
+    assert m.alpha_range(4.0) == (0.0, 1.0)
+    assert m.mirrored == {4.0: "alpha 0 from alpha 1"}
+    assert float(m.phi_j(4.0, 0.0)) == pytest.approx(0.66) and float(m.phi_j(4.0, 1.0)) == pytest.approx(0.66)
+    assert "alpha 0 from alpha 1" in m.describe()
+    j0 = np.array([0.63, 0.72, 0.74, np.nan, np.nan])
+    m = FittedPacking.for_branch("0", 0.0, jamming=_jamming(alpha, j0, j0))
+    assert m.mirrored == {4.0: "alpha 1 from alpha 0"} and float(m.phi_j(4.0, 1.0)) == pytest.approx(0.63)
+    # both ends fitted: kept as they are, nothing mirrored
+    j0 = np.array([0.63, 0.72, 0.74, 0.71, 0.66])
+    m = FittedPacking.for_branch("0", 0.0, jamming=_jamming(alpha, j0, j0))
+    assert not m.mirrored and float(m.phi_j(4.0, 0.0)) == pytest.approx(0.63)
 
 
 def test_fitted_needs_the_variables():

@@ -222,6 +222,14 @@ class FittedPacking(PackingModel):
     available (no interpolation in delta); alpha must lie within the range of
     the finite fitted values at that delta.  NaN entries (failed fits) are
     skipped.
+
+    The two ends alpha = 0 and alpha = 1 are the same monodisperse packing
+    scaled by delta, and a jamming point does not depend on the particle
+    size: where one end is fitted and the other is not, the other takes its
+    value (listed in ``mirrored``).  This matters in practice: at alpha = 0
+    the stresses in sigma0 = F0/(6 pi a_S^2) are delta^2 times larger in the
+    large particles' own units, so a campaign's "frictionless" stress is often
+    not frictionless there, and alpha = 0 is better left out of the fit.
     """
 
     def __init__(self, knots: dict[float, tuple[np.ndarray, np.ndarray]], source: str = "jamming file",
@@ -232,11 +240,19 @@ class FittedPacking(PackingModel):
         self.variable = variable
         self.knots = {}
         self._interp = {}
+        self.mirrored: dict[float, str] = {}
         for delta, (alpha, phi) in knots.items():
             alpha = np.asarray(alpha, dtype=float)
             phi = np.asarray(phi, dtype=float)
             ok = np.isfinite(alpha) & np.isfinite(phi)
             alpha, phi = alpha[ok], phi[ok]
+            has0, has1 = bool(np.any(alpha == 0.0)), bool(np.any(alpha == 1.0))
+            if has1 and not has0:
+                alpha, phi = np.r_[alpha, 0.0], np.r_[phi, phi[alpha == 1.0][0]]
+                self.mirrored[float(delta)] = "alpha 0 from alpha 1"
+            elif has0 and not has1:
+                alpha, phi = np.r_[alpha, 1.0], np.r_[phi, phi[alpha == 0.0][0]]
+                self.mirrored[float(delta)] = "alpha 1 from alpha 0"
             order = np.argsort(alpha)
             alpha, phi = alpha[order], phi[order]
             self.knots[float(delta)] = (alpha, phi)
@@ -309,4 +325,5 @@ class FittedPacking(PackingModel):
         return out
 
     def describe(self) -> str:
-        return f"fitted ({self.variable} from {self.source}, PCHIP in alpha)"
+        mirror = "".join(f"; delta {d:g}: {m} (same monodisperse packing)" for d, m in sorted(self.mirrored.items()))
+        return f"fitted ({self.variable} from {self.source}, PCHIP in alpha{mirror})"
