@@ -56,15 +56,26 @@ def make_results(n_real=3, seed=0):
 
 
 def sem_reference(ds, var="eta_r", over=None):
-    """mean and s.e.m. over realizations of the flowing ones, by plain numpy."""
+    """mean and error bar over realizations of the flowing ones, by plain numpy: the larger of
+    the spread's s.e.m. and the runs' own errors pooled (sqrt(sum sem^2) / n)."""
+    def sem_of(name):
+        key = "eta_r_sem" if name == "eta_r" else f"{name}_sem"
+        return ds[key].values if key in ds else np.full(ds[name].shape, np.nan)
+
     with np.errstate(invalid="ignore"):  # jammed: inf / inf
-        v = ds[var].values if over is None else ds[var].values / ds[over].values
-    ok = ds["status"].values == "ok"
+        if over is None:
+            v, own = ds[var].values, sem_of(var)
+        else:
+            v = ds[var].values / ds[over].values
+            own = np.abs(v) * np.sqrt(np.nan_to_num(sem_of(var) / ds[var].values) ** 2
+                                      + np.nan_to_num(sem_of(over) / ds[over].values) ** 2)
+    ok = (ds["status"].values == "ok") & np.isfinite(v)
     out_m, out_e = [], []
-    for row, okr in zip(v.reshape(-1, v.shape[-1]), ok.reshape(-1, ok.shape[-1])):
-        x = row[okr]
+    for row, e, okr in zip(v.reshape(-1, v.shape[-1]), own.reshape(-1, own.shape[-1]), ok.reshape(-1, ok.shape[-1])):
+        x, ex = row[okr], e[okr]
         out_m.append(x.mean() if len(x) else np.nan)
-        out_e.append(x.std(ddof=1) / np.sqrt(len(x)) if len(x) > 1 else np.nan)
+        pooled = np.sqrt(np.nansum(ex ** 2)) / len(x) if len(x) else np.nan
+        out_e.append(max(x.std(ddof=1) / np.sqrt(len(x)), pooled) if len(x) > 1 else np.nan)
     return np.array(out_m).reshape(v.shape[:-1]), np.array(out_e).reshape(v.shape[:-1])
 
 
@@ -195,6 +206,21 @@ def test_realization_stats_without_status_infers_it_from_eta_r():
     st = realization_stats(sub)
     np.testing.assert_array_equal(st["jammed"], [True, False, False, True])
     assert st["n"][1] == 3 and np.isnan(st["mean"][0])
+
+
+def test_realization_error_never_below_the_runs_own_errors():
+    """Two realizations that agree by chance must not give a vanishing error bar; two that
+    disagree beyond their own errors give the spread's standard error."""
+    ds = make_results()
+    sub = ds.sel(delta=4.0, phi=0.6, stress=100.0, alpha=0.25).isel(realization=[0, 1]).copy(deep=True)
+    sub["status"].values[:] = "ok"
+    sub["eta_r"].values[:] = [50.0, 50.0 + 1e-9]
+    sub["eta_r_sem"].values[:] = [3.0, 4.0]
+    st = realization_stats(sub)
+    assert st["n"] == 2 and st["err"] == pytest.approx(5.0 / 2.0)  # sqrt(3^2 + 4^2) / 2
+    sub["eta_r"].values[:] = [40.0, 60.0]
+    st = realization_stats(sub)
+    assert st["mean"] == pytest.approx(50.0) and st["err"] == pytest.approx(10.0)  # std 14.14 / sqrt 2
 
 
 def make_jamming():

@@ -96,8 +96,9 @@ def realization_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = Non
     contact share ``eta_r_contact_LS / eta_r``).  Returns numpy arrays
     ``mean``, ``err``, ``jammed`` (bool), ``n`` (flowing realizations used).
 
-    err: the standard error over realizations for n >= 2; for n == 1 the
-    job's own error, ``<var>_sem`` if the dataset has it (``eta_r_sem`` for
+    err: for n >= 2 the larger of the standard error over realizations and
+    the jobs' own errors pooled (sqrt(sum sem^2)/n); for n == 1 the job's own
+    error, ``<var>_sem`` if the dataset has it (``eta_r_sem`` for
     eta_r), combined in quadrature with the relative error of ``over`` for a
     ratio; NaN when no such variable exists.
     """
@@ -118,16 +119,25 @@ def realization_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = Non
 
     s_var = own_sem(var)
     if over is None:
-        single = s_var.max("realization") if s_var is not None else xr.full_like(mean, np.nan)
+        per_r = s_var if s_var is not None else None
     else:
         s_over = own_sem(over)
-        rel_var = (s_var / ds[var]) if s_var is not None else 0.0 * ds[var]
-        rel_over = (s_over / ds[over]) if s_over is not None else 0.0 * ds[over]
         if s_var is None and s_over is None:
-            single = xr.full_like(mean, np.nan)
+            per_r = None
         else:
-            single = (np.abs(values) * np.sqrt(rel_var ** 2 + rel_over ** 2)).where(good).max("realization")
-    err = xr.where(n > 1, sem_multi, xr.where(n == 1, single, np.nan))
+            # a relative error that is not known (NaN) counts as 0, so the other still shows
+            rel_var = (s_var / ds[var]).fillna(0.0) if s_var is not None else 0.0 * ds[var]
+            rel_over = (s_over / ds[over]).fillna(0.0) if s_over is not None else 0.0 * ds[over]
+            per_r = (np.abs(values) * np.sqrt(rel_var ** 2 + rel_over ** 2)).where(good)
+    if per_r is None:
+        single = pooled = xr.full_like(mean, np.nan)
+    else:
+        single = per_r.max("realization")
+        pooled = np.sqrt((per_r ** 2).sum("realization", skipna=True)) / n.where(n > 0)
+    # Two or three realizations give a spread with one or two degrees of
+    # freedom, which can be near zero by chance: the error bar is the larger
+    # of the spread's standard error and the runs' own errors pooled.
+    err = xr.where(n > 1, np.fmax(sem_multi, pooled), xr.where(n == 1, single, np.nan))
     jammed = jammed_r.any("realization")
     mean = mean.where(~jammed & (n > 0))
     err = err.where(~jammed & (n > 0))
