@@ -1,0 +1,153 @@
+"""Print the numbers behind the claims table of docs/validation.md from the shipped data.
+
+    python docs/validation_numbers.py
+
+Reads docs/data/validation/{results,jamming}.nc and
+docs/data/validation_delta2/{results,jamming}.nc; every number in the table
+comes from this output.  eta_r is given as mean +- error bar over the
+realizations that ran (one realization: the job's block-averaged standard
+error; more: the larger of the spread's standard error and the pooled own
+errors, as in the figures).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from susp_cli.model.packing import YuStandish
+from susp_cli.plotting.results import realization_stats
+
+import os
+DATA = Path(os.environ.get("SUSP_VALIDATION_DATA", Path(__file__).resolve().parent / "data"))
+
+
+def fmt(m: float, e: float, jammed: bool = False, n: int = 0) -> str:
+    if jammed:
+        return "jammed"
+    if not np.isfinite(m):
+        return "-"
+    digits = 2 if m < 10 else (1 if m < 100 else 0)
+    tail = f" ({n} r)" if n > 1 else ""
+    return f"{m:.{digits}f} +- {e:.{digits}f}{tail}"
+
+
+def curve(ds: xr.Dataset, var: str = "eta_r", over: str | None = None, **sel) -> tuple[np.ndarray, dict]:
+    sub = ds.sel(**sel)
+    free = [d for d in sub["eta_r"].dims if d != "realization"]
+    assert len(free) == 1, free
+    return sub[free[0]].values, realization_stats(sub.transpose(free[0], "realization"), var, over=over)
+
+
+def onset_stress(stress: np.ndarray, eta: np.ndarray) -> float:
+    """Stress [sigma0] where log eta_r crosses halfway between its lowest- and highest-stress
+    values, by linear interpolation in (log stress, log eta_r); NaN if not bracketed."""
+    ok = np.isfinite(eta)
+    s, e = np.log10(stress[ok]), np.log10(eta[ok])
+    if len(s) < 3 or not (np.isclose(stress[ok][0], stress.min()) and np.isclose(stress[ok][-1], stress.max())):
+        return math.nan
+    mid = 0.5 * (e[0] + e[-1])
+    for k in range(len(s) - 1):
+        if (e[k] - mid) * (e[k + 1] - mid) <= 0 and e[k + 1] != e[k]:
+            return float(10 ** (s[k] + (mid - e[k]) * (s[k + 1] - s[k]) / (e[k + 1] - e[k])))
+    return math.nan
+
+
+def main() -> None:
+    res = xr.open_dataset(DATA / "validation" / "results.nc").load()
+    status = res["status"].values.astype(str)
+    print(f"delta 4 campaign: {status.size} points: " + ", ".join(
+        f"{s} {int((status == s).sum())}" for s in ("ok", "jammed", "failed", "missing")))
+    delta = 4.0
+    stresses = res["stress"].values
+    lo, hi = float(stresses.min()), float(stresses.max())
+
+    print("\n## eta_r(alpha) per phi and stress (claims 1, 2)")
+    for phi in res["phi"].values:
+        for s in stresses:
+            alpha, st = curve(res, delta=delta, phi=phi, stress=s)
+            if not (st["n"] > 0).any() and not st["jammed"].any():
+                continue
+            cells = [f"{a:g}: {fmt(m, e, j, n)}" for a, m, e, j, n in
+                     zip(alpha, st["mean"], st["err"], st["jammed"], st["n"]) if n > 0 or j]
+            print(f"phi {phi:g}, stress {s:g}: " + "; ".join(cells))
+
+    print("\n## claim 1: minimum of eta_r(alpha) at stress", hi, "and the pure ends")
+    for phi in res["phi"].values:
+        alpha, st = curve(res, delta=delta, phi=phi, stress=hi)
+        m = np.isfinite(st["mean"])
+        if m.sum() >= 3:
+            k = int(np.nanargmin(np.where(m, st["mean"], np.nan)))
+            print(f"phi {phi:g}: lowest eta_r {fmt(st['mean'][k], st['err'][k])} at alpha {alpha[k]:g}")
+        i0, i1 = np.nonzero(alpha == 0.0)[0], np.nonzero(alpha == 1.0)[0]
+        if i0.size and i1.size and m[i0[0]] and m[i1[0]]:
+            a, b = i0[0], i1[0]
+            z = (st["mean"][a] - st["mean"][b]) / math.hypot(st["err"][a], st["err"][b])
+            print(f"phi {phi:g}: alpha 0 {fmt(st['mean'][a], st['err'][a])} vs alpha 1 "
+                  f"{fmt(st['mean'][b], st['err'][b])}: difference {z:+.1f} combined errors")
+
+    print("\n## claim 2: thickening onset (log-midpoint of the flow curve) per alpha")
+    for phi in res["phi"].values:
+        rows = []
+        for a in res["alpha"].values:
+            s, st = curve(res, delta=delta, alpha=a, phi=phi)
+            if np.isfinite(st["mean"]).sum() >= 3:
+                rows.append(f"{a:g}: {onset_stress(s, st['mean']):.3g}")
+        if rows:
+            print(f"phi {phi:g}: onset stress [sigma0] by alpha: " + "; ".join(rows))
+
+    print("\n## claim 4: contact shares of eta_r at stress", hi, "(LS / LL / SS, all contacts)")
+    for phi in res["phi"].values:
+        alpha, st = curve(res, delta=delta, phi=phi, stress=hi)
+        if not np.isfinite(st["mean"]).any():
+            continue
+        sh = {p: curve(res, f"eta_r_contact_{p}", over="eta_r", delta=delta, phi=phi, stress=hi)[1]
+              for p in ("LS", "LL", "SS")}
+        tot = curve(res, "eta_r_contact", over="eta_r", delta=delta, phi=phi, stress=hi)[1]
+        cells = []
+        for k, a in enumerate(alpha):
+            if np.isfinite(st["mean"][k]):
+                cells.append(f"{a:g}: " + " / ".join(f"{100 * sh[p]['mean'][k]:.0f}" for p in ("LS", "LL", "SS"))
+                             + f" ({100 * tot['mean'][k]:.0f} %)")
+        print(f"phi {phi:g}: " + "; ".join(cells))
+
+    print("\n## claim 5: status at the densest phi, stress", hi)
+    phi = float(res["phi"].values.max())
+    alpha, st = curve(res, delta=delta, phi=phi, stress=hi)
+    print(f"phi {phi:g}: " + "; ".join(f"{a:g}: {fmt(m, e, j, n)}" for a, m, e, j, n in
+                                       zip(alpha, st["mean"], st["err"], st["jammed"], st["n"]) if n > 0 or j))
+
+    print("\n## shear thickening: eta_r(stress", hi, ") / eta_r(stress", lo, ")")
+    for phi in res["phi"].values:
+        alpha, a_lo = curve(res, delta=delta, phi=phi, stress=lo)
+        _, a_hi = curve(res, delta=delta, phi=phi, stress=hi)
+        r = a_hi["mean"] / a_lo["mean"]
+        cells = [f"{a:g}: {x:.1f}" for a, x in zip(alpha, r) if np.isfinite(x)]
+        if cells:
+            print(f"phi {phi:g}: " + "; ".join(cells))
+
+    print("\n## claim 3: jamming points (susp fit) against Yu-Standish (0.64 / 0.58 pure)")
+    for folder in ("validation", "validation_delta2"):
+        path = DATA / folder / "jamming.nc"
+        if not path.exists():
+            print(f"{folder}: no jamming.nc")
+            continue
+        jam = xr.open_dataset(path).load()
+        for d in jam["delta"].values:
+            for branch, pure in (("0", 0.64), ("mu", 0.58)):
+                var = f"phi_j{branch}"
+                cells = []
+                for a in jam["alpha"].values:
+                    v = float(jam[var].sel(delta=d, alpha=a))
+                    e = float(jam[f"{var}_err"].sel(delta=d, alpha=a))
+                    ys = float(YuStandish(pure).phi_j(float(d), float(a)))
+                    if np.isfinite(v):
+                        cells.append(f"{a:g}: {v:.3f} +- {e:.3f} (YS {ys:.3f}, off {v - ys:+.3f})")
+                print(f"{folder}, delta {d:g}, phi_J^{branch}: " + ("; ".join(cells) or "none fitted"))
+
+
+if __name__ == "__main__":
+    main()
