@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from susp_cli.analysis import thickening_onset
 from susp_cli.model.packing import YuStandish
 from susp_cli.plotting.results import realization_stats
 
@@ -40,20 +41,6 @@ def curve(ds: xr.Dataset, var: str = "eta_r", over: str | None = None, **sel) ->
     free = [d for d in sub["eta_r"].dims if d != "realization"]
     assert len(free) == 1, free
     return sub[free[0]].values, realization_stats(sub.transpose(free[0], "realization"), var, over=over)
-
-
-def onset_stress(stress: np.ndarray, eta: np.ndarray) -> float:
-    """Stress [sigma0] where log eta_r crosses halfway between its lowest- and highest-stress
-    values, by linear interpolation in (log stress, log eta_r); NaN if not bracketed."""
-    ok = np.isfinite(eta)
-    s, e = np.log10(stress[ok]), np.log10(eta[ok])
-    if len(s) < 3 or not (np.isclose(stress[ok][0], stress.min()) and np.isclose(stress[ok][-1], stress.max())):
-        return math.nan
-    mid = 0.5 * (e[0] + e[-1])
-    for k in range(len(s) - 1):
-        if (e[k] - mid) * (e[k + 1] - mid) <= 0 and e[k + 1] != e[k]:
-            return float(10 ** (s[k] + (mid - e[k]) * (s[k + 1] - s[k]) / (e[k + 1] - e[k])))
-    return math.nan
 
 
 def main() -> None:
@@ -95,7 +82,7 @@ def main() -> None:
         for a in res["alpha"].values:
             s, st = curve(res, delta=delta, alpha=a, phi=phi)
             if np.isfinite(st["mean"]).sum() >= 3:
-                rows.append(f"{a:g}: {onset_stress(s, st['mean']):.3g}")
+                rows.append(f"{a:g}: {thickening_onset(s, st['mean']):.3g}")
         if rows:
             print(f"phi {phi:g}: onset stress [sigma0] by alpha: " + "; ".join(rows))
 

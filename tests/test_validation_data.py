@@ -11,6 +11,7 @@ checks.  The only constants are the paper's and LF_DEM's reference values.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -292,3 +293,108 @@ def test_mixtures_below_pure_small_at_high_stress(results):
     if not checked:
         pytest.skip("not measured yet: a mixture and alpha 1 at stress 100")
 
+
+
+def test_thickening_onset_grows_with_alpha(results):
+    """Claim 2: the onset stress (log-midpoint of the flow curve) grows with alpha: the
+    small particles' critical stress is delta^2 times the large ones'.  Checked where
+    three or more alphas have a full flow curve: the onset is lowest at the smallest alpha,
+    highest at the largest, and rises with alpha in rank order (Kendall tau > 0.5)."""
+    from scipy.stats import kendalltau
+
+    from susp_cli.analysis import thickening_onset
+
+    checked = 0
+    for delta in results["delta"].values:
+        for phi in results["phi"].values:
+            alphas, onsets = [], []
+            for a in results["alpha"].values:
+                s, st = _curve(results, delta=delta, alpha=a, phi=phi)
+                if np.all(_measured(st)):
+                    alphas.append(float(a))
+                    onsets.append(thickening_onset(s, st["mean"]))
+            onsets = np.array(onsets)
+            if np.isfinite(onsets).sum() < 3:
+                continue
+            a, o = np.array(alphas)[np.isfinite(onsets)], onsets[np.isfinite(onsets)]
+            assert o[0] < o[-1] and o[0] == o.min() and o[-1] == o.max(), (delta, phi, dict(zip(a, o)))
+            assert kendalltau(a, o).statistic > 0.5, (delta, phi, dict(zip(a, o)))
+            checked += 1
+    if not checked:
+        pytest.skip("not measured yet: full flow curves (every stress) at three or more alphas")
+
+
+def test_dense_pure_ends_jam_while_mixture_flows(results):
+    """Claim 5: at the densest phi of the grid (>= 0.58), on the frictional branch, alpha 0
+    and alpha 1 are jammed while an intermediate alpha flows."""
+    _, hi = _branches(results)
+    phi = float(results["phi"].values.max())
+    if phi < 0.58:
+        pytest.skip("the grid has no phi >= 0.58")
+    checked = 0
+    for delta in results["delta"].values:
+        alpha, st = _curve(results, delta=delta, phi=phi, stress=hi)
+        ends = [i for i in range(len(alpha)) if alpha[i] in (0.0, 1.0) and (st["jammed"][i] or _measured(st)[i])]
+        mix = [i for i in range(len(alpha)) if 0.0 < alpha[i] < 1.0 and (st["jammed"][i] or _measured(st)[i])]
+        if len(ends) < 2 or not mix:
+            continue
+        assert all(st["jammed"][i] for i in ends), (delta, phi, alpha[ends])
+        assert any(_measured(st)[i] for i in mix), (delta, phi, alpha[mix])
+        checked += 1
+    if not checked:
+        pytest.skip(f"not measured yet: alpha 0, 1 and a mixture at phi {phi:g}, stress {hi:g}")
+
+
+def test_fitted_jamming_points_non_monotonic_in_alpha(jamming_sets):
+    """Claim 3: at a delta with the pure species and two or more mixtures fitted, both
+    jamming points peak at an intermediate alpha, above the pure value by more than
+    twice the errors (the pure ends are one monodisperse packing: alpha 0 may be absent)."""
+    from susp_cli.model.packing import FittedPacking
+
+    checked = 0
+    for jam, _ in jamming_sets:
+        for branch in ("0", "mu"):
+            var = f"phi_j{branch}"
+            for delta in jam["delta"].values:
+                alpha = jam["alpha"].values
+                v = jam[var].sel(delta=delta).values
+                e = jam[f"{var}_err"].sel(delta=delta).values
+                mix = np.isfinite(v) & (alpha > 0) & (alpha < 1)
+                pure = np.isfinite(v) & ((alpha == 0) | (alpha == 1))
+                if mix.sum() < 2 or not pure.any():
+                    continue
+                k = int(np.nanargmax(np.where(mix, v, np.nan)))
+                for i in np.nonzero(pure)[0]:
+                    assert v[k] - v[i] > 2.0 * np.hypot(e[k], e[i]), (var, delta, alpha[k], alpha[i])
+                fitted = FittedPacking.from_dataset(jam, var)
+                assert fitted.alpha_range(float(delta)) == (0.0, 1.0)
+                checked += 1
+    if not checked:
+        pytest.skip("not measured yet: jamming points at a pure end and two mixtures of one delta")
+
+
+def test_model_with_fitted_jamming_points_fines_lower_eta_r():
+    """Claim 6 with the campaign's own jamming points (--packing fitted): adding fines to the
+    large particles lowers eta_r below its start on the frictional branch, and adding coarse
+    particles to the fines never does."""
+    from susp_cli.model.packing import FittedPacking
+    from susp_cli.model.scenarios import predict_addition
+    from susp_cli.model.wyart_cates import WyartCates
+
+    jam = _open(JAMMING)
+    try:
+        frictionless = FittedPacking.from_dataset(jam, "phi_j0")
+        frictional = FittedPacking.from_dataset(jam, "phi_jmu")
+        for m in (frictionless, frictional):
+            m.phi_j(4.0, np.array([0.0, 1.0]))
+    except Exception as exc:  # noqa: BLE001 - an incomplete file is "not measured yet"
+        pytest.skip(f"not measured yet: fitted jamming points over alpha 0..1 at delta 4 ({exc})")
+    model = WyartCates(frictionless=frictionless, frictional=frictional)
+    phi_start = float(frictional.phi_j(4.0, 0.0)) - 0.03
+    fines = predict_addition(model, "fines", 4.0, [phi_start], [math.inf], n_alpha=201)
+    eta = fines["eta_r"].squeeze().values
+    assert np.isfinite(eta[0]) and np.nanmin(eta) < 0.5 * eta[0]
+    coarse = predict_addition(model, "coarse", 4.0, [phi_start], [math.inf], n_alpha=201)
+    eta_c = coarse["eta_r"].squeeze().values  # stored by ascending alpha: the path starts at alpha = 1
+    assert np.isfinite(eta_c[-1])
+    assert np.nanmin(np.where(np.isfinite(eta_c), eta_c, np.inf)) >= eta_c[-1] * (1 - 1e-9)
