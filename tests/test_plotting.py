@@ -410,3 +410,19 @@ def test_classify_large_and_snapshot_input_errors():
         plot_snapshot(np.zeros((2, 3)), np.ones(2), 10.0, slab=-1.0)
     with pytest.raises(InputError, match="L = "):
         plot_snapshot(np.zeros((2, 3)), np.ones(2), 0.0)
+
+
+def test_error_bar_legend_says_how_many_runs_are_behind_the_points():
+    def legend_texts(fig):
+        return [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+
+    ds = make_results(n_real=3)
+    # phi 0.55, stress 100 has one failed realization at alpha 0.25: 2 or 3 runs per point
+    mixed = " ".join(legend_texts(eta_alpha(ds, delta=4, phi=0.55, per="stress")))
+    assert "2-3" in mixed and "realizations" in mixed
+    full = " ".join(legend_texts(eta_alpha(ds, delta=4, stress=10.0, per="phi")))
+    assert "3 realizations" in full
+    ds1 = make_results(n_real=3)
+    ds1["status"][..., 1:] = "missing"
+    one = " ".join(legend_texts(flow_curves(ds1, delta=4, phi=0.55)))
+    assert "1 run" in one and "realizations" not in one

@@ -233,8 +233,16 @@ def _mark_jammed(ax: Axes, x, jam, color) -> None:
     line.set_gid(JAMMED_GID)
 
 
-def _finish(ax: Axes, any_jammed: bool = False, n_real: int | None = None) -> None:
-    """Legend outside on the right: the series, what the error bars are, and
+def _runs_used(stats: list[dict]) -> tuple[int, int] | None:
+    """(fewest, most) flowing realizations behind the drawn points."""
+    n = np.concatenate([np.ravel(st["n"]) for st in stats]) if stats else np.array([], int)
+    n = n[n > 0]
+    return (int(n.min()), int(n.max())) if n.size else None
+
+
+def _finish(ax: Axes, any_jammed: bool = False, n_real: tuple[int, int] | None = None) -> None:
+    """Legend outside on the right: the series, what the error bars are (from
+    ``n_real``, the fewest and most realizations behind a drawn point), and
     the jammed marker when there is one."""
     stack = ax.__dict__.get("_susp_jammed_stack")
     if stack:
@@ -248,12 +256,15 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: int | None = None) -> No
             ax.set_ylim(lo, hi + (hi - lo) * frac / (1 - frac))
     handles, labels = ax.get_legend_handles_labels()
     handles.append(Line2D([], [], color="0.4", marker="|", ms=7, ls="", mew=0.8))
-    if n_real == 1:
+    if n_real is None:
+        labels.append("error bar: s.e.m. over\nrealizations")
+    elif n_real[1] <= 1:
         # one realization: realization_stats uses the job's own (block-averaged) standard error
         labels.append("error bar: standard error\n(block averages, 1 run)")
+    elif n_real[0] == n_real[1]:
+        labels.append(f"error bar: s.e.m. over\n{n_real[1]} realizations")
     else:
-        real = f" ({n_real})" if n_real else ""
-        labels.append(f"error bar: s.e.m. over\nrealizations{real}")
+        labels.append(f"error bar: s.e.m. over {n_real[0]}-{n_real[1]}\nrealizations (1 run: its\nblock-averaged error)")
     if any_jammed:
         handles.append(Line2D([], [], ls="", marker="^", ms=6, mfc="0.6", mec="black", mew=0.5))
         labels.append("jammed")
@@ -310,7 +321,7 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
     ax.set_xlabel(STRESS_LABEL)
     ax.set_ylabel(ETA_LABEL)
     ax.set_title(_title(delta=d, **{fixed_dim: f}))
-    _finish(ax, any_jammed=any_jam, n_real=ds.sizes["realization"])
+    _finish(ax, any_jammed=any_jam, n_real=_runs_used(stats))
     return fig
 
 
@@ -346,7 +357,7 @@ def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None =
     ax.set_xlabel(ALPHA_LABEL)
     ax.set_ylabel(ETA_LABEL)
     ax.set_title(_title(delta=d, **{fixed_dim: f}))
-    _finish(ax, any_jammed=any_jam, n_real=ds.sizes["realization"])
+    _finish(ax, any_jammed=any_jam, n_real=_runs_used(stats))
     return fig
 
 
@@ -385,7 +396,7 @@ def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: fl
     ax.set_xlabel(ALPHA_LABEL)
     ax.set_ylabel(r"contact share $\eta_r^{XX}/\eta_r$")
     ax.set_title(_title(delta=d, phi=p, stress=s))
-    _finish(ax, any_jammed=any_jam, n_real=ds.sizes["realization"])
+    _finish(ax, any_jammed=any_jam, n_real=_runs_used(stats))
     return fig
 
 
