@@ -257,3 +257,33 @@ def test_cost_model_reads_the_benchmark_and_follows_its_power_law(tmp_path):
     p = load_cost_model(tmp_path / "absent.csv")
     assert p == placeholder_model() and p.seconds_per_strain(500) == pytest.approx(0.1 * 500)
     assert p.seconds_per_strain(1000) > 2 * p.seconds_per_strain(500)  # grows faster than N
+
+
+def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
+    """A point that ran in another realization costs what that run took; a new point costs
+    the benchmark model scaled by the median measured/modelled ratio of the finished jobs."""
+    from susp_cli.sweep.runner import plan
+    from susp_cli.sweep.storage import CampaignDir, atomic_to_netcdf
+
+    spec, text = make_spec(alpha=(0.0, 0.5), stress=(1.0,), realizations=1)
+    out = tmp_path / "c"
+    assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
+    campdir = CampaignDir(out)
+    jobs = {j.alpha: j for j in expand(spec)}
+    for alpha, wall in ((0.0, 10.0), (0.5, 30.0)):
+        path = campdir.paths(jobs[alpha].job_id).output
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+        ds["wall_time"] = ds["wall_time"].copy(data=wall)
+        atomic_to_netcdf(ds, path)
+    bigger, _ = make_spec(alpha=(0.0, 0.5, 1.0), stress=(1.0,), realizations=2)
+    p = plan(bigger, out)
+    model = p.cost.job_seconds(20, 0.5)
+    assert p.scale == pytest.approx(20.0 / model)
+    est = {(j.alpha, j.realization): p.seconds(j) for j in p.jobs}
+    assert est[(0.0, 1)] == pytest.approx(10.0) and est[(0.5, 1)] == pytest.approx(30.0)
+    assert est[(1.0, 0)] == pytest.approx(20.0) and est[(1.0, 1)] == pytest.approx(20.0)
+    assert "calibrated by the 2 finished job(s)" in p.describe_cost()
+    # an empty folder: the benchmark model alone
+    fresh = plan(bigger, tmp_path / "fresh")
+    assert fresh.scale == 1.0 and fresh.seconds(p.jobs[0]) == pytest.approx(model)

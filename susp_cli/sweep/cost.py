@@ -9,7 +9,9 @@ in log-log; outside, extrapolated with the power law fitted to the
 measurements.  Without the file a placeholder is used (the constants below,
 the one place they live).  The estimate ignores the dependence on phi and
 stress (dense and frictional states take more steps per strain): treat it as
-an order of magnitude.
+an order of magnitude.  ``susp run --dry-run`` calibrates it by the finished
+jobs of the output folder (``runner.Plan``), which is what makes it useful
+for the rest of a campaign.
 """
 
 from __future__ import annotations

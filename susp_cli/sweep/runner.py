@@ -19,14 +19,16 @@ checkpoint next time.
 from __future__ import annotations
 
 import logging
+import math
 import signal
 import threading
 import time
 import traceback
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 from rich.console import Console
 from rich.table import Table
 
@@ -37,7 +39,8 @@ from susp_cli.sweep.executors import (DaskExecutor, Executor, JobFn, JobTask, Lo
                                       plan_local)
 from susp_cli.sweep.grid import Job, expand
 from susp_cli.sweep.lock import RunLock
-from susp_cli.sweep.storage import CampaignDir, SummaryCache, combine, remove_stale_temporaries, write_failure
+from susp_cli.sweep.storage import (CampaignDir, JobFileError, SummaryCache, combine, read_job_summary,
+                                    remove_stale_temporaries, write_failure)
 
 EXIT_OK, EXIT_FAILED, EXIT_SIGINT, EXIT_SIGTERM = 0, 1, 130, 143
 COMBINE_EVERY_S = 300.0
@@ -66,16 +69,51 @@ def _logger(campdir: CampaignDir) -> tuple[logging.Logger, logging.Handler]:
     return log, handler
 
 
+def _point_key(job: Job) -> tuple:
+    """A job's state point and run size: realizations of one key cost about the same."""
+    return (job.delta, job.alpha, job.phi, job.stress, job.params.n_particles, job.params.strain)
+
+
 @dataclass
 class Plan:
-    """The jobs of a spec and what the output folder already holds of them."""
+    """The jobs of a spec and what the output folder already holds of them.
+
+    ``measured``: wall times [s] of the finished (status ok) jobs in the
+    folder.  They calibrate the estimate of the others: a job whose state
+    point already ran in another realization costs the median of those runs;
+    any other job costs the benchmark model times the median ratio of measured
+    to modelled time over the finished jobs (the model knows only N, not
+    that dense or frictional states take more steps per strain).
+    """
 
     jobs: list[Job]
     states: dict[str, str]      # job id -> done / checkpoint / failed / todo
     cost: CostModel
+    measured: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        by_id = {j.job_id: j for j in self.jobs}
+        ratios, walls = [], {}
+        for jid, wall in self.measured.items():
+            job = by_id[jid]
+            ratios.append(wall / self._model(job))
+            walls.setdefault(_point_key(job), []).append(wall)
+        self.scale = float(np.median(ratios)) if ratios else 1.0
+        self.by_point = {k: float(np.median(v)) for k, v in walls.items()}
+
+    def _model(self, job: Job) -> float:
+        return self.cost.job_seconds(job.params.n_particles, job.params.strain)
 
     def seconds(self, job: Job) -> float:
-        return self.cost.job_seconds(job.params.n_particles, job.params.strain)
+        """Estimated wall time [s] of ``job`` (see the class docstring)."""
+        same = self.by_point.get(_point_key(job))
+        return same if same is not None else self._model(job) * self.scale
+
+    def describe_cost(self) -> str:
+        if not self.measured:
+            return self.cost.source
+        return (f"{self.cost.source}, calibrated by the {len(self.measured)} finished job(s) in this folder "
+                f"(x{self.scale:.3g}; a point that ran in another realization costs what that run took)")
 
     def to_run(self) -> list[Job]:
         """Unfinished jobs: checkpointed ones first (they are part-way), then the costliest first."""
@@ -83,11 +121,30 @@ class Plan:
         return sorted(todo, key=lambda j: (self.states[j.job_id] != "checkpoint", -self.seconds(j)))
 
 
+def _finished_walls(campdir: CampaignDir, jobs: list[Job], states: dict[str, str]) -> dict[str, float]:
+    """Wall times [s] of the folder's finished, flowing jobs (unreadable files are skipped:
+    the combine step deals with them)."""
+    out = {}
+    for job in jobs:
+        if states[job.job_id] != "done":
+            continue
+        try:
+            summary = read_job_summary(campdir.paths(job.job_id).output)
+        except (JobFileError, OSError):
+            continue
+        wall = summary.values.get("wall_time", math.nan)
+        if summary.status == "ok" and math.isfinite(wall) and wall > 0:
+            out[job.job_id] = wall
+    return out
+
+
 def plan(spec: SweepSpec, output: str | Path, cost_csv: str | Path | None = None) -> Plan:
-    """Expand the spec and look at the output folder (reads nothing but file names)."""
+    """Expand the spec and look at the output folder: job states from the file
+    names, wall times from the finished job files (for the cost estimate)."""
     campdir = CampaignDir(output)
     jobs = expand(spec)
-    return Plan(jobs, {j.job_id: campdir.state(j) for j in jobs}, load_cost_model(cost_csv))
+    states = {j.job_id: campdir.state(j) for j in jobs}
+    return Plan(jobs, states, load_cost_model(cost_csv), _finished_walls(campdir, jobs, states))
 
 
 # ----------------------------------------------------------------------------- dry run
@@ -115,7 +172,7 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     cpu = sum(p.seconds(j) for j in todo)
     console.print(f"done: {counts['done']}, to resume from a checkpoint: {counts['checkpoint']}, "
                   f"to retry (failed): {counts['failed']}, to run: {counts['todo']}")
-    console.print(f"cost model: {p.cost.source}")
+    console.print(f"cost model: {p.describe_cost()}")
     if not todo:
         console.print("nothing to run: every job is done (susp run rebuilds results.nc)")
     elif scheduler:
