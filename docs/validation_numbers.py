@@ -116,7 +116,18 @@ def main() -> None:
         if cells:
             print(f"phi {phi:g}: " + "; ".join(cells))
 
-    print("\n## claim 3: jamming points (susp fit) against Yu-Standish (0.64 / 0.58 pure)")
+    print("\n## claim 3: jamming points (susp fit) against Yu-Standish")
+    # Yu-Standish from the measured monodisperse jamming points: alpha = 1 of the delta 4 fit
+    # (all small spheres: the same system at any delta), else the usual 0.64 / 0.58
+    pure = {"0": 0.64, "mu": 0.58}
+    src = "0.64 / 0.58 (not measured)"
+    main_jam = DATA / "validation" / "jamming.nc"
+    if main_jam.exists():
+        jam4 = xr.open_dataset(main_jam).load()
+        got = {b: float(jam4[f"phi_j{b}"].sel(delta=4.0, alpha=1.0)) for b in ("0", "mu")}
+        if all(np.isfinite(v) for v in got.values()):
+            pure, src = got, f"{got['0']:.3f} / {got['mu']:.3f} (measured, alpha 1 at delta 4)"
+    print(f"Yu-Standish from the pure values phi_J^0 / phi_J^mu = {src}")
     for folder in ("validation", "validation_delta2"):
         path = DATA / folder / "jamming.nc"
         if not path.exists():
@@ -124,16 +135,19 @@ def main() -> None:
             continue
         jam = xr.open_dataset(path).load()
         for d in jam["delta"].values:
-            for branch, pure in (("0", 0.64), ("mu", 0.58)):
+            for branch in ("0", "mu"):
                 var = f"phi_j{branch}"
-                cells = []
+                cells, offs = [], []
                 for a in jam["alpha"].values:
                     v = float(jam[var].sel(delta=d, alpha=a))
                     e = float(jam[f"{var}_err"].sel(delta=d, alpha=a))
-                    ys = float(YuStandish(pure).phi_j(float(d), float(a)))
+                    ys = float(YuStandish(pure[branch]).phi_j(float(d), float(a)))
                     if np.isfinite(v):
                         cells.append(f"{a:g}: {v:.3f} +- {e:.3f} (YS {ys:.3f}, off {v - ys:+.3f})")
-                print(f"{folder}, delta {d:g}, phi_J^{branch}: " + ("; ".join(cells) or "none fitted"))
+                        if 0 < a < 1:
+                            offs.append(abs(v - ys))
+                mean_off = f"; mean |off| over mixtures {np.mean(offs):.3f}" if offs else ""
+                print(f"{folder}, delta {d:g}, phi_J^{branch}: " + ("; ".join(cells) or "none fitted") + mean_off)
 
 
 if __name__ == "__main__":
