@@ -1,19 +1,9 @@
-# The part of configs/validation.yaml run first (docs/validation.md): the same
-# system and run length, so its jobs have the same ids and the full spec skips
-# them when it runs into the same folder.  The order of the work:
-#
-#     susp run configs/validation_first.yaml  --output docs/data/validation --workers 2
-#     susp run configs/validation_second.yaml --output docs/data/validation --workers 2
-#     susp run configs/validation_delta2.yaml --output docs/data/validation_delta2 --workers 2
-#     susp run configs/validation.yaml        --output docs/data/validation --workers 2
-#
-# Realization 0 only, phi 0.55, the two branches (stress 0.1, nearly
-# frictionless, and 100, frictional), at the alphas where small particles carry
-# the time step (alpha >= 0.25): the points behind the stress-100 minimum in
-# alpha, the LL/LS/SS split and the thickening ratio, cheapest first.  alpha 0.1
-# comes next (validation_second.yaml), alpha 0 with the full spec: with many
-# large particles a time step (largest displacement 1e-3 a_S) advances the
-# strain less, and those jobs cost several times more.
+# Part of configs/validation.yaml (same system and run length, so the same job
+# ids; the full spec skips these jobs in the same folder; the blocks and the
+# order they ran in: docs/validation.md): realization 0 at phi 0.55 on the two
+# branches (stress 0.1, nearly frictionless, and 100, frictional) for alpha
+# 0.25 to 1: the points behind the stress-100 minimum in alpha, the LL/LS/SS
+# split and the thickening ratio.
 name: validation
 system: {n_particles: 500, mu: 1.0}
 grid:
@@ -23,4 +13,4 @@ grid:
   stress: [0.1, 100]
   realizations: 1
 run: {strain: 4.0, transient_strain: 1.5, seed: 1}
-execution: {workers: 2, threads_per_worker: 1}   # one numba thread per job, also with --workers 1 (two lanes share 2 cores)
+execution: {workers: 2, threads_per_worker: 1}   # one numba thread per job

@@ -398,3 +398,18 @@ def test_model_with_fitted_jamming_points_fines_lower_eta_r():
     eta_c = coarse["eta_r"].squeeze().values  # stored by ascending alpha: the path starts at alpha = 1
     assert np.isfinite(eta_c[-1])
     assert np.nanmin(np.where(np.isfinite(eta_c), eta_c, np.inf)) >= eta_c[-1] * (1 - 1e-9)
+
+
+def test_block_specs_are_parts_of_the_campaign_spec():
+    """Each configs/validation_<block>.yaml of the delta 4 campaign expands to jobs of
+    configs/validation.yaml (same ids), so the blocks' job files are the campaign's."""
+    from susp_cli.spec import load_spec
+    from susp_cli.sweep.grid import expand
+
+    configs = DATA.parents[1] / "configs"
+    full = {j.job_id for j in expand(load_spec(configs / "validation.yaml")[0])}
+    blocks = [p for p in sorted(configs.glob("validation_*.yaml")) if p.name != "validation_delta2.yaml"]
+    assert len(blocks) >= 5
+    for path in blocks:
+        ids = {j.job_id for j in expand(load_spec(path)[0])}
+        assert ids <= full, path.name

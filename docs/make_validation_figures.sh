@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Remake every figure of docs/validation.md from the shipped data (and the
+# delta 4 jamming points from its results).  Each line is also quoted under
+# its figure in docs/validation.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+V=docs/data/validation
+V2=docs/data/validation_delta2
+F=docs/figures/validation
+mkdir -p "$F"
+susp fit $V/results.nc --output $V/jamming.nc
+susp fit $V2/results.nc --output $V2/jamming.nc
+susp plot $V/results.nc --kind flow-curve --phi 0.55 -o $F/flow_curves_phi055.png
+susp plot $V/results.nc --kind flow-curve --alpha 0.4 --per phi -o $F/flow_curves_alpha04.png
+susp plot $V/results.nc --kind eta-alpha --phi 0.55 --per stress -o $F/eta_alpha_phi055.png
+susp plot $V/results.nc --kind eta-alpha --stress 100 --per phi -o $F/eta_alpha_stress100.png
+susp plot $V/results.nc --kind contacts --phi 0.55 --stress 100 -o $F/contacts_phi055_stress100.png
+susp plot $V/jamming.nc --kind jamming --results $V/results.nc -o $F/jamming_delta4.png
+susp plot $V2/jamming.nc --kind jamming --results $V2/results.nc -o $F/jamming_delta2.png
+susp plot $V2/results.nc --kind flow-curve --alpha 0.25 --per phi -o $F/flow_curves_delta2_alpha025.png
+susp predict fines --delta 4 --phi-init 0.50 --phi-init 0.55 --stress inf --packing fitted \
+    --jamming $V/jamming.nc --plot $F/predict_fines_fitted.png
+susp predict fines --delta 4 --phi-init 0.50 --phi-init 0.55 --stress inf --plot $F/predict_fines_ys.png
