@@ -110,6 +110,46 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
     return ds
 
 
+def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
+    """Recompute a finished job file's steady-state summary from its stored time series.
+
+    The summary scalars (``SUMMARY_VARS``) are derived from the ``ts_*``
+    series and a few final-state scalars, so a later version of the analysis
+    (e.g. of the standard errors) can be applied to old job files without
+    rerunning them.  The file is rewritten atomically, only if a value
+    changed; returns ``{name: (old, new)}`` of the changed values.
+    """
+    path = Path(path)
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    params = SimParams.model_validate_json(ds.attrs["params_json"])
+    n = ds.sizes.get("sample", 0)
+    samples = (np.column_stack([ds[f"ts_{name}"].values for name in SAMPLE_FIELDS]) if n
+               else np.zeros((0, len(SAMPLE_FIELDS))))
+    state = SimState(pos=ds["final_pos"].values, radius=ds["radius"].values, species=ds["species"].values,
+                     L=float(ds.attrs["box_length"]), strain=float(ds["strain_reached"]), step=int(ds["n_steps"]),
+                     kn=float(ds["kn"]), samples=samples, max_overlap=float(ds["max_overlap"]),
+                     status=str(np.asarray(ds["status"].values).item()),
+                     alpha_realized=float(ds["alpha_realized"]), phi_realized=float(ds["phi_realized"]),
+                     wall_time=float(ds["wall_time"]))
+    summ = summarize(params, state)
+    changed = {}
+    for name, (units, long_name) in SUMMARY_VARS.items():
+        new = float(summ[name])
+        if name not in ds:  # a file from before this variable existed
+            ds[name] = ((), new, {"units": units, "long_name": long_name})
+            changed[name] = (float("nan"), new)
+            continue
+        old = float(ds[name])
+        if not (old == new or (np.isnan(old) and np.isnan(new))):
+            ds[name] = ds[name].copy(data=new)
+            changed[name] = (old, new)
+    if changed:
+        ds.attrs["summary_code_version"] = susp_cli.__version__
+        write_dataset(ds, path)
+    return changed
+
+
 def write_dataset(ds: xr.Dataset, path: Path) -> None:
     with atomic_path(path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")

@@ -275,3 +275,27 @@ def test_collect_builds_results_from_gathered_job_files_and_runs_nothing(spec_fi
         assert np.all(np.isnan(got[v].values.ravel()[~ok])), v
     r = susp("run", str(spec_file), "--output", str(out), "--collect", "--dry-run")
     assert r.returncode == 2 and "--collect" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_resummarize_recomputes_job_summaries_from_their_time_series(spec_file, reference, tmp_path):
+    """A job file whose summary is stale (here: an error bar set to 0 and a variable dropped, as
+    in a file from an older version) gets it back from its own time series; nothing runs and
+    every other value stays bit for bit."""
+    import shutil
+
+    out = tmp_path / "old"
+    shutil.copytree(reference / "jobs", out / "jobs", ignore=shutil.ignore_patterns("*.xyz", "*.png"))
+    victim = sorted((out / "jobs").glob("*.nc"))[0]
+    with xr.open_dataset(victim) as ds:
+        ds = ds.load()
+    good_sem = float(ds["eta_r_sem"])
+    ds["eta_r_sem"] = ds["eta_r_sem"].copy(data=0.0)
+    ds = ds.drop_vars("pressure_sem")
+    ds.to_netcdf(victim)
+    r = susp("run", str(spec_file), "--output", str(out), "--resummarize")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "4 finished job(s), 1 rewritten with changed values, 3 unchanged" in r.stdout
+    assert " started" not in (out / "run.log").read_text()
+    with xr.open_dataset(victim) as back:
+        assert float(back["eta_r_sem"]) == good_sem and "pressure_sem" in back
+    assert_same_results(load(out / "results.nc"), load(reference / "results.nc"))

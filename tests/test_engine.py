@@ -157,20 +157,45 @@ def test_job_dataset_schema(tmp_path):
     back.close()
 
 
-def test_block_standard_error_matches_independent_blocks():
-    from susp_cli.sim.engine import block_sem
+def test_blocking_standard_error_of_correlated_series():
+    """Blocking recovers the true standard error of the mean of an AR(1) series (correlation
+    time 20 samples) within 25 % on average over seeds, where the naive i.i.d. estimate is
+    ~6x too small; and it is the largest level, so it is never below the first one."""
+    from susp_cli.sim.engine import blocking_sem
 
-    rng = np.random.default_rng(0)
-    # 4 blocks of equal weight: the s.e.m. is that of the 4 block means
-    vals = rng.normal(size=40)
-    w = np.ones(40)
-    means = vals.reshape(4, 10).mean(axis=1)
-    assert block_sem(vals, w, 4) == pytest.approx(means.std(ddof=1) / 2.0)
-    # weights: a block mean is the weighted mean
-    w = rng.uniform(0.5, 2.0, 40)
-    means = [(vals[k:k + 10] * w[k:k + 10]).sum() / w[k:k + 10].sum() for k in range(0, 40, 10)]
-    assert block_sem(vals, w, 4) == pytest.approx(np.std(means, ddof=1) / 2.0)
-    assert math.isnan(block_sem(vals[:1], w[:1], 4))
+    rho, m = 0.95, 2000
+    true = math.sqrt((1 + rho) / (1 - rho)) / math.sqrt(m)  # unit-variance AR(1)
+    ratios, naive = [], []
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        e = rng.normal(size=m) * math.sqrt(1 - rho ** 2)
+        x = np.empty(m)
+        x[0] = rng.normal()
+        for k in range(1, m):
+            x[k] = rho * x[k - 1] + e[k]
+        sem = blocking_sem(x, np.ones(m))
+        ratios.append(sem / true)
+        naive.append(x.std(ddof=1) / math.sqrt(m) / true)
+        assert sem >= x.std(ddof=1) / math.sqrt(m) * (1 - 1e-12)
+    assert abs(np.mean(ratios) - 1.0) < 0.25
+    assert np.mean(naive) < 0.25
+
+
+def test_blocking_standard_error_weights_and_small_inputs():
+    from susp_cli.sim.engine import blocking_sem
+
+    rng = np.random.default_rng(1)
+    vals = rng.normal(size=8)
+    w = rng.uniform(0.5, 2.0, 8)
+    # levels with >= 3 blocks: sizes 1 and 2; the answer is the larger weighted estimate
+    lv1 = np.std(vals, ddof=1) / math.sqrt(8)
+    m2 = [(vals[k:k + 2] * w[k:k + 2]).sum() / w[k:k + 2].sum() for k in range(0, 8, 2)]
+    lv2 = np.std(m2, ddof=1) / 2.0
+    assert blocking_sem(vals, w) == pytest.approx(max(lv1, lv2))
+    assert math.isnan(blocking_sem(vals[:2], w[:2]))
+    # two halves with equal means but scatter inside: not zero (the 2-block estimate would be)
+    halves = np.r_[[1.0, 3.0] * 10, [3.0, 1.0] * 10]
+    assert blocking_sem(halves, np.ones(40)) > 0.1
 
 
 def test_job_files_are_readable_like_plain_files(tmp_path):

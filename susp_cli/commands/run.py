@@ -64,6 +64,10 @@ def run(
     collect: Annotated[bool, typer.Option(
         "--collect", help="run nothing: rebuild DIR/results.nc for this spec from the job files in DIR/jobs "
                           "(e.g. gathered from other folders or machines); unfinished points are 'missing'")] = False,
+    resummarize: Annotated[bool, typer.Option(
+        "--resummarize", help="run nothing: recompute every finished job's steady-state summary from its stored "
+                              "time series with this version of susp (e.g. after a change of the error "
+                              "estimate), rewrite the job files atomically, then rebuild results.nc")] = False,
 ) -> None:
     from rich.console import Console
 
@@ -84,15 +88,16 @@ def run(
     console = Console(highlight=False)
     if not console.is_terminal:
         console = Console(highlight=False, width=160)
-    if dry_run and collect:
-        raise InputError("--collect: cannot be combined with --dry-run (--dry-run writes nothing)")
-    if collect and (workers is not None or scheduler is not None):
-        raise InputError("--collect: runs no jobs, so --workers and --scheduler do not apply")
+    for flag, on in (("--collect", collect), ("--resummarize", resummarize)):
+        if on and dry_run:
+            raise InputError(f"{flag}: cannot be combined with --dry-run (--dry-run writes nothing)")
+        if on and (workers is not None or scheduler is not None):
+            raise InputError(f"{flag}: runs no jobs, so --workers and --scheduler do not apply")
     if dry_run:
         code = runner.dry_run(sweep, out, workers=workers, scheduler=scheduler, console=console)
     else:
         code = runner.run_campaign(sweep, text, out, workers=workers, scheduler=scheduler, console=console,
-                                   run_jobs=not collect)
+                                   run_jobs=not (collect or resummarize), resummarize=resummarize)
     # SystemExit carries the code through the CLI (0 done, 1 some failed, 130 interrupted).
     raise SystemExit(code)
 

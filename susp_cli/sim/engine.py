@@ -462,21 +462,39 @@ class Simulation:
                 "wall": wall, "status": s.status}
 
 
-def block_sem(values: np.ndarray, weights: np.ndarray, n_blocks: int) -> float:
-    """Standard error of a weighted mean from n_blocks contiguous block means."""
+def blocking_sem(values: np.ndarray, weights: np.ndarray, min_blocks: int = 3) -> float:
+    """Standard error of a weighted mean of a correlated series, by blocking.
+
+    Flyvbjerg-Petersen: the series is cut into blocks of 1, 2, 4, ... samples
+    (the remainder dropped), the standard error of the block means is computed
+    at each size while at least ``min_blocks`` blocks remain, and the largest
+    is returned.  Blocks shorter than the correlation strain underestimate the
+    error; once they are longer the estimate levels off; the maximum over the
+    levels guards against a level that is small by chance, as a fixed small
+    number of blocks is (two blocks of about one strain unit each give an
+    error with one degree of freedom, which can be near zero).  Near jamming
+    eta_r stays correlated over ~0.5-1 strain, so for a run of a few strain
+    units even the largest level (three blocks) is a lower estimate; the
+    spread over realizations is the better error where there are several.
+    """
     m = len(values)
-    if m < 2 or n_blocks < 2:
+    if m < min_blocks or min_blocks < 2:
         return float("nan")
-    n_blocks = min(n_blocks, m)
-    edges = np.linspace(0, m, n_blocks + 1).round().astype(int)
-    means = []
-    for a, b in zip(edges[:-1], edges[1:]):
-        w = weights[a:b]
-        if b > a and w.sum() > 0:
-            means.append(np.sum(values[a:b] * w) / w.sum())
-    if len(means) < 2:
-        return float("nan")
-    return float(np.std(means, ddof=1) / math.sqrt(len(means)))
+    best = float("nan")
+    size = 1
+    while m // size >= min_blocks:
+        nb = m // size
+        v = values[: nb * size].reshape(nb, size)
+        w = weights[: nb * size].reshape(nb, size)
+        ws = w.sum(axis=1)
+        ok = ws > 0
+        if ok.sum() >= 2:
+            means = (v[ok] * w[ok]).sum(axis=1) / ws[ok]
+            sem = float(np.std(means, ddof=1) / math.sqrt(ok.sum()))
+            if not best >= sem:  # also replaces the initial NaN
+                best = sem
+        size *= 2
+    return best
 
 
 # steady-state means that also get a block-averaged standard error ("<name>_sem")
@@ -529,11 +547,10 @@ def summarize(params: SimParams, state: SimState) -> dict:
     out["frictional_fraction"] = float(np.sum(ff[ok] * w[ok]) / np.sum(w[ok])) if ncon > 0 and ok.any() else 0.0
     eta_s = S[sel, col("eta_r")]
     out["eta_r_std"] = float(np.std(eta_s)) if len(eta_s) > 1 else float("nan")
-    # block averaging: blocks of about one strain unit (2 to 10), 5 for short runs
-    n_blocks = int(min(10, max(2, math.floor(G + 1e-9)))) if G >= 2.0 else 5
-    out["eta_r_sem"] = block_sem(eta_s, dg[sel], n_blocks)
+    # standard errors by blocking (the series are correlated over ~0.1-1 strain)
+    out["eta_r_sem"] = blocking_sem(eta_s, dg[sel])
     for name in SEM_STRAIN_WEIGHTED:
-        out[f"{name}_sem"] = block_sem(S[sel, col(name)], dg[sel], n_blocks)
+        out[f"{name}_sem"] = blocking_sem(S[sel, col(name)], dg[sel])
     for name in SEM_TIME_WEIGHTED:
-        out[f"{name}_sem"] = block_sem(S[sel, col(name)], dt[sel], n_blocks)
+        out[f"{name}_sem"] = blocking_sem(S[sel, col(name)], dt[sel])
     return out

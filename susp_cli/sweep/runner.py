@@ -243,14 +243,16 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
                  workers: int | None = None, scheduler: str | None = None, job_fn: JobFn | None = None,
                  console: Console | None = None, poll_s: float = 0.1,
                  combine_every_s: float = COMBINE_EVERY_S, cost_csv: str | Path | None = None,
-                 run_jobs: bool = True) -> int:
+                 run_jobs: bool = True, resummarize: bool = False) -> int:
     """Run (or continue) the campaign of ``spec`` in ``output``; return the exit code.
 
     ``workers``/``scheduler`` override ``spec.execution`` (see
     :func:`resolve_execution`); ``job_fn`` (a callable or 'module:attr',
     default the engine's run_job) runs one job with the engine contract's
     signature.  ``run_jobs=False`` (``--collect``) runs nothing and only
-    rebuilds ``results.nc`` from the job files already in the folder.
+    rebuilds ``results.nc`` from the job files already in the folder;
+    ``resummarize`` first recomputes each finished job file's summary from
+    its time series (:func:`susp_cli.jobrun.refresh_summary`).
     """
     from susp_cli.sweep import executors
 
@@ -270,7 +272,7 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
             log, handler = _logger(campdir)
             try:
                 return _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, threads,
-                                   job_fn, poll_s, combine_every_s, cost_csv, run_jobs)
+                                   job_fn, poll_s, combine_every_s, cost_csv, run_jobs, resummarize)
             finally:
                 log.removeHandler(handler)
                 handler.close()
@@ -280,7 +282,7 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
 
 
 def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, threads, job_fn, poll_s,
-                combine_every_s, cost_csv, run_jobs=True) -> int:
+                combine_every_s, cost_csv, run_jobs=True, resummarize=False) -> int:
     if lock.took_over:
         msg = (f"took over the lock of a runner that is gone (pid {lock.took_over.get('pid')} on "
                f"{lock.took_over.get('host')})")
@@ -297,6 +299,8 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, 
     n_ckpt = sum(1 for s in p.states.values() if s == "checkpoint")
     log.info("campaign %s: %d jobs, %d done, %d to run (%d from checkpoints), output %s",
              spec.name, len(p.jobs), n_done, len(todo), n_ckpt, campdir.root)
+    if resummarize:
+        _resummarize(p, campdir, log, console)
     cache = SummaryCache()
     signals = _Signals()
     interrupted_msg = None
@@ -326,6 +330,30 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, 
         log.info("interrupted (exit code %d)", signals.code)
         return signals.code
     return EXIT_FAILED if counts["failed"] else EXIT_OK
+
+
+def _resummarize(p: Plan, campdir: CampaignDir, log, console: Console) -> None:
+    """Recompute the summary of every finished job file of the plan from its time series."""
+    from susp_cli.jobrun import refresh_summary
+
+    n_changed = n_failed = 0
+    done = [j for j in p.jobs if p.states[j.job_id] == "done"]
+    for job in done:
+        try:
+            changed = refresh_summary(campdir.paths(job.job_id).output)
+        except (OSError, KeyError, ValueError) as exc:
+            n_failed += 1
+            log.warning("job %s: summary not recomputed (%s)", job.job_id, exc)
+            continue
+        if changed:
+            n_changed += 1
+            log.info("job %s: summary recomputed: %s", job.job_id,
+                     ", ".join(f"{k} {a:.4g} -> {b:.4g}" for k, (a, b) in sorted(changed.items())))
+    msg = (f"resummarize: {len(done)} finished job(s), {n_changed} rewritten "
+           f"with changed values, {len(done) - n_changed - n_failed} unchanged"
+           + (f", {n_failed} unreadable (see {campdir.log})" if n_failed else ""))
+    console.print(msg, markup=False)
+    log.info(msg)
 
 
 def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, notes, poll_s, combine_every_s, spec,
