@@ -178,3 +178,24 @@ def test_output_schema_and_units():
     for name in list(jam.data_vars) + list(jam.coords):
         assert "units" in jam[name].attrs and "long_name" in jam[name].attrs, name
     assert jam.attrs["schema"] == "susp-jamming-1"
+
+
+def test_partly_frictional_low_branch_is_flagged():
+    """A low-stress branch with many frictional contacts does not stand for stress -> 0: the fit
+    is kept but its note says so; the mean frictional fraction of the points used is stored."""
+    ds = synthetic(3, noise=1e-12)
+    ff = np.zeros(ds["eta_r"].shape)
+    ia = list(ds["alpha"].values).index(0.0)
+    ff[:, ia, :, 0, :] = 0.2          # alpha 0 at the lowest stress: 20 % frictional
+    ff[:, :, :, -1, :] = 0.97         # the frictional branch
+    ds["frictional_fraction"].values[:] = np.where(np.isfinite(ds["eta_r"].values), ff, np.nan)
+    jam, _ = fit_jamming(ds)
+    for d in DELTAS:
+        p0 = jam.sel(delta=d, alpha=0.0)
+        assert "20 % of contacts frictional at stress 0.01" in str(p0["phi_j0_note"].values)
+        assert np.isfinite(float(p0["phi_j0"]))
+        assert float(p0["phi_j0_frictional_fraction"]) == pytest.approx(0.2)
+        p = jam.sel(delta=d, alpha=0.5)
+        assert str(p["phi_j0_note"].values) == "ok" and float(p["phi_j0_frictional_fraction"]) == 0.0
+        assert str(p["phi_jmu_note"].values) == "ok"  # a frictional high branch is what it should be
+        assert float(p["phi_jmu_frictional_fraction"]) == pytest.approx(0.97)

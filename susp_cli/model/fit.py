@@ -157,6 +157,10 @@ def _pick_stress(stresses: np.ndarray, value: float | None, option: str, lowest:
     raise InputError(f"{option} = {value:g}: not a stress in the results file (has {have})")
 
 
+# the frictionless branch of a fit should have (almost) no frictional contacts
+LOW_BRANCH_MAX_FRICTIONAL = 0.05
+
+
 def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: float | None = None,
                 source: str = "results file") -> tuple[xr.Dataset, dict]:
     """phi_J^0 and phi_J^mu per (delta, alpha) of a results dataset.
@@ -185,7 +189,17 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
         "susp_version": __version__,
     })
     shape = (out.sizes["delta"], out.sizes["alpha"])
+    # how frictional each branch really is: the low-stress branch stands for
+    # stress -> 0 only if few contacts are frictional there (at alpha -> 0 the
+    # large spheres feel delta^2 times the stress in their own units)
+    fric = None
+    if "frictional_fraction" in ds:
+        ff = ds["frictional_fraction"].where(np.isfinite(ds["eta_r"]))
+        if "status" in ds:
+            ff = ff.where(ds["status"].astype(str) == "ok")
+        fric = ff.mean("realization", skipna=True)
     notes = {b: np.full(shape, "", dtype=object) for b in ("0", "mu")}
+    fric_used = {b: np.full(shape, np.nan) for b in ("0", "mu")}
     bounds = {b: np.full(shape, np.nan) for b in ("0", "mu")}
     fits: dict = {}
     phi = np.asarray(ds["phi"].values, dtype=float)
@@ -203,9 +217,22 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
                 out[key + "_stress"].values[i, j] = s
                 notes[branch][i, j] = bf.note
                 bounds[branch][i, j] = bf.jammed_bound
+                if fric is not None:
+                    fv = fric.sel(stress=s).transpose("delta", "alpha", "phi").values[i, j]
+                    used = np.isfinite(m[i, j]) & np.isfinite(fv)
+                    if used.any():
+                        fric_used[branch][i, j] = float(np.mean(fv[used]))
+                    if branch == "0" and np.isfinite(bf.phi_j) and fric_used[branch][i, j] > LOW_BRANCH_MAX_FRICTIONAL:
+                        notes[branch][i, j] = (
+                            ("" if bf.note == "ok" else bf.note + "; ") +
+                            f"{100 * fric_used[branch][i, j]:.0f} % of contacts frictional at stress {s:g}: "
+                            "not the frictionless limit, phi_J^0 biased low (use a lower --low-stress)")
     for branch, label in (("0", "phi_j0"), ("mu", "phi_jmu")):
         out[label + "_note"] = (("delta", "alpha"), notes[branch].astype(str),
                                 {"units": "1", "long_name": f"fit status of {label}: ok, or why it is NaN or flagged"})
+        out[label + "_frictional_fraction"] = (
+            ("delta", "alpha"), fric_used[branch],
+            {"units": "1", "long_name": f"mean frictional fraction of contacts over the flowing points of the {label} fit"})
         out[label + "_bound"] = (("delta", "alpha"), bounds[branch],
                                  {"units": "1", "long_name": f"smallest jammed phi on the {label} branch "
                                                              "(upper bound on it; inf if none jammed)"})
