@@ -86,6 +86,24 @@ def main() -> None:
         if rows:
             print(f"phi {phi:g}: onset stress [sigma0] by alpha: " + "; ".join(rows))
 
+    print("\n## alpha 0 is alpha 1 scaled: eta_r(alpha 0, s) against eta_r(alpha 1, delta^2 s)")
+    for phi in res["phi"].values:
+        s0, st0 = curve(res, delta=delta, alpha=0.0, phi=phi)
+        s1, st1 = curve(res, delta=delta, alpha=1.0, phi=phi)
+        ok1 = np.isfinite(st1["mean"])
+        for k, sv in enumerate(s0):
+            if not np.isfinite(st0["mean"][k]):
+                continue
+            target = delta ** 2 * sv
+            if ok1.sum() >= 2 and s1[ok1].min() <= target <= s1[ok1].max():
+                val = 10 ** np.interp(np.log10(target), np.log10(s1[ok1]), np.log10(st1["mean"][ok1]))
+                other = f"alpha 1 at {target:g} (log-log interpolated) {val:.3g}"
+            else:
+                top = int(np.argmax(np.where(ok1, s1, -np.inf))) if ok1.any() else None
+                other = (f"alpha 1 at {target:g} not bracketed; at its highest stress {s1[top]:g}: "
+                         f"{fmt(st1['mean'][top], st1['err'][top])}" if top is not None else "alpha 1 not run")
+            print(f"phi {phi:g}: alpha 0 at {sv:g}: {fmt(st0['mean'][k], st0['err'][k])}; {other}")
+
     print("\n## claim 4: contact shares of eta_r at stress", hi, "(LS / LL / SS, all contacts)")
     for phi in res["phi"].values:
         alpha, st = curve(res, delta=delta, phi=phi, stress=hi)
