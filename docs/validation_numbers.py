@@ -52,6 +52,20 @@ def main() -> None:
     stresses = res["stress"].values
     lo, hi = float(stresses.min()), float(stresses.max())
 
+    print("\n## cost of the finished jobs (wall time from the job files; 2 shared cores)")
+    ok = res["status"].astype(str) == "ok"
+    wall = res["wall_time"].where(ok).values.ravel()
+    steps = (res["n_steps"] / res["strain_reached"]).where(ok).values.ravel()
+    w, st_ = wall[np.isfinite(wall)], steps[np.isfinite(steps)]
+    print(f"{len(w)} flowing jobs, {w.sum() / 3600:.1f} job-hours: wall per job min {w.min() / 60:.1f}, "
+          f"median {np.median(w) / 60:.1f}, max {w.max() / 60:.1f} min; steps per unit strain "
+          f"{st_.min():.0f} to {st_.max():.0f} (median {np.median(st_):.0f})")
+    for a in res["alpha"].values:
+        ww = res["wall_time"].where(ok).sel(alpha=a).values.ravel()
+        ww = ww[np.isfinite(ww)]
+        if len(ww):
+            print(f"  alpha {a:g}: {len(ww)} jobs, median {np.median(ww) / 60:.1f} min, max {ww.max() / 60:.1f} min")
+
     print("\n## eta_r(alpha) per phi and stress (claims 1, 2)")
     for phi in res["phi"].values:
         for s in stresses:
