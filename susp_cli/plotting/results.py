@@ -260,7 +260,7 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: tuple[int, int] | None =
         labels.append("error bar: s.e.m. over\nrealizations")
     elif n_real[1] <= 1:
         # one realization: realization_stats uses the job's own (block-averaged) standard error
-        labels.append("error bar: standard error\n(block averages, 1 run)")
+        labels.append("error bar: standard error\n(blocking, 1 run)")
     elif n_real[0] == n_real[1]:
         labels.append(f"error bar: s.e.m. over\n{n_real[1]} realizations")
     else:
