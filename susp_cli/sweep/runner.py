@@ -39,8 +39,8 @@ from susp_cli.sweep.executors import (DaskExecutor, Executor, JobFn, JobTask, Lo
                                       plan_local)
 from susp_cli.sweep.grid import Job, expand
 from susp_cli.sweep.lock import RunLock
-from susp_cli.sweep.storage import (CampaignDir, JobFileError, SummaryCache, combine, read_job_summary,
-                                    remove_stale_temporaries, write_failure)
+from susp_cli.sweep.storage import (CampaignDir, JobFileError, SummaryCache, combine, remove_stale_temporaries,
+                                    write_failure)
 
 EXIT_OK, EXIT_FAILED, EXIT_SIGINT, EXIT_SIGTERM = 0, 1, 130, 143
 COMBINE_EVERY_S = 300.0
@@ -121,15 +121,16 @@ class Plan:
         return sorted(todo, key=lambda j: (self.states[j.job_id] != "checkpoint", -self.seconds(j)))
 
 
-def _finished_walls(campdir: CampaignDir, jobs: list[Job], states: dict[str, str]) -> dict[str, float]:
+def _finished_walls(campdir: CampaignDir, jobs: list[Job], states: dict[str, str],
+                    cache: SummaryCache) -> dict[str, float]:
     """Wall times [s] of the folder's finished, flowing jobs (unreadable files are skipped:
-    the combine step deals with them)."""
+    the combine step deals with them; ``cache`` keeps what was read for it)."""
     out = {}
     for job in jobs:
         if states[job.job_id] != "done":
             continue
         try:
-            summary = read_job_summary(campdir.paths(job.job_id).output)
+            summary = cache.get(campdir.paths(job.job_id).output, job.job_id)
         except (JobFileError, OSError):
             continue
         wall = summary.values.get("wall_time", math.nan)
@@ -138,13 +139,16 @@ def _finished_walls(campdir: CampaignDir, jobs: list[Job], states: dict[str, str
     return out
 
 
-def plan(spec: SweepSpec, output: str | Path, cost_csv: str | Path | None = None) -> Plan:
+def plan(spec: SweepSpec, output: str | Path, cost_csv: str | Path | None = None,
+         cache: SummaryCache | None = None) -> Plan:
     """Expand the spec and look at the output folder: job states from the file
-    names, wall times from the finished job files (for the cost estimate)."""
+    names, wall times from the finished job files (for the cost estimate),
+    read through ``cache`` so that the combine step does not read them again."""
     campdir = CampaignDir(output)
     jobs = expand(spec)
     states = {j.job_id: campdir.state(j) for j in jobs}
-    return Plan(jobs, states, load_cost_model(cost_csv), _finished_walls(campdir, jobs, states))
+    walls = _finished_walls(campdir, jobs, states, cache if cache is not None else SummaryCache())
+    return Plan(jobs, states, load_cost_model(cost_csv), walls)
 
 
 # ----------------------------------------------------------------------------- dry run
@@ -292,7 +296,8 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, 
     remove_stale_temporaries(campdir.jobs, older_than_s=60)
     # the engine's own temporaries ('.<name>.*.tmp'); an hour old is surely from a dead writer
     remove_stale_temporaries(campdir.jobs, older_than_s=3600, pattern=".*.tmp")
-    p = plan(spec, campdir.root, cost_csv)
+    cache = SummaryCache()
+    p = plan(spec, campdir.root, cost_csv, cache)
     jobs_by_id = {j.job_id: j for j in p.jobs}
     todo = p.to_run()
     n_done = sum(1 for s in p.states.values() if s == "done")
@@ -301,7 +306,7 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, 
              spec.name, len(p.jobs), n_done, len(todo), n_ckpt, campdir.root)
     if resummarize:
         _resummarize(p, campdir, log, console)
-    cache = SummaryCache()
+        cache = SummaryCache()  # the job files were rewritten: read them afresh
     signals = _Signals()
     interrupted_msg = None
     with signals:
