@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import xarray as xr
 
 
 def thickening_onset(stress, eta_r) -> float:
@@ -29,3 +30,26 @@ def thickening_onset(stress, eta_r) -> float:
         if e[k] < mid <= e[k + 1]:
             return float(10.0 ** (s[k] + (mid - e[k]) * (s[k + 1] - s[k]) / (e[k + 1] - e[k])))
     return math.nan  # pragma: no cover - a rising curve always crosses its midpoint
+
+
+def realization_mean_error(values, own_sem):
+    """Mean over ``realization`` and its error bar [units of ``values``].
+
+    ``values`` and ``own_sem`` (each run's own standard error, or None) are
+    xarray DataArrays with a ``realization`` dimension, NaN where a run is not
+    used.  Returns ``(mean, err, n)``: ``err`` is the larger of the spread's
+    standard error (n >= 2) and the runs' own errors pooled,
+    sqrt(sum sem^2)/n (for one run: its own error).  Two or three
+    realizations give a spread with one or two degrees of freedom, which can
+    be near zero by chance; the pooled errors keep it honest.
+    """
+    n = values.notnull().sum("realization")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = values.mean("realization", skipna=True).where(n > 0)
+        spread = (values.std("realization", ddof=1, skipna=True) / np.sqrt(n)).where(n > 1)
+        if own_sem is None:
+            pooled = xr.full_like(mean, np.nan)
+        else:
+            own = own_sem.where(values.notnull())
+            pooled = np.sqrt((own ** 2).sum("realization", min_count=1)) / n.where(n > 0)
+    return mean, np.fmax(spread, pooled), n

@@ -33,6 +33,7 @@ import numpy as np
 import xarray as xr
 
 from susp_cli import __version__
+from susp_cli.analysis import realization_mean_error
 from susp_cli.errors import InputError
 from susp_cli.schema import check_results, empty_jamming
 
@@ -127,22 +128,10 @@ def realization_mean(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
         status = ds["status"].astype(str)
         eta = xr.where(status == "jammed", np.inf, eta)
         eta = xr.where(status.isin(["failed", "missing"]), np.nan, eta)
-    valid = eta.notnull()
-    n = valid.sum("realization")
     any_jam = np.isposinf(eta).any("realization")
     finite = eta.where(np.isfinite(eta))
-    mean = finite.mean("realization", skipna=True)
+    mean, sem, _ = realization_mean_error(finite, ds["eta_r_sem"] if "eta_r_sem" in ds else None)
     mean = xr.where(any_jam, np.inf, mean)
-    mean = xr.where(n > 0, mean, np.nan)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        spread = finite.std("realization", ddof=1, skipna=True) / np.sqrt(n)
-        spread = xr.where(n >= 2, spread, np.nan)
-        if "eta_r_sem" in ds:
-            sem = ds["eta_r_sem"].where(np.isfinite(eta))
-            prop = np.sqrt((sem**2).sum("realization", min_count=1)) / n
-        else:
-            prop = xr.full_like(spread, np.nan)
-    sem = xr.concat([spread, prop], "k").max("k", skipna=True)
     return mean, sem
 
 

@@ -36,6 +36,7 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
+from susp_cli.analysis import realization_mean_error  # noqa: E402
 from susp_cli.errors import InputError  # noqa: E402
 from susp_cli.plotting.common import STYLE, save  # noqa: E402
 
@@ -108,36 +109,20 @@ def realization_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = Non
     values = ds[var] if over is None else ds[var] / ds[over]
     good = ok & np.isfinite(values)
     v = values.where(good)
-    n = good.sum("realization")
-    mean = v.mean("realization", skipna=True)
-    std = v.std("realization", ddof=1, skipna=True)
-    sem_multi = std / np.sqrt(n.where(n > 1))
 
     def own_sem(name: str) -> xr.DataArray | None:
         sem_name = "eta_r_sem" if name == "eta_r" else f"{name}_sem"
-        return ds[sem_name].where(good) if sem_name in ds else None
+        return ds[sem_name] if sem_name in ds else None
 
-    s_var = own_sem(var)
-    if over is None:
-        per_r = s_var if s_var is not None else None
-    else:
+    per_r = own_sem(var)
+    if over is not None:
         s_over = own_sem(over)
-        if s_var is None and s_over is None:
-            per_r = None
-        else:
+        if per_r is not None or s_over is not None:
             # a relative error that is not known (NaN) counts as 0, so the other still shows
-            rel_var = (s_var / ds[var]).fillna(0.0) if s_var is not None else 0.0 * ds[var]
+            rel_var = (per_r / ds[var]).fillna(0.0) if per_r is not None else 0.0 * ds[var]
             rel_over = (s_over / ds[over]).fillna(0.0) if s_over is not None else 0.0 * ds[over]
-            per_r = (np.abs(values) * np.sqrt(rel_var ** 2 + rel_over ** 2)).where(good)
-    if per_r is None:
-        single = pooled = xr.full_like(mean, np.nan)
-    else:
-        single = per_r.max("realization")
-        pooled = np.sqrt((per_r ** 2).sum("realization", skipna=True)) / n.where(n > 0)
-    # Two or three realizations give a spread with one or two degrees of
-    # freedom, which can be near zero by chance: the error bar is the larger
-    # of the spread's standard error and the runs' own errors pooled.
-    err = xr.where(n > 1, np.fmax(sem_multi, pooled), xr.where(n == 1, single, np.nan))
+            per_r = np.abs(values) * np.sqrt(rel_var ** 2 + rel_over ** 2)
+    mean, err, n = realization_mean_error(v, per_r)
     jammed = jammed_r.any("realization")
     mean = mean.where(~jammed & (n > 0))
     err = err.where(~jammed & (n > 0))
