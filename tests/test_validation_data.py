@@ -58,6 +58,14 @@ def _curve(ds: xr.Dataset, var: str = "eta_r", over: str | None = None, **sel) -
     return sub[free[0]].values, realization_stats(sub, var, over=over)
 
 
+def _alpha_curves(ds: xr.Dataset, stress: float):
+    """(delta, phi, alpha, stats) of every eta_r(alpha) curve of ``ds`` at ``stress``."""
+    for delta in ds["delta"].values:
+        for phi in ds["phi"].values:
+            alpha, st = _curve(ds, delta=delta, phi=phi, stress=stress)
+            yield delta, phi, alpha, st
+
+
 def _need(ok: np.ndarray, what: str) -> None:
     if not np.all(ok):
         pytest.skip(f"not measured yet: {what}")
@@ -150,18 +158,16 @@ def test_eta_r_minimum_at_intermediate_alpha(results):
     alpha, below the measured end points on either side by more than the error bars."""
     _, hi = _branches(results)
     checked = 0
-    for delta in results["delta"].values:
-        for phi in results["phi"].values:
-            alpha, st = _curve(results, delta=delta, phi=phi, stress=hi)
-            m = _measured(st)
-            if m.sum() < 3 or not (m[alpha <= 0.1].any() and m[alpha >= 0.75].any()):
-                continue  # needs points on both sides of the middle
-            a, eta, err = alpha[m], st["mean"][m], st["err"][m]
-            k = int(np.argmin(eta))
-            assert 0 < k < len(a) - 1, (delta, phi, a[k])
-            for end in (0, len(a) - 1):
-                assert eta[end] - eta[k] > np.hypot(err[end], err[k]), (delta, phi, a[end], a[k])
-            checked += 1
+    for delta, phi, alpha, st in _alpha_curves(results, hi):
+        m = _measured(st)
+        if m.sum() < 3 or not (m[alpha <= 0.1].any() and m[alpha >= 0.75].any()):
+            continue  # needs points on both sides of the middle
+        a, eta, err = alpha[m], st["mean"][m], st["err"][m]
+        k = int(np.argmin(eta))
+        assert 0 < k < len(a) - 1, (delta, phi, a[k])
+        for end in (0, len(a) - 1):
+            assert eta[end] - eta[k] > np.hypot(err[end], err[k]), (delta, phi, a[end], a[k])
+        checked += 1
     if not checked:
         pytest.skip("not measured yet: eta_r(alpha) at stress 100 with alpha <= 0.1, an intermediate "
                     "alpha and alpha >= 0.75 (configs/validation_first.yaml + validation_second.yaml)")
@@ -172,15 +178,13 @@ def test_pure_species_agree_at_high_stress(results):
     twice the combined error."""
     _, hi = _branches(results)
     checked = 0
-    for delta in results["delta"].values:
-        for phi in results["phi"].values:
-            alpha, st = _curve(results, delta=delta, phi=phi, stress=hi)
-            i0, i1 = int(np.argmin(alpha)), int(np.argmax(alpha))
-            if alpha[i0] != 0.0 or alpha[i1] != 1.0 or not (_measured(st)[i0] and _measured(st)[i1]):
-                continue
-            diff = abs(st["mean"][i0] - st["mean"][i1])
-            assert diff <= 2.0 * np.hypot(st["err"][i0], st["err"][i1]), (delta, phi)
-            checked += 1
+    for delta, phi, alpha, st in _alpha_curves(results, hi):
+        i0, i1 = int(np.argmin(alpha)), int(np.argmax(alpha))
+        if alpha[i0] != 0.0 or alpha[i1] != 1.0 or not (_measured(st)[i0] and _measured(st)[i1]):
+            continue
+        diff = abs(st["mean"][i0] - st["mean"][i1])
+        assert diff <= 2.0 * np.hypot(st["err"][i0], st["err"][i1]), (delta, phi)
+        checked += 1
     if not checked:
         pytest.skip("not measured yet: alpha 0 and alpha 1 at stress 100 (configs/validation.yaml)")
 
@@ -191,18 +195,16 @@ def test_large_particles_thicken_first(results):
     lower, so at the same stress they are frictional and the small ones are not."""
     lo, _ = _branches(results)
     checked = 0
-    for delta in results["delta"].values:
-        for phi in results["phi"].values:
-            alpha, st = _curve(results, delta=delta, phi=phi, stress=lo)
-            m = _measured(st)
-            small = np.nonzero(m & (alpha == 0.0))[0]
-            one = np.nonzero(m & (alpha == 1.0))[0]
-            if not (small.size and one.size):
-                continue
-            j = one[0]
-            for i in small:
-                assert st["mean"][i] - st["mean"][j] > 2.0 * np.hypot(st["err"][i], st["err"][j]), (delta, phi, alpha[i])
-                checked += 1
+    for delta, phi, alpha, st in _alpha_curves(results, lo):
+        m = _measured(st)
+        small = np.nonzero(m & (alpha == 0.0))[0]
+        one = np.nonzero(m & (alpha == 1.0))[0]
+        if not (small.size and one.size):
+            continue
+        j = one[0]
+        for i in small:
+            assert st["mean"][i] - st["mean"][j] > 2.0 * np.hypot(st["err"][i], st["err"][j]), (delta, phi, alpha[i])
+            checked += 1
     if not checked:
         pytest.skip("not measured yet: alpha 0 and alpha 1 at the lowest stress (configs/validation.yaml)")
 
@@ -213,27 +215,25 @@ def test_contact_shares_by_pair_class(results):
     alpha measured, SS leads LL at alpha >= 0.75."""
     _, hi = _branches(results)
     checked = 0
-    for delta in results["delta"].values:
-        for phi in results["phi"].values:
-            alpha, st = _curve(results, delta=delta, phi=phi, stress=hi)
-            share = {p: _curve(results, f"eta_r_contact_{p}", over="eta_r", delta=delta, phi=phi, stress=hi)[1]["mean"]
-                     for p in ("LL", "LS", "SS")}
-            m = _measured(st)
-            pure = m & ((alpha == 0.0) | (alpha == 1.0))
-            assert np.all(share["LS"][pure] == 0.0)
-            assert np.all(share["SS"][m & (alpha == 0.0)] == 0.0)
-            assert np.all(share["LL"][m & (alpha == 1.0)] == 0.0)
-            mix = m & (alpha > 0.0) & (alpha < 1.0)
-            if mix.sum() < 3:
-                continue
-            k = int(np.nanargmax(np.where(m, share["LS"], -np.inf)))
-            assert 0.0 < alpha[k] < 1.0
-            assert share["LS"][k] > max(share["LL"][k], share["SS"][k])
-            first = np.nonzero(mix)[0][0]
-            assert share["LL"][first] > share["SS"][first], alpha[first]
-            for i in np.nonzero(mix & (alpha >= 0.75))[0]:
-                assert share["SS"][i] > share["LL"][i], alpha[i]
-            checked += 1
+    for delta, phi, alpha, st in _alpha_curves(results, hi):
+        share = {p: _curve(results, f"eta_r_contact_{p}", over="eta_r", delta=delta, phi=phi, stress=hi)[1]["mean"]
+                 for p in ("LL", "LS", "SS")}
+        m = _measured(st)
+        pure = m & ((alpha == 0.0) | (alpha == 1.0))
+        assert np.all(share["LS"][pure] == 0.0)
+        assert np.all(share["SS"][m & (alpha == 0.0)] == 0.0)
+        assert np.all(share["LL"][m & (alpha == 1.0)] == 0.0)
+        mix = m & (alpha > 0.0) & (alpha < 1.0)
+        if mix.sum() < 3:
+            continue
+        k = int(np.nanargmax(np.where(m, share["LS"], -np.inf)))
+        assert 0.0 < alpha[k] < 1.0
+        assert share["LS"][k] > max(share["LL"][k], share["SS"][k])
+        first = np.nonzero(mix)[0][0]
+        assert share["LL"][first] > share["SS"][first], alpha[first]
+        for i in np.nonzero(mix & (alpha >= 0.75))[0]:
+            assert share["SS"][i] > share["LL"][i], alpha[i]
+        checked += 1
     if not checked:
         pytest.skip("not measured yet: three or more mixtures at stress 100")
 
@@ -279,18 +279,16 @@ def test_mixtures_below_pure_small_at_high_stress(results):
     below eta_r(alpha = 1) (the mixtures jam later than monodisperse spheres)."""
     _, hi = _branches(results)
     checked = 0
-    for delta in results["delta"].values:
-        for phi in results["phi"].values:
-            alpha, st = _curve(results, delta=delta, phi=phi, stress=hi)
-            m = _measured(st)
-            mix = np.nonzero(m & (alpha > 0.0) & (alpha < 1.0))[0]
-            one = np.nonzero(m & (alpha == 1.0))[0]
-            if not (mix.size and one.size):
-                continue
-            k = mix[int(np.argmin(st["mean"][mix]))]
-            j = one[0]
-            assert st["mean"][j] - st["mean"][k] > 2.0 * np.hypot(st["err"][j], st["err"][k]), (delta, phi)
-            checked += 1
+    for delta, phi, alpha, st in _alpha_curves(results, hi):
+        m = _measured(st)
+        mix = np.nonzero(m & (alpha > 0.0) & (alpha < 1.0))[0]
+        one = np.nonzero(m & (alpha == 1.0))[0]
+        if not (mix.size and one.size):
+            continue
+        k = mix[int(np.argmin(st["mean"][mix]))]
+        j = one[0]
+        assert st["mean"][j] - st["mean"][k] > 2.0 * np.hypot(st["err"][j], st["err"][k]), (delta, phi)
+        checked += 1
     if not checked:
         pytest.skip("not measured yet: a mixture and alpha 1 at stress 100")
 
