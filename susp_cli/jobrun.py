@@ -25,6 +25,16 @@ from susp_cli.sim.params import SimParams
 
 CHECKPOINT_FORMAT = "susp-checkpoint-1"
 
+# which force sets the scale of a run (recorded in its job file)
+FORCE_SCALE = {
+    None: "critical load F0 (stress = sigma/sigma0, kn in F0/a_S^2)",
+    "frictionless": "imposed stress: the frictionless limit (stress 0, no tangential contact force) has no F0; "
+                    "the engine imposes stress 1 with F0 := 6 pi a_S^2 sigma, kn in that unit (see stress_over_kn)",
+    "frictional": "imposed stress: the frictional limit (stress inf, F0 = 0, Coulomb on every contact) has no "
+                  "F0; the engine imposes stress 1 with 6 pi a_S^2 sigma as force unit, kn in that unit "
+                  "(see stress_over_kn)",
+}
+
 SAMPLE_ATTRS: dict[str, tuple[str, str]] = {
     "strain": ("1", "strain at the end of the sample"),
     "time": ("6 pi eta0 a_S^2 / F0", "time at the end of the sample"),
@@ -103,6 +113,8 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
                             "sigma/(eta0 shear_rate)); contributions solvent + hydro + contact sum to it exactly",
         "contact_viscosity_note": "eta_r_contact counts contact forces only; eta_r_contact_lfdem adds the "
                                   "lubrication stresslet of the contact-driven velocities, as LF_DEM's output",
+        "limit": params.limit or "none",
+        "force_scale": FORCE_SCALE[params.limit],
         "n_particles": params.n_particles,
         "box_length": state.L,
         "final_le_offset": le_offset(state.strain, state.L),

@@ -25,7 +25,8 @@ COORD_ATTRS = {
     "delta": {"units": "1", "long_name": "size ratio a_L/a_S"},
     "alpha": {"units": "1", "long_name": "volume fraction of the solids that is small particles (requested)"},
     "phi": {"units": "1", "long_name": "total solids volume fraction"},
-    "stress": {"units": "sigma0 = F0/(6 pi a_S^2)", "long_name": "imposed shear stress sigma/sigma0"},
+    "stress": {"units": "sigma0 = F0/(6 pi a_S^2)",
+               "long_name": "imposed shear stress sigma/sigma0; 0 = frictionless limit, inf = frictional limit"},
     "realization": {"units": "1", "long_name": "index of the independent initial configuration"},
 }
 
@@ -63,7 +64,10 @@ SUMMARY_VARS: dict[str, tuple[str, str]] = {
     "N1_sem": ("sigma0", "standard error of N1 (block averaging)"),
     "N2_sem": ("sigma0", "standard error of N2 (block averaging)"),
     "pressure_sem": ("sigma0", "standard error of the particle pressure (block averaging)"),
-    "kn": ("F0/a_S^2", "normal contact stiffness used (force = kn * a_bar * overlap)"),
+    "kn": ("F0/a_S^2", "normal contact stiffness used (force = kn * a_bar * overlap); at stress 0 and inf, "
+                       "where there is no F0, the force unit is 6 pi a_S^2 sigma instead"),
+    "stress_over_kn": ("1", "imposed shear stress over the normal stiffness, sigma/k_n: the force scale of the "
+                            "run (the only one at stress 0 and inf; overlaps grow with it)"),
     "alpha_realized": ("1", "realised small-particle volume fraction of the solids"),
     "phi_realized": ("1", "realised solids volume fraction"),
     "strain_reached": ("1", "total strain reached"),

@@ -34,7 +34,7 @@ from typing import Annotated, Any, Optional
 
 import annotated_types as at
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
 from pydantic.fields import FieldInfo
 
 from susp_cli.errors import InputError
@@ -66,9 +66,21 @@ def _finite_or_none(v: Any) -> bool:
 
 
 def _item_type(name: str):
-    """The type of one grid value: SimParams' constraints, finite."""
+    """The type of one grid value: SimParams' constraints; finite, except the
+    stress, whose inf (YAML ``.inf``) is the frictional limit."""
     meta = SimParams.model_fields[name].metadata
+    if name == "stress":
+        return Annotated[(float, *meta, Field(allow_inf_nan=True), AfterValidator(_not_nan))]
     return Annotated[(float, *meta, Field(allow_inf_nan=False))]
+
+
+STRESS_ALLOWED = "must be a number in [0, inf] (0 and .inf: the frictionless and frictional limits)"
+
+
+def _not_nan(v: float) -> float:
+    if math.isnan(v):
+        raise ValueError(STRESS_ALLOWED)
+    return v
 
 
 def _grid_list(name: str) -> FieldInfo:
@@ -82,7 +94,7 @@ def _scalar_to_list(v: Any) -> Any:
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, ser_json_inf_nan="constants")
 
 
 def _sim_section(name: str, doc: str, fields: tuple[str, ...], **extra) -> type[_Section]:
@@ -269,6 +281,8 @@ def _allowed(loc: tuple) -> str | None:
     if leaf in GRID_FIELDS:
         meta = SimParams.model_fields[leaf].metadata
         text = _bounds_text(meta, False)
+        if leaf == "stress":
+            text = STRESS_ALLOWED
         return text if in_list else f"must be a list of numbers, each {text.removeprefix('must be ')}"
     if leaf == "n_particles_by_delta":
         if in_list:  # a value (pydantic gives the dict key as the last location part)
@@ -318,10 +332,7 @@ def _message(err: dict) -> str:
     if typ == "too_short" and allowed:
         return f"{path}: must not be empty; {allowed}"
     if typ == "finite_number" and allowed:
-        hint = ""
-        if loc and loc[0] == "grid" and "stress" in loc:
-            hint = " (stress = inf is a limit of the model, not a simulation: use a large stress such as 1000)"
-        return f"{path} = {_fmt(value)}: {allowed}{hint}"
+        return f"{path} = {_fmt(value)}: {allowed}"
     if typ == "value_error":
         text = msg.removeprefix("Value error, ")
         return f"{path} = {_fmt(value)}: {text}"

@@ -199,3 +199,29 @@ def test_partly_frictional_low_branch_is_flagged():
         assert str(p["phi_j0_note"].values) == "ok" and float(p["phi_j0_frictional_fraction"]) == 0.0
         assert str(p["phi_jmu_note"].values) == "ok"  # a frictional high branch is what it should be
         assert float(p["phi_jmu_frictional_fraction"]) == pytest.approx(0.97)
+
+
+def test_fit_uses_the_exact_limits_by_default_and_says_so():
+    """A results file with stress 0 and inf fits phi_J^0 on stress 0 and
+    phi_J^mu on stress inf, and jamming.nc records that these are the exact
+    limits; a file with only finite stresses says they stand in for them."""
+    import math
+
+    from susp_cli.model.fit import fit_jamming
+    from susp_cli.schema import empty_results
+
+    phi = [0.45, 0.5, 0.55]
+    ds = empty_results([2.0], [0.5], phi, [0.0, 10.0, math.inf], 1)
+    p = np.asarray(phi)
+    for s, pj in ((0.0, 0.66), (10.0, 0.62), (math.inf, 0.60)):
+        ds["eta_r"].loc[dict(stress=s)] = ((1 - p / pj) ** -2)[None, None, :, None]
+        ds["eta_r_sem"].loc[dict(stress=s)] = 0.01 * ((1 - p / pj) ** -2)[None, None, :, None]
+    ds["status"][:] = "ok"
+    jam, _ = fit_jamming(ds)
+    assert float(jam["phi_j0"].squeeze()) == pytest.approx(0.66, rel=1e-6)
+    assert float(jam["phi_jmu"].squeeze()) == pytest.approx(0.60, rel=1e-6)
+    assert jam.attrs["low_stress"] == 0.0 and math.isinf(jam.attrs["high_stress"])
+    assert jam.attrs["low_branch"].startswith("exact frictionless limit")
+    assert jam.attrs["high_branch"].startswith("exact frictional limit")
+    finite, _ = fit_jamming(ds.sel(stress=[10.0]))
+    assert "standing in for" in finite.attrs["low_branch"]

@@ -426,3 +426,35 @@ def test_error_bar_legend_says_how_many_runs_are_behind_the_points():
     ds1["status"][..., 1:] = "missing"
     one = " ".join(legend_texts(flow_curves(ds1, delta=4, phi=0.55)))
     assert "1 run" in one and "realizations" not in one
+
+
+def test_flow_curve_draws_the_exact_limits_as_plateaus_at_the_axis_ends():
+    """stress 0 and inf are not placed on the log axis: each series gets a
+    horizontal plateau at eta_r(0) left of the finite stresses and at
+    eta_r(inf) right of them, ticks labelled 0 and inf, and the finite curve
+    itself has only the finite stresses."""
+    import math
+
+    from susp_cli.plotting.results import _limit_positions
+
+    stress = [0.0, 1.0, 10.0, math.inf]
+    ds = empty_results([4.0], [0.25, 0.75], [0.55], stress, 2)
+    eta = np.array([5.0, 6.0, 20.0, 30.0])[None, None, None, :, None] * np.array([1.0, 1.5])[None, :, None, None, None]
+    ds["eta_r"][:] = np.broadcast_to(eta, ds["eta_r"].shape)
+    ds["eta_r_sem"][:] = 0.1
+    ds["status"][:] = "ok"
+    fig = flow_curves(ds, delta=4.0, phi=0.55)
+    ax = fig.axes[0]
+    pos = _limit_positions(np.asarray(stress))
+    assert pos[0.0] < 1.0 and pos[math.inf] > 10.0
+    conts = [c for c in ax.containers if isinstance(c, ErrorbarContainer)]
+    curves = [c for c in conts if len(c.lines[0].get_xdata()) > 1]
+    assert all(np.all(np.isfinite(c.lines[0].get_xdata())) and set(c.lines[0].get_xdata()) == {1.0, 10.0}
+               for c in curves)
+    plateaus = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == 2 and ln.get_ydata()[0] == ln.get_ydata()[1]]
+    found = {(round(float(np.sqrt(np.prod(ln.get_xdata()))), 9), float(ln.get_ydata()[0])) for ln in plateaus}
+    for k, a in enumerate([1.0, 1.5]):
+        assert (round(pos[0.0], 9), 5.0 * a) in found
+        assert (round(pos[math.inf], 9), 30.0 * a) in found
+    labels = [t.get_text() for t in ax.get_xticklabels()]
+    assert "$0$" in labels and r"$\infty$" in labels

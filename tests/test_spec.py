@@ -93,8 +93,8 @@ BAD = [
     (with_("grid.phi", [0.5, 0.5]), "grid.phi[1] = 0.5: duplicate value"),
     (with_("grid.phi", []), "grid.phi: must not be empty"),
     (with_("grid.phi", "dense"), "grid.phi[0] = 'dense': must be a number in (0, 0.7]"),
-    (with_("grid.stress", [1, -3]), "grid.stress[1] = -3: must be a number in (0, inf)"),
-    (with_("grid.stress", [1, float("inf")]), "grid.stress[1] = inf: must be a number in (0, inf) (stress = inf is"),
+    (with_("grid.stress", [1, -3]), "grid.stress[1] = -3: must be a number in [0, inf] (0 and .inf: the"),
+    (with_("grid.stress", [1, float("nan")]), "grid.stress[1] = nan: must be a number in [0, inf] (0 and .inf"),
     (with_("grid.delta", [0.5]), "grid.delta[0] = 0.5: must be a number in [1, 20]"),
     (with_("grid.realizations", 0), "grid.realizations = 0: must be an integer in [1, 1000]"),
     (without("grid.alpha"), "grid.alpha: missing"),
@@ -206,3 +206,23 @@ def test_validating_a_spec_does_not_import_numba():
             f"s, _ = load_spec({str(CONFIGS / 'fig1_delta4.yaml')!r}); expand(s); "
             "assert 'numba' not in sys.modules, 'numba imported'")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=REPO)
+
+
+def test_the_two_limits_are_grid_stresses(tmp_path):
+    """0 and .inf in grid.stress are the frictionless and frictional limits:
+    they parse from YAML, become jobs with those stresses, and keep their
+    identity through the job's parameter JSON (inf is not turned into null)."""
+    from susp_cli.sim.params import SimParams
+    from susp_cli.sweep.grid import expand
+
+    path = tmp_path / "lim.yaml"
+    path.write_text("name: lim\ngrid: {delta: [2], alpha: [0.5], phi: [0.5], stress: [0, 1, .inf]}\n")
+    spec, _ = load_spec(path)
+    assert list(spec.grid.stress) == [0.0, 1.0, float("inf")]
+    jobs = expand(spec)
+    stresses = sorted(j.stress for j in jobs)
+    assert stresses == [0.0, 1.0, float("inf")]
+    for j in jobs:
+        back = SimParams.model_validate_json(j.params.model_dump_json())
+        assert back == j.params and back.limit == {0.0: "frictionless", float("inf"): "frictional"}.get(j.stress)
+    assert len({j.job_id for j in jobs}) == 3

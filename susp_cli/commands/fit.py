@@ -55,10 +55,10 @@ def fit(
                                                                "with the Yu-Standish prediction (.png, .pdf, .svg)")] = None,
     low_stress: Annotated[Optional[float], typer.Option(
         "--low-stress", help="stress of the frictionless branch (sigma/sigma0, one of the file's stresses; "
-                             "default the lowest)")] = None,
+                             "default the lowest: 0, the exact frictionless limit, when the file has it)")] = None,
     high_stress: Annotated[Optional[float], typer.Option(
         "--high-stress", help="stress of the frictional branch (sigma/sigma0, one of the file's stresses; "
-                              "default the highest)")] = None,
+                              "default the highest: inf, the exact frictional limit, when the file has it)")] = None,
 ) -> None:
     """Fit the jamming points phi_J^0 (low stress) and phi_J^mu (high stress) per (delta, alpha).
 
@@ -93,8 +93,8 @@ def fit(
     if not console.is_terminal:
         console = Console(width=140)
     t = Table(title=f"susp fit {results}: eta_r = (1 - phi/phi_J)^-2 per (delta, alpha)",
-              caption=(f"phi_J^0 from stress {jam.attrs['low_stress']:g}, phi_J^mu from stress "
-                       f"{jam.attrs['high_stress']:g} (sigma/sigma0); n = flowing phi values used"),
+              caption=(f"phi_J^0 from the {jam.attrs['low_branch']}, phi_J^mu from the {jam.attrs['high_branch']} "
+                       "(stress sigma/sigma0); n = flowing phi values used"),
               title_justify="left", caption_justify="left")
     for col in ("delta", "alpha", "phi_J^0", "n", "phi_J^mu", "n", "notes"):
         t.add_column(col, justify="left" if col == "notes" else "right")

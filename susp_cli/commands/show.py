@@ -117,7 +117,9 @@ def show(
         table.add_column(col, justify="right")
     stresses = ds["stress"].values
     for s in stresses:
-        table.add_column(f"{s:g}", justify="right")
+        # the exact limits say what they are
+        name = {0.0: "0 (frictionless)", float("inf"): "inf (frictional)"}.get(float(s), f"{s:g}")
+        table.add_column(name, justify="right")
     for d in ds["delta"].values:
         for a in ds["alpha"].values:
             for p in ds["phi"].values:

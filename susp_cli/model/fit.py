@@ -150,6 +150,13 @@ def _pick_stress(stresses: np.ndarray, value: float | None, option: str, lowest:
 LOW_BRANCH_MAX_FRICTIONAL = 0.05
 
 
+def branch_kind(stress: float, limit: str) -> str:
+    """What a fit branch stands for, as written to jamming.nc."""
+    if stress == 0.0 or np.isinf(stress):
+        return f"exact {limit} limit (stress {stress:g})"
+    return f"finite stress {stress:g} standing in for the {limit} limit"
+
+
 def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: float | None = None,
                 source: str = "results file") -> tuple[xr.Dataset, dict]:
     """phi_J^0 and phi_J^mu per (delta, alpha) of a results dataset.
@@ -158,7 +165,8 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
     ``phi_j0_note``, ``phi_jmu_note`` and the jammed bounds) and a dict of
     per-(delta, alpha) :class:`BranchFit` under keys ``("0"|"mu", delta, alpha)``.
     ``low_stress``/``high_stress`` [sigma0]: branches to use (default the
-    lowest/highest stress in the data).
+    lowest/highest stress in the data: the exact limits 0 and inf when the
+    file has them; the attributes ``low_branch``/``high_branch`` say which).
     """
     check_results(ds, source=source)
     stresses = np.asarray(ds["stress"].values, dtype=float)
@@ -174,6 +182,8 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
                    "jammed points bound phi_J from above (fits above the bound are clipped and flagged)"),
         "low_stress": s_lo,
         "high_stress": s_hi,
+        "low_branch": branch_kind(s_lo, "frictionless"),
+        "high_branch": branch_kind(s_hi, "frictional"),
         "stress_unit": "sigma0 = F0/(6 pi a_S^2)",
         "susp_version": __version__,
     })

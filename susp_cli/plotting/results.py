@@ -23,6 +23,7 @@ Units: stress sigma/sigma0 with sigma0 = F0/(6 pi a_S^2); eta_r = eta/eta0.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import matplotlib
@@ -258,7 +259,78 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: tuple[int, int] | None =
 
 
 def _value_label(dim: str, v: float) -> str:
+    if dim == "stress" and (v == 0 or np.isinf(v)):
+        end = "0" if v == 0 else r"\infty"
+        return f"${SYMBOL[dim]} \\to {end}$"
     return f"${SYMBOL[dim]} = {_fmt(v)}$"
+
+
+# where the two rate-independent limits sit on a log stress axis: this many
+# decades beyond the finite stresses, drawn as short plateaus of this half-width
+LIMIT_GAP_DECADES = 0.9
+LIMIT_HALF_DECADES = 0.3
+
+
+def _limit_positions(stress: np.ndarray) -> dict[float, float]:
+    """x positions of the stress 0 and inf plateaus on a log axis: beyond the
+    finite stresses (or around 1 when there are none)."""
+    finite = stress[(stress > 0) & np.isfinite(stress)]
+    lo, hi = (finite.min(), finite.max()) if finite.size else (1.0, 1.0)
+    return {0.0: lo / 10 ** LIMIT_GAP_DECADES, math.inf: hi * 10 ** LIMIT_GAP_DECADES}
+
+
+def _plot_limits(ax: Axes, stress: np.ndarray, stats: dict, color) -> None:
+    """The stress 0 and inf points of one flow curve as horizontal plateaus
+    (eta_r does not depend on the stress there) with their error bars."""
+    pos = _limit_positions(stress)
+    for k, s in enumerate(stress):
+        if s not in pos:
+            continue
+        x = pos[s]
+        m, e = stats["mean"][k], stats["err"][k]
+        if np.isfinite(m):
+            xs = [x / 10 ** LIMIT_HALF_DECADES, x * 10 ** LIMIT_HALF_DECADES]
+            ax.plot(xs, [m, m], color=color, lw=2.2, solid_capstyle="butt", zorder=3)
+            if np.isfinite(e):
+                ax.errorbar([x], [m], yerr=[e], color=color, ls="", capsize=2, elinewidth=0.8, zorder=3)
+        elif stats["jammed"][k]:
+            _mark_jammed(ax, [x], np.array([True]), color)
+
+
+def _label_limits(ax: Axes, stress: np.ndarray) -> None:
+    """Dotted separators, ticks labelled 0 and inf under the plateaus, and the
+    words 'frictionless limit' / 'frictional limit' above them; the log ticks
+    of the finite stresses stay between the separators."""
+    pos = _limit_positions(stress)
+    finite = stress[(stress > 0) & np.isfinite(stress)]
+    edges = {0.0: pos[0.0] * 10 ** (LIMIT_HALF_DECADES + 0.15), math.inf: pos[math.inf] / 10 ** (LIMIT_HALF_DECADES + 0.15)}
+    lo = pos[0.0] / 10 ** (LIMIT_HALF_DECADES + 0.1) if 0.0 in stress else None
+    hi = pos[math.inf] * 10 ** (LIMIT_HALF_DECADES + 0.1) if math.inf in stress else None
+    cur = ax.get_xlim()
+    ax.set_xlim(lo if lo is not None else cur[0], hi if hi is not None else cur[1])
+    left = edges[0.0] if 0.0 in stress else -math.inf
+    right = edges[math.inf] if math.inf in stress else math.inf
+    ticks, labels, minor = [], [], []
+    if finite.size:
+        fmt = ax.xaxis.get_major_formatter()
+        span = (finite.min() / 10, finite.max() * 10)
+        ticks = [t for t in matplotlib.ticker.LogLocator().tick_values(*span) if left < t < right]
+        fmt.set_locs(ticks)
+        labels = [fmt(t) for t in ticks]
+        minor = [t for t in matplotlib.ticker.LogLocator(subs=np.arange(2, 10)).tick_values(*span)
+                 if left < t < right]
+    for s, x in pos.items():
+        if s not in stress:
+            continue
+        if finite.size:
+            ax.axvline(edges[s], color="0.6", ls=":", lw=0.8, zorder=1)
+        ticks.append(x)
+        labels.append("$0$" if s == 0 else r"$\infty$")
+        ax.annotate("frictionless\nlimit" if s == 0 else "frictional\nlimit", xy=(x, 0.97),
+                    xycoords=("data", "axes fraction"), ha="center", va="top", fontsize="x-small", color="0.3")
+    ax.set_xticks(ticks, labels)
+    ax.set_xticks(minor, minor=True)
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
 
 
 def _title(**fixed: float) -> str:
@@ -299,10 +371,18 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
     stats = [realization_stats(sub.sel({per: v}).transpose("stress", "realization")) for v in values]
     _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
     any_jam = False
+    # the finite stresses as curves; the exact limits 0 and inf as plateaus at the axis ends
+    finite = (stress > 0) & np.isfinite(stress)
     for v, st, c in zip(values, stats, _series_colors(len(values))):
-        _plot_series(ax, stress, st, c, _value_label(per, v))
+        _plot_series(ax, stress[finite], {k: a[finite] for k, a in st.items()}, c, _value_label(per, v))
+        if not finite.all():
+            if not finite.any():
+                ax.plot([], [], color=c, lw=2.2, label=_value_label(per, v))
+            _plot_limits(ax, stress, st, c)
         any_jam |= bool(st["jammed"].any())
     _log_axes(ax, "xy")
+    if not finite.all():
+        _label_limits(ax, stress)
     ax.set_xlabel(STRESS_LABEL)
     ax.set_ylabel(ETA_LABEL)
     ax.set_title(_title(delta=d, **{fixed_dim: f}))

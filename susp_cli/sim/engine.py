@@ -34,7 +34,6 @@ from numba import njit
 from susp_cli.sim.assembly import assemble, build_pattern, constants_table, pair_geometry
 from susp_cli.sim.box import le_offset, wrap_positions
 from susp_cli.sim.contacts import (
-    CRITICAL_LOAD,
     contact_forces,
     contact_virial,
     sliding_velocities,
@@ -121,6 +120,9 @@ def _count_contacts(gap, frictional, pair_class, out_n, out_f):
                 out_f[c] += 1.0
 
 
+PROFILE_PHASES = ("neighbours", "assembly", "contacts", "factorization", "solves", "stress", "update", "steps")
+
+
 class JammedError(Exception):
     """Internal signal: the jamming criterion was met."""
 
@@ -179,7 +181,7 @@ def initial_kn(params: SimParams) -> float:
     About 100 x stress: LF_DEM practice (1e4 at stress 100, 2e5 at 1885 for
     delta 4, phi 0.55), since contact forces scale with the stress.
     """
-    return float(params.kn) if params.kn is not None else max(10.0, 100.0 * params.stress)
+    return float(params.kn) if params.kn is not None else max(10.0, 100.0 * params.stress_sim)
 
 
 def initial_state(params: SimParams) -> SimState:
@@ -230,6 +232,11 @@ class Simulation:
         self.consts = constants_table(1.0, float(params.delta))
         self.solver = SPDSolver(solver, threads=solver_threads)
         self.kn_fixed = params.kn is not None
+        # the imposed stress and the critical load in the engine's force unit:
+        # (stress, F0 = 1) at a finite stress, (1, inf) at stress 0, (1, 0) at
+        # stress inf, where the imposed stress is the force unit (SimParams.stress_sim)
+        self.stress = params.stress_sim
+        self.critical_load = params.critical_load
         self._acc = np.zeros(N_ACC)
         n6 = 6 * self.n
         self._b = np.zeros((n6, 2))
@@ -242,6 +249,8 @@ class Simulation:
         self.last_shear_rate = float("nan")
         self.last_sigma_xy = float("nan")
         self.last_dt = float("nan")
+        # wall seconds per phase of step(), summed (benchmarks/profile_step.py)
+        self.profile = dict.fromkeys(PROFILE_PHASES, 0.0)
 
     # -- neighbour list -------------------------------------------------------
     def _rebuild(self) -> None:
@@ -282,10 +291,15 @@ class Simulation:
     def step(self) -> None:
         s, p = self.s, self.p
         n = self.n
+        clock = _time.perf_counter
+        prof = self.profile
+        t0 = clock()
         offset = le_offset(s.strain, s.L)
         if self._force_rebuild or needs_rebuild_sheared(s.na_disp, s.strain - s.strain_at_build,
                                                         self._rc_max, p.neighbor_skin):
             self._rebuild()
+        t1 = clock()
+        prof["neighbours"] += t1 - t0
         pair_geometry(s.pos, s.radius, s.L, offset, s.pi, s.pj, self._nvec, self._dist, self._gap, self._img)
         b = self._b
         b_strain = np.zeros(6 * n)
@@ -293,13 +307,21 @@ class Simulation:
                  p.lub_max_gap, p.lub_regularization, self._diag_ptr, self._pair_ptr,
                  self._data, b_strain, self._lub, self._loglub, self._active)
         b_con = np.zeros(6 * n)
+        t_c = clock()
+        prof["assembly"] += t_c - t1
         max_ov = contact_forces(s.radius, s.pi, s.pj, self._nvec, self._dist, self._gap, s.ut,
-                                s.kn, p.kt_ratio * s.kn, p.mu, CRITICAL_LOAD, b_con,
+                                s.kn, p.kt_ratio * s.kn, p.mu, self.critical_load, b_con,
                                 self._fn, self._ft, self._fric)
         b[:, 0] = b_strain
         b[:, 1] = b_con
+        t2 = clock()
+        prof["contacts"] += t2 - t_c
         self.solver.factorize(self._data)
+        t3 = clock()
+        prof["factorization"] += t3 - t2
         x = self.solver.solve(b)
+        t4 = clock()
+        prof["solves"] += t4 - t3
         u1 = np.ascontiguousarray(x[:, 0])
         uc = np.ascontiguousarray(x[:, 1])
         rate_h = np.zeros((3, 6))
@@ -308,16 +330,18 @@ class Simulation:
         hydro_stresslets(s.pi, s.pj, self._nvec, self._lub, self._loglub, self._active, s.species,
                          self.consts, self._class, u1, uc, rate_h, con_h)
         contact_virial(s.pi, s.pj, self._nvec, self._dist, self._gap, self._fn, self._ft, self._class, vir)
+        t5 = clock()
+        prof["stress"] += t5 - t4
         f = self.stress_factor
         coef_a = 1.0 + f * rate_h[:, XY].sum()
         coef_b = f * (con_h[:, XY].sum() + vir[:, XY].sum())
-        rate = (p.stress - coef_b) / coef_a
+        rate = (self.stress - coef_b) / coef_a
         if rate < 0.0:
             rate = 0.0  # cannot flow at this stress right now; the jam test decides
         vel = rate * u1 + uc
         vslide = sliding_velocities(s.radius, s.pi, s.pj, self._nvec, self._gap, vel, rate, self._vt)
         a_min = self._a_min
-        vmax = max(_max_speed(vel, n) / a_min, vslide / a_min, rate, p.stress / p.jam_eta_r)
+        vmax = max(_max_speed(vel, n) / a_min, vslide / a_min, rate, self.stress / p.jam_eta_r)
         dt = p.disp_max / vmax
 
         # --- time integrals of the observables --------------------------------
@@ -338,7 +362,7 @@ class Simulation:
         acc[A_OVMAX] = max(acc[A_OVMAX], max_ov)
         acc[A_STEPS] += 1
         s.max_overlap = max(s.max_overlap, max_ov)
-        self.last_eta_r = p.stress / rate if rate > 0 else float("inf")
+        self.last_eta_r = self.stress / rate if rate > 0 else float("inf")
         self.last_shear_rate = rate
         self.last_sigma_xy = rate + sig[XY]  # solvent + particles [sigma0]; = stress unless rate was clipped
         self.last_dt = dt
@@ -350,6 +374,8 @@ class Simulation:
         s.time += dt
         s.step += 1
         wrap_positions(s.pos, s.L, le_offset(s.strain, s.L))
+        prof["update"] += clock() - t5
+        prof["steps"] += 1
 
     # -- samples ----------------------------------------------------------------
     def _close_sample(self) -> None:
@@ -359,7 +385,7 @@ class Simulation:
         sig = acc[A_SIG:A_SIG + 6] / t
         ncon = acc[A_NCON:A_NCON + 3] / t
         nfric = acc[A_NFRIC:A_NFRIC + 3] / t
-        eta = p.stress * t / g if g > 0 else math.inf
+        eta = self.stress * t / g if g > 0 else math.inf
         hyd = acc[A_HYD:A_HYD + 3] / g if g > 0 else np.full(3, np.nan)
         con = acc[A_CON:A_CON + 3] / g if g > 0 else np.full(3, np.nan)
         lfd = acc[A_LFDEM] / g if g > 0 else np.nan
@@ -392,7 +418,7 @@ class Simulation:
 
     def _check_jammed(self) -> bool:
         s, p = self.s, self.p
-        tau = p.stress * s.time  # strain the solvent alone would have reached
+        tau = self.stress * s.time  # strain the solvent alone would have reached
         if tau - s.jam_tau_mark >= p.jam_eta_r * p.jam_strain_window:
             if s.strain - s.jam_strain_mark < p.jam_strain_window:
                 return True
@@ -456,7 +482,7 @@ class Simulation:
             dg = np.diff(np.concatenate([[0.0], s.samples[:, col("strain")]]))
             sel = s.samples[:, col("strain")] > self.p.transient_strain
             if sel.any() and dg[sel].sum() > 0:
-                eta_mean = self.p.stress * dt[sel].sum() / dg[sel].sum()
+                eta_mean = self.stress * dt[sel].sum() / dg[sel].sum()
         return {"strain": s.strain, "strain_target": self.p.strain, "eta_r": self.last_eta_r,
                 "eta_r_mean": eta_mean, "shear_rate": self.last_shear_rate, "steps": s.step,
                 "wall": wall, "status": s.status}
@@ -514,7 +540,8 @@ def summarize(params: SimParams, state: SimState) -> dict:
     out.update({f"{k}_sem": float("nan") for k in SEM_STRAIN_WEIGHTED + SEM_TIME_WEIGHTED})
     out.update({"max_overlap": state.max_overlap, "kn": state.kn, "alpha_realized": state.alpha_realized,
                 "phi_realized": state.phi_realized, "strain_reached": state.strain,
-                "n_steps": float(state.step), "wall_time": state.wall_time})
+                "n_steps": float(state.step), "wall_time": state.wall_time,
+                "stress_over_kn": params.stress_sim / (SIX_PI * state.kn)})
     if len(S) == 0:
         return out
     t_end = S[:, col("time")]
@@ -531,7 +558,7 @@ def summarize(params: SimParams, state: SimState) -> dict:
         sel = np.ones(len(S), bool)
     T = dt[sel].sum()
     G = dg[sel].sum()
-    out["eta_r"] = params.stress * T / G
+    out["eta_r"] = params.stress_sim * T / G
     out["shear_rate"] = G / T
     out["eta_r_solvent"] = 1.0
     for name in ("eta_r_hydro", "eta_r_contact", "eta_r_contact_lfdem") + tuple(

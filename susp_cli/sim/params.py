@@ -14,17 +14,25 @@ from typing import Optional
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
+# In the stress 0 and stress inf limits the imposed stress is the force unit
+# (see SimParams.stress_sim): the engine imposes this stress.
+LIMIT_STRESS = 1.0
+
+
 class SimParams(BaseModel):
     """One state point and realization, plus the numerics to simulate it."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # inf (the frictional limit) is written to JSON as Infinity, not null
+    model_config = ConfigDict(extra="forbid", frozen=True, ser_json_inf_nan="constants")
 
     # --- state point --------------------------------------------------------
     delta: float = Field(4.0, ge=1.0, le=20.0, description="size ratio a_L/a_S [1], in [1, 20]")
     alpha: float = Field(0.25, ge=0.0, le=1.0,
                          description="volume fraction of the solids that is small particles [1], in [0, 1]")
     phi: float = Field(0.55, gt=0.0, le=0.7, description="total solids volume fraction [1], in (0, 0.7]")
-    stress: float = Field(100.0, gt=0.0, description="imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)], > 0, finite")
+    stress: float = Field(100.0, ge=0.0,
+                          description="imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)], >= 0; "
+                                      "0 = the frictionless limit, inf = the fully frictional limit")
     n_particles: int = Field(500, ge=2, le=200_000, description="number of particles N [1], in [2, 200000]")
     seed: int = Field(1, ge=0, description="seed of the initial configuration (and any randomness) [1], >= 0")
 
@@ -61,10 +69,40 @@ class SimParams(BaseModel):
                                  description="neighbour-list skin added to the lubrication range [a_S]; small, "
                                              "because skin pairs are explicit zeros that add fill to the factorisation")
 
+    # --- the two rate-independent limits --------------------------------------
+    @property
+    def limit(self) -> str | None:
+        """"frictionless" at stress 0, "frictional" at stress inf, None at a finite stress."""
+        if self.stress == 0.0:
+            return "frictionless"
+        if math.isinf(self.stress):
+            return "frictional"
+        return None
+
+    @property
+    def stress_sim(self) -> float:
+        """The shear stress the engine imposes, in its force unit [sigma0].
+
+        At a finite stress the force unit is the critical load F0 and this is
+        ``stress``.  In the two limits there is no F0 and eta_r does not depend
+        on the stress: the imposed stress itself is the force unit
+        (F = 6 pi a_S^2 sigma), so the engine imposes 1 and ``kn`` is the
+        stiffness in units of 6 pi sigma a_S, i.e. a stiffness kn in a limit
+        run matches ``kn x stress`` at a finite stress (LIMIT_STRESS).
+        """
+        return LIMIT_STRESS if self.limit else float(self.stress)
+
+    @property
+    def critical_load(self) -> float:
+        """F0 in the engine's force unit: 1; inf in the frictionless limit (no
+        contact ever frictional); 0 in the frictional limit (every contact
+        obeys Coulomb with mu from the moment it forms)."""
+        return {"frictionless": math.inf, "frictional": 0.0}.get(self.limit, 1.0)
+
     @model_validator(mode="after")
     def _check(self) -> "SimParams":
-        if not math.isfinite(self.stress):
-            raise ValueError("stress must be finite for a simulation (inf is a model limit only)")
+        if math.isnan(self.stress):
+            raise ValueError("stress must be a number >= 0 (0 and inf are the two rate-independent limits)")
         if self.transient_strain >= self.strain:
             raise ValueError(f"transient_strain = {self.transient_strain} must be < strain = {self.strain}")
         return self
