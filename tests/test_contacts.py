@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from susp_cli.sim.contacts import contact_forces, contact_virial, sliding_velocities
@@ -31,6 +31,9 @@ def forces(radius, pi, pj, nvec, dist, gap, ut, kn=100.0, kt=50.0, mu=1.0, f0=1.
 @given(a1=st.floats(1.0, 12.0), h=st.floats(-0.3, -1e-6), ux=st.floats(-1, 1), uy=st.floats(-1, 1),
        uz=st.floats(-1, 1), kn=st.floats(1.0, 1e5), mu=st.floats(0.0, 2.0))
 @settings(max_examples=200, deadline=None)
+# tiny stretches and friction coefficients: the bound must hold in the subnormal range too
+@example(a1=4.0, h=-0.01, ux=1e-160, uy=-2e-160, uz=1e-161, kn=1e5, mu=1e-160)
+@example(a1=1.0, h=-0.3, ux=0.5, uy=0.1, uz=-0.7, kn=1e5, mu=1e-160)
 def test_coulomb_bound_and_critical_load(a1, h, ux, uy, uz, kn, mu):
     geo = two_spheres(1.0, a1, h, n=(0.3, 0.9, -0.2))
     ut = np.array([[ux, uy, uz]])

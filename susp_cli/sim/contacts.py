@@ -80,7 +80,10 @@ def contact_forces(radius, pi, pj, nvec, dist, gap, ut, kn, kt, mu, f0, b, fn, f
             t0 = ktab * ut[p, 0]
             t1 = ktab * ut[p, 1]
             t2 = ktab * ut[p, 2]
-            tn = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+            # scaled norm: squares of tiny stretches would underflow and let
+            # a force past the bound
+            tm = max(abs(t0), abs(t1), abs(t2))
+            tn = tm * math.sqrt((t0 / tm) ** 2 + (t1 / tm) ** 2 + (t2 / tm) ** 2) if tm > 0.0 else 0.0
             bound = mu * (f_n - f0)
             if tn > bound:
                 s = bound / tn
