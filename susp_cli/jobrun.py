@@ -18,7 +18,7 @@ import xarray as xr
 
 import susp_cli
 from susp_cli.atomic import atomic_path
-from susp_cli.schema import SUMMARY_VARS
+from susp_cli.schema import SUMMARY_VARS, upgrade_names
 from susp_cli.sim.box import le_offset
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, SimState, summarize
 from susp_cli.sim.params import SimParams
@@ -111,8 +111,9 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
         "length_unit": "a_S",
         "eta_r_definition": "stress * total time / total strain over the steady state (strain-weighted mean of "
                             "sigma/(eta0 shear_rate)); contributions solvent + hydro + contact sum to it exactly",
-        "contact_viscosity_note": "eta_r_contact counts contact forces only; eta_r_contact_lfdem adds the "
-                                  "lubrication stresslet of the contact-driven velocities, as LF_DEM's output",
+        "contact_viscosity_note": "eta_r_contact counts contact forces only; eta_r_contact_driven adds the "
+                                  "lubrication stresslets of the contact-driven velocities (LF_DEM's contact "
+                                  "viscosity books touching pairs' dashpot from the full velocities instead)",
         "limit": params.limit or "none",
         "force_scale": FORCE_SCALE[params.limit],
         "n_particles": params.n_particles,
@@ -133,7 +134,7 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
     """
     path = Path(path)
     with xr.open_dataset(path) as ds:
-        ds = ds.load()
+        ds = upgrade_names(ds.load())
     params = SimParams.model_validate_json(ds.attrs["params_json"])
     n = ds.sizes.get("sample", 0)
     samples = (np.column_stack([ds[f"ts_{name}"].values for name in SAMPLE_FIELDS]) if n

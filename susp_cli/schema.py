@@ -48,7 +48,10 @@ SUMMARY_VARS: dict[str, tuple[str, str]] = {
     "eta_r_hydro_LL": ("1 (eta/eta0)", "lubrication contribution to eta_r from large-large pairs"),
     "eta_r_hydro_LS": ("1 (eta/eta0)", "lubrication contribution to eta_r from large-small pairs"),
     "eta_r_hydro_SS": ("1 (eta/eta0)", "lubrication contribution to eta_r from small-small pairs"),
-    "eta_r_contact_lfdem": ("1 (eta/eta0)", "LF_DEM's 'contact viscosity': contact stress plus the lubrication stresslet of the contact-driven velocities"),
+    "eta_r_contact_driven": ("1 (eta/eta0)", "contact stress plus the lubrication stresslets of the contact-driven "
+                                             "velocities U_C (R U_C = F_C): the stress the contact forces cause. Not "
+                                             "LF_DEM's contact viscosity, which books the dashpot of touching pairs "
+                                             "from the full velocities instead"),
     "frictional_fraction": ("1", "fraction of contacts that are frictional (F_n >= F0), steady-state mean"),
     "contacts_per_particle": ("1", "mean number of contacts per particle"),
     "N1": ("sigma0", "first normal stress difference sigma_xx - sigma_yy, steady-state mean"),
@@ -76,6 +79,21 @@ SUMMARY_VARS: dict[str, tuple[str, str]] = {
 }
 
 RESULT_VARS = tuple(SUMMARY_VARS)
+# Variables renamed since job files were first written: old name -> new name.
+# Readers of job and results files apply it (``upgrade_names``).
+RENAMED_VARS = {"eta_r_contact_lfdem": "eta_r_contact_driven"}
+
+
+def upgrade_names(ds: xr.Dataset) -> xr.Dataset:
+    """A dataset written before a rename, with today's names (also the ``ts_`` series)."""
+    names = {}
+    for old, new in RENAMED_VARS.items():
+        for prefix in ("", "ts_"):
+            if prefix + old in ds.variables and prefix + new not in ds.variables:
+                names[prefix + old] = prefix + new
+        if old + "_sem" in ds.variables and new + "_sem" not in ds.variables:
+            names[old + "_sem"] = new + "_sem"
+    return ds.rename(names) if names else ds
 # What `susp fit` needs from a results file.
 FIT_REQUIRED = ("eta_r",)
 

@@ -62,6 +62,8 @@ def _other_value(name: str, value):
     """A different valid value of a SimParams field."""
     base = SimParams().model_dump()
     candidates = [1, 2, 0.5, 0.3, 1e-4, 0.01, 0.9]
+    if isinstance(value, str):
+        candidates = [c for c in ("ab2", "euler") if c != value]
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         candidates = [value * 1.1, value * 0.9, value + 1, value + 0.01] + candidates
     for c in candidates:

@@ -179,3 +179,18 @@ def test_without_flock_the_pid_record_decides(tmp_path, monkeypatch):
     path.write_text(json.dumps({"pid": int(dead), "host": "elsewhere", "started": "?", "spec": "remote"}))
     with pytest.raises(LockedError, match="on host elsewhere"):  # another host: cannot tell, respected
         RunLock(tmp_path).acquire()
+
+
+def test_old_variable_names_are_read_under_their_new_names():
+    """A file written before eta_r_contact_lfdem was renamed (it is not LF_DEM's
+    contact viscosity) reads with the new name, its time series too."""
+    import xarray as xr
+
+    from susp_cli.schema import RENAMED_VARS, upgrade_names
+
+    ds = xr.Dataset({"eta_r_contact_lfdem": ((), 3.0), "ts_eta_r_contact_lfdem": (("sample",), [1.0, 2.0]),
+                     "eta_r": ((), 5.0)})
+    up = upgrade_names(ds)
+    assert RENAMED_VARS["eta_r_contact_lfdem"] == "eta_r_contact_driven"
+    assert float(up["eta_r_contact_driven"]) == 3.0 and list(up["ts_eta_r_contact_driven"].values) == [1.0, 2.0]
+    assert "eta_r_contact_lfdem" not in up and float(up["eta_r"]) == 5.0

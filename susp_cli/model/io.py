@@ -28,7 +28,9 @@ def open_dataset(path, option: str, what: str) -> xr.Dataset:
         raise InputError(f"{option} = {path}: file not found (needs {what})")
     try:
         with xr.open_dataset(p) as ds:
-            return ds.load()
+            from susp_cli.schema import upgrade_names
+
+            return upgrade_names(ds.load())
     except Exception as exc:  # netCDF4/h5 raise many types; the user only needs to know it is unreadable
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"{option} = {path}: not a readable NetCDF file ({msg})") from None

@@ -59,11 +59,12 @@ A_OVSUM = 21         # sum over steps of the per-step largest overlap
 A_OVMAX = 22         # largest overlap in the sample
 A_STEPS = 23         # steps in the sample
 N_ACC = 24
+N_OBS = 13           # per-step observables that the integrator weights: sig(6), hydro(3), contact(3), lfdem
 
 SAMPLE_FIELDS = (
     "strain", "time", "shear_rate", "eta_r", "eta_r_hydro", "eta_r_contact",
     "eta_r_hydro_SS", "eta_r_hydro_LS", "eta_r_hydro_LL",
-    "eta_r_contact_SS", "eta_r_contact_LS", "eta_r_contact_LL", "eta_r_contact_lfdem",
+    "eta_r_contact_SS", "eta_r_contact_LS", "eta_r_contact_LL", "eta_r_contact_driven",
     "sigma_xx", "sigma_xy", "sigma_xz", "sigma_yy", "sigma_yz", "sigma_zz",
     "N1", "N2", "pressure", "contacts_per_particle", "frictional_fraction",
     "contacts_SS", "contacts_LS", "contacts_LL",
@@ -155,10 +156,18 @@ class SimState:
     # non-affine displacement of each particle and strain since the list was built
     na_disp: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     strain_at_build: float = 0.0
+    # Adams-Bashforth 2: the last step's velocities, spring rates (per pair of
+    # the current list), shear rate, step and observables; ab_dt = 0: none yet
+    ab_vel: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ab_vt: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    ab_obs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ab_rate: float = 0.0
+    ab_dt: float = 0.0
 
-    ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples", "na_disp")
+    ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples", "na_disp", "ab_vel", "ab_vt", "ab_obs")
     SCALARS = ("L", "strain", "time", "step", "kn", "jam_tau_mark", "jam_strain_mark",
-               "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time", "strain_at_build")
+               "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time", "strain_at_build",
+               "ab_rate", "ab_dt")
 
     def to_dict(self) -> dict:
         d = {k: np.array(getattr(self, k)) for k in self.ARRAYS}
@@ -237,6 +246,7 @@ class Simulation:
         # stress inf, where the imposed stress is the force unit (SimParams.stress_sim)
         self.stress = params.stress_sim
         self.critical_load = params.critical_load
+        self._ab2 = params.integrator == "ab2"
         self._acc = np.zeros(N_ACC)
         n6 = 6 * self.n
         self._b = np.zeros((n6, 2))
@@ -260,6 +270,12 @@ class Simulation:
         ut = np.zeros((len(pi), 3))
         if len(s.pi):
             _carry_springs(s.pi, s.pj, s.ut, pi, pj, ut)
+        if s.ab_dt > 0.0:
+            # the last step's spring rates follow their pairs into the new list
+            ab_vt = np.zeros((len(pi), 3))
+            if len(s.pi):
+                _carry_springs(s.pi, s.pj, s.ab_vt, pi, pj, ab_vt)
+            s.ab_vt = ab_vt
         s.pi, s.pj, s.ut = pi, pj, ut
         s.na_disp = np.zeros((self.n, 3))
         s.strain_at_build = s.strain
@@ -344,15 +360,47 @@ class Simulation:
         vmax = max(_max_speed(vel, n) / a_min, vslide / a_min, rate, self.stress / p.jam_eta_r)
         dt = p.disp_max / vmax
 
+        # --- the step: explicit Euler, or Adams-Bashforth 2 ------------------
+        # AB2 advances with (1 + r/2) V_n - (r/2) V_(n-1), r = dt_n/dt_(n-1): second
+        # order for one factorisation per step (the velocities of the last step are
+        # kept).  Shear rate, non-affine velocities, spring rates and the stress
+        # integrals all take the same weights, so the strain advanced and the
+        # booked stress still meet the imposed stress exactly (weights sum to 1).
+        hyd = f * (rate * rate_h[:, XY] + con_h[:, XY])
+        con = f * vir[:, XY]
+        sig = f * (rate * rate_h.sum(axis=0) + con_h.sum(axis=0) + vir.sum(axis=0))
+        obs = np.empty(N_OBS)
+        obs[0:6] = sig
+        obs[6:9] = hyd
+        obs[9:12] = con
+        obs[12] = f * (con_h[:, XY].sum() + vir[:, XY].sum())
+        c1, c0 = 1.0, 0.0
+        if self._ab2 and s.ab_dt > 0.0:
+            r = dt / s.ab_dt
+            c1, c0 = 1.0 + 0.5 * r, -0.5 * r
+            if c1 * rate + c0 * s.ab_rate <= 0.0:
+                c1, c0 = 1.0, 0.0  # no extrapolation through a stop (jam test, clipped rate)
+        if c0 != 0.0:
+            rate_eff = c1 * rate + c0 * s.ab_rate
+            vel_eff = c1 * vel + c0 * s.ab_vel
+            vt_eff = c1 * self._vt + c0 * s.ab_vt
+            obs_eff = c1 * obs + c0 * s.ab_obs
+        else:
+            rate_eff, vel_eff, vt_eff, obs_eff = rate, vel, self._vt, obs
+        if self._ab2:
+            s.ab_rate, s.ab_dt = rate, dt
+            s.ab_vel = vel
+            s.ab_vt = self._vt.copy()
+            s.ab_obs = obs
+
         # --- time integrals of the observables --------------------------------
         acc = self._acc
         acc[A_TIME] += dt
-        acc[A_STRAIN] += rate * dt
-        sig = f * (rate * rate_h.sum(axis=0) + con_h.sum(axis=0) + vir.sum(axis=0))
-        acc[A_SIG:A_SIG + 6] += sig * dt
-        acc[A_HYD:A_HYD + 3] += f * (rate * rate_h[:, XY] + con_h[:, XY]) * dt
-        acc[A_CON:A_CON + 3] += f * vir[:, XY] * dt
-        acc[A_LFDEM] += f * (con_h[:, XY].sum() + vir[:, XY].sum()) * dt
+        acc[A_STRAIN] += rate_eff * dt
+        acc[A_SIG:A_SIG + 6] += obs_eff[0:6] * dt
+        acc[A_HYD:A_HYD + 3] += obs_eff[6:9] * dt
+        acc[A_CON:A_CON + 3] += obs_eff[9:12] * dt
+        acc[A_LFDEM] += obs_eff[12] * dt
         ncon = np.zeros(3)
         nfric = np.zeros(3)
         _count_contacts(self._gap, self._fric, self._class, ncon, nfric)
@@ -367,10 +415,10 @@ class Simulation:
         self.last_sigma_xy = rate + sig[XY]  # solvent + particles [sigma0]; = stress unless rate was clipped
         self.last_dt = dt
 
-        # --- Euler update -------------------------------------------------------
-        s.ut += self._vt * dt
-        _advance(s.pos, s.na_disp, vel, rate, dt, n)
-        s.strain += rate * dt
+        # --- move ----------------------------------------------------------------
+        s.ut += vt_eff * dt
+        _advance(s.pos, s.na_disp, vel_eff, rate_eff, dt, n)
+        s.strain += rate_eff * dt
         s.time += dt
         s.step += 1
         wrap_positions(s.pos, s.L, le_offset(s.strain, s.L))
@@ -395,7 +443,7 @@ class Simulation:
             "eta_r_hydro": hyd.sum(), "eta_r_contact": con.sum(),
             "eta_r_hydro_SS": hyd[0], "eta_r_hydro_LS": hyd[1], "eta_r_hydro_LL": hyd[2],
             "eta_r_contact_SS": con[0], "eta_r_contact_LS": con[1], "eta_r_contact_LL": con[2],
-            "eta_r_contact_lfdem": lfd,
+            "eta_r_contact_driven": lfd,
             "sigma_xx": sig[0], "sigma_xy": sig[1], "sigma_xz": sig[2],
             "sigma_yy": sig[3], "sigma_yz": sig[4], "sigma_zz": sig[5],
             "N1": sig[XX] - sig[YY], "N2": sig[YY] - sig[ZZ], "pressure": -(sig[XX] + sig[YY] + sig[ZZ]) / 3.0,
@@ -535,7 +583,7 @@ def summarize(params: SimParams, state: SimState) -> dict:
     out = {k: float("nan") for k in (
         "eta_r", "eta_r_sem", "eta_r_std", "shear_rate", "eta_r_solvent", "eta_r_hydro", "eta_r_contact",
         "eta_r_contact_LL", "eta_r_contact_LS", "eta_r_contact_SS", "eta_r_hydro_LL", "eta_r_hydro_LS",
-        "eta_r_hydro_SS", "eta_r_contact_lfdem", "frictional_fraction", "contacts_per_particle",
+        "eta_r_hydro_SS", "eta_r_contact_driven", "frictional_fraction", "contacts_per_particle",
         "N1", "N2", "pressure", "mean_max_overlap")}
     out.update({f"{k}_sem": float("nan") for k in SEM_STRAIN_WEIGHTED + SEM_TIME_WEIGHTED})
     out.update({"max_overlap": state.max_overlap, "kn": state.kn, "alpha_realized": state.alpha_realized,
@@ -561,7 +609,7 @@ def summarize(params: SimParams, state: SimState) -> dict:
     out["eta_r"] = params.stress_sim * T / G
     out["shear_rate"] = G / T
     out["eta_r_solvent"] = 1.0
-    for name in ("eta_r_hydro", "eta_r_contact", "eta_r_contact_lfdem") + tuple(
+    for name in ("eta_r_hydro", "eta_r_contact", "eta_r_contact_driven") + tuple(
             f"eta_r_{kind}_{c}" for kind in ("hydro", "contact") for c in CLASS_NAMES):
         out[name] = float(np.sum(S[sel, col(name)] * dg[sel]) / G)
     for name in ("N1", "N2", "pressure", "contacts_per_particle", "mean_max_overlap"):

@@ -9,7 +9,7 @@ stress sigma0 = F0/(6 pi a_S^2), rate F0/(6 pi eta0 a_S^2), strain 1.
 from __future__ import annotations
 
 import math
-from typing import Optional
+from typing import Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -54,6 +54,9 @@ class SimParams(BaseModel):
     # --- run length and numerics --------------------------------------------
     strain: float = Field(6.0, gt=0.0, description="total strain to reach [1], > 0")
     transient_strain: float = Field(2.0, ge=0.0, description="strain discarded before averaging [1], >= 0")
+    integrator: Literal["euler", "ab2"] = Field(
+        "euler", description="time integrator: euler (explicit, first order, LF_DEM's under stress control) or "
+                             "ab2 (Adams-Bashforth 2: second order, one factorisation per step)")
     disp_max: float = Field(1e-3, gt=0.0, lt=0.1, description="largest displacement per step [smallest radius present: a_S, a_L at alpha 0]")
     output_interval: float = Field(0.01, gt=0.0, description="strain between time-series samples [1]")
     snapshot_interval: Optional[float] = Field(None, gt=0.0,

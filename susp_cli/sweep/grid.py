@@ -22,6 +22,9 @@ from susp_cli.spec import SweepSpec
 # result itself (the engine's continued run equals an uninterrupted one):
 # leaving them out of the id means changing them never reruns finished jobs.
 NON_IDENTITY_FIELDS = frozenset({"checkpoint_interval", "snapshot_interval"})
+# Parameters added after job files were shipped: left out of the id while they
+# hold the value that reproduces the older engine, so old jobs keep their ids.
+LATER_FIELDS_NEUTRAL = {"integrator": "euler"}
 
 JOB_ID_LENGTH = 16  # hex digits of sha256: 64 bits, no collision in any feasible campaign
 
@@ -40,6 +43,9 @@ def realization_seed(seed: int, realization: int) -> int:
 def job_id(params: SimParams) -> str:
     """Stable id of a job: sha256 of its resolved parameters (canonical JSON, sorted keys)."""
     data = params.model_dump(mode="json", exclude=set(NON_IDENTITY_FIELDS))
+    for name, neutral in LATER_FIELDS_NEUTRAL.items():
+        if data.get(name) == neutral:
+            del data[name]
     blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:JOB_ID_LENGTH]
 
