@@ -38,12 +38,14 @@ def profile_one(n: int, window: float, solver: str, threads, seed: int = 1, **ov
         sim.step()
     wall = time.perf_counter() - t0
     steps = sim.profile["steps"]
-    row = {"n_particles": n, "solver": sim.solver.name, "threads": threads or "default",
+    row = {"n_particles": n, "integrator": sim.p.integrator, "disp_max": sim.p.disp_max,
+           "neighbor_skin": sim.p.neighbor_skin, "solver": sim.solver.name, "threads": threads or "default",
            "steps": int(steps), "strain": sim.s.strain - g0, "wall_s": wall,
            "s_per_0.1_strain": wall * 0.1 / (sim.s.strain - g0),
            "ms_per_step": 1000 * wall / steps, "pairs": len(sim.s.pi)}
-    for k in PROFILE_PHASES[:-1]:
+    for k in PROFILE_PHASES[:-2]:
         row[f"ms_{k}"] = 1000 * sim.profile[k] / steps
+    row["steps_per_rebuild"] = steps / max(1, sim.profile["rebuilds"])
     return row
 
 
@@ -54,11 +56,16 @@ def main() -> None:
     ap.add_argument("--solver", default="auto")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--label", default="")
+    ap.add_argument("--integrator", default=None, help="euler or ab2 (default: SimParams')")
+    ap.add_argument("--disp-max", type=float, default=None)
+    ap.add_argument("--neighbor-skin", type=float, default=None)
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args()
     rows = []
     for n in args.n:
-        r = profile_one(n, args.strain_window, args.solver, args.threads)
+        over = {k: v for k, v in (("integrator", args.integrator), ("disp_max", args.disp_max),
+                                  ("neighbor_skin", args.neighbor_skin)) if v is not None}
+        r = profile_one(n, args.strain_window, args.solver, args.threads, **over)
         r["label"] = args.label
         rows.append(r)
         phases = [k for k in r if k.startswith("ms_") and k != "ms_per_step"]

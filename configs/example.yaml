@@ -37,7 +37,8 @@ run:                          # run length, seed and numerics of every job
   seed: 1                     # campaign seed [1], >= 0
   strain: 6.0                 # total strain to reach [1], > 0
   transient_strain: 2.0       # strain discarded before averaging [1], >= 0 and < strain
-  disp_max: 0.001             # largest particle displacement per time step [a_S], in (0, 0.1)
+  integrator: euler            # time integrator: euler or ab2 (Adams-Bashforth 2)
+  disp_max: 0.002             # largest particle displacement per time step [a_S], in (0, 0.1)
   output_interval: 0.01       # strain between time-series samples [1]
   snapshot_interval: null     # strain between configuration snapshots (jobs/<id>.xyz) [1]; null: none
   checkpoint_interval: 0.5    # strain between checkpoints (jobs/<id>.ckpt) [1]; a rerun continues from them

@@ -28,6 +28,8 @@ grid:
   stress: [0.1, 1, 10, 100]
   realizations: 2                 # two configurations: an error bar from the spread
 run:
+  # run with Euler at LF_DEM's disp_max 1e-3 (the default before 2e-3): keeps the shipped jobs' ids
+  disp_max: 1.0e-3
   # strain 4 with 1.5 discarded: 2.5 strain units of steady state, enough for a
   # block-averaged standard error of ~10-20 % at N = 500 (the LF_DEM comparison
   # ran strain 7.2 for the same purpose); ~45 s wall per unit strain per job.

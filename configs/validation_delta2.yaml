@@ -22,6 +22,8 @@ grid:
   stress: [0.1, 100]              # frictionless (0.1) and frictional (100) branches
   realizations: 1                 # one configuration per point: time for more phi, not more seeds
 run:
+  # run with Euler at LF_DEM's disp_max 1e-3 (the default before 2e-3): keeps the shipped jobs' ids
+  disp_max: 1.0e-3
   strain: 4.0                     # as the delta 4 block: 2.5 strain of steady state
   transient_strain: 1.5
   seed: 1

@@ -10,5 +10,5 @@ grid:
   phi: [0.58]
   stress: [0.1]
   realizations: 1
-run: {strain: 4.0, transient_strain: 1.5, seed: 1}
+run: {strain: 4.0, transient_strain: 1.5, seed: 1, disp_max: 1.0e-3}
 execution: {workers: 1, threads_per_worker: 1}

@@ -9,5 +9,5 @@ grid:
   phi: [0.55]
   stress: [1, 10]
   realizations: 1
-run: {strain: 4.0, transient_strain: 1.5, seed: 1}
+run: {strain: 4.0, transient_strain: 1.5, seed: 1, disp_max: 1.0e-3}
 execution: {workers: 2, threads_per_worker: 1}   # one numba thread per job

@@ -20,6 +20,12 @@ AVAILABLE = S.available_backends()
 DIRECT = [b for b in AVAILABLE if b != "cg"]
 
 
+def res_tol(backend: str) -> float:
+    """Relative residual a backend promises: its refinement target for the
+    single-precision PARDISO, round-off level for the double-precision ones."""
+    return S.RTOL_SINGLE if backend == "pardiso32" else 1e-10
+
+
 def block_spd(n_particles: int, n_pairs: int, rng, stiff: float = 1e3):
     """Random 6x6-block-sparse SPD matrix like a resistance matrix: a PSD
     12x12 pair matrix (eigenvalues up to `stiff`, as a lubrication singularity)
@@ -84,7 +90,7 @@ def test_backend_solves_block_spd_against_spsolve(backend):
     b = rng.standard_normal(A.shape[0])
     x = s.solve(b)
     x_ref = reference(A, b)
-    assert relres(A, x, b) < 1e-10
+    assert relres(A, x, b) < res_tol(backend)
     # The lubrication-like stiffness makes cond(A) ~ 1e4; 1e-10 residual => ~1e-6 error.
     assert np.linalg.norm(x - x_ref) / np.linalg.norm(x_ref) < 1e-6
 
@@ -105,7 +111,7 @@ def test_pattern_reuse_with_new_values(backend):
         b = rng.standard_normal((A.shape[0], 2))
         x = s.solve(b)
         for k in range(2):
-            assert relres(A, x[:, k], b[:, k]) < 1e-10
+            assert relres(A, x[:, k], b[:, k]) < res_tol(backend)
 
 
 @pytest.mark.parametrize("backend", AVAILABLE)
@@ -119,7 +125,7 @@ def test_new_pattern_after_rebuild(backend):
         s.set_pattern(U.indptr, U.indices, A.shape[0])
         s.factorize(U.data)
         b = rng.standard_normal(A.shape[0])
-        assert relres(A, s.solve(b), b) < 1e-10
+        assert relres(A, s.solve(b), b) < res_tol(backend)
 
 
 @pytest.mark.parametrize("backend", AVAILABLE)
@@ -139,7 +145,7 @@ def test_multi_rhs_shapes(backend):
         X = s.solve(B)
         assert X.shape == (n, k)
         for c in range(k):
-            assert relres(A, X[:, c], B[:, c]) < 1e-10
+            assert relres(A, X[:, c], B[:, c]) < res_tol(backend)
     # A Fortran-ordered or non-contiguous right-hand side gives the same answer.
     B = np.asfortranarray(rng.standard_normal((n, 2)))
     assert np.allclose(s.solve(B), s.solve(np.ascontiguousarray(B)), rtol=1e-8, atol=1e-12)
@@ -165,6 +171,9 @@ def test_direct_backends_agree_property(n_particles, density, seed):
         s.set_pattern(U.indptr, U.indices, A.shape[0])
         s.factorize(U.data)
         x = s.solve(b)
+        if backend == "pardiso32":  # agrees to its residual target, not to round-off
+            assert all(relres(A, x[:, k], b[:, k]) < S.RTOL_SINGLE for k in range(2))
+            continue
         assert np.allclose(x, x_ref, rtol=1e-7, atol=1e-9 * np.abs(x_ref).max()), backend
 
 
@@ -252,18 +261,54 @@ def test_auto_picks_first_importable(monkeypatch):
     _, A = block_spd(10, 20, rng)
     U = upper(A)
     b = rng.standard_normal(A.shape[0])
-    modules = {"pardiso": "pypardiso", "cholmod": "cvxopt", "cholespy": "cholespy", "qdldl": "qdldl"}
-    expected_chain = [name for name in S.AUTO_ORDER]
-    for k, name in enumerate(expected_chain):
+    modules = {"pardiso32": "pypardiso", "pardiso": "pypardiso", "cholmod": "cvxopt", "cholespy": "cholespy",
+               "qdldl": "qdldl"}
+    for name in S.AUTO_ORDER:
         s = SPDSolver("auto")
-        # The first not-yet-blocked backend that is installed here wins.
-        first = next(c for c in expected_chain[k:] if c in AVAILABLE)
+        # The first backend whose package is not blocked and that is installed here wins.
+        first = next(c for c in S.AUTO_ORDER if c in AVAILABLE and modules.get(c) not in blocked)
         assert s.name == first
         s.set_pattern(U.indptr, U.indices, A.shape[0])
         s.factorize(U.data)
-        assert relres(A, s.solve(b), b) < 1e-10
+        assert relres(A, s.solve(b), b) < res_tol(s.name)
         if name in modules:
             blocked.add(modules[name])
     assert s.name == "superlu"
     with pytest.raises(ImportError):
         SPDSolver("cholespy")
+
+
+
+@pytest.mark.skipif("pardiso32" not in AVAILABLE, reason="MKL PARDISO not installed")
+def test_single_precision_pardiso_refines_and_falls_back():
+    """pardiso32: the single-precision solve alone is good to ~1e-6; asked for
+    a tighter residual it refines in double precision (iterations counted)
+    and reaches it; on a matrix too ill-conditioned for single precision
+    (cond 1e9) the step is solved in double precision instead."""
+    rng = np.random.default_rng(11)
+    _, A = block_spd(30, 80, rng)
+    U = upper(A)
+    b = rng.standard_normal((A.shape[0], 2))
+    s = SPDSolver("pardiso32")
+    be = s.backend
+    be.rtol = 1e-13
+    s.set_pattern(U.indptr, U.indices, A.shape[0])
+    s.factorize(U.data)
+    x = s.solve(b)
+    assert be.refinements >= 1 and be.fallbacks == 0
+    assert all(relres(A, x[:, k], b[:, k]) < 1e-13 for k in range(2))
+    # ill-conditioned (cond 1e9, beyond single precision, not double): Q diag(d) Q^T, dense
+    n = 12
+    q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    M = (q * np.logspace(0, 9, n)) @ q.T
+    M = 0.5 * (M + M.T)
+    Uf = sp.csr_matrix(np.triu(M))
+    Uf.sort_indices()
+    s2 = SPDSolver("pardiso32")
+    s2.backend.rtol = 1e-6
+    s2.set_pattern(Uf.indptr, Uf.indices, n)
+    s2.factorize(Uf.data)
+    bb = rng.standard_normal(n)
+    xx = s2.solve(bb)
+    assert s2.backend.fallbacks == 1
+    assert np.linalg.norm(M @ xx - bb) < 1e-6 * np.linalg.norm(bb)

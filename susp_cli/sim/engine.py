@@ -121,7 +121,8 @@ def _count_contacts(gap, frictional, pair_class, out_n, out_f):
                 out_f[c] += 1.0
 
 
-PROFILE_PHASES = ("neighbours", "assembly", "contacts", "factorization", "solves", "stress", "update", "steps")
+PROFILE_PHASES = ("neighbours", "assembly", "contacts", "factorization", "solves", "stress", "update", "rebuilds",
+                  "steps")
 
 
 class JammedError(Exception):
@@ -281,6 +282,7 @@ class Simulation:
         s.strain_at_build = s.strain
         self._install_pairs()
         self._force_rebuild = False
+        self.profile["rebuilds"] += 1
 
     def _install_pairs(self) -> None:
         """Work arrays and the sparse pattern for the state's pair list."""

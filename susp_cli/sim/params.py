@@ -55,9 +55,14 @@ class SimParams(BaseModel):
     strain: float = Field(6.0, gt=0.0, description="total strain to reach [1], > 0")
     transient_strain: float = Field(2.0, ge=0.0, description="strain discarded before averaging [1], >= 0")
     integrator: Literal["euler", "ab2"] = Field(
-        "euler", description="time integrator: euler (explicit, first order, LF_DEM's under stress control) or "
-                             "ab2 (Adams-Bashforth 2: second order, one factorisation per step)")
-    disp_max: float = Field(1e-3, gt=0.0, lt=0.1, description="largest displacement per step [smallest radius present: a_S, a_L at alpha 0]")
+        "euler", description="time integrator [-]: euler (explicit, first order, as LF_DEM under stress control) "
+                             "or ab2 (Adams-Bashforth 2: second order, one factorisation per step, but stable "
+                             "only to about half the step of Euler in dense contact networks)")
+    disp_max: float = Field(2e-3, gt=0.0, lt=0.1,
+                            description="largest displacement per step [smallest radius present: a_S, a_L at "
+                                        "alpha 0]; 2e-3 (LF_DEM uses 1e-3 with Euler under stress control): the "
+                                        "eta_r error stays ~1e-3, far below the statistical one "
+                                        "(benchmarks/timestep.py)")
     output_interval: float = Field(0.01, gt=0.0, description="strain between time-series samples [1]")
     snapshot_interval: Optional[float] = Field(None, gt=0.0,
                                                description="strain between configuration snapshots [1]; None: none")

@@ -18,6 +18,11 @@ which is what CHOLMOD takes; MKL PARDISO takes upper CSR directly.
 Backends (``SPDSolver.name``), fastest first as measured by
 ``benchmarks/solvers.py`` on the 2-core development machine:
 
+- ``pardiso32``: the same PARDISO in single precision, with iterative
+  refinement in double precision to a relative residual of 1e-5 (falls back
+  to a double-precision factorization for a step where refinement stalls);
+  the fastest: factorization and solves take about 0.65 and 0.45 of the
+  double-precision ones at N = 2000.
 - ``pardiso``: MKL PARDISO through the ``mkl_rt`` library that ``pypardiso``
   loads; analysis once per pattern (phase 11), numeric refactorization
   (phase 22) every step, multithreaded (``threads``; None keeps MKL's default,
@@ -44,10 +49,11 @@ import ctypes
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 import scipy.sparse.linalg as spla
 
 # Order in which "auto" tries the backends (fastest first, from the benchmark).
-AUTO_ORDER: tuple[str, ...] = ("pardiso", "cholmod", "cholespy", "qdldl", "superlu")
+AUTO_ORDER: tuple[str, ...] = ("pardiso32", "pardiso", "cholmod", "cholespy", "qdldl", "superlu")
 BACKENDS: tuple[str, ...] = AUTO_ORDER + ("cg",)
 
 
@@ -104,6 +110,7 @@ class _PardisoBackend(_Backend):
 
     name = "pardiso"
     _lib = None
+    _dtype = np.float64
 
     def __init__(self, threads: int | None = None):
         import pypardiso  # locates and loads mkl_rt
@@ -130,6 +137,7 @@ class _PardisoBackend(_Backend):
         ip[9] = 8    # pivot perturbation 1e-8 (unused for SPD, set for completeness)
         ip[17] = -1  # report nnz(L)
         ip[23] = 1   # two-level parallel factorization: faster solve with 2 threads
+        ip[27] = 1 if self._dtype == np.float32 else 0  # single or double precision throughout
         ip[34] = 1   # zero-based indices
         self._n = 0
         self._active = False
@@ -165,26 +173,133 @@ class _PardisoBackend(_Backend):
         self._ja = np.ascontiguousarray(indices, dtype=np.int32)
         # Phase 11 (ordering + symbolic) does not read the values for SPD
         # matrices without scaling/matching; the identity-like ones keep it safe.
-        self._call(11, np.ones(self._ja.size))
+        self._call(11, np.ones(self._ja.size, dtype=self._dtype))
         self._active = True
 
     def factorize(self, data):
-        self._data = data  # PARDISO may read A again in the solve (refinement)
-        self._call(22, data)
+        # PARDISO may read A again in the solve (refinement): keep it alive
+        self._data = np.ascontiguousarray(data, dtype=self._dtype)
+        self._call(22, self._data)
         self._factored = True
 
     def solve(self, b):
         nrhs = 1 if b.ndim == 1 else b.shape[1]
-        bf = np.asfortranarray(b)
+        bf = np.asfortranarray(b, dtype=self._dtype)
         x = np.empty_like(bf, order="F")
         self._call(33, self._data, nrhs, bf, x)
-        return np.ascontiguousarray(x)
+        return np.ascontiguousarray(x, dtype=np.float64)
 
     def __del__(self):
         try:
             self._release()
         except Exception:  # interpreter shutdown: nothing left to free
             pass
+
+
+@njit(cache=True)
+def upper_residual(indptr, indices, data, x, b, r):
+    """r = b - A x for a symmetric A stored as its upper triangle (CSR); x, b,
+    r of shape (n, k).  One pass over the matrix for all k columns."""
+    nrow = indptr.shape[0] - 1
+    k = x.shape[1]
+    r[:, :] = b
+    acc = np.empty(k)
+    for row in range(nrow):
+        acc[:] = 0.0
+        for p in range(indptr[row], indptr[row + 1]):
+            col = indices[p]
+            v = data[p]
+            for c in range(k):
+                acc[c] += v * x[col, c]
+            if col != row:
+                for c in range(k):
+                    r[col, c] -= v * x[row, c]
+        for c in range(k):
+            r[row, c] -= acc[c]
+
+
+# Relative residual |b - A x| / |b| that the single-precision solve is refined
+# to.  The error of x is at most cond(A) times it; cond(A) <= ~1e4-1e5 because
+# the lubrication is regularised (largest entries ~ 1/delta_lub = 1e3 x drag)
+# and the drag bounds the smallest eigenvalue, so the velocities are good to
+# ~1e-5 or better: far below the time-stepping error of a step (and a single
+# solve alone already gives residuals ~1e-6).
+RTOL_SINGLE = 1e-5
+
+
+class _Pardiso32Backend(_Backend):
+    """MKL PARDISO in single precision, refined in double to a relative residual.
+
+    The factorization and triangular solves run in float32 (about 1.5 x
+    faster factorization and half the memory traffic of the solves); the
+    residual ``b - A x`` is computed in float64 and corrected with the
+    single-precision factor (iterative refinement) until
+    ``|b - A x| <= rtol |b|`` per column.  The resistance matrix is well
+    conditioned enough that one correction usually suffices (single-precision
+    error ~1e-6).  Should refinement stall (condition number near
+    1/eps_single), the step is refactorized in double precision instead.
+    """
+
+    name = "pardiso32"
+
+    def __init__(self, threads: int | None = None, rtol: float = RTOL_SINGLE, max_refine: int = 6):
+        class _Single(_PardisoBackend):
+            _dtype = np.float32
+
+        self._single = _Single(threads)
+        self._threads = threads
+        self._double = None  # made on the first stall
+        self.rtol = rtol
+        self.max_refine = max_refine
+        self.refinements = 0   # corrections in the last solve
+        self.fallbacks = 0     # steps refactorized in double precision
+
+    def set_pattern(self, indptr, indices, n):
+        self._pattern = (indptr, indices, n)
+        self._ip = np.ascontiguousarray(indptr, dtype=np.int64)
+        self._ix = np.ascontiguousarray(indices, dtype=np.int64)
+        self._single.set_pattern(indptr, indices, n)
+        if self._double is not None:
+            self._double.set_pattern(indptr, indices, n)
+
+    def factorize(self, data):
+        self._data = np.ascontiguousarray(data, dtype=np.float64)
+        self._use_double = False
+        try:
+            self._single.factorize(self._data)
+        except SolverError:
+            # not positive definite in single precision: this step in double
+            # (which raises if the matrix really is not SPD)
+            self._factor_double()
+
+    def _factor_double(self) -> None:
+        if self._double is None:
+            self._double = _PardisoBackend(self._threads)
+            self._double.set_pattern(*self._pattern)
+        self._double.factorize(self._data)
+        self._use_double = True
+        self.fallbacks += 1
+
+    def solve(self, b):
+        if self._use_double:
+            return self._double.solve(b)
+        B = np.ascontiguousarray(b.reshape(b.shape[0], -1), dtype=np.float64)
+        X = self._single.solve(B).reshape(B.shape)
+        R = np.empty_like(B)
+        bnorm = np.sqrt((B * B).sum(axis=0))
+        bnorm[bnorm == 0.0] = 1.0
+        self.refinements = 0
+        while True:
+            upper_residual(self._ip, self._ix, self._data, X, B, R)
+            if np.all(np.sqrt((R * R).sum(axis=0)) <= self.rtol * bnorm):
+                return X.reshape(b.shape)
+            if self.refinements == self.max_refine or not np.all(np.isfinite(R)):
+                break
+            X += self._single.solve(R).reshape(B.shape)
+            self.refinements += 1
+        # refinement stalled: this step in double precision
+        self._factor_double()
+        return self._double.solve(b)
 
 
 # --------------------------------------------------------------------------- CHOLMOD (cvxopt)
@@ -390,6 +505,7 @@ class _CGBackend(_Backend):
 
 
 _FACTORIES = {
+    "pardiso32": _Pardiso32Backend,
     "pardiso": _PardisoBackend,
     "cholmod": _CvxoptCholmodBackend,
     "cholespy": _CholespyBackend,
@@ -414,6 +530,8 @@ def available_backends() -> list[str]:
 def _make(name: str, threads: int | None) -> _Backend:
     if name == "pardiso":
         return _PardisoBackend(threads)
+    if name == "pardiso32":
+        return _Pardiso32Backend(threads)
     return _FACTORIES[name]()
 
 
