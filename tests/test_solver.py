@@ -312,3 +312,35 @@ def test_single_precision_pardiso_refines_and_falls_back():
     xx = s2.solve(bb)
     assert s2.backend.fallbacks == 1
     assert np.linalg.norm(M @ xx - bb) < 1e-6 * np.linalg.norm(bb)
+
+
+@pytest.mark.skipif("pardiso32" not in AVAILABLE, reason="MKL PARDISO not installed")
+def test_single_precision_pardiso_checks_its_residual_by_sampling():
+    """The residual is checked on the first solve of a pattern and every
+    VERIFY_EVERY-th one; a check that needs refinement makes the next
+    VERIFY_EVERY solves checked too, and every checked solve meets rtol."""
+    rng = np.random.default_rng(3)
+    _, A = block_spd(20, 50, rng)
+    U = upper(A)
+    s = SPDSolver("pardiso32")
+    be = s.backend
+    checked = []
+    real = S.upper_residual
+
+    def spy(*args):
+        checked.append(be._solves)
+        return real(*args)
+
+    import unittest.mock as um
+    with um.patch.object(S, "upper_residual", spy):
+        s.set_pattern(U.indptr, U.indices, A.shape[0])
+        s.factorize(U.data)
+        for _ in range(2 * be.VERIFY_EVERY + 1):
+            s.solve(rng.standard_normal(A.shape[0]))
+        assert sorted(set(checked)) == [1, 1 + be.VERIFY_EVERY, 1 + 2 * be.VERIFY_EVERY]
+        checked.clear()
+        be.rtol = 1e-14  # the next checked solve refines, then every solve is checked
+        for _ in range(2 * be.VERIFY_EVERY):
+            b = rng.standard_normal(A.shape[0])
+            x = s.solve(b)
+        assert len(set(checked)) >= be.VERIFY_EVERY

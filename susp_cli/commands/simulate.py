@@ -50,6 +50,8 @@ def simulate(
                                                      "from --target-overlap")] = None,
     target_overlap: Annotated[float, typer.Option(help=_help("target_overlap"))] = F["target_overlap"].default,
     output_interval: Annotated[float, typer.Option(help=_help("output_interval"))] = F["output_interval"].default,
+    disp_max: Annotated[float, typer.Option(help=_help("disp_max"))] = F["disp_max"].default,
+    integrator: Annotated[str, typer.Option(help=_help("integrator"))] = F["integrator"].default,
     snapshot_interval: Annotated[Optional[float], typer.Option(
         help="strain between extended-XYZ snapshots [1] (default: none)")] = None,
     snapshots: Annotated[Optional[Path], typer.Option(
@@ -75,6 +77,7 @@ def simulate(
     params = params_from_options(delta=delta, alpha=alpha, phi=phi, stress=stress, n_particles=n_particles,
                                  strain=strain, transient_strain=transient_strain, seed=seed, mu=mu, kn=kn,
                                  target_overlap=target_overlap, output_interval=output_interval,
+                                 disp_max=disp_max, integrator=integrator,
                                  snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval)
     if output.suffix != ".nc":
         raise InputError(f"--output = {output}: must be a .nc file")

@@ -142,6 +142,13 @@ class _PardisoBackend(_Backend):
         self._n = 0
         self._active = False
         self._factored = False
+        self._perm = np.zeros(0, dtype=np.int32)
+        self._perm_uses = 0
+        self._nnz_l_fresh = 0
+
+    reuse_ordering = True
+    ORDERING_MAX_REUSE = 20
+    ORDERING_FILL_GROWTH = 1.1
 
     def _call(self, phase: int, data, nrhs: int = 1, b=None, x=None) -> None:
         err = ctypes.c_int32(0)
@@ -150,7 +157,7 @@ class _PardisoBackend(_Backend):
                 ctypes.byref(ctypes.c_int32(2)), ctypes.byref(ctypes.c_int32(phase)),
                 ctypes.byref(ctypes.c_int32(self._n)),
                 None if data is None else data.ctypes.data,
-                self._ia.ctypes.data, self._ja.ctypes.data, None,
+                self._ia.ctypes.data, self._ja.ctypes.data, self._perm.ctypes.data,
                 ctypes.byref(ctypes.c_int32(nrhs)), self._iparm.ctypes.data,
                 ctypes.byref(ctypes.c_int32(0)),
                 None if b is None else b.ctypes.data, None if x is None else x.ctypes.data,
@@ -168,13 +175,33 @@ class _PardisoBackend(_Backend):
 
     def set_pattern(self, indptr, indices, n):
         self._release()
-        self._n = int(n)
+        n = int(n)
         self._ia = np.ascontiguousarray(indptr, dtype=np.int32)
         self._ja = np.ascontiguousarray(indices, dtype=np.int32)
+        # The fill-reducing ordering (METIS, most of phase 11) of the last new
+        # pattern is reused for the next ones of the same size: between two
+        # neighbour-list rebuilds particles move a fraction of a radius, so the
+        # ordering stays good; it is recomputed when the factor has grown by
+        # ORDERING_FILL_GROWTH or after ORDERING_MAX_REUSE reuses.
+        reuse = (self.reuse_ordering and n == self._n and self._perm.size == n
+                 and self._perm_uses < self.ORDERING_MAX_REUSE)
+        self._n = n
+        if not reuse:
+            self._perm = np.zeros(n, dtype=np.int32)
+        self._iparm[4] = 1 if reuse else 2  # 1: use perm; 2: compute the ordering and return it in perm
+        self._iparm[17] = -1  # ask for nnz(L) again (a reported value switches the report off)
         # Phase 11 (ordering + symbolic) does not read the values for SPD
         # matrices without scaling/matching; the identity-like ones keep it safe.
         self._call(11, np.ones(self._ja.size, dtype=self._dtype))
         self._active = True
+        nnz_l = int(self._iparm[17])
+        if reuse:
+            self._perm_uses += 1
+            if nnz_l > self.ORDERING_FILL_GROWTH * self._nnz_l_fresh:
+                self._perm_uses = self.ORDERING_MAX_REUSE  # fill grew: a new ordering next time
+        else:
+            self._perm_uses = 0
+            self._nnz_l_fresh = nnz_l
 
     def factorize(self, data):
         # PARDISO may read A again in the solve (refinement): keep it alive
@@ -234,13 +261,17 @@ class _Pardiso32Backend(_Backend):
     faster factorization and half the memory traffic of the solves); the
     residual ``b - A x`` is computed in float64 and corrected with the
     single-precision factor (iterative refinement) until
-    ``|b - A x| <= rtol |b|`` per column.  The resistance matrix is well
+    ``|b - A x| <= rtol |b|`` per column.  The residual costs about a solve,
+    so it is checked on every ``VERIFY_EVERY``-th solve (and on every solve
+    for a while after one that needed correcting); the others are checked
+    for finiteness only, as every backend's.  The resistance matrix is well
     conditioned enough that one correction usually suffices (single-precision
     error ~1e-6).  Should refinement stall (condition number near
     1/eps_single), the step is refactorized in double precision instead.
     """
 
     name = "pardiso32"
+    VERIFY_EVERY = 8
 
     def __init__(self, threads: int | None = None, rtol: float = RTOL_SINGLE, max_refine: int = 6):
         class _Single(_PardisoBackend):
@@ -253,12 +284,15 @@ class _Pardiso32Backend(_Backend):
         self.max_refine = max_refine
         self.refinements = 0   # corrections in the last solve
         self.fallbacks = 0     # steps refactorized in double precision
+        self._solves = 0
+        self._strict = 0       # solves left that are checked whatever VERIFY_EVERY says
 
     def set_pattern(self, indptr, indices, n):
         self._pattern = (indptr, indices, n)
         self._ip = np.ascontiguousarray(indptr, dtype=np.int64)
         self._ix = np.ascontiguousarray(indices, dtype=np.int64)
         self._single.set_pattern(indptr, indices, n)
+        self._solves = 0  # the first solve of a new pattern is checked
         if self._double is not None:
             self._double.set_pattern(indptr, indices, n)
 
@@ -285,13 +319,24 @@ class _Pardiso32Backend(_Backend):
             return self._double.solve(b)
         B = np.ascontiguousarray(b.reshape(b.shape[0], -1), dtype=np.float64)
         X = self._single.solve(B).reshape(B.shape)
+        self.refinements = 0
+        # The residual (a double-precision product with the whole matrix,
+        # about the cost of the solve) is checked on the first solve of a
+        # pattern and every VERIFY_EVERY-th after it while the checks pass,
+        # and on every solve for the next VERIFY_EVERY after one that needed
+        # refinement.
+        self._solves += 1
+        if self._strict == 0 and (self._solves - 1) % self.VERIFY_EVERY:
+            return X.reshape(b.shape)
+        self._strict = max(0, self._strict - 1)
         R = np.empty_like(B)
         bnorm = np.sqrt((B * B).sum(axis=0))
         bnorm[bnorm == 0.0] = 1.0
-        self.refinements = 0
         while True:
             upper_residual(self._ip, self._ix, self._data, X, B, R)
             if np.all(np.sqrt((R * R).sum(axis=0)) <= self.rtol * bnorm):
+                if self.refinements:
+                    self._strict = self.VERIFY_EVERY
                 return X.reshape(b.shape)
             if self.refinements == self.max_refine or not np.all(np.isfinite(R)):
                 break
