@@ -41,6 +41,7 @@ def test_simulate_writes_dataset_snapshots_and_summary(tmp_path, capsys):
     (["--delta", "0.5"], "--delta = 0.5"),
     (["--stress", "-3"], "--stress = -3"),
     (["--n-particles", "20", "--delta", "4"], "box too small"),
+    (["--n-particles", "20", "--delta", "4"], "use n_particles >= "),
 ])
 def test_bad_input_one_line_exit_2_no_file(tmp_path, capsys, bad, needle):
     out = tmp_path / "job.nc"

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from susp_cli.jobrun import run_job
+from susp_cli.sim.solver import double_precision_backend
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, summarize
 from susp_cli.sim.params import SimParams
 
@@ -225,13 +226,15 @@ def test_all_large_system_is_the_all_small_one_scaled_by_delta():
     big = SimParams(delta=4.0, alpha=0.0, phi=0.55, stress=2.0, n_particles=40, strain=0.05,
                     transient_strain=0.0, seed=5, kn=200.0, output_interval=0.01)
     small_p = big.model_copy(update=dict(alpha=1.0, stress=32.0, kn=3200.0))
-    sim_big = Simulation(big)
+    # round-off-level identity: a double-precision solver (float32 solves differ by ~1e-6)
+    solver = double_precision_backend()
+    sim_big = Simulation(big, solver=solver)
     sb = sim_big.s
     assert np.all(sb.radius == 4.0) and np.all(sb.species == 1)
     from susp_cli.sim.engine import SimState
     ss = SimState(pos=sb.pos / 4.0, radius=sb.radius / 4.0, species=np.zeros_like(sb.species),
                   L=sb.L / 4.0, kn=3200.0)
-    sim_small = Simulation(small_p, state=ss)
+    sim_small = Simulation(small_p, state=ss, solver=solver)
     for _ in range(60):
         g0_b, g0_s = sim_big.s.strain, sim_small.s.strain
         sim_big.step()

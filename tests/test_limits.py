@@ -20,6 +20,7 @@ import pytest
 
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, summarize
 from susp_cli.sim.params import LIMIT_STRESS, SimParams
+from susp_cli.sim.solver import double_precision_backend
 
 BASE = dict(delta=2.0, alpha=0.5, phi=0.55, n_particles=60, seed=3, transient_strain=0.1,
             output_interval=0.01)
@@ -119,7 +120,9 @@ def test_limits_are_size_invariant(stress):
               stress=stress, target_overlap=0.03)
     big = SimParams(alpha=0.0, **kw)
     small = SimParams(alpha=1.0, **kw)
-    sb, ss = Simulation(big), Simulation(small)
+    # an identity to round-off: double-precision solves (float32 ones differ by ~1e-6)
+    solver = double_precision_backend()
+    sb, ss = Simulation(big, solver=solver), Simulation(small, solver=solver)
     np.testing.assert_allclose(sb.s.pos / 4.0, ss.s.pos, atol=1e-12)
     for _ in range(40):
         sb.step()

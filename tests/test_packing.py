@@ -119,7 +119,7 @@ def test_random_packing_too_dense_fails_cleanly():
     with pytest.raises(ValueError, match="could not relax"):
         random_packing(200, 0.70, 1.0, 1.0, seed=1)
     # a large sphere wider than the box
-    with pytest.raises(ValueError, match="use more particles"):
+    with pytest.raises(ValueError, match=r"use n_particles >= \d+"):
         random_packing(2, 0.6, 12.0, 0.5, seed=1)
     with pytest.raises(ValueError, match="phi"):
         random_packing(100, 1.2, 2.0, 0.5, seed=1)
@@ -132,3 +132,17 @@ def test_max_overlap_across_the_lees_edwards_boundary():
     pos = np.array([[7.0, 9.0, 5.0], [4.0, 0.5, 5.0], [1.0, 5.0, 1.0]])
     assert max_overlap(pos, radius, L, offset) == pytest.approx(1.5)
     assert max_overlap(pos, radius, L, 0.0) == 0.0
+
+
+
+@pytest.mark.parametrize("alpha, delta, phi", [(0.5, 12.0, 0.5), (0.25, 4.0, 0.55), (0.0, 4.0, 0.58),
+                                               (1.0, 4.0, 0.5), (0.9, 6.0, 0.45)])
+def test_min_particles_for_box_is_the_smallest_that_fits(alpha, delta, phi):
+    """The N that a too-small-box error names is the smallest whose box holds
+    the largest pair's contact range twice (2 a_max < L/2), as the engine requires."""
+    from susp_cli.sim.packing import box_side, min_particles_for_box
+
+    n = min_particles_for_box(alpha, delta, phi)
+    a_max = 1.0 if alpha == 1.0 else delta
+    assert 2 * a_max < 0.5 * box_side(n, alpha, delta, phi)
+    assert not 2 * a_max < 0.5 * box_side(n - 1, alpha, delta, phi)

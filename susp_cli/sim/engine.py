@@ -40,7 +40,7 @@ from susp_cli.sim.contacts import (
 )
 from susp_cli.sim.lubrication import XX, XY, YY, ZZ
 from susp_cli.sim.neighbors import needs_rebuild_sheared, neighbor_pairs, pair_cutoff
-from susp_cli.sim.packing import random_packing, species_counts
+from susp_cli.sim.packing import min_particles_for_box, random_packing, species_counts
 from susp_cli.sim.params import SimParams
 from susp_cli.sim.solver import SPDSolver
 from susp_cli.sim.stress import CLASS_NAMES, hydro_stresslets, pair_classes
@@ -224,8 +224,9 @@ class Simulation:
         if 2.0 * a_max >= 0.5 * s.L:
             raise ValueError(
                 f"box too small: L = {s.L:.3g} a_S but contacts of the largest particles reach {2 * a_max:.3g} a_S "
-                f"(must be < L/2); use more particles than n_particles = {params.n_particles} at "
-                f"delta = {params.delta:g}, alpha = {params.alpha:g}, phi = {params.phi:g}")
+                f"(must be < L/2): n_particles = {params.n_particles} is too few at delta = {params.delta:g}, "
+                f"alpha = {params.alpha:g}, phi = {params.phi:g}; use n_particles >= "
+                f"{min_particles_for_box(params.alpha, params.delta, params.phi)}")
         reach = 2.0 * a_max + params.lub_max_gap * a_max
         self.image_note = (
             "" if reach < 0.5 * s.L else
@@ -507,9 +508,15 @@ class Simulation:
                 if sn_next is not None and snapshot is not None and s.strain >= sn_next:
                     snapshot(s)
                     sn_next = (math.floor(s.strain / p.snapshot_interval + 1e-9) + 1) * p.snapshot_interval
-                if checkpoint is not None and s.strain >= ck_next and s.strain < p.strain and s.status == "running":
-                    s.wall_time = _time.perf_counter() - t_wall0
-                    checkpoint(s)
+                if s.strain >= ck_next and s.strain < p.strain and s.status == "running":
+                    if checkpoint is not None:
+                        s.wall_time = _time.perf_counter() - t_wall0
+                        checkpoint(s)
+                    # a run resumed from here starts with a fresh solver (new
+                    # ordering): so does this one, checkpointed or not, so
+                    # that both continue bit for bit
+                    self.solver.forget_ordering()
+                    self._install_pairs()
                     ck_next = (math.floor(s.strain / p.checkpoint_interval + 1e-9) + 1) * p.checkpoint_interval
             now = _time.perf_counter()
             if progress is not None and now - t_last >= progress_every:

@@ -37,6 +37,35 @@ _ALPHA0 = 0.1
 _F_ALPHA = 0.99
 
 
+def box_side(n_particles: int, alpha: float, delta: float, phi: float) -> float:
+    """Side L [a_S] of the cubic box holding N particles of the mixture at phi."""
+    n_small, n_large, _ = species_counts(n_particles, alpha, delta)
+    vol = 4.0 / 3.0 * math.pi * (n_small + n_large * float(delta) ** 3)
+    return (vol / phi) ** (1.0 / 3.0)
+
+
+def min_particles_for_box(alpha: float, delta: float, phi: float, radii_per_half_box: float = 2.0) -> int:
+    """Smallest N whose box is large enough for the largest spheres present:
+    ``radii_per_half_box * a_max < L / 2`` (2: contacts of the largest pair,
+    reach 2 a_max, never see two images of a particle, the engine's rule)."""
+    a_max = 1.0 if alpha == 1.0 else float(delta)
+
+    def ok(n: int) -> bool:
+        return radii_per_half_box * a_max < 0.5 * box_side(n, alpha, delta, phi)
+
+    hi = 2
+    while not ok(hi):
+        hi *= 2
+    lo = max(1, hi // 2)
+    while lo < hi:  # L grows with N (up to the rounding of the species counts)
+        mid = (lo + hi) // 2
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
 def species_counts(n_particles: int, alpha: float, delta: float) -> tuple[int, int, float]:
     """Numbers of small and large particles for N, alpha, delta.
 
@@ -273,7 +302,8 @@ def random_packing(n_particles: int, phi: float, delta: float, alpha: float, see
     if L <= 2.0 * radius.max():
         raise ValueError(
             f"could not relax a random packing at phi = {phi} (delta = {delta}, alpha = {alpha}, "
-            f"N = {radius.size}): box side L = {L:.3g} is not larger than a large sphere's diameter; use more particles")
+            f"N = {radius.size}): box side L = {L:.3g} is not larger than a large sphere's diameter; use "
+            f"n_particles >= {min_particles_for_box(alpha, delta, phi)}")
     rng = np.random.default_rng(seed)
     pos = _place(rng, radius, n_small, n_large, L)
     status, steps, worst = _relax(pos, radius, L)

@@ -99,6 +99,9 @@ class _Backend:
 
     name = ""
 
+    def forget_ordering(self) -> None:
+        """The next set_pattern computes its ordering afresh (backends that reuse one)."""
+
 
 # --------------------------------------------------------------------------- MKL PARDISO
 
@@ -149,6 +152,9 @@ class _PardisoBackend(_Backend):
     reuse_ordering = True
     ORDERING_MAX_REUSE = 20
     ORDERING_FILL_GROWTH = 1.1
+
+    def forget_ordering(self) -> None:
+        self._perm = np.zeros(0, dtype=np.int32)
 
     def _call(self, phase: int, data, nrhs: int = 1, b=None, x=None) -> None:
         err = ctypes.c_int32(0)
@@ -295,6 +301,11 @@ class _Pardiso32Backend(_Backend):
         self._solves = 0  # the first solve of a new pattern is checked
         if self._double is not None:
             self._double.set_pattern(indptr, indices, n)
+
+    def forget_ordering(self) -> None:
+        self._single.forget_ordering()
+        if self._double is not None:
+            self._double.forget_ordering()
 
     def factorize(self, data):
         self._data = np.ascontiguousarray(data, dtype=np.float64)
@@ -572,6 +583,12 @@ def available_backends() -> list[str]:
     return out
 
 
+def double_precision_backend() -> str:
+    """The fastest available backend that solves in double precision
+    throughout (for checks at round-off level, e.g. exact scaling identities)."""
+    return next(b for b in available_backends() if b not in ("pardiso32", "cg"))
+
+
 def _make(name: str, threads: int | None) -> _Backend:
     if name == "pardiso":
         return _PardisoBackend(threads)
@@ -605,6 +622,11 @@ class SPDSolver:
         self._n: int | None = None
         self._nnz = 0
         self._factored = False
+
+    def forget_ordering(self) -> None:
+        """Make the next set_pattern compute a new fill-reducing ordering (a
+        run continued from a checkpoint starts with one)."""
+        self._b.forget_ordering()
 
     @property
     def backend(self) -> _Backend:
