@@ -26,7 +26,9 @@ RESULTS = DATA / "validation" / "results.nc"
 JAMMING = DATA / "validation" / "jamming.nc"
 DELTA2_RESULTS = DATA / "validation_delta2" / "results.nc"
 DELTA2_JAMMING = DATA / "validation_delta2" / "jamming.nc"
-REFERENCE = sorted((DATA / "reference").glob("*.nc"))
+# LF_DEM's numerics (Euler, disp_max 1e-3, double precision) and today's defaults
+# (Euler at disp_max 2e-3, single-precision PARDISO refined): the same point, three seeds each
+REFERENCE_SETS = {"reference": {"disp_max": 1e-3}, "reference_default": {"disp_max": 2e-3}}
 
 # LF_DEM's public reference point (shared/design/VALIDATION.md section 3).
 LFDEM_POINT = {"delta": 4.0, "alpha": 0.25, "phi": 0.55, "stress": 1885.0, "kn": 2e5, "n_particles": 500}
@@ -74,17 +76,19 @@ def _need(ok: np.ndarray, what: str) -> None:
 # ----------------------------------------------------------------- LF_DEM comparison
 
 
-def test_reference_runs_match_lfdem():
+@pytest.mark.parametrize("folder", sorted(REFERENCE_SETS))
+def test_reference_runs_match_lfdem(folder):
     """Mean eta_r at LF_DEM's reference point within 20 % of 96 and within twice the
     combined standard errors; most of it carried by frictional contacts; peak overlaps
-    of LF_DEM's size."""
-    if len(REFERENCE) < 2:
-        pytest.skip("fewer than two reference runs under docs/data/reference/")
+    of LF_DEM's size: with LF_DEM's numerics and with the (cheaper) default ones."""
+    paths = sorted((DATA / folder).glob("*.nc"))
+    if len(paths) < 2:
+        pytest.skip(f"fewer than two reference runs under docs/data/{folder}/")
     eta, sem, contact, fric, peak = [], [], [], [], []
-    for path in REFERENCE:
+    for path in paths:
         with xr.open_dataset(path) as ds:
             params = json.loads(ds.attrs["params_json"])
-            for key, value in LFDEM_POINT.items():
+            for key, value in {**LFDEM_POINT, **REFERENCE_SETS[folder]}.items():
                 assert params[key] == pytest.approx(value), (path.name, key)
             assert str(ds["status"].values) == "ok"
             assert float(ds["strain_reached"]) - params["transient_strain"] >= 5.0  # VALIDATION.md: >= 5 strain units
