@@ -12,7 +12,7 @@ import sys
 import click
 import typer
 
-from susp_cli.errors import InputError
+from susp_cli.errors import InputError, RunFailed
 
 app = typer.Typer(
     name="susp",
@@ -46,6 +46,9 @@ def main(argv: list[str] | None = None) -> None:
     except InputError as exc:
         print(f"Error: {exc}", file=sys.stderr)
         sys.exit(2)
+    except RunFailed as exc:
+        print(f"Error: {exc}", file=sys.stderr)
+        sys.exit(1)
     except click.exceptions.Abort:
         print("Aborted.", file=sys.stderr)
         sys.exit(130)

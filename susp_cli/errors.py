@@ -10,6 +10,11 @@ class InputError(ValueError):
     """Bad user input: the message names the field and what is allowed."""
 
 
+class RunFailed(RuntimeError):
+    """A fault during a computation (stall, solver failure, disk): the CLI
+    prints the one-line message and exits with code 1; no output is written."""
+
+
 def check_range(name: str, value: float, lo: float | None = None, hi: float | None = None,
                 lo_open: bool = False, hi_open: bool = False) -> float:
     """Return ``value`` if it lies in the interval, else raise :class:`InputError`.

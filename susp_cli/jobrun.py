@@ -72,13 +72,51 @@ def save_checkpoint(path: Path, params: SimParams, state: SimState) -> None:
 
 def load_checkpoint(path: Path, params: SimParams) -> SimState | None:
     """The state saved at ``path`` if it belongs to these params, else None."""
+    return inspect_checkpoint(path, params)[0]
+
+
+def inspect_checkpoint(path: Path, params: SimParams) -> tuple[SimState | None, str]:
+    """(state, "") for a checkpoint of these params; (None, why) otherwise:
+    "missing", "not a susp checkpoint", "another run's checkpoint" or
+    "unreadable checkpoint"."""
+    path = Path(path)
+    if not path.exists():
+        return None, "missing"
     try:
         with np.load(path, allow_pickle=False) as z:
-            if str(z["format"]) != CHECKPOINT_FORMAT or str(z["params_json"]) != params.model_dump_json():
-                return None
-            return SimState.from_dict({k: z[k] for k in z.files})
-    except (OSError, KeyError, ValueError, EOFError):
-        return None  # unreadable: start again rather than trust it
+            if "format" not in z.files or str(z["format"]) != CHECKPOINT_FORMAT:
+                return None, "not a susp checkpoint"
+            if str(z["params_json"]) != params.model_dump_json():
+                return None, "another run's checkpoint (other parameters)"
+            return SimState.from_dict({k: z[k] for k in z.files}), ""
+    except (KeyError, EOFError):
+        return None, "unreadable checkpoint"  # one of ours, cut short: safe to start again
+    except (OSError, ValueError):
+        return None, "not a susp checkpoint"
+
+
+class CheckpointRefused(ValueError):
+    """The checkpoint path names a file this run must not overwrite."""
+
+
+def check_job_paths(params: SimParams, output: Path, checkpoint: Path | None) -> SimState | None:
+    """Refuse, before any computation, a checkpoint path that would overwrite or
+    delete a file that is not this run's checkpoint; return its state if it is one.
+
+    Raises CheckpointRefused with a one-line reason (the CLI names the option).
+    """
+    if checkpoint is None:
+        return None
+    ck, out = Path(checkpoint), Path(output)
+    if ck.resolve() == out.resolve():
+        raise CheckpointRefused(f"{ck}: the same file as the output")
+    if ck.is_dir():
+        raise CheckpointRefused(f"{ck}: is a folder")
+    state, why = inspect_checkpoint(ck, params)
+    if state is None and why not in ("missing", "unreadable checkpoint"):
+        raise CheckpointRefused(f"{ck}: exists and is {why}; it would be overwritten and deleted: "
+                                "remove it or name another file")
+    return state
 
 
 def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Dataset:
@@ -201,7 +239,7 @@ def run_job(params: SimParams, output: str | Path, *, checkpoint: str | Path | N
 
     output = Path(output)
     ck = Path(checkpoint) if checkpoint is not None else None
-    state = load_checkpoint(ck, params) if ck is not None and ck.exists() else None
+    state = check_job_paths(params, output, ck)
     snap = Path(snapshots) if snapshots is not None else None
     if snap is not None:
         if state is None and snap.exists():

@@ -7,6 +7,7 @@ truth); the sweep runner calls the same :func:`susp_cli.jobrun.run_job`.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -81,8 +82,25 @@ def simulate(
                                  snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval)
     if output.suffix != ".nc":
         raise InputError(f"--output = {output}: must be a .nc file")
+    if output.is_dir():
+        raise InputError(f"--output = {output}: is a folder; name a .nc file")
     if not output.parent.exists():
         raise InputError(f"--output = {output}: folder {output.parent} does not exist")
+    if not os.access(output.parent if str(output.parent) else ".", os.W_OK):
+        raise InputError(f"--output = {output}: folder {output.parent} is not writable")
+    if checkpoint is not None:
+        from susp_cli.jobrun import CheckpointRefused, check_job_paths
+
+        if not checkpoint.parent.exists():
+            raise InputError(f"--checkpoint = {checkpoint}: folder {checkpoint.parent} does not exist")
+        try:
+            check_job_paths(params, output, checkpoint)
+        except CheckpointRefused as exc:
+            raise InputError(f"--checkpoint = {exc}") from None
+    if snapshot_png is not None:
+        from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
+
+        check_output_path(snapshot_png, "--snapshot-png", FIGURE_SUFFIXES)
     if snapshots is None and snapshot_interval is not None:
         snapshots = output.with_suffix(".xyz")
 
@@ -105,6 +123,11 @@ def simulate(
         except ValueError as exc:
             # set-up refusals (box too small for the size ratio, packing above jamming): one line, exit 2
             raise InputError(str(exc)) from None
+        except (RuntimeError, OSError) as exc:
+            # a fault during the run (stall, solver failure, disk): one line, exit 1, nothing written
+            from susp_cli.errors import RunFailed
+
+            raise RunFailed(f"the run failed: {type(exc).__name__}: {exc}") from None
 
     if snapshot_png is not None:
         from susp_cli.plotting.snapshot import plot_snapshot

@@ -129,6 +129,13 @@ class JammedError(Exception):
     """Internal signal: the jamming criterion was met."""
 
 
+class StallError(RuntimeError):
+    """The run cannot reach its target strain within max_steps at its pace."""
+
+
+STALL_CHECK_STEPS = 10_000  # steps between two checks of the run's pace
+
+
 @dataclass
 class SimState:
     """Everything needed to continue a run bit for bit (checkpoint content)."""
@@ -495,9 +502,22 @@ class Simulation:
             sn_next = (math.floor(s.strain / p.snapshot_interval + 1e-9) + 1) * p.snapshot_interval
             if s.step == 0 and snapshot is not None:
                 snapshot(s)
+        stall_step, stall_strain = s.step, s.strain
         while s.strain < p.strain and s.status == "running":
             if s.step >= p.max_steps:
-                raise RuntimeError(f"step cap max_steps = {p.max_steps} reached at strain {s.strain:.4f}")
+                raise StallError(f"step cap max_steps = {p.max_steps} reached at strain {s.strain:.4f}")
+            if s.step - stall_step >= STALL_CHECK_STEPS:
+                # the pace of the last steps must reach the target strain within
+                # max_steps (a run whose strain does not advance ends here, not
+                # after days; a jam is caught earlier by the jam test)
+                per_step = (s.strain - stall_strain) / (s.step - stall_step)
+                need = (p.strain - s.strain) / per_step if per_step > 0 else math.inf
+                if s.step + need > p.max_steps:
+                    raise StallError(
+                        f"stalled at strain {s.strain:.4g}: {per_step:.2e} strain per step over the last "
+                        f"{s.step - stall_step} steps would need {need:.3g} more steps to reach strain {p.strain:g} "
+                        f"(max_steps = {p.max_steps})")
+                stall_step, stall_strain = s.step, s.strain
             self.step()
             if self._check_jammed():
                 s.status = "jammed"

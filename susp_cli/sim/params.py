@@ -23,14 +23,15 @@ class SimParams(BaseModel):
     """One state point and realization, plus the numerics to simulate it."""
 
     # inf (the frictional limit) is written to JSON as Infinity, not null
-    model_config = ConfigDict(extra="forbid", frozen=True, ser_json_inf_nan="constants")
+    # every number finite, except the stress (inf: the frictional limit)
+    model_config = ConfigDict(extra="forbid", frozen=True, ser_json_inf_nan="constants", allow_inf_nan=False)
 
     # --- state point --------------------------------------------------------
     delta: float = Field(4.0, ge=1.0, le=20.0, description="size ratio a_L/a_S [1], in [1, 20]")
     alpha: float = Field(0.25, ge=0.0, le=1.0,
                          description="volume fraction of the solids that is small particles [1], in [0, 1]")
     phi: float = Field(0.55, gt=0.0, le=0.7, description="total solids volume fraction [1], in (0, 0.7]")
-    stress: float = Field(100.0, ge=0.0,
+    stress: float = Field(100.0, ge=0.0, allow_inf_nan=True,
                           description="imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)], >= 0; "
                                       "0 = the frictionless limit, inf = the fully frictional limit")
     n_particles: int = Field(500, ge=2, le=200_000, description="number of particles N [1], in [2, 200000]")
@@ -38,8 +39,8 @@ class SimParams(BaseModel):
 
     # --- contact model ------------------------------------------------------
     mu: float = Field(1.0, ge=0.0, description="Coulomb friction coefficient [1], >= 0 (critical load model)")
-    kn: Optional[float] = Field(None, gt=0.0,
-                                description="normal stiffness k_n [F0/a_S^2] (force = k_n abar overlap); "
+    kn: Optional[float] = Field(None, gt=0.0, le=1e10,
+                                description="normal stiffness k_n [F0/a_S^2] (force = k_n abar overlap), in (0, 1e10]; "
                                             "None: automatic from target_overlap")
     kt_ratio: float = Field(0.5, gt=0.0, le=10.0, description="tangential/normal stiffness ratio k_t/k_n [1]")
     target_overlap: float = Field(0.03, gt=0.0, lt=0.5,

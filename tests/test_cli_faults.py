@@ -1,0 +1,132 @@
+"""Bad paths, impossible numbers and faults in ``susp simulate`` (issue: bad
+input and faults): one line naming the option, exit 2 before any
+computation, and no file that the run did not write changed; a run that
+cannot reach its strain ends with an error instead of running for days."""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pytest
+
+from susp_cli.cli import main
+from susp_cli.sim import engine
+from susp_cli.sim.engine import Simulation, StallError
+from susp_cli.sim.params import SimParams
+
+B = ["simulate", "--delta", "1", "--alpha", "0.5", "--phi", "0.4", "--stress", "10", "--n-particles", "60",
+     "--strain", "0.1", "--transient-strain", "0"]
+
+
+def run(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+        raise SystemExit(0)
+    out = capsys.readouterr()
+    return exc.value.code, out.out, out.err
+
+
+def folder_hash(path):
+    h = hashlib.sha256()
+    for p in sorted(path.rglob("*")):
+        h.update(str(p.relative_to(path)).encode())
+        if p.is_file():
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def one_line(err, needle):
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert needle in lines[0], lines[0]
+    assert "Traceback" not in err
+
+
+def _other_checkpoint(tmp_path):
+    """A genuine checkpoint, of another run (other parameters)."""
+    from susp_cli.jobrun import save_checkpoint
+
+    p = SimParams(delta=1, alpha=0.5, phi=0.4, stress=20, n_particles=60, strain=0.1, transient_strain=0)
+    sim = Simulation(p)
+    for _ in range(3):
+        sim.step()
+    path = tmp_path / "other.ckpt"
+    save_checkpoint(path, p, sim.s)
+    return path
+
+
+@pytest.mark.parametrize("case", ["precious", "same-as-output", "other-run", "strain-inf", "kn-huge", "kn-inf",
+                                  "output-is-dir", "snapshot-png-nodir", "checkpoint-nodir"])
+def test_bad_paths_and_numbers_one_line_exit_2_nothing_touched(tmp_path, capsys, case):
+    out = tmp_path / "c2.nc"
+    extra, needle = [], ""
+    if case == "precious":
+        (tmp_path / "precious.nc").write_bytes(b"years of work")
+        extra, needle = ["--checkpoint", str(tmp_path / "precious.nc")], "--checkpoint = "
+    elif case == "same-as-output":
+        extra, needle = ["--checkpoint", str(out)], "the same file as the output"
+    elif case == "other-run":
+        extra, needle = ["--checkpoint", str(_other_checkpoint(tmp_path))], "another run's checkpoint"
+    elif case == "strain-inf":
+        extra, needle = ["--strain", "inf"], "--strain = inf"
+    elif case == "kn-huge":
+        extra, needle = ["--kn", "1e300"], "--kn = 1e+300"
+    elif case == "kn-inf":
+        extra, needle = ["--kn", "inf"], "--kn = inf"
+    elif case == "output-is-dir":
+        (tmp_path / "d.nc").mkdir()
+        out, needle = tmp_path / "d.nc", "is a folder"
+    elif case == "snapshot-png-nodir":
+        extra, needle = ["--snapshot-png", str(tmp_path / "nodir" / "x.png")], "--snapshot-png = "
+    elif case == "checkpoint-nodir":
+        extra, needle = ["--checkpoint", str(tmp_path / "nodir" / "c.ckpt")], "--checkpoint = "
+    before = folder_hash(tmp_path)
+    code, _, err = run(B + extra + ["--output", str(out)], capsys)
+    assert code == 2
+    one_line(err, needle)
+    assert folder_hash(tmp_path) == before
+
+
+def test_a_stalled_run_stops_with_its_reason(monkeypatch):
+    """A run whose pace cannot reach its strain within max_steps stops at the
+    next pace check with StallError naming the strain per step, not after
+    max_steps (days at the real cap)."""
+    monkeypatch.setattr(engine, "STALL_CHECK_STEPS", 40)
+    p = SimParams(delta=1, alpha=0.5, phi=0.4, stress=10, n_particles=60, strain=50.0, transient_strain=0,
+                  max_steps=5000)
+    sim = Simulation(p)
+    with pytest.raises(StallError, match=r"stalled at strain .* strain per step .*max_steps = 5000"):
+        sim.run()
+    assert sim.s.step == 40  # stopped at the first check, long before the cap
+    # a run at a pace that does reach its strain is left alone
+    q = p.model_copy(update=dict(strain=0.05, max_steps=10_000))
+    assert Simulation(q).run().status == "ok"
+
+
+def test_a_fault_during_the_run_is_one_line_exit_1_and_no_output(tmp_path, capsys, monkeypatch):
+    def stall(self, *a, **k):
+        raise StallError("stalled at strain 0.001: 1e-12 strain per step")
+
+    monkeypatch.setattr(Simulation, "run", stall)
+    out = tmp_path / "o.nc"
+    code, _, err = run(B + ["--output", str(out)], capsys)
+    assert code == 1
+    one_line(err, "the run failed: StallError: stalled at strain 0.001")
+    assert not out.exists()
+
+
+def test_a_checkpoint_of_this_run_is_still_continued(tmp_path):
+    """The refusals leave the real use alone: an interrupted run's own
+    checkpoint is continued and removed at the end."""
+    from susp_cli.jobrun import check_job_paths, save_checkpoint
+
+    p = SimParams(delta=1, alpha=0.5, phi=0.4, stress=10, n_particles=60, strain=0.1, transient_strain=0)
+    sim = Simulation(p)
+    for _ in range(3):
+        sim.step()
+    ck = tmp_path / "mine.ckpt"
+    save_checkpoint(ck, p, sim.s)
+    state = check_job_paths(p, tmp_path / "o.nc", ck)
+    assert state is not None and state.step == 3
+    np.testing.assert_array_equal(state.pos, sim.s.pos)
