@@ -299,3 +299,30 @@ def test_resummarize_recomputes_job_summaries_from_their_time_series(spec_file, 
     with xr.open_dataset(victim) as back:
         assert float(back["eta_r_sem"]) == good_sem and "pressure_sem" in back
     assert_same_results(load(out / "results.nc"), load(reference / "results.nc"))
+
+
+@pytest.mark.parametrize("owner", ["other-campaign", "not-susp"])
+def test_a_folder_with_another_campaigns_results_is_refused(spec_file, reference, tmp_path, capsys, owner):
+    """`susp run SPEC --output DIR` where DIR holds another campaign's
+    results.nc (or a results.nc susp did not write): exit 2, one line, the
+    file untouched and nothing run; the same campaign's folder is reused."""
+    import shutil
+
+    out = tmp_path / "theirs"
+    out.mkdir()
+    if owner == "other-campaign":
+        ds = xr.open_dataset(reference / "results.nc").load()
+        ds.attrs["spec_name"] = "someone-else"
+        ds.to_netcdf(out / "results.nc")
+    else:
+        (out / "results.nc").write_bytes(b"not a netcdf file, but precious")
+    before = (out / "results.nc").read_bytes()
+    with pytest.raises(SystemExit) as exc:
+        main(["run", str(spec_file), "--output", str(out)])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and err.count("\n") == 1 and "refusing to replace it" in err
+    assert (out / "results.nc").read_bytes() == before and not (out / "jobs").exists()
+    # the campaign's own folder: accepted (a dry run reads it and writes nothing)
+    mine = tmp_path / "mine"
+    shutil.copytree(reference, mine)
+    assert exit_code(["run", str(spec_file), "--output", str(mine), "--dry-run"]) == 0

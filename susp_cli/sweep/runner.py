@@ -32,6 +32,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from susp_cli.errors import InputError
 from susp_cli.spec import SweepSpec
 from susp_cli.sweep.cost import CostModel, load_cost_model
 from susp_cli.sweep.display import CampaignProgress, Display, fmt_duration, fmt_eta_r
@@ -243,6 +244,27 @@ def make_executor(n_jobs: int, *, workers: int | None, threads: int | None, sche
     return LocalPoolExecutor(w, t, job_fn=job_fn), notes
 
 
+def check_results_owner(campdir: CampaignDir, spec: SweepSpec, option: str) -> None:
+    """Refuse a folder whose results.nc another campaign (another spec name) or
+    another program wrote: ``susp run`` would replace it."""
+    import xarray as xr
+
+    path = campdir.results
+    if not path.exists():
+        return
+    try:
+        with xr.open_dataset(path) as ds:
+            owner = ds.attrs.get("spec_name") if ds.attrs.get("schema") == "susp-results-1" else None
+    except Exception:  # noqa: BLE001 - any unreadable file is not ours to replace
+        owner = None
+    if owner is None:
+        raise InputError(f"{option} = {campdir.root}: holds a {path.name} that susp run did not write; "
+                         "refusing to replace it: choose another folder")
+    if owner != spec.name:
+        raise InputError(f"{option} = {campdir.root}: holds the results.nc of campaign {owner!r}, not "
+                         f"{spec.name!r}; refusing to replace it: choose another folder")
+
+
 def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = None, *,
                  workers: int | None = None, scheduler: str | None = None, job_fn: JobFn | None = None,
                  console: Console | None = None, poll_s: float = 0.1,
@@ -267,6 +289,7 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
     job_fn = job_fn if job_fn is not None else executors.DEFAULT_JOB_FN  # looked up now: tests may swap it
     threads = spec.execution.threads_per_worker
     campdir = CampaignDir(output)
+    check_results_owner(campdir, spec, "--output" if output != default_output(spec) else "output folder")
     # Reach the cluster before touching the folder: a wrong address writes nothing.
     cluster = DaskExecutor(scheduler, job_fn=job_fn, threads=threads, option=option) \
         if scheduler and run_jobs else None
