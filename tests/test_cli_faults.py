@@ -56,6 +56,19 @@ def _other_checkpoint(tmp_path):
     return path
 
 
+@pytest.mark.parametrize("extra, needle", [
+    (["--transient-strain", "0.2"], "--transient-strain = 0.2 must be < --strain = 0.1"),
+    (["--solver", "bogus"], "--solver = bogus: must be auto or one of pardiso32"),
+    (["--stress", "nan"], "--stress = nan"),
+])
+def test_messages_name_the_options(tmp_path, capsys, extra, needle):
+    before = folder_hash(tmp_path)
+    code, _, err = run(B + extra + ["--output", str(tmp_path / "o.nc")], capsys)
+    assert code == 2
+    one_line(err, needle)
+    assert folder_hash(tmp_path) == before
+
+
 @pytest.mark.parametrize("case", ["precious", "same-as-output", "other-run", "strain-inf", "kn-huge", "kn-inf",
                                   "output-is-dir", "snapshot-png-nodir", "checkpoint-nodir"])
 def test_bad_paths_and_numbers_one_line_exit_2_nothing_touched(tmp_path, capsys, case):

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -31,10 +32,15 @@ def params_from_options(**kw) -> SimParams:
     except ValidationError as exc:
         err = exc.errors()[0]
         loc = err["loc"][0] if err["loc"] else ""
-        opt = f"--{str(loc).replace('_', '-')}" if loc else "options"
+        msg = err["msg"].replace("Value error, ", "")
+        if not loc:
+            # a check across fields: its message names them; name the options instead
+            names = "|".join(sorted(F, key=len, reverse=True))
+            msg = re.sub(rf"(?<![\w-])({names})(?![\w-])", lambda m: "--" + m.group(1).replace("_", "-"), msg)
+            raise InputError(msg) from None
+        opt = f"--{str(loc).replace('_', '-')}"
         value = kw.get(loc, err.get("input"))
-        raise InputError(f"{opt} = {value}: {err['msg'].replace('Value error, ', '')} "
-                         f"[{F[loc].description if loc in F else ''}]") from None
+        raise InputError(f"{opt} = {value}: {msg} [{F[loc].description if loc in F else ''}]") from None
 
 
 def simulate(
@@ -80,6 +86,10 @@ def simulate(
                                  target_overlap=target_overlap, output_interval=output_interval,
                                  disp_max=disp_max, integrator=integrator,
                                  snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval)
+    from susp_cli.sim.solver import BACKENDS
+
+    if solver != "auto" and solver not in BACKENDS:
+        raise InputError(f"--solver = {solver}: must be auto or one of {', '.join(BACKENDS)}")
     if output.suffix != ".nc":
         raise InputError(f"--output = {output}: must be a .nc file")
     if output.is_dir():
