@@ -174,6 +174,12 @@ class SweepSpec(_Section):
     @model_validator(mode="after")
     def _check(self) -> "SweepSpec":
         errors = []
+        sizes = [len(getattr(self.grid, k)) for k in GRID_FIELDS] + [self.grid.realizations]
+        n_jobs = math.prod(sizes)
+        if n_jobs > MAX_JOBS:
+            errors.append(f"grid: {n_jobs:.3g} jobs ({' x '.join(f'{n} {k}' for n, k in zip(sizes, GRID_FIELDS + ('realizations',)))}): "
+                          f"at most {MAX_JOBS} in one spec; split the campaign into several specs")
+            raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
         for key in GRID_FIELDS:
             values = getattr(self.grid, key)
             seen = set()
@@ -208,6 +214,9 @@ class SweepSpec(_Section):
 
 
 _MODEL_ERROR_MARK = "\x00spec:"
+# Jobs in one spec at most: the paper's whole campaign is ~25,000; a grid far
+# beyond is a typo, and its job list alone would take minutes to build.
+MAX_JOBS = 100_000
 
 # ----------------------------------------------------------------------------- error messages
 

@@ -326,3 +326,18 @@ def test_a_folder_with_another_campaigns_results_is_refused(spec_file, reference
     mine = tmp_path / "mine"
     shutil.copytree(reference, mine)
     assert exit_code(["run", str(spec_file), "--output", str(mine), "--dry-run"]) == 0
+
+
+def test_dry_run_of_a_large_grid_lists_the_first_jobs_and_counts_all(tmp_path, monkeypatch):
+    """A dry run over thousands of jobs lists DRY_RUN_ROWS of them and says so;
+    the counts and the estimate still cover every job."""
+    from susp_cli.sweep import runner
+
+    spec = tmp_path / "wide.yaml"
+    spec.write_text("name: wide\ngrid: {delta: [2], alpha: [0.25, 0.5, 0.75], phi: [0.4, 0.45, 0.5], "
+                    "stress: [1, 10, 100], realizations: 10}\n")
+    r = susp("run", str(spec), "--output", str(tmp_path / "w"), "--dry-run", "--workers", "1")
+    assert r.returncode == 0, r.stderr
+    assert "to run: 270" in r.stdout
+    assert runner.DRY_RUN_ROWS < 270
+    assert " ".join(r.stdout.split()).count(f"the first {runner.DRY_RUN_ROWS} of 270 jobs") == 1

@@ -226,3 +226,18 @@ def test_the_two_limits_are_grid_stresses(tmp_path):
         back = SimParams.model_validate_json(j.params.model_dump_json())
         assert back == j.params and back.limit == {0.0: "frictionless", float("inf"): "frictional"}.get(j.stress)
     assert len({j.job_id for j in jobs}) == 3
+
+
+def test_a_grid_beyond_the_job_cap_is_one_line_naming_the_grid():
+    """A typo that makes 1e7 jobs is refused at once, naming the grid and the cap."""
+    from susp_cli.spec import MAX_JOBS
+
+    data = {"name": "t", "grid": {"delta": [2], "alpha": [0.5], "phi": [0.5],
+                                  "stress": [float(s) for s in range(1, 201)], "realizations": 1000}}
+    with pytest.raises(InputError) as err:
+        parse_spec(data, "spec.yaml")
+    msg = str(err.value)
+    assert msg.startswith("spec.yaml: grid: 2e+05 jobs")
+    assert f"at most {MAX_JOBS}" in msg and "200 stress x 1000 realizations" in msg
+    data["grid"]["realizations"] = 1000 // 1000
+    assert parse_spec(data, "spec.yaml").grid.realizations == 1

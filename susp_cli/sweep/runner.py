@@ -155,6 +155,9 @@ def plan(spec: SweepSpec, output: str | Path, cost_csv: str | Path | None = None
 # ----------------------------------------------------------------------------- dry run
 
 
+DRY_RUN_ROWS = 200  # jobs listed one by one by --dry-run (rendering 1e5 rows takes minutes)
+
+
 def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, scheduler: str | None = None,
             console: Console | None = None, cost_csv: str | Path | None = None) -> int:
     """Print the jobs, which are done, and the cost estimate; start nothing, write nothing."""
@@ -164,7 +167,11 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     table = Table(title=f"{spec.name}: {len(p.jobs)} jobs -> {output}", title_justify="left")
     for col in ("job id", "delta", "alpha", "phi", "stress", "r", "seed", "N", "state", "estimate"):
         table.add_column(col, justify="right" if col not in ("job id", "state") else "left")
-    for j in p.jobs:
+    shown = p.jobs if len(p.jobs) <= DRY_RUN_ROWS else p.jobs[:DRY_RUN_ROWS]
+    if len(shown) < len(p.jobs):
+        table.caption = (f"the first {len(shown)} of {len(p.jobs)} jobs; the counts and the estimate below "
+                         "cover them all")
+    for j in shown:
         state = p.states[j.job_id]
         label = {"done": "done", "checkpoint": "resume (checkpoint)", "failed": "retry (failed before)",
                  "todo": "to run"}[state]
