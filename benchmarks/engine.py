@@ -29,7 +29,9 @@ from pathlib import Path
 LFDEM_MS_PER_STEP = {250: 3.7, 500: 9.9, 1000: 31.6, 2000: 100.6}
 LFDEM_S_PER_STRAIN = {250: 49.0, 500: 124.0, 1000: 430.0, 2000: 1360.0}
 LFDEM_WINDOW_S = {500: 9.5, 2000: 89.0}
-STEADY_STEPS_PER_STRAIN = 13_200  # measured: susp reference run, N = 500, strain 2 to 7.2
+# measured: susp reference run, N = 500, strain 2 to 7.2, at disp_max 1e-3; steps
+# per strain scale as 1/disp_max (6,560 measured at the default 2e-3)
+STEADY_STEPS_PER_STRAIN_1E3 = 13_200
 
 OUT = Path(__file__).resolve().parent / "results"
 
@@ -50,6 +52,7 @@ def run_one(n: int, solver: str, threads: int | None, seed: int = 1) -> dict:
     p = SimParams(delta=4, alpha=0.25, phi=0.55, stress=1885, kn=2e5, n_particles=n, seed=seed,
                   strain=10.0, transient_strain=2.0)
     sim = Simulation(p, solver=solver, solver_threads=threads)
+    steady = STEADY_STEPS_PER_STRAIN_1E3 * 1e-3 / p.disp_max
     while sim.s.strain < 0.1:
         sim.step()
     s0, n0, t0 = sim.s.strain, sim.s.step, time.perf_counter()
@@ -66,8 +69,8 @@ def run_one(n: int, solver: str, threads: int | None, seed: int = 1) -> dict:
         "window_wall_s": wall * 0.1 / dstrain, "window_cpu_s": cpu * 0.1 / dstrain,
         "steps": steps, "ms_per_step": ms_step, "s_per_step": ms_step / 1000,
         "steps_per_strain": steps / dstrain,
-        "s_per_strain": ms_step / 1000 * STEADY_STEPS_PER_STRAIN,
-        "s_per_strain_per_particle": ms_step / 1000 * STEADY_STEPS_PER_STRAIN / n,
+        "s_per_strain": ms_step / 1000 * steady,
+        "s_per_strain_per_particle": ms_step / 1000 * steady / n, "disp_max": p.disp_max,
         "lfdem_ms_per_step": LFDEM_MS_PER_STEP.get(n, float("nan")),
         "lfdem_s_per_strain": LFDEM_S_PER_STRAIN.get(n, float("nan")),
         "lfdem_window_s": LFDEM_WINDOW_S.get(n, float("nan")),

@@ -41,6 +41,7 @@ class CostModel:
     s_per_strain: tuple[float, ...]
     exponent: float
     source: str
+    disp_max: float = 1e-3        # the benchmark's step (steps per strain scale as 1/disp_max)
 
     def seconds_per_strain(self, n_particles: int) -> float:
         """Wall seconds per unit strain [s] of one job with ``n_particles`` particles."""
@@ -57,9 +58,11 @@ class CostModel:
                 return math.exp(ys[i] + t * (ys[i + 1] - ys[i]))
         raise AssertionError("unreachable")
 
-    def job_seconds(self, n_particles: int, strain: float) -> float:
-        """Estimated wall time [s] of one job run to ``strain``."""
-        return self.seconds_per_strain(n_particles) * strain
+    def job_seconds(self, n_particles: int, strain: float, disp_max: float | None = None) -> float:
+        """Estimated wall time [s] of one job run to ``strain`` with step ``disp_max``
+        (default: the benchmark's)."""
+        steps = self.disp_max / disp_max if disp_max else 1.0
+        return self.seconds_per_strain(n_particles) * strain * steps
 
 
 def placeholder_model() -> CostModel:
@@ -82,7 +85,8 @@ def load_cost_model(csv_path: str | Path | None = None) -> CostModel:
     for row in rows:
         try:
             n = float(row["n_particles"])
-            s = float(row["s_per_strain"])
+            # rows of another step are brought to disp_max 1e-3 (steps scale as 1/disp_max)
+            s = float(row["s_per_strain"]) * float(row.get("disp_max") or 1e-3) / 1e-3
         except (KeyError, TypeError, ValueError):
             continue
         if n > 0 and math.isfinite(s) and s > 0:

@@ -103,7 +103,7 @@ class Plan:
         self.by_point = {k: float(np.median(v)) for k, v in walls.items()}
 
     def _model(self, job: Job) -> float:
-        return self.cost.job_seconds(job.params.n_particles, job.params.strain)
+        return self.cost.job_seconds(job.params.n_particles, job.params.strain, job.params.disp_max)
 
     def seconds(self, job: Job) -> float:
         """Estimated wall time [s] of ``job`` (see the class docstring)."""
