@@ -289,3 +289,24 @@ def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
     assert fresh.scale == 1.0 and fresh.seconds(p.jobs[0]) == pytest.approx(model)
     # steps per strain scale as 1/disp_max: a job at half the step costs twice as much
     assert p.cost.job_seconds(20, 0.5, 0.5 * p.cost.disp_max) == pytest.approx(2 * p.cost.job_seconds(20, 0.5))
+
+
+def test_corrupt_job_files_found_on_a_rerun_are_recomputed_in_that_run(tmp_path):
+    """A finished campaign whose job file got corrupted: the rerun does not say
+    'all done', it recomputes that job in the same run and ends with every
+    point ok (the corrupt file is kept aside)."""
+    spec, text = make_spec()
+    out = tmp_path / "c"
+    assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
+    from susp_cli.sweep.storage import CampaignDir
+
+    campdir = CampaignDir(out)
+    victim = expand(spec)[1]
+    campdir.paths(victim.job_id).output.write_bytes(b"\x89HDF\r\n truncated")
+    from susp_cli.sweep.runner import plan
+
+    assert plan(spec, out).states[victim.job_id] == "todo"
+    assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
+    with xr.open_dataset(out / "results.nc") as ds:
+        assert set(np.asarray(ds["status"].values).ravel()) == {"ok"}
+    assert campdir.paths(victim.job_id).output.exists()

@@ -124,8 +124,9 @@ class Plan:
 
 def _finished_walls(campdir: CampaignDir, jobs: list[Job], states: dict[str, str],
                     cache: SummaryCache) -> dict[str, float]:
-    """Wall times [s] of the folder's finished, flowing jobs (unreadable files are skipped:
-    the combine step deals with them; ``cache`` keeps what was read for it)."""
+    """Wall times [s] of the folder's finished, flowing jobs; a job whose file
+    cannot be read is set back to "todo" in ``states`` (``cache`` keeps what was
+    read for the combine step)."""
     out = {}
     for job in jobs:
         if states[job.job_id] != "done":
@@ -133,6 +134,9 @@ def _finished_walls(campdir: CampaignDir, jobs: list[Job], states: dict[str, str
         try:
             summary = cache.get(campdir.paths(job.job_id).output, job.job_id)
         except (JobFileError, OSError):
+            # unreadable (cut short, corrupted): not done; the run redoes it now
+            # (the combine step moves the file aside)
+            states[job.job_id] = "todo"
             continue
         wall = summary.values.get("wall_time", math.nan)
         if summary.status == "ok" and math.isfinite(wall) and wall > 0:
