@@ -8,6 +8,8 @@ milliseconds.  Special stresses trigger the failure modes:
 
 * ``stress == FAIL_STRESS``: raises ValueError (a job that fails);
 * ``stress == CRASH_STRESS``: the worker process dies (``os._exit``);
+* ``stress == PERMISSION_STRESS``: raises PermissionError, and its failure
+  record cannot be written either (a folder stands in its place);
 * ``phi >= JAM_PHI``: status "jammed", eta_r = inf.
 
 Every call appends ``<job file stem> <first step>`` to ``calls.log`` next to
@@ -30,6 +32,7 @@ from susp_cli.sweep.storage import atomic_to_netcdf, atomic_write_text
 
 FAIL_STRESS = 13.0
 CRASH_STRESS = 66.0
+PERMISSION_STRESS = 17.0
 JAM_PHI = 0.6
 STEPS = 5
 
@@ -64,6 +67,9 @@ def fake_job(params, output, *, checkpoint=None, snapshots=None, progress=None):
             atomic_write_text(checkpoint, json.dumps({"k": k + 1}))
     if params.stress == FAIL_STRESS:
         raise ValueError(f"fake failure at stress {params.stress}")
+    if params.stress == PERMISSION_STRESS:
+        (output.parent / f"{output.stem}.failed.json").mkdir(exist_ok=True)
+        raise PermissionError(f"[Errno 13] Permission denied: '{output}'")
     jammed = params.phi >= JAM_PHI
     data = {name: ((), np.nan, {"units": u, "long_name": ln}) for name, (u, ln) in SUMMARY_VARS.items()}
     data["eta_r"] = ((), math.inf if jammed else fake_eta_r(params), {"units": "1", "long_name": "eta_r"})

@@ -310,3 +310,18 @@ def test_corrupt_job_files_found_on_a_rerun_are_recomputed_in_that_run(tmp_path)
     with xr.open_dataset(out / "results.nc") as ds:
         assert set(np.asarray(ds["status"].values).ravel()) == {"ok"}
     assert campdir.paths(victim.job_id).output.exists()
+
+
+def test_a_job_failing_on_permissions_counts_as_failed_even_without_its_record(tmp_path):
+    """A job that fails with PermissionError, whose failure record cannot be
+    written either, is 'failed' in results.nc (not missing) and susp run exits 1."""
+    from sweep_fakes import PERMISSION_STRESS
+
+    spec, text = make_spec(stress=(1.0, PERMISSION_STRESS))
+    out = tmp_path / "c"
+    assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 1
+    with xr.open_dataset(out / "results.nc") as ds:
+        st = ds["status"].sel(stress=PERMISSION_STRESS).values.ravel()
+        assert set(st) == {"failed"}
+        assert "PermissionError" in ds.attrs["failed_jobs"]
+        assert set(ds["status"].sel(stress=1.0).values.ravel()) == {"ok"}

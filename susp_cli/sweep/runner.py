@@ -343,6 +343,7 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, 
         cache = SummaryCache()  # the job files were rewritten: read them afresh
     signals = _Signals()
     interrupted_msg = None
+    failed_now: dict[str, str] = {}
     with signals:
         if todo and not run_jobs:
             console.print(f"{spec.name}: collecting {n_done} finished of {len(p.jobs)} jobs, running none; "
@@ -352,11 +353,11 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, 
             executor, notes = (cluster, []) if cluster is not None else \
                 make_executor(len(todo), workers=workers, threads=threads, scheduler=None, job_fn=job_fn)
             interrupted_msg = _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, notes,
-                                       poll_s, combine_every_s, spec, spec_text, cache)
+                                       poll_s, combine_every_s, spec, spec_text, cache, failed_now)
         else:
             console.print(f"{spec.name}: all {len(p.jobs)} jobs are done; rebuilding {campdir.results}",
                           markup=False)
-        ds = combine(spec, spec_text, p.jobs, campdir, cache, log)
+        ds = combine(spec, spec_text, p.jobs, campdir, cache, log, failed_now=failed_now)
     counts = {k: int(ds.attrs[f"n_{k}"]) for k in ("ok", "jammed", "failed", "missing")}
     log.info("wrote %s: %s", campdir.results, counts)
     console.print(f"results: {campdir.results}  (ok {counts['ok']}, jammed {counts['jammed']}, "
@@ -396,8 +397,10 @@ def _resummarize(p: Plan, campdir: CampaignDir, log, console: Console) -> None:
 
 
 def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, notes, poll_s, combine_every_s, spec,
-             spec_text, cache) -> str | None:
-    """Submit the jobs to ``executor`` and follow them; return a message if interrupted."""
+             spec_text, cache, failed_now: dict[str, str]) -> str | None:
+    """Submit the jobs to ``executor`` and follow them; return a message if interrupted.
+    ``failed_now`` collects the jobs that failed in this run (job id -> error), so
+    that they count as failed even where their failure record could not be written."""
     for n in notes:
         log.warning(n)
         console.print(f"note: {n}", markup=False)
@@ -426,6 +429,7 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, note
                              f"{fmt_eta_r(res.get('eta_r'))} +- {fmt_eta_r(res.get('eta_r_sem'))} "
                              f"({fmt_duration(res.get('wall'))})")
         else:
+            failed_now[job.job_id] = str(res.get("error"))
             state.finish(job.job_id, False, error=res.get("error"))
             log.error("job %s FAILED (%s) on %s: %s\n%s", job.job_id, job.label(), res.get("host"),
                       res.get("error"), res.get("traceback", ""))
@@ -521,7 +525,7 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, note
                     message = "stopped: rerun the same command to continue"
                     break
                 if finished_since_combine and time.time() - last_combine >= combine_every_s:
-                    combine(spec, spec_text, p.jobs, campdir, cache, log)
+                    combine(spec, spec_text, p.jobs, campdir, cache, log, failed_now=failed_now)
                     last_combine, finished_since_combine = time.time(), 0
                 display.refresh()
                 if pending:

@@ -240,11 +240,14 @@ class SummaryCache:
 
 
 def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignDir,
-            cache: SummaryCache | None = None, log=None, extra_attrs: dict | None = None) -> "xr.Dataset":
+            cache: SummaryCache | None = None, log=None, extra_attrs: dict | None = None,
+            failed_now: dict[str, str] | None = None) -> "xr.Dataset":
     """Build ``results.nc`` from the job files and write it atomically; return the dataset.
 
     Each grid point gets ``ok`` / ``jammed`` (from its job file), ``failed``
-    (a failure record and no job file) or ``missing``.  A job file that cannot
+    (a failure record and no job file, or listed in ``failed_now``: job id ->
+    error of the jobs that failed in the running campaign, known even where
+    their record could not be written) or ``missing``.  A job file that cannot
     be read is moved aside to ``<id>.nc.corrupt`` (so the next run redoes the
     job) and its point is ``missing``.
     """
@@ -279,7 +282,12 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
                     arrays[name][idx] = value
                 if summary.code_version:
                     job_versions.add(summary.code_version)
-        if status == "missing" and paths.failure.exists():
+        if status == "missing" and failed_now and job.job_id in failed_now:
+            # failed in this run: known here even where its failure record could
+            # not be written (permissions, a full disk)
+            status = "failed"
+            failed[job.job_id] = failed_now[job.job_id]
+        elif status == "missing" and paths.failure.exists():
             status = "failed"
             rec = read_failure(paths.failure) or {}
             failed[job.job_id] = str(rec.get("error", "unknown error"))
