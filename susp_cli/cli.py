@@ -59,6 +59,13 @@ def main(argv: list[str] | None = None) -> None:
         msg = getattr(exc, "format_message", lambda: str(exc))().replace("\n", " ")
         print(f"Error: {msg}", file=sys.stderr)
         sys.exit(getattr(exc, "exit_code", 2) or 2)
+    except OSError as exc:
+        # a fault of the file system while writing (full disk, read-only folder,
+        # permissions): one line, exit 1; every write is atomic, so nothing
+        # finished is lost and no file is left half-written
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"Error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+        sys.exit(1)
     # with standalone_mode=False a typer.Exit(code) comes back as the return value
     if isinstance(rc, int) and rc != 0:
         sys.exit(rc)

@@ -143,3 +143,28 @@ def test_a_checkpoint_of_this_run_is_still_continued(tmp_path):
     state = check_job_paths(p, tmp_path / "o.nc", ck)
     assert state is not None and state.step == 3
     np.testing.assert_array_equal(state.pos, sim.s.pos)
+
+
+@pytest.mark.parametrize("argv", [
+    ["predict", "fines", "--delta", "2", "--phi-init", "0.45", "--stress", "inf", "--output", "OUT"],
+    B + ["--output", "OUT"],
+])
+def test_a_full_disk_is_one_line_exit_1_and_no_partial_file(tmp_path, capsys, monkeypatch, argv):
+    """Writing the output fails with ENOSPC (the disk is full): one line, exit
+    1, no traceback, and no output or temporary file left behind."""
+    import errno
+
+    import xarray as xr
+
+    def full(self, path=None, *a, **k):
+        # the atomic writer's temporary file: created, then the disk is full
+        if path is not None:
+            open(path, "wb").close()
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", full)
+    out = tmp_path / "o.nc"
+    code, _, err = run([str(out) if a == "OUT" else a for a in argv], capsys)
+    assert code == 1
+    one_line(err, "No space left on device")
+    assert list(tmp_path.iterdir()) == []

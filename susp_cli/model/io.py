@@ -49,6 +49,10 @@ def check_output_path(path, option: str, suffixes: tuple[str, ...] | None = None
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise InputError(f"{option} = {path}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"{option} = {path}: folder {parent} is not writable")
+    if p.is_dir():
+        raise InputError(f"{option} = {path}: is a folder; name a file")
     if p.is_dir():
         raise InputError(f"{option} = {path}: is a folder, not a file name")
     return p
