@@ -239,7 +239,10 @@ def run_job(params: SimParams, output: str | Path, *, checkpoint: str | Path | N
 
     output = Path(output)
     ck = Path(checkpoint) if checkpoint is not None else None
-    state = check_job_paths(params, output, ck)
+    # the checkpoint path is the caller's to vouch for (the sweep runner's own
+    # files; `susp simulate` refuses foreign ones first with check_job_paths):
+    # one of another run is started over and replaced
+    state = load_checkpoint(ck, params) if ck is not None and ck.exists() else None
     snap = Path(snapshots) if snapshots is not None else None
     if snap is not None:
         if state is None and snap.exists():

@@ -104,7 +104,7 @@ BAD = [
     (with_("system.n_particles", 1), "system.n_particles = 1: must be an integer in [2, 200000]"),
     (with_("system.n_particles", "many"), "system.n_particles = 'many': must be an integer in [2, 200000]"),
     (with_("system.mu", -1), "system.mu = -1: must be a number in [0, inf)"),
-    (with_("system.kn", 0), "system.kn = 0: must be a number in (0, inf) or null"),
+    (with_("system.kn", 0), "system.kn = 0: must be a number in (0, 1e+10] or null"),
     (with_("system.n_particles_by_delta", {4: 1}), "system.n_particles_by_delta.4 = 1: must be an integer in"),
     (with_("system.n_particles_by_delta", {6: 100}), "system.n_particles_by_delta.6: not in grid.delta (4)"),
     (with_("system", 5), "system = 5: must be a mapping with keys n_particles"),
