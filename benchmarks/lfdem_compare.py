@@ -1,0 +1,766 @@
+"""susp against LF_DEM from the same initial packings (issue 14).
+
+For each state point (N, stress) and seed, at delta 4, alpha 0.25, phi 0.55:
+
+1. build susp's initial packing (``susp_cli.sim.engine.initial_state``) and
+   write it in LF_DEM's text configuration format, mapping the axes
+   susp (x flow, y gradient, z vorticity) -> LF_DEM (x flow, z gradient,
+   y vorticity) by the proper rotation about x
+
+       x_L = x_s,   y_L = (L - z_s) mod L,   z_L = y_s
+
+   (u = rate y_s e_x becomes u = rate z_L e_x, and susp's imposed rotation
+   -rate/2 e_z becomes LF_DEM's +rate/2 e_y);  both codes start at Lees-Edwards
+   offset 0 and shift the image box above (+gradient) by +strain L in x;
+2. run LF_DEM (user-built binary, ``--lfdem``) in its own temporary folder,
+   ``LF_DEM -s <stress>cl conf.dat params.txt``, with the parameter file of
+   :func:`lfdem_parameters`;
+3. run susp from the same state with SimParams(kn = 100 x stress, kt_ratio
+   0.5, mu 1, disp_max 1e-3, lub_max_gap 0.5, lub_regularization 1e-3);
+4. store one small JSON per run under ``--out`` (steady-state means with
+   blocking errors, and the time series per 0.01 strain), keyed by code, N,
+   stress, seed and strain: finished runs are skipped on a rerun (resumable,
+   files written atomically).
+
+``--report`` only tabulates what exists: per (N, stress) the mean of each
+code over seeds and the paired difference susp - LF_DEM with its standard
+error over seeds (std of the per-seed differences / sqrt(n)) and its size in
+standard errors, for eta_r, its contact and hydrodynamic parts, N1/stress,
+the frictional fraction and the mean largest overlap; writes
+``compare.csv`` and ``compare.png`` in the out dir.
+
+``--check`` is the step-by-step test of the mapping: both codes from the same
+packing to strain 0.2, the instantaneous eta_r (and shear rate, contact
+number) at every 0.01 strain side by side.
+
+LF_DEM variants (``--codes``):
+
+* ``lfdem``: LF_DEM with ``contact_relaxation_time = -1``: its contact
+  dashpot is then the lubrication resistance at h = 0 (normal 1/delta_lub,
+  tangential log(1/delta_lub)), which is susp's model (PHYSICS.md:
+  "the lubrication at contact is the contact's dashpot");
+* ``lfdem_rt``: LF_DEM's default ``contact_relaxation_time = 1e-3`` (in the
+  critical-load time unit): a normal dashpot ``4 k_n t_r`` in place of
+  ``1/delta_lub`` (40 instead of 1000 at k_n = 1e4), the tangential one
+  unchanged.
+
+Bookkeeping: LF_DEM's ``Viscosity(contact)`` is the xF virial of the spring
+AND dashpot forces of contacting pairs (Contact::calcContactStress,
+System::calcContactXFPerParticleStressControlled) plus the lubrication
+stresslets (gap > 0 pairs) of the contact-driven velocities (velocity
+component "contact"); ``Viscosity(hydro)`` is solvent + R_SE:E + the
+lubrication stresslets of the rate-proportional velocities.  susp's
+``eta_r_contact`` is the spring virial only, ``eta_r_contact_lfdem`` the
+spring virial + all lubrication stresslets (contacting pairs included) of the
+contact-driven velocities; it lacks the dashpot's rate-proportional part,
+which LF_DEM books as contact and susp as hydro.
+
+Usage::
+
+    python benchmarks/lfdem_compare.py --lfdem /work/lfdem_src/LF_DEM/LF_DEM \
+        --n 500 --stress 100 --seeds 1 2 3 4 5 6 --strain 6 --transient 2
+    python benchmarks/lfdem_compare.py --lfdem PATH --check --n 500 --stress 100 --seeds 1
+    python benchmarks/lfdem_compare.py --report
+
+Run single-threaded (NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_OUT = HERE / "results" / "lfdem_compare"
+
+DELTA, ALPHA, PHI = 4.0, 0.25, 0.55
+KN_PER_STRESS = 100.0
+CODES = ("susp", "lfdem", "lfdem_rt")
+LFDEM_CODES = ("lfdem", "lfdem_rt")
+
+# quantities compared (name in the per-run summary, label)
+QUANTITIES = (
+    ("eta_r", "eta_r"),
+    ("eta_r_contact", "eta_r contact (own booking)"),
+    ("eta_r_hydro", "eta_r hydro incl. solvent (own booking)"),
+    ("eta_r_contact_lfbook", "eta_r contact, LF_DEM's booking (susp: spring virial + all lubrication "
+                             "stresslets of contacting pairs + of contact-driven velocities)"),
+    ("eta_r_contact_lfdem", "susp eta_r_contact_lfdem (no rate-proportional dashpot part) vs LF_DEM contact"),
+    ("N1_over_stress", "N1 / stress"),
+    ("frictional_fraction", "frictional fraction"),
+    ("contacts_per_particle", "contacts per particle"),
+    ("mean_max_overlap", "mean largest overlap |h|/abar"),
+)
+
+
+# ---------------------------------------------------------------------------
+# helpers
+# ---------------------------------------------------------------------------
+def atomic_write_json(path: Path, obj) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(obj, f, indent=1, allow_nan=True)
+    os.replace(tmp, path)
+
+
+def run_key(code: str, n: int, stress: float, seed: int, strain: float) -> str:
+    return f"{code}_N{n}_S{stress:g}_seed{seed}_g{strain:g}"
+
+
+def kn_for(stress: float) -> float:
+    return KN_PER_STRESS * stress
+
+
+def sim_params(n: int, stress: float, seed: int, strain: float, transient: float):
+    from susp_cli.sim.params import SimParams
+    return SimParams(delta=DELTA, alpha=ALPHA, phi=PHI, stress=stress, n_particles=n, seed=seed,
+                     kn=kn_for(stress), kt_ratio=0.5, mu=1.0, disp_max=1e-3, lub_max_gap=0.5,
+                     lub_regularization=1e-3, strain=strain, transient_strain=min(transient, 0.5 * strain),
+                     output_interval=0.01, checkpoint_interval=1e9)
+
+
+def blocking_sem_equal(values: np.ndarray) -> float:
+    from susp_cli.sim.engine import blocking_sem
+    v = np.asarray(values, float)
+    return blocking_sem(v, np.ones_like(v))
+
+
+# ---------------------------------------------------------------------------
+# LF_DEM side
+# ---------------------------------------------------------------------------
+def susp_to_lfdem_positions(pos: np.ndarray, L: float) -> np.ndarray:
+    """susp (x flow, y gradient, z vorticity) -> LF_DEM (x flow, y vorticity, z gradient).
+
+    Proper rotation by -90 degrees about x: (x, y, z)_L = (x_s, -z_s, y_s),
+    with y wrapped back into [0, L).
+    """
+    out = np.empty_like(pos)
+    out[:, 0] = pos[:, 0]
+    y = (L - pos[:, 2]) % L
+    y[y >= L] -= L
+    out[:, 1] = y
+    out[:, 2] = pos[:, 1]
+    return out
+
+
+def write_lfdem_conf(path: Path, pos: np.ndarray, radius: np.ndarray, L: float) -> None:
+    """LF_DEM text configuration (Configuration.h readTxtBaseConfiguration):
+    two header lines (names, values; lx ly lz vf read, dispx/dispy default 0),
+    then ``x y z radius`` per particle."""
+    p = susp_to_lfdem_positions(pos, L)
+    small = radius < radius.max() - 1e-12 if radius.max() > radius.min() else np.ones(len(radius), bool)
+    vol = 4.0 / 3.0 * np.pi * radius ** 3
+    V = L ** 3
+    vf1 = vol[small].sum() / V
+    vf2 = vol[~small].sum() / V
+    with open(path, "w") as f:
+        f.write("# np1 np2 vf lx ly lz vf1 vf2 disp\n")
+        f.write(f"# {int(small.sum())} {int((~small).sum())} {vf1 + vf2:.15g} {L:.15g} {L:.15g} {L:.15g} "
+                f"{vf1:.15g} {vf2:.15g} 0\n")
+        for (x, y, z), a in zip(p, radius):
+            f.write(f"{x:.15g} {y:.15g} {z:.15g} {a:.15g}\n")
+
+
+def lfdem_parameters(stress: float, strain: float, code: str) -> str:
+    """LF_DEM parameter file (``key = value;``, comments ``/* */``)."""
+    kn = kn_for(stress)
+    lines = [
+        "lubrication_model = tangential;",
+        "lub_max_gap = 0.5;",
+        "lub_reduce_parameter = 1e-3;",
+        "sd_coeff = 1;",
+        "critical_load = 1cl;",          # CLM: friction_model switched to 2 by LF_DEM
+        f"kn = {kn:.12g}cl;",
+        "kt = 0.5kn;",
+        "kr = 0kn;",
+        "mu_static = 1;",
+        "integration_method = 0;",        # Euler
+        "disp_max = 1e-3;",
+        f"time_end = {strain:g}h;",       # h suffix under stress control = strain
+        "time_interval_output_data = 0.01h;",
+        f"time_interval_output_config = {max(strain, 1.0):g}h;",
+        "out_data_particle = false;",
+        "out_data_interaction = false;",
+    ]
+    if code == "lfdem":
+        # dashpot = lubrication at contact (normal 1/delta_lub, tangential log(1/delta_lub))
+        lines += ["contact_relaxation_time = -1cl;", "contact_relaxation_time_tan = -1cl;"]
+    elif code == "lfdem_rt":
+        lines += ["contact_relaxation_time = 1e-3cl;", "contact_relaxation_time_tan = -1cl;"]
+    else:
+        raise ValueError(code)
+    return "\n".join(lines) + "\n"
+
+
+def read_lfdem_data(path: Path) -> dict:
+    """data_*.dat: header lines ``#k: name`` (1-based columns), then rows."""
+    names = {}
+    rows = []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#"):
+                s = line[1:].strip()
+                if ":" in s:
+                    k, _, name = s.partition(":")
+                    if k.strip().isdigit():
+                        names[int(k.strip()) - 1] = name.strip()
+                continue
+            if line.strip():
+                rows.append([float(v) for v in line.split()])
+    a = np.array(rows) if rows else np.zeros((0, max(names) + 1 if names else 0))
+    return {"names": names, "data": a}
+
+
+def _col(d: dict, *cands: str) -> np.ndarray:
+    names = d["names"]
+    for c in cands:
+        for i, n in names.items():
+            if n.lower() == c.lower():
+                return d["data"][:, i]
+    for c in cands:
+        for i, n in names.items():
+            if n.lower().startswith(c.lower()):
+                return d["data"][:, i]
+    raise KeyError(f"none of {cands} in LF_DEM data columns {sorted(names.values())}")
+
+
+def lfdem_series(d: dict, stress: float) -> dict:
+    a = d["data"]
+    strain = _col(d, "cumulated shear strain")
+    rate = _col(d, "shear rate")
+    eta = _col(d, "viscosity")
+    eta_c = _col(d, "Viscosity(contact)")
+    eta_h = _col(d, "Viscosity(hydro)")
+    try:  # lubrication stresslets of the velocities driven by the dashpot's R_FU.U_inf (rate proportional)
+        eta_d = _col(d, "Viscosity(dashpot)")
+    except KeyError:
+        eta_d = np.zeros_like(eta_h)
+    n1v = _col(d, "N1 viscosity")
+    z = _col(d, "contact number")
+    zf = _col(d, "frictional contact number")
+    mingap = _col(d, "min gap")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ff = np.where(z > 0, zf / z, np.nan)
+    return {
+        "strain": strain, "shear_rate": rate, "eta_r": eta, "eta_r_contact": eta_c,
+        # everything LF_DEM does not book as contact (solvent, R_SE:E, lubrication stresslets of the
+        # rate-proportional velocities, "dashpot" group) is hydro
+        "eta_r_hydro": eta_h + eta_d, "eta_r_contact_lfdem": eta_c, "eta_r_contact_lfbook": eta_c,
+        "eta_r_dashpot_group": eta_d,
+        # N1 viscosity = N1 / rate (viscosity units), so N1/stress = N1v * rate / stress (rate x eta_r = stress)
+        "N1_over_stress": n1v * rate / stress,
+        "contacts_per_particle": z, "frictional_contacts_per_particle": zf, "frictional_fraction": ff,
+        "max_overlap": np.maximum(-mingap, 0.0),
+        "n_rows": a.shape[0],
+    }
+
+
+def run_lfdem(binary: str, code: str, n: int, stress: float, seed: int, strain: float,
+              transient: float, workdir: str | None, keep: bool = False) -> dict:
+    from susp_cli.sim.engine import initial_state
+    p = sim_params(n, stress, seed, strain, transient)
+    st = initial_state(p)
+    wd = Path(tempfile.mkdtemp(prefix=f"lfdem_{code}_N{n}_S{stress:g}_s{seed}_", dir=workdir))
+    write_lfdem_conf(wd / "conf.dat", st.pos, st.radius, st.L)
+    (wd / "params.txt").write_text(lfdem_parameters(stress, strain, code))
+    cmd = [os.path.abspath(binary), "-s", f"{stress:g}cl", "conf.dat", "params.txt"]
+    t0 = time.perf_counter()
+    with open(wd / "stdout.log", "w") as fo, open(wd / "stderr.log", "w") as fe:
+        rc = subprocess.call(cmd, cwd=wd, stdout=fo, stderr=fe)
+    wall = time.perf_counter() - t0
+    datas = sorted(wd.glob("data_*.dat"))
+    if rc != 0 or not datas:
+        raise RuntimeError(f"LF_DEM failed (rc {rc}) in {wd}: {(wd / 'stderr.log').read_text()[-2000:]}")
+    d = read_lfdem_data(datas[0])
+    ser = lfdem_series(d, stress)
+    t_file = sorted(wd.glob("t_*.dat"))
+    n_steps = float("nan")
+    if t_file:
+        try:
+            vals = t_file[0].read_text().splitlines()[-1].split()
+            n_steps = float(vals[3])
+        except Exception:
+            pass
+    res = {"code": code, "n": n, "stress": stress, "seed": seed, "strain": strain, "transient": transient,
+           "kn": kn_for(stress), "wall_time": wall, "n_steps": n_steps, "cmd": " ".join(cmd[1:]),
+           "params_file": lfdem_parameters(stress, strain, code), "columns": d["names"],
+           "status": "ok"}
+    res.update(summarize_series(ser, transient))
+    res["series"] = pack_series(ser)
+    if not keep:
+        shutil.rmtree(wd, ignore_errors=True)
+    else:
+        res["workdir"] = str(wd)
+    return res
+
+
+# ---------------------------------------------------------------------------
+# susp side
+# ---------------------------------------------------------------------------
+def susp_series(state) -> dict:
+    from susp_cli.sim.engine import SAMPLE_FIELDS
+    S = state.samples
+    col = SAMPLE_FIELDS.index
+    out = {k: S[:, col(k)] for k in ("strain", "shear_rate", "eta_r", "eta_r_contact", "eta_r_contact_lfdem",
+                                     "contacts_per_particle", "frictional_fraction", "max_overlap",
+                                     "mean_max_overlap")}
+    out["eta_r_hydro"] = S[:, col("eta_r_hydro")] + 1.0  # with the solvent, as LF_DEM's Viscosity(hydro)
+    out["N1_over_stress"] = S[:, col("N1")] / state_stress(state)
+    return out
+
+
+_STRESS = {}
+
+
+def state_stress(state) -> float:
+    return _STRESS[id(state)]
+
+
+_CURRENT = [None]
+
+
+def _booked_simulation_class():
+    """A Simulation that also integrates LF_DEM's contact booking.
+
+    LF_DEM books as "contact" the spring virial, the dashpot (= lubrication at
+    contact) force virial for ALL velocities (affine, shear-driven and
+    contact-driven) and the lubrication stresslets of the contact-driven
+    velocities.  susp's ``eta_r_contact_lfdem`` lacks the contacting pairs'
+    stresslet of the rate-proportional velocities (affine + U1), which susp
+    books as hydro.  This subclass evaluates that missing piece each step (the
+    engine's own ``hydro_stresslets`` restricted to pairs with h < 0) without
+    touching the engine's numbers: ``eta_r_contact_lfbook`` per sample.
+    """
+    import susp_cli.sim.engine as eng
+    from susp_cli.sim.lubrication import XY
+
+    if not getattr(eng, "_lfdem_compare_patched", False):
+        orig = eng.hydro_stresslets
+
+        def hydro_stresslets_booked(pi, pj, nvec, lub, loglub, active, species, consts, pair_class,
+                                    vel_rate, vel_contact, out_rate, out_contact):
+            orig(pi, pj, nvec, lub, loglub, active, species, consts, pair_class,
+                 vel_rate, vel_contact, out_rate, out_contact)
+            sim = _CURRENT[0]
+            if sim is not None and sim._gap.shape[0] == pi.shape[0]:
+                act = active & (sim._gap < 0.0)
+                rh = np.zeros((3, 6))
+                ch = np.zeros((3, 6))
+                orig(pi, pj, nvec, lub, loglub, act, species, consts, pair_class, vel_rate, vel_contact, rh, ch)
+                sim._contact_rate_xy = float(rh[:, XY].sum())
+
+        eng.hydro_stresslets = hydro_stresslets_booked
+        eng._lfdem_compare_patched = True
+
+    class BookedSimulation(eng.Simulation):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            self._contact_rate_xy = 0.0
+            self._lf_extra = 0.0
+            self.lf_extra_samples = []
+
+        def step(self):
+            _CURRENT[0] = self
+            self._contact_rate_xy = 0.0
+            try:
+                super().step()
+            finally:
+                _CURRENT[0] = None
+            self._lf_extra += self.stress_factor * self.last_shear_rate * self._contact_rate_xy * self.last_dt
+
+        def _close_sample(self):
+            g = self._acc[eng.A_STRAIN]
+            self.lf_extra_samples.append(self._lf_extra / g if g > 0 else float("nan"))
+            self._lf_extra = 0.0
+            super()._close_sample()
+
+    return BookedSimulation
+
+
+def run_susp(n: int, stress: float, seed: int, strain: float, transient: float) -> dict:
+    from susp_cli.sim.engine import initial_state, summarize
+    p = sim_params(n, stress, seed, strain, transient)
+    st = initial_state(p)
+    _STRESS[id(st)] = stress
+    sim = _booked_simulation_class()(p, st, solver_threads=1)
+    t0 = time.perf_counter()
+    sim.run()
+    wall = time.perf_counter() - t0
+    summ = summarize(p, st)
+    ser = susp_series(st)
+    extra = np.asarray(sim.lf_extra_samples, float)
+    if len(extra) == len(ser["eta_r"]):
+        ser["eta_r_contact_lfbook"] = ser["eta_r_contact_lfdem"] + extra
+    res = {"code": "susp", "n": n, "stress": stress, "seed": seed, "strain": strain, "transient": transient,
+           "kn": kn_for(stress), "wall_time": wall, "n_steps": float(st.step), "status": st.status,
+           "susp_summary": {k: (float(v) if isinstance(v, (int, float, np.floating)) else v)
+                            for k, v in summ.items()}}
+    # the same steady-state estimator as for LF_DEM (mean of the 0.01-strain samples, i.e. strain
+    # weighted), so that both codes are averaged alike
+    res.update(summarize_series(ser, transient))
+    res["series"] = pack_series(ser)
+    return res
+
+
+# ---------------------------------------------------------------------------
+# steady state
+# ---------------------------------------------------------------------------
+SERIES_KEYS = ("strain", "shear_rate", "eta_r", "eta_r_contact", "eta_r_hydro", "eta_r_contact_lfdem",
+               "eta_r_contact_lfbook", "eta_r_dashpot_group",
+               "N1_over_stress", "contacts_per_particle", "frictional_fraction", "max_overlap")
+
+
+def pack_series(ser: dict) -> dict:
+    out = {}
+    for k in SERIES_KEYS:
+        if k in ser:
+            out[k] = [float(f"{v:.6g}") if np.isfinite(v) else None for v in np.asarray(ser[k], float)]
+    return out
+
+
+def summarize_series(ser: dict, transient: float) -> dict:
+    """Steady-state means over samples with strain > transient (samples are
+    0.01 strain apart in both codes, so a plain mean is the strain-weighted
+    mean), with blocking standard errors."""
+    g = np.asarray(ser["strain"], float)
+    sel = g > transient + 1e-9
+    out = {"n_samples": int(sel.sum())}
+    ov = ser.get("mean_max_overlap", ser["max_overlap"])
+    vals = {
+        "eta_r": ser["eta_r"], "eta_r_contact": ser["eta_r_contact"], "eta_r_hydro": ser["eta_r_hydro"],
+        "eta_r_contact_lfdem": ser["eta_r_contact_lfdem"], "N1_over_stress": ser["N1_over_stress"],
+        "eta_r_contact_lfbook": ser.get("eta_r_contact_lfbook", np.full(len(g), np.nan)),
+        "contacts_per_particle": ser["contacts_per_particle"], "mean_max_overlap": ov,
+    }
+    for k, v in vals.items():
+        v = np.asarray(v, float)[sel]
+        ok = np.isfinite(v)
+        out[k] = float(v[ok].mean()) if ok.any() else float("nan")
+        out[k + "_sem"] = blocking_sem_equal(v[ok]) if ok.sum() >= 3 else float("nan")
+    # frictional fraction: ratio of means (weighted by the contact number)
+    z = np.asarray(ser["contacts_per_particle"], float)[sel]
+    ff = np.asarray(ser["frictional_fraction"], float)[sel]
+    ok = np.isfinite(ff) & (z > 0)
+    out["frictional_fraction"] = float((ff[ok] * z[ok]).sum() / z[ok].sum()) if ok.any() else float("nan")
+    out["frictional_fraction_sem"] = blocking_sem_equal(ff[ok]) if ok.sum() >= 3 else float("nan")
+    mo = np.asarray(ser["max_overlap"], float)[sel]
+    out["peak_overlap"] = float(np.nanmax(mo)) if len(mo) else float("nan")
+    return out
+
+
+# ---------------------------------------------------------------------------
+# step-by-step check
+# ---------------------------------------------------------------------------
+def check_susp_instantaneous(n: int, stress: float, seed: int, strain: float = 0.2, every: float = 0.01) -> dict:
+    """Step susp by hand and record instantaneous values at the first step that
+    crosses each multiple of ``every`` (LF_DEM writes the values of the step
+    that lands on the output strain)."""
+    from susp_cli.sim.engine import Simulation, initial_state
+    import susp_cli.sim.engine as eng
+    p = sim_params(n, stress, seed, max(strain, 0.3), 0.1)
+    st = initial_state(p)
+    sim = Simulation(p, st, solver_threads=1)
+    out = {"strain": [], "eta_r": [], "shear_rate": [], "contacts_per_particle": [], "frictional_fraction": []}
+    nxt = every
+    t0 = time.perf_counter()
+    while st.strain < strain + 1e-9:
+        g_before = st.strain
+        sim.step()
+        if st.strain >= nxt - 1e-12:
+            ncon = int((sim._gap < 0).sum())
+            nf = int(((sim._gap < 0) & (sim._fric > 0)).sum())
+            out["strain"].append(g_before)
+            out["eta_r"].append(sim.last_eta_r)
+            out["shear_rate"].append(sim.last_shear_rate)
+            out["contacts_per_particle"].append(2.0 * ncon / sim.n)
+            out["frictional_fraction"].append(nf / ncon if ncon else float("nan"))
+            while nxt <= st.strain + 1e-12:
+                nxt += every
+    out["wall_time"] = time.perf_counter() - t0
+    out["n_steps"] = st.step
+    del eng
+    return out
+
+
+def do_check(args) -> None:
+    out = Path(args.out)
+    for n in args.n:
+        for stress in args.stress:
+            for seed in args.seeds:
+                key = f"check_N{n}_S{stress:g}_seed{seed}"
+                path = out / "check" / f"{key}.json"
+                if path.exists() and not args.force:
+                    res = json.loads(path.read_text())
+                else:
+                    res = {"n": n, "stress": stress, "seed": seed}
+                    res["susp"] = check_susp_instantaneous(n, stress, seed, args.check_strain)
+                    for code in args.codes:
+                        if code == "susp":
+                            continue
+                        r = run_lfdem(args.lfdem, code, n, stress, seed, args.check_strain, 0.1, args.workdir)
+                        res[code] = {k: r["series"][k] for k in ("strain", "eta_r", "shear_rate",
+                                                                 "contacts_per_particle", "frictional_fraction")}
+                        res[code]["wall_time"] = r["wall_time"]
+                        res[code]["n_steps"] = r["n_steps"]
+                    atomic_write_json(path, res)
+                print_check(res)
+
+
+def print_check(res: dict) -> None:
+    codes = [c for c in ("susp",) + LFDEM_CODES if c in res]
+    print(f"\nstep-by-step check N={res['n']} stress={res['stress']:g} seed={res['seed']}"
+          f"  (instantaneous eta_r / contacts per particle at each 0.01 strain)")
+    hdr = f"{'strain':>7}" + "".join(f" {c + ' eta':>12} {c + ' Z':>9}" for c in codes)
+    if "lfdem" in codes:
+        hdr += f" {'rel.diff':>9}"
+    print(hdr)
+    s = res["susp"]
+    lf = {c: res[c] for c in codes if c != "susp"}
+    for k in range(len(s["strain"])):
+        g = 0.01 * (k + 1)
+        line = f"{g:7.2f}"
+        for c in codes:
+            d = res[c]
+            gs = np.asarray(d["strain"], float)
+            # the row of each code for this output strain
+            if c == "susp":
+                i = k
+            else:
+                i = int(np.argmin(np.abs(gs - g)))
+                if abs(gs[i] - g) > 0.004:
+                    line += f" {'':>12} {'':>9}"
+                    continue
+            line += f" {d['eta_r'][i]:12.5g} {d['contacts_per_particle'][i]:9.4g}"
+        if "lfdem" in lf:
+            gs = np.asarray(lf["lfdem"]["strain"], float)
+            i = int(np.argmin(np.abs(gs - g)))
+            if abs(gs[i] - g) <= 0.004:
+                line += f" {s['eta_r'][k] / lf['lfdem']['eta_r'][i] - 1:9.2%}"
+        print(line)
+    for c in codes:
+        print(f"  {c}: wall {res[c].get('wall_time', float('nan')):.1f} s, steps {res[c].get('n_steps')}")
+
+
+# ---------------------------------------------------------------------------
+# production
+# ---------------------------------------------------------------------------
+def do_runs(args) -> None:
+    out = Path(args.out)
+    codes = [c for c in args.codes if args.only is None or (c == "susp") == (args.only == "susp")]
+    for n in args.n:
+        for stress in args.stress:
+            for seed in args.seeds:
+                for code in codes:
+                    key = run_key(code, n, stress, seed, args.strain)
+                    path = out / "runs" / f"{key}.json"
+                    if path.exists() and not args.force:
+                        print(f"[skip] {key} (done)", flush=True)
+                        continue
+                    print(f"[run ] {key} ...", flush=True)
+                    t0 = time.time()
+                    try:
+                        if code == "susp":
+                            res = run_susp(n, stress, seed, args.strain, args.transient)
+                        else:
+                            if not args.lfdem:
+                                raise SystemExit("--lfdem PATH is needed to run LF_DEM")
+                            res = run_lfdem(args.lfdem, code, n, stress, seed, args.strain,
+                                            args.transient, args.workdir)
+                    except Exception as e:  # keep going with the other runs
+                        print(f"[fail] {key}: {e}", flush=True)
+                        continue
+                    res["finished"] = time.strftime("%Y-%m-%d %H:%M:%S")
+                    atomic_write_json(path, res)
+                    print(f"[done] {key}: eta_r {res['eta_r']:.4g} +- {res['eta_r_sem']:.2g}, "
+                          f"contact {res['eta_r_contact']:.4g}, ff {res['frictional_fraction']:.3f}, "
+                          f"wall {time.time() - t0:.0f} s", flush=True)
+
+
+# ---------------------------------------------------------------------------
+# report
+# ---------------------------------------------------------------------------
+def load_runs(out: Path) -> list[dict]:
+    res = []
+    for p in sorted((out / "runs").glob("*.json")):
+        try:
+            res.append(json.loads(p.read_text()))
+        except Exception:
+            pass
+    return res
+
+
+def do_report(args) -> list[dict]:
+    out = Path(args.out)
+    runs = load_runs(out)
+    if not runs:
+        print("no finished runs under", out / "runs")
+        return []
+    by = {}
+    for r in runs:
+        by.setdefault((r["n"], r["stress"], r["strain"]), {}).setdefault(r["code"], {})[r["seed"]] = r
+    rows = []
+    for (n, stress, strain), codes in sorted(by.items()):
+        su = codes.get("susp", {})
+        for lc in LFDEM_CODES:
+            lf = codes.get(lc, {})
+            seeds = sorted(set(su) & set(lf))
+            for q, label in QUANTITIES:
+                a = np.array([su[s].get(q, np.nan) for s in seeds], float)
+                b = np.array([lf[s].get(q, np.nan) for s in seeds], float)
+                row = {"n": n, "stress": stress, "strain": strain, "lfdem_variant": lc, "quantity": q,
+                       "n_pairs": len(seeds), "seeds": " ".join(map(str, seeds))}
+                sa = np.array([v.get(q, np.nan) for v in su.values()], float)
+                sb = np.array([v.get(q, np.nan) for v in lf.values()], float)
+                row["susp_mean_all"] = float(np.nanmean(sa)) if len(sa) else np.nan
+                row["susp_n_all"] = len(sa)
+                row["lfdem_mean_all"] = float(np.nanmean(sb)) if len(sb) else np.nan
+                row["lfdem_n_all"] = len(sb)
+                if len(seeds) >= 1:
+                    d = a - b
+                    row["susp_mean"] = float(a.mean())
+                    row["lfdem_mean"] = float(b.mean())
+                    row["susp_se"] = float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else np.nan
+                    row["lfdem_se"] = float(b.std(ddof=1) / math.sqrt(len(b))) if len(b) > 1 else np.nan
+                    row["diff"] = float(d.mean())
+                    row["diff_se"] = float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else np.nan
+                    row["z"] = row["diff"] / row["diff_se"] if row["diff_se"] and np.isfinite(row["diff_se"]) \
+                        else np.nan
+                    rel = a / b - 1.0
+                    row["rel_diff"] = float(rel.mean())
+                    row["rel_diff_se"] = float(rel.std(ddof=1) / math.sqrt(len(rel))) if len(rel) > 1 else np.nan
+                    row["significant"] = bool(np.isfinite(row["z"]) and abs(row["z"]) > 2)
+                    row["per_seed"] = " ".join(f"{s}:{x:.4g}/{y:.4g}" for s, x, y in zip(seeds, a, b))
+                if len(seeds) or len(lf):
+                    rows.append(row)
+    # table
+    print(f"\n{'N':>5} {'stress':>7} {'LF_DEM':>9} {'quantity':>22} {'n':>2} {'susp':>10} {'LF_DEM':>10} "
+          f"{'diff':>10} {'+-se':>9} {'z':>6} {'rel':>8}")
+    for r in rows:
+        if "diff" not in r:
+            continue
+        print(f"{r['n']:>5} {r['stress']:>7g} {r['lfdem_variant']:>9} {r['quantity']:>22} {r['n_pairs']:>2} "
+              f"{r['susp_mean']:10.4g} {r['lfdem_mean']:10.4g} {r['diff']:10.4g} {r['diff_se']:9.3g} "
+              f"{r['z']:6.2f} {r['rel_diff']:8.1%}")
+    # CSV
+    fields = ["n", "stress", "strain", "lfdem_variant", "quantity", "n_pairs", "seeds", "susp_mean", "susp_se",
+              "lfdem_mean", "lfdem_se", "diff", "diff_se", "z", "significant", "rel_diff", "rel_diff_se",
+              "susp_mean_all", "susp_n_all", "lfdem_mean_all", "lfdem_n_all", "per_seed"]
+    tmp = out / "compare.csv.tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    os.replace(tmp, out / "compare.csv")
+    # per-run table with timings
+    tmp = out / "runs.csv.tmp"
+    rf = ["code", "n", "stress", "seed", "strain", "eta_r", "eta_r_sem", "eta_r_contact", "eta_r_hydro",
+          "eta_r_contact_lfdem", "eta_r_contact_lfbook", "N1_over_stress", "frictional_fraction", "contacts_per_particle",
+          "mean_max_overlap", "peak_overlap", "n_steps", "wall_time"]
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=rf, extrasaction="ignore")
+        w.writeheader()
+        for r in sorted(runs, key=lambda r: (r["n"], r["stress"], r["seed"], r["code"])):
+            w.writerow(r)
+    os.replace(tmp, out / "runs.csv")
+    try:
+        plot(rows, out / "compare.png")
+    except Exception as e:
+        print("plot failed:", e)
+    return rows
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    mk = {500: "o", 1000: "s"}
+    for lc, col in (("lfdem", "C1"), ("lfdem_rt", "C2")):
+        for n in sorted({r["n"] for r in rows}):
+            sel = sorted([r for r in rows if r["quantity"] == "eta_r" and r["lfdem_variant"] == lc
+                          and r["n"] == n and "diff" in r], key=lambda r: r["stress"])
+            if not sel:
+                continue
+            s = np.array([r["stress"] for r in sel])
+            ax1.errorbar(s * (1.03 if lc == "lfdem_rt" else 1.0), [r["lfdem_mean"] for r in sel],
+                         [r["lfdem_se"] for r in sel], fmt=mk.get(n, "^") + "--", color=col, capsize=3,
+                         label=f"LF_DEM ({'t_r 1e-3' if lc == 'lfdem_rt' else 'lub dashpot'}) N={n}")
+            ax2.errorbar(s * (1.03 if lc == "lfdem_rt" else 1.0), [100 * r["rel_diff"] for r in sel],
+                         [100 * r["rel_diff_se"] for r in sel], fmt=mk.get(n, "^") + "-", color=col, capsize=3,
+                         label=f"vs LF_DEM {'t_r 1e-3' if lc == 'lfdem_rt' else 'lub dashpot'} N={n}")
+    for n in sorted({r["n"] for r in rows}):
+        seen = {}
+        for r in rows:
+            if r["quantity"] == "eta_r" and r["n"] == n and "diff" in r:
+                if r["stress"] not in seen or r["n_pairs"] > seen[r["stress"]]["n_pairs"]:
+                    seen[r["stress"]] = r
+        sel = [seen[k] for k in sorted(seen)]
+        if sel:
+            ax1.errorbar([r["stress"] * 0.97 for r in sel], [r["susp_mean"] for r in sel],
+                         [r["susp_se"] for r in sel], fmt=mk.get(n, "^") + "-", color="C0", capsize=3,
+                         label=f"susp N={n}")
+    ax1.set_xscale("log")
+    ax1.set_yscale("log")
+    ax1.set_xlabel("stress / sigma0")
+    ax1.set_ylabel("eta_r (mean over seeds, +- s.e.)")
+    ax1.set_title("delta 4, alpha 0.25, phi 0.55")
+    ax1.legend(fontsize=7)
+    ax2.axhline(0, color="k", lw=0.8)
+    ax2.set_xscale("log")
+    ax2.set_xlabel("stress / sigma0")
+    ax2.set_ylabel("paired (susp/LF_DEM - 1) [%], +- s.e. over seeds")
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--lfdem", help="path to the LF_DEM binary (built by the user, see benchmarks/README.md)")
+    ap.add_argument("--n", type=int, nargs="+", default=[500])
+    ap.add_argument("--stress", type=float, nargs="+", default=[100.0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5, 6])
+    ap.add_argument("--strain", type=float, default=6.0)
+    ap.add_argument("--transient", type=float, default=2.0)
+    ap.add_argument("--out", default=str(DEFAULT_OUT))
+    ap.add_argument("--workdir", default=None, help="where LF_DEM's temporary run folders go (default: system tmp)")
+    ap.add_argument("--only", choices=("susp", "lfdem"), default=None)
+    ap.add_argument("--codes", nargs="+", choices=CODES, default=["susp", "lfdem"],
+                    help="lfdem: dashpot = lubrication at contact (susp's model); lfdem_rt: LF_DEM's default "
+                         "contact_relaxation_time 1e-3")
+    ap.add_argument("--report", action="store_true", help="only tabulate the finished runs")
+    ap.add_argument("--check", action="store_true", help="step-by-step comparison of the first --check-strain")
+    ap.add_argument("--check-strain", type=float, default=0.2)
+    ap.add_argument("--force", action="store_true", help="rerun even if a result exists")
+    args = ap.parse_args(argv)
+    for v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(v, "1")
+    if args.report:
+        do_report(args)
+        return 0
+    if args.check:
+        do_check(args)
+        return 0
+    do_runs(args)
+    do_report(args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
