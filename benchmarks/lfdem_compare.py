@@ -62,7 +62,8 @@ Usage::
     python benchmarks/lfdem_compare.py --lfdem PATH --check --n 500 --stress 100 --seeds 1
     python benchmarks/lfdem_compare.py --report
 
-Run single-threaded (NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1).
+Run single-threaded (NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+OPENBLAS_NUM_THREADS=1 OMP_THREAD_LIMIT=1; the harness sets them if unset).
 """
 
 from __future__ import annotations
@@ -554,6 +555,56 @@ def print_check(res: dict) -> None:
 
 
 # ---------------------------------------------------------------------------
+# two-sphere hydrodynamics (static: the stress of one configuration)
+# ---------------------------------------------------------------------------
+def do_pairs(args) -> None:
+    """eta_r - 1 of two spheres (no contact) in a periodic box, both codes.
+
+    Separates hydrodynamic differences from the contact model: for each pair
+    (small-small, small-large, large-large), gap and orientation n (in susp's
+    axes: x flow, y gradient, z vorticity) the first-step eta_r of each code.
+    n = (1, 1, 0) is a pure squeeze (X functions), n = (1, 0, 0) a pure
+    tangential mode (Y functions).  LF_DEM writes eta_r with 6 digits.
+    """
+    from susp_cli.sim.engine import Simulation, SimState
+    from susp_cli.sim.params import SimParams
+    L = 17.0
+    rows = []
+    print(f"{'a_i':>4} {'a_j':>4} {'gap':>5} {'n':>10} {'LF_DEM eta-1':>13} {'susp eta-1':>13} {'susp/LF_DEM':>11}")
+    for a0, a1 in ((1.0, 1.0), (1.0, 4.0), (4.0, 4.0)):
+        for h in (0.05, 0.3):
+            for nv in ((1, 1, 0), (1, 0, 0), (1, 0, 1)):
+                n = np.array(nv, float) / np.linalg.norm(nv)
+                c = np.full(3, L / 2)
+                r = a0 + a1 + h
+                pos = np.array([c - 0.5 * r * n, c + 0.5 * r * n])
+                rad = np.array([a0, a1])
+                wd = Path(tempfile.mkdtemp(prefix="lfdem_pair_", dir=args.workdir))
+                write_lfdem_conf(wd / "conf.dat", pos, rad, L)
+                par = lfdem_parameters(100.0, 1e-4, "lfdem").replace(
+                    "time_interval_output_data = 0.01h", "time_interval_output_data = 0.00005h")
+                (wd / "params.txt").write_text(par)
+                subprocess.call([os.path.abspath(args.lfdem), "-s", "100cl", "conf.dat", "params.txt"], cwd=wd,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                d = read_lfdem_data(sorted(wd.glob("data_*.dat"))[0])
+                e_l = float(_col(d, "viscosity")[0])
+                shutil.rmtree(wd, ignore_errors=True)
+                sp = np.array([0 if a == 1.0 else 1 for a in rad])
+                p = SimParams(delta=DELTA, alpha=ALPHA, phi=0.01, stress=100.0, n_particles=2, seed=1, kn=1e4,
+                              kt_ratio=0.5, strain=1e-3, transient_strain=0.0)
+                st = SimState(pos=pos.copy(), radius=rad.copy(), species=sp, L=L, kn=1e4)
+                sim = Simulation(p, st, solver_threads=1)
+                sim.step()
+                e_s = float(sim.last_eta_r)
+                ratio = (e_s - 1) / (e_l - 1) if e_l != 1 else float("nan")
+                rows.append({"a_i": a0, "a_j": a1, "gap": h, "n": list(nv), "lfdem": e_l - 1, "susp": e_s - 1,
+                             "ratio": ratio})
+                print(f"{a0:4g} {a1:4g} {h:5g} {str(nv):>10} {e_l - 1:13.5e} {e_s - 1:13.5e} {ratio:11.4f}",
+                      flush=True)
+    atomic_write_json(Path(args.out) / "check" / "pairs.json", rows)
+
+
+# ---------------------------------------------------------------------------
 # production
 # ---------------------------------------------------------------------------
 def do_runs(args) -> None:
@@ -747,15 +798,22 @@ def main(argv=None) -> int:
     ap.add_argument("--report", action="store_true", help="only tabulate the finished runs")
     ap.add_argument("--check", action="store_true", help="step-by-step comparison of the first --check-strain")
     ap.add_argument("--check-strain", type=float, default=0.2)
+    ap.add_argument("--pairs", action="store_true",
+                    help="static two-sphere test of the hydrodynamics (eta_r - 1 of one pair, both codes)")
     ap.add_argument("--force", action="store_true", help="rerun even if a result exists")
     args = ap.parse_args(argv)
-    for v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    # OMP_THREAD_LIMIT: Debian's CHOLMOD (libgomp) starts 3 helper threads in LF_DEM even with
+    # OMP_NUM_THREADS=1; the limit keeps LF_DEM on one thread
+    for v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "OMP_THREAD_LIMIT"):
         os.environ.setdefault(v, "1")
     if args.report:
         do_report(args)
         return 0
     if args.check:
         do_check(args)
+        return 0
+    if args.pairs:
+        do_pairs(args)
         return 0
     do_runs(args)
     do_report(args)
