@@ -112,7 +112,8 @@ def atomic_write_json(path: Path, obj) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
     with os.fdopen(fd, "w") as f:
-        json.dump(obj, f, indent=1, allow_nan=True)
+        json.dump(obj, f, separators=(",", ":"), allow_nan=True)
+    os.chmod(tmp, 0o644)
     os.replace(tmp, path)
 
 
@@ -765,6 +766,8 @@ def plot(rows: list[dict], path: Path) -> None:
                          label=f"susp N={n}")
     ax1.set_xscale("log")
     ax1.set_yscale("log")
+    ax1.set_xlim(0.5, 4000)
+    ax2.set_xlim(0.5, 4000)
     ax1.set_xlabel("stress / sigma0")
     ax1.set_ylabel("eta_r (mean over seeds, +- s.e.)")
     ax1.set_title("delta 4, alpha 0.25, phi 0.55")
