@@ -50,7 +50,7 @@ System::calcContactXFPerParticleStressControlled) plus the lubrication
 stresslets (gap > 0 pairs) of the contact-driven velocities (velocity
 component "contact"); ``Viscosity(hydro)`` is solvent + R_SE:E + the
 lubrication stresslets of the rate-proportional velocities.  susp's
-``eta_r_contact`` is the spring virial only, ``eta_r_contact_lfdem`` the
+``eta_r_contact`` is the spring virial only, ``eta_r_contact_driven`` the
 spring virial + all lubrication stresslets (contacting pairs included) of the
 contact-driven velocities; it lacks the dashpot's rate-proportional part,
 which LF_DEM books as contact and susp as hydro.
@@ -97,7 +97,7 @@ QUANTITIES = (
     ("eta_r_hydro", "eta_r hydro incl. solvent (own booking)"),
     ("eta_r_contact_lfbook", "eta_r contact, LF_DEM's booking (susp: spring virial + all lubrication "
                              "stresslets of contacting pairs + of contact-driven velocities)"),
-    ("eta_r_contact_lfdem", "susp eta_r_contact_lfdem (no rate-proportional dashpot part) vs LF_DEM contact"),
+    ("eta_r_contact_driven", "susp eta_r_contact_driven (no rate-proportional dashpot part) vs LF_DEM contact"),
     ("N1_over_stress", "N1 / stress"),
     ("frictional_fraction", "frictional fraction"),
     ("contacts_per_particle", "contacts per particle"),
@@ -130,7 +130,27 @@ def sim_params(n: int, stress: float, seed: int, strain: float, transient: float
     return SimParams(delta=DELTA, alpha=ALPHA, phi=PHI, stress=stress, n_particles=n, seed=seed,
                      kn=kn_for(stress), kt_ratio=0.5, mu=1.0, disp_max=1e-3, lub_max_gap=0.5,
                      lub_regularization=1e-3, strain=strain, transient_strain=min(transient, 0.5 * strain),
-                     output_interval=0.01, checkpoint_interval=1e9)
+                     output_interval=0.01, checkpoint_interval=1e9, **_EULER)
+
+
+# LF_DEM's integrator (explicit Euler, disp_max 1e-3 above), named where the
+# engine has the option (susp's default step is 2e-3)
+def _euler() -> dict:
+    from susp_cli.sim.params import SimParams
+    return {"integrator": "euler"} if "integrator" in SimParams.model_fields else {}
+
+
+_EULER = _euler()
+
+
+def _double_solver() -> dict:
+    """LF_DEM solves in double precision: so does susp here (its default is
+    single precision refined to a residual of 1e-5)."""
+    try:
+        from susp_cli.sim.solver import double_precision_backend
+    except ImportError:  # engines before pardiso32 solve in double anyway
+        return {}
+    return {"solver": double_precision_backend()}
 
 
 def blocking_sem_equal(values: np.ndarray) -> float:
@@ -259,7 +279,7 @@ def lfdem_series(d: dict, stress: float) -> dict:
         "strain": strain, "shear_rate": rate, "eta_r": eta, "eta_r_contact": eta_c,
         # everything LF_DEM does not book as contact (solvent, R_SE:E, lubrication stresslets of the
         # rate-proportional velocities, "dashpot" group) is hydro
-        "eta_r_hydro": eta_h + eta_d, "eta_r_contact_lfdem": eta_c, "eta_r_contact_lfbook": eta_c,
+        "eta_r_hydro": eta_h + eta_d, "eta_r_contact_driven": eta_c, "eta_r_contact_lfbook": eta_c,
         "eta_r_dashpot_group": eta_d,
         # N1 viscosity = N1 / rate (viscosity units), so N1/stress = N1v * rate / stress (rate x eta_r = stress)
         "N1_over_stress": n1v * rate / stress,
@@ -315,9 +335,12 @@ def susp_series(state) -> dict:
     from susp_cli.sim.engine import SAMPLE_FIELDS
     S = state.samples
     col = SAMPLE_FIELDS.index
-    out = {k: S[:, col(k)] for k in ("strain", "shear_rate", "eta_r", "eta_r_contact", "eta_r_contact_lfdem",
+    out = {k: S[:, col(k)] for k in ("strain", "shear_rate", "eta_r", "eta_r_contact",
                                      "contacts_per_particle", "frictional_fraction", "max_overlap",
                                      "mean_max_overlap")}
+    # the engine's name since the rename (before: eta_r_contact_lfdem, which it is not)
+    out["eta_r_contact_driven"] = S[:, col("eta_r_contact_driven" if "eta_r_contact_driven" in SAMPLE_FIELDS
+                                           else "eta_r_contact_lfdem")]
     out["eta_r_hydro"] = S[:, col("eta_r_hydro")] + 1.0  # with the solvent, as LF_DEM's Viscosity(hydro)
     out["N1_over_stress"] = S[:, col("N1")] / state_stress(state)
     return out
@@ -339,7 +362,7 @@ def _booked_simulation_class():
     LF_DEM books as "contact" the spring virial, the dashpot (= lubrication at
     contact) force virial for ALL velocities (affine, shear-driven and
     contact-driven) and the lubrication stresslets of the contact-driven
-    velocities.  susp's ``eta_r_contact_lfdem`` lacks the contacting pairs'
+    velocities.  susp's ``eta_r_contact_driven`` lacks the contacting pairs'
     stresslet of the rate-proportional velocities (affine + U1), which susp
     books as hydro.  This subclass evaluates that missing piece each step (the
     engine's own ``hydro_stresslets`` restricted to pairs with h < 0) without
@@ -396,7 +419,7 @@ def run_susp(n: int, stress: float, seed: int, strain: float, transient: float) 
     p = sim_params(n, stress, seed, strain, transient)
     st = initial_state(p)
     _STRESS[id(st)] = stress
-    sim = _booked_simulation_class()(p, st, solver_threads=1)
+    sim = _booked_simulation_class()(p, st, solver_threads=1, **_double_solver())
     t0 = time.perf_counter()
     sim.run()
     wall = time.perf_counter() - t0
@@ -404,7 +427,7 @@ def run_susp(n: int, stress: float, seed: int, strain: float, transient: float) 
     ser = susp_series(st)
     extra = np.asarray(sim.lf_extra_samples, float)
     if len(extra) == len(ser["eta_r"]):
-        ser["eta_r_contact_lfbook"] = ser["eta_r_contact_lfdem"] + extra
+        ser["eta_r_contact_lfbook"] = ser["eta_r_contact_driven"] + extra
     res = {"code": "susp", "n": n, "stress": stress, "seed": seed, "strain": strain, "transient": transient,
            "kn": kn_for(stress), "wall_time": wall, "n_steps": float(st.step), "status": st.status,
            "susp_summary": {k: (float(v) if isinstance(v, (int, float, np.floating)) else v)
@@ -419,7 +442,7 @@ def run_susp(n: int, stress: float, seed: int, strain: float, transient: float) 
 # ---------------------------------------------------------------------------
 # steady state
 # ---------------------------------------------------------------------------
-SERIES_KEYS = ("strain", "shear_rate", "eta_r", "eta_r_contact", "eta_r_hydro", "eta_r_contact_lfdem",
+SERIES_KEYS = ("strain", "shear_rate", "eta_r", "eta_r_contact", "eta_r_hydro", "eta_r_contact_driven",
                "eta_r_contact_lfbook", "eta_r_dashpot_group",
                "N1_over_stress", "contacts_per_particle", "frictional_fraction", "max_overlap")
 
@@ -442,7 +465,7 @@ def summarize_series(ser: dict, transient: float) -> dict:
     ov = ser.get("mean_max_overlap", ser["max_overlap"])
     vals = {
         "eta_r": ser["eta_r"], "eta_r_contact": ser["eta_r_contact"], "eta_r_hydro": ser["eta_r_hydro"],
-        "eta_r_contact_lfdem": ser["eta_r_contact_lfdem"], "N1_over_stress": ser["N1_over_stress"],
+        "eta_r_contact_driven": ser["eta_r_contact_driven"], "N1_over_stress": ser["N1_over_stress"],
         "eta_r_contact_lfbook": ser.get("eta_r_contact_lfbook", np.full(len(g), np.nan)),
         "contacts_per_particle": ser["contacts_per_particle"], "mean_max_overlap": ov,
     }
@@ -473,7 +496,7 @@ def check_susp_instantaneous(n: int, stress: float, seed: int, strain: float = 0
     import susp_cli.sim.engine as eng
     p = sim_params(n, stress, seed, max(strain, 0.3), 0.1)
     st = initial_state(p)
-    sim = Simulation(p, st, solver_threads=1)
+    sim = Simulation(p, st, solver_threads=1, **_double_solver())
     out = {"strain": [], "eta_r": [], "shear_rate": [], "contacts_per_particle": [], "frictional_fraction": []}
     nxt = every
     t0 = time.perf_counter()
@@ -594,7 +617,7 @@ def do_pairs(args) -> None:
                 p = SimParams(delta=DELTA, alpha=ALPHA, phi=0.01, stress=100.0, n_particles=2, seed=1, kn=1e4,
                               kt_ratio=0.5, strain=1e-3, transient_strain=0.0)
                 st = SimState(pos=pos.copy(), radius=rad.copy(), species=sp, L=L, kn=1e4)
-                sim = Simulation(p, st, solver_threads=1)
+                sim = Simulation(p, st, solver_threads=1, **_double_solver())
                 sim.step()
                 e_s = float(sim.last_eta_r)
                 ratio = (e_s - 1) / (e_l - 1) if e_l != 1 else float("nan")
@@ -643,11 +666,20 @@ def do_runs(args) -> None:
 # ---------------------------------------------------------------------------
 # report
 # ---------------------------------------------------------------------------
+def _upgrade(obj):
+    """Run files written before the rename of eta_r_contact_lfdem: today's key."""
+    if isinstance(obj, dict):
+        return {("eta_r_contact_driven" if k == "eta_r_contact_lfdem" else k): _upgrade(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_upgrade(v) for v in obj]
+    return obj
+
+
 def load_runs(out: Path) -> list[dict]:
     res = []
     for p in sorted((out / "runs").glob("*.json")):
         try:
-            res.append(json.loads(p.read_text()))
+            res.append(_upgrade(json.loads(p.read_text())))
         except Exception:
             pass
     return res
@@ -719,7 +751,7 @@ def do_report(args) -> list[dict]:
     # per-run table with timings
     tmp = out / "runs.csv.tmp"
     rf = ["code", "n", "stress", "seed", "strain", "eta_r", "eta_r_sem", "eta_r_contact", "eta_r_hydro",
-          "eta_r_contact_lfdem", "eta_r_contact_lfbook", "N1_over_stress", "frictional_fraction", "contacts_per_particle",
+          "eta_r_contact_driven", "eta_r_contact_lfbook", "N1_over_stress", "frictional_fraction", "contacts_per_particle",
           "mean_max_overlap", "peak_overlap", "n_steps", "wall_time"]
     with open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=rf, extrasaction="ignore")
