@@ -14,12 +14,13 @@ unit strain, the phase profile and the peak memory of the process.  Writes
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import resource
 import tempfile
 import time
 from pathlib import Path
+
+from _results import append_rows
 
 OUT = Path(__file__).resolve().parent / "results" / "paper_sizes.csv"
 
@@ -78,13 +79,7 @@ def main() -> None:
               f"{r['packing_s']:.1f} s; peak memory {r['peak_rss_gb']:.2f} GB; "
               + ", ".join(f"{k[3:]} {r[k]:.1f}" for k in r if k.startswith("ms_") and k != "ms_per_step"),
               flush=True)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    new = not args.out.exists()
-    with open(args.out, "a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        if new:
-            w.writeheader()
-        w.writerows(rows)
+    append_rows(args.out, rows)
 
 
 if __name__ == "__main__":

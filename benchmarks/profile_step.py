@@ -15,10 +15,11 @@ move).  Prints a table of ms per step per phase and writes
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import time
 from pathlib import Path
+
+from _results import append_rows
 
 OUT = Path(__file__).resolve().parent / "results" / "profile.csv"
 
@@ -72,13 +73,7 @@ def main() -> None:
         print(f"N={n} {r['solver']} threads={r['threads']}: {r['ms_per_step']:.2f} ms/step, "
               f"{r['steps']} steps, {r['s_per_0.1_strain']:.2f} s per 0.1 strain; "
               + ", ".join(f"{k[3:]} {r[k]:.2f}" for k in phases), flush=True)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    new = not args.out.exists()
-    with open(args.out, "a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        if new:
-            w.writeheader()
-        w.writerows(rows)
+    append_rows(args.out, rows)
 
 
 if __name__ == "__main__":

@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import argparse
 import copy
-import csv
 import os
 from pathlib import Path
+
+from _results import append_rows
 
 import numpy as np
 
@@ -75,13 +76,7 @@ def main() -> None:
         rows.append(r)
         print(f"{integ:5s} {dm:.2e}: {r['steps']:5d} steps, eta_r {r['eta_r']:.4f} (rel. error "
               f"{r['rel_err_eta_r']:.1e}), mean max overlap {r['mean_max_overlap']:.4f}", flush=True)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    new = not args.out.exists()
-    with open(args.out, "a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        if new:
-            w.writeheader()
-        w.writerows(rows)
+    append_rows(args.out, rows)
 
 
 if __name__ == "__main__":

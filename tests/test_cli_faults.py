@@ -10,21 +10,13 @@ import hashlib
 import numpy as np
 import pytest
 
-from susp_cli.cli import main
+from cli_helpers import run
 from susp_cli.sim import engine
 from susp_cli.sim.engine import Simulation, StallError
 from susp_cli.sim.params import SimParams
 
 B = ["simulate", "--delta", "1", "--alpha", "0.5", "--phi", "0.4", "--stress", "10", "--n-particles", "60",
      "--strain", "0.1", "--transient-strain", "0"]
-
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-        raise SystemExit(0)
-    out = capsys.readouterr()
-    return exc.value.code, out.out, out.err
 
 
 def folder_hash(path):
@@ -43,17 +35,22 @@ def one_line(err, needle):
     assert "Traceback" not in err
 
 
-def _other_checkpoint(tmp_path):
-    """A genuine checkpoint, of another run (other parameters)."""
+def _checkpoint(path, stress):
+    """A genuine checkpoint of the run B at ``stress``, after three steps; its params and state."""
     from susp_cli.jobrun import save_checkpoint
 
-    p = SimParams(delta=1, alpha=0.5, phi=0.4, stress=20, n_particles=60, strain=0.1, transient_strain=0)
+    p = SimParams(delta=1, alpha=0.5, phi=0.4, stress=stress, n_particles=60, strain=0.1, transient_strain=0)
     sim = Simulation(p)
     for _ in range(3):
         sim.step()
-    path = tmp_path / "other.ckpt"
     save_checkpoint(path, p, sim.s)
-    return path
+    return p, sim.s
+
+
+def _other_checkpoint(tmp_path):
+    """A genuine checkpoint, of another run (other parameters)."""
+    _checkpoint(tmp_path / "other.ckpt", 20)
+    return tmp_path / "other.ckpt"
 
 
 @pytest.mark.parametrize("extra, needle", [
@@ -132,17 +129,13 @@ def test_a_fault_during_the_run_is_one_line_exit_1_and_no_output(tmp_path, capsy
 def test_a_checkpoint_of_this_run_is_still_continued(tmp_path):
     """The refusals leave the real use alone: an interrupted run's own
     checkpoint is continued and removed at the end."""
-    from susp_cli.jobrun import check_job_paths, save_checkpoint
+    from susp_cli.jobrun import check_job_paths
 
-    p = SimParams(delta=1, alpha=0.5, phi=0.4, stress=10, n_particles=60, strain=0.1, transient_strain=0)
-    sim = Simulation(p)
-    for _ in range(3):
-        sim.step()
     ck = tmp_path / "mine.ckpt"
-    save_checkpoint(ck, p, sim.s)
+    p, st = _checkpoint(ck, 10)
     state = check_job_paths(p, tmp_path / "o.nc", ck)
     assert state is not None and state.step == 3
-    np.testing.assert_array_equal(state.pos, sim.s.pos)
+    np.testing.assert_array_equal(state.pos, st.pos)
 
 
 @pytest.mark.parametrize("argv", [

@@ -3,18 +3,10 @@
 import pytest
 import xarray as xr
 
-from susp_cli.cli import main
+from cli_helpers import run
 
 SMALL = ["simulate", "--delta", "1.4", "--alpha", "0.5", "--phi", "0.5", "--stress", "10", "--n-particles", "60",
          "--strain", "0.06", "--transient-strain", "0.02", "--kn", "2000", "--seed", "2"]
-
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-        raise SystemExit(0)
-    out = capsys.readouterr()
-    return exc.value.code, out.out, out.err
 
 
 def test_simulate_writes_dataset_snapshots_and_summary(tmp_path, capsys):
