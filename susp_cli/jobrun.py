@@ -261,6 +261,8 @@ def run_job(params: SimParams, output: str | Path, *, checkpoint: str | Path | N
     final = sim.run(progress=progress, checkpoint=on_checkpoint if ck is not None else None,
                     snapshot=on_snapshot if snap is not None else None)
     ds = job_dataset(params, final, sim.solver.name)
+    if sim.jam_reason:
+        ds.attrs["jam_reason"] = sim.jam_reason
     if sim.image_note:
         ds.attrs["minimum_image_note"] = sim.image_note
     write_dataset(ds, output)

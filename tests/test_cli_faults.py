@@ -114,6 +114,21 @@ def test_a_stalled_run_stops_with_its_reason(monkeypatch):
     assert Simulation(q).run().status == "ok"
 
 
+def test_a_run_creeping_above_the_jam_viscosity_ends_jammed(monkeypatch):
+    """At a pace that cannot reach the strain, a run whose viscosity over the
+    last steps is above jam_eta_r is jammed (with the reason), not failed: slow
+    creep of a jammed packing, where the solvent-strain jam test would need a
+    million more steps because overlap relaxation keeps the steps short."""
+    monkeypatch.setattr(engine, "STALL_CHECK_STEPS", 40)
+    p = SimParams(delta=1, alpha=0.5, phi=0.55, stress=10, n_particles=60, strain=50.0, transient_strain=0,
+                  max_steps=5000, jam_eta_r=10.5,  # eta_r of this dense suspension is above 10.5
+                  jam_strain_window=1e3)  # so that the solvent-strain jam test cannot fire first
+    sim = Simulation(p)
+    st = sim.run()
+    assert st.status == "jammed" and st.step == 40
+    assert "creeping at eta_r" in sim.jam_reason and ">= jam_eta_r" in sim.jam_reason
+
+
 def test_a_fault_during_the_run_is_one_line_exit_1_and_no_output(tmp_path, capsys, monkeypatch):
     def stall(self, *a, **k):
         raise StallError("stalled at strain 0.001: 1e-12 strain per step")

@@ -268,6 +268,7 @@ class Simulation:
         self.last_shear_rate = float("nan")
         self.last_sigma_xy = float("nan")
         self.last_dt = float("nan")
+        self.jam_reason = ""  # why the run was found jammed by the pace check, if it was
         # wall seconds per phase of step(), summed (benchmarks/profile_step.py)
         self.profile = dict.fromkeys(PROFILE_PHASES, 0.0)
 
@@ -502,22 +503,33 @@ class Simulation:
             sn_next = (math.floor(s.strain / p.snapshot_interval + 1e-9) + 1) * p.snapshot_interval
             if s.step == 0 and snapshot is not None:
                 snapshot(s)
-        stall_step, stall_strain = s.step, s.strain
+        stall_step, stall_strain, stall_time = s.step, s.strain, s.time
         while s.strain < p.strain and s.status == "running":
             if s.step >= p.max_steps:
                 raise StallError(f"step cap max_steps = {p.max_steps} reached at strain {s.strain:.4f}")
             if s.step - stall_step >= STALL_CHECK_STEPS:
                 # the pace of the last steps must reach the target strain within
-                # max_steps (a run whose strain does not advance ends here, not
-                # after days; a jam is caught earlier by the jam test)
+                # max_steps: a run whose strain does not advance ends here, not
+                # after days.  If it crept at a viscosity above jam_eta_r it is
+                # jammed (the jam test, which waits for the solvent to advance
+                # jam_eta_r x its window, would say so only after ~1e6 more steps
+                # when overlap relaxation keeps the steps short); otherwise the
+                # steps themselves are the trouble (e.g. far too stiff contacts): failed
                 per_step = (s.strain - stall_strain) / (s.step - stall_step)
                 need = (p.strain - s.strain) / per_step if per_step > 0 else math.inf
                 if s.step + need > p.max_steps:
+                    gained = s.strain - stall_strain
+                    eta_creep = self.stress * (s.time - stall_time) / gained if gained > 0 else math.inf
+                    if eta_creep >= p.jam_eta_r:
+                        s.status = "jammed"
+                        self.jam_reason = (f"creeping at eta_r {eta_creep:.3g} >= jam_eta_r over the last "
+                                           f"{s.step - stall_step} steps ({per_step:.2e} strain per step)")
+                        break
                     raise StallError(
                         f"stalled at strain {s.strain:.4g}: {per_step:.2e} strain per step over the last "
-                        f"{s.step - stall_step} steps would need {need:.3g} more steps to reach strain {p.strain:g} "
-                        f"(max_steps = {p.max_steps})")
-                stall_step, stall_strain = s.step, s.strain
+                        f"{s.step - stall_step} steps (eta_r {eta_creep:.3g} there) would need {need:.3g} more "
+                        f"steps to reach strain {p.strain:g} (max_steps = {p.max_steps})")
+                stall_step, stall_strain, stall_time = s.step, s.strain, s.time
             self.step()
             if self._check_jammed():
                 s.status = "jammed"
