@@ -1,7 +1,7 @@
 # A laptop-sized campaign (the README's main command): size ratio 2, four
 # compositions from pure large (alpha = 0) to pure small (alpha = 1), three solids
-# fractions, a low and a high stress, one short run each: 24 jobs of N = 150,
-# a few minutes on 2 cores.  Enough for `susp fit` to place phi_J^0 and
+# fractions, the two exact limits (stress 0 and .inf), one short run each: 24 jobs of N = 150,
+# about 2 minutes on 2 cores.  Enough for `susp fit` to place phi_J^0 and
 # phi_J^mu from two points per branch at every alpha, and for
 # `susp predict ... --delta 2 --packing fitted` over the whole alpha range; too
 # short and too small for numbers to quote (the figure campaigns are
@@ -14,6 +14,6 @@ grid:
   delta: [2]
   alpha: [0.0, 0.25, 0.5, 1.0]
   phi: [0.45, 0.50, 0.55]     # three, so that each branch keeps two flowing points even where 0.55 jams
-  stress: [0.1, 100]          # sigma/sigma0: low (nearly frictionless) and high (frictional) branch
+  stress: [0, .inf]           # the two exact limits: frictionless (0) and fully frictional (.inf) branch
   realizations: 1
 run: {strain: 0.8, transient_strain: 0.2, seed: 1}
