@@ -136,8 +136,13 @@ def sim_params(n: int, stress: float, seed: int, strain: float, transient: float
 # LF_DEM's integrator (explicit Euler, disp_max 1e-3 above), named where the
 # engine has the option (susp's default step is 2e-3)
 def _euler() -> dict:
+    """LF_DEM's integrator and its lever arms for the tangential contact force
+    (the radii), named where the engine has the options."""
     from susp_cli.sim.params import SimParams
-    return {"integrator": "euler"} if "integrator" in SimParams.model_fields else {}
+    out = {"integrator": "euler"} if "integrator" in SimParams.model_fields else {}
+    if "contact_lever" in SimParams.model_fields:
+        out["contact_lever"] = "radius"
+    return out
 
 
 _EULER = _euler()

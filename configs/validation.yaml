@@ -16,6 +16,8 @@ system:
   # left out: at delta 4 it needs ~1200 particles, of which only ~2 would be
   # large, so neither the box rule nor the statistics allow it here.
   n_particles: 500
+  # lever arms at the radii, as these jobs were run (the default is now the contact point)
+  contact_lever: radius
   mu: 1.0                         # the paper's friction coefficient
 grid:
   delta: [4]

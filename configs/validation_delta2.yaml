@@ -10,6 +10,8 @@ system:
   # delta 2: a large pair reaches half as far as at delta 4, so 300 particles
   # pass the engine's box rule at every alpha and phi here, and jobs are cheaper.
   n_particles: 300
+  # lever arms at the radii, as these jobs were run (the default is now the contact point)
+  contact_lever: radius
   mu: 1.0
 grid:
   delta: [2]

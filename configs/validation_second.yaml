@@ -3,7 +3,7 @@
 # alpha 0.1, the large-particle-rich side of the minimum in alpha, where LL
 # contacts should dominate.
 name: validation
-system: {n_particles: 500, mu: 1.0}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius}
 grid:
   delta: [4]
   alpha: [0.1]

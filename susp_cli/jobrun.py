@@ -21,7 +21,7 @@ from susp_cli.atomic import atomic_path
 from susp_cli.schema import SUMMARY_VARS, upgrade_names
 from susp_cli.sim.box import le_offset
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, SimState, summarize
-from susp_cli.sim.params import SimParams
+from susp_cli.sim.params import SimParams, params_from_json
 
 CHECKPOINT_FORMAT = "susp-checkpoint-1"
 
@@ -173,7 +173,7 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
     path = Path(path)
     with xr.open_dataset(path) as ds:
         ds = upgrade_names(ds.load())
-    params = SimParams.model_validate_json(ds.attrs["params_json"])
+    params = params_from_json(ds.attrs["params_json"])
     n = ds.sizes.get("sample", 0)
     samples = (np.column_stack([ds[f"ts_{name}"].values for name in SAMPLE_FIELDS]) if n
                else np.zeros((0, len(SAMPLE_FIELDS))))

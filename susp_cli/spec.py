@@ -46,7 +46,7 @@ GRID_FIELDS = ("delta", "alpha", "phi", "stress")
 # length, seed, numerics) goes to `run`, so a new engine parameter appears in
 # the spec by itself, with its default, unit and range.
 SYSTEM_FIELDS = tuple(f for f in ("n_particles", "mu", "kn", "kt_ratio", "target_overlap", "lub_max_gap",
-                                  "lub_regularization") if f in SimParams.model_fields)
+                                  "lub_regularization", "contact_lever") if f in SimParams.model_fields)
 RUN_FIELDS = tuple(f for f in SimParams.model_fields if f not in GRID_FIELDS + SYSTEM_FIELDS)
 
 SCHEDULER_RE = re.compile(r"^(tcp|tls|ucx|inproc|ws|wss)://[^\s/:]+(:\d+)?/?$")

@@ -336,7 +336,7 @@ def _rotation(axis, angle):
     return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
 
 
-def _turn_pair(ai, aj, h, n0, ut0, W, spin, total_angle, nsteps, kn=1000.0, mu=1.0):
+def _turn_pair(ai, aj, h, n0, ut0, W, spin, total_angle, nsteps, kn=1000.0, mu=1.0, lever_gap=0.0):
     """Two overlapping spheres turned rigidly about W (|W| = 1) by total_angle in
     nsteps explicit steps, the spring updated as the engine does
     (ut += vt dt with vt from sliding_velocities, contact_forces projects it).
@@ -359,11 +359,12 @@ def _turn_pair(ai, aj, h, n0, ut0, W, spin, total_angle, nsteps, kn=1000.0, mu=1
         nvec = (d / dist[0]).reshape(1, 3)
         gap = dist - ai - aj
         b[:] = 0.0
-        contact_forces(radius, pi, pj, nvec, dist, gap, ut, kn, K_T_OVER_K_N * kn, mu, 1.0, b, fn, ft, fr)
+        contact_forces(radius, pi, pj, nvec, dist, gap, ut, kn, K_T_OVER_K_N * kn, mu, 1.0, b, fn, ft, fr,
+                       lever_gap)
         if k == nsteps:
             break
         vel = np.r_[np.cross(W, xi), spin, np.cross(W, xj), spin]
-        sliding_velocities(radius, pi, pj, nvec, gap, vel, 0.0, vt)
+        sliding_velocities(radius, pi, pj, nvec, gap, vel, 0.0, vt, lever_gap)
         ut += vt * dt
     return ft[0].copy(), nvec[0].copy()
 
@@ -413,26 +414,60 @@ def test_turning_contact_carries_its_spring(axis_kind):
             assert 1.7 < e_big / e_small < 2.3
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "spec lever arms: for an overlapping pair the relative surface velocity "
-    "U_j - U_i - (a_i W_i + a_j W_j) x n of a rigid rotation is h W x n, not 0, "
-    "so a rigidly turning contact stretches its spring (|dF_t|/|F_t| ~ theta/(2 mu) "
-    "at the Coulomb bound); reported in the audit, not fixed"))
-def test_rigidly_rotating_contact_keeps_its_tangential_force():
-    """Exact rigid rotation (spin = W): frame indifference asks |F_t| to be kept."""
+@pytest.mark.parametrize("lever", ["contact_point", "radius"])
+def test_rigidly_rotating_contact_keeps_its_tangential_force(lever):
+    """Exact rigid rotation (spin = W) of an overlapping pair: frame
+    indifference asks |F_t| to be kept as dt -> 0.  With the lever arms at the
+    contact point (a + h/2, the default: they sum to the centre distance) it
+    is.  With the radii as arms (LF_DEM's convention) the relative surface
+    velocity is h W x n instead of 0 and the stretch grows to
+    |u_t0 + h theta W x n| (theta = 1.2 here: 0.2 of |u_t0| left), which this
+    test also pins, so that the option does what it says."""
     ai, aj, h = 1.0, 4.0, -0.01
     n0 = unit([0.3, 0.8, -0.4])
     W = unit(np.cross(n0, [1.0, 0.0, 0.0]))
     ut0 = 0.01 * unit(np.cross(W, n0))
-    ft0, _ = _turn_pair(ai, aj, h, n0, ut0, W, W, 1.2, 0)
-    ft, _ = _turn_pair(ai, aj, h, n0, ut0, W, W, 1.2, 400)
-    assert np.linalg.norm(ft) == pytest.approx(np.linalg.norm(ft0), rel=1e-2)
+    theta = 1.2
+    lever_gap = 0.5 if lever == "contact_point" else 0.0
+    ft0, _ = _turn_pair(ai, aj, h, n0, ut0, W, W, theta, 0, lever_gap=lever_gap)
+    ft, _ = _turn_pair(ai, aj, h, n0, ut0, W, W, theta, 800, lever_gap=lever_gap)
+    ratio = np.linalg.norm(ft) / np.linalg.norm(ft0)
+    if lever == "contact_point":
+        assert ratio == pytest.approx(1.0, abs=theta ** 2 / 400)
+    else:
+        expect = np.linalg.norm(ut0 + h * theta * unit(np.cross(W, n0))) / np.linalg.norm(ut0)
+        assert ratio == pytest.approx(expect, abs=0.01)
+
+
+@given(ai=st.sampled_from([1.0, 4.0, 12.0]), aj=st.sampled_from([1.0, 2.0, 12.0]), h=st.floats(-0.05, -1e-4),
+       seed=st.integers(0, 2 ** 31 - 1), lever_gap=st.sampled_from([0.0, 0.5]))
+@settings(max_examples=60, deadline=None)
+def test_contact_forces_conserve_angular_momentum_with_contact_point_arms(ai, aj, h, seed, lever_gap):
+    """The torques of a contact pair about any point add up to zero,
+    T_i + T_j + x_i x F_i + x_j x F_j = 0, exactly when the lever arms sum to
+    the centre distance (contact point arms); with the radii as arms the
+    residual is -h n x F_t (LF_DEM's convention), which the test pins too."""
+    rng = np.random.default_rng(seed)
+    n = random_unit(rng)
+    r = ai + aj + h
+    xi = rng.uniform(-3, 3, 3)
+    xj = xi + r * n
+    radius = np.array([ai, aj])
+    ut = (rng.normal(size=3) * abs(h)).reshape(1, 3)
+    b, fn, ft, fr = np.zeros(12), np.zeros(1), np.zeros((1, 3)), np.zeros(1, np.int64)
+    contact_forces(radius, np.array([0], np.int64), np.array([1], np.int64), n.reshape(1, 3).copy(),
+                   np.array([r]), np.array([h]), ut, 1e4, 5e3, 1.0, 1.0, b, fn, ft, fr, lever_gap)
+    total = b[3:6] + b[9:12] + np.cross(xi, b[0:3]) + np.cross(xj, b[6:9])
+    scale = np.abs(b).max() * (np.abs(xi).max() + r)
+    expect = np.zeros(3) if lever_gap == 0.5 else -h * np.cross(n, ft[0])
+    np.testing.assert_allclose(total, expect, atol=1e-10 * scale)
 
 
 @given(ai=st.sampled_from([1.0, 4.0]), aj=st.sampled_from([1.0, 2.0, 12.0]), h=st.floats(-0.05, -1e-4),
-       rate=st.floats(0.1, 10.0), seed=st.integers(0, 2 ** 31 - 1), cross=st.booleans())
+       rate=st.floats(0.1, 10.0), seed=st.integers(0, 2 ** 31 - 1), cross=st.booleans(),
+       lever_gap=st.sampled_from([0.0, 0.5]))
 @settings(max_examples=100, deadline=None)
-def test_sliding_velocity_against_surface_velocities(ai, aj, h, rate, seed, cross):
+def test_sliding_velocity_against_surface_velocities(ai, aj, h, rate, seed, cross, lever_gap):
     """Relative surface velocity at the contact (j w.r.t. i), computed here from
     the full motion of the two spheres in simple shear: sphere k moves with
     U_k = u'_k + rate y_k e_x and turns with Omega_k = w'_k - rate/2 e_z; the
@@ -468,12 +503,14 @@ def test_sliding_velocity_against_surface_velocities(ai, aj, h, rate, seed, cros
 
     Ui, Oi = surface_kinematics(vel[0:3], vel[3:6], xi[1], 0)
     Uj, Oj = surface_kinematics(vel[6:9], vel[9:12], yj_box, m)
-    v = (Uj + np.cross(Oj, -aj * n)) - (Ui + np.cross(Oi, ai * n))
+    # the material points at the lever arms: the radii (lever_gap 0) or the contact point (0.5)
+    li, lj = ai + lever_gap * h, aj + lever_gap * h
+    v = (Uj + np.cross(Oj, -lj * n)) - (Ui + np.cross(Oi, li * n))
     expect = v - (v @ n) * n
     radius = np.array([ai, aj])
     vt = np.zeros((1, 3))
     smax = sliding_velocities(radius, np.array([0], np.int64), np.array([1], np.int64), n.reshape(1, 3).copy(),
-                              np.array([h]), vel, rate, vt)
+                              np.array([h]), vel, rate, vt, lever_gap)
     scale = np.abs(vel).max() * (ai + aj) + rate * (ai + aj)
     np.testing.assert_allclose(vt[0], expect, rtol=0, atol=1e-12 * scale)
     assert smax == pytest.approx(np.linalg.norm(expect), rel=1e-12, abs=1e-12 * scale)

@@ -49,7 +49,10 @@ def test_coulomb_bound_and_critical_load(a1, h, ux, uy, uz, kn, mu):
         assert fric == 0
     else:
         assert fric == 1
-        assert np.linalg.norm(ft) <= mu * (fn - 1.0) * (1 + 1e-12) + 1e-300
+        # a scaled norm: numpy's squares underflow for forces below ~1e-154
+        m = np.abs(ft).max()
+        ft_norm = m * np.linalg.norm(ft / m) if m > 0 else 0.0
+        assert ft_norm <= mu * (fn - 1.0) * (1 + 1e-12) + 1e-300
         np.testing.assert_allclose(ft, 0.5 * kn * abar * ut[0], rtol=1e-12, atol=1e-300)
     # action = reaction; torques T_i = a_i n x F_t, T_j = a_j n x F_t
     np.testing.assert_allclose(b[0:3], -b[6:9], atol=1e-12 * (1 + fn))

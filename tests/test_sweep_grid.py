@@ -62,8 +62,10 @@ def _other_value(name: str, value):
     """A different valid value of a SimParams field."""
     base = SimParams().model_dump()
     candidates = [1, 2, 0.5, 0.3, 1e-4, 0.01, 0.9]
-    if isinstance(value, str):
-        candidates = [c for c in ("ab2", "euler") if c != value]
+    if isinstance(value, str):  # a Literal field: its other allowed values
+        import typing
+
+        candidates = [c for c in typing.get_args(SimParams.model_fields[name].annotation) if c != value]
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         candidates = [value * 1.1, value * 0.9, value + 1, value + 0.01] + candidates
     for c in candidates:
@@ -123,3 +125,24 @@ def test_realization_seeds_are_distinct_deterministic_and_valid(seed, n):
     assert seeds == [realization_seed(seed, r) for r in range(n)]
     assert all(0 <= s < 2**32 for s in seeds)
     assert seeds != [realization_seed(seed + 1, r) for r in range(n)]
+
+
+def test_shipped_job_files_keep_their_ids_and_their_physics():
+    """Job files written before a parameter existed are read with the value the
+    engine then used, not today's default (contact_lever: radius; integrator:
+    euler), and hash to the id they were filed under."""
+    import xarray as xr
+
+    from susp_cli.sim.params import LATER_FIELDS_NEUTRAL, params_from_json
+    from susp_cli.sweep.grid import job_id
+
+    files = sorted((REPO / "docs" / "data" / "validation" / "jobs").glob("*.nc"))[:5]
+    assert files
+    for path in files:
+        with xr.open_dataset(path) as ds:
+            text = ds.attrs["params_json"]
+        assert "contact_lever" not in text
+        p = params_from_json(text)
+        for name, value in LATER_FIELDS_NEUTRAL.items():
+            assert getattr(p, name) == value
+        assert job_id(p) == path.stem

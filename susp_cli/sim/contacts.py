@@ -28,7 +28,7 @@ CRITICAL_LOAD = 1.0  # F0 in units of F0
 
 
 @njit(cache=True)
-def contact_forces(radius, pi, pj, nvec, dist, gap, ut, kn, kt, mu, f0, b, fn, ft, frictional):
+def contact_forces(radius, pi, pj, nvec, dist, gap, ut, kn, kt, mu, f0, b, fn, ft, frictional, lever_gap=0.0):
     """Contact forces and torques, added into ``b`` (6N, forces then torques per particle).
 
     ``ut`` (M, 3) is the tangential stretch: projected on the plane normal to
@@ -37,6 +37,11 @@ def contact_forces(radius, pi, pj, nvec, dist, gap, ut, kn, kt, mu, f0, b, fn, f
     ``fn`` gets the spring normal force (0 if open), ``ft`` the tangential
     force on i and ``frictional`` 1 if F_n >= F0.
     Returns the largest overlap |h|/abar.
+
+    ``lever_gap``: the torque arms are ``a_i + lever_gap h`` and
+    ``a_j + lever_gap h``; 0.5 puts both at the contact point (the arms sum to
+    the centre distance, so a rigidly rotating pair neither stretches its
+    spring nor feels a spurious torque), 0 gives the radii (LF_DEM's).
     """
     max_ov = 0.0
     for p in range(pi.shape[0]):
@@ -107,15 +112,17 @@ def contact_forces(radius, pi, pj, nvec, dist, gap, ut, kn, kt, mu, f0, b, fn, f
         b[6 * i + 0] += fx
         b[6 * i + 1] += fy
         b[6 * i + 2] += fz
-        b[6 * i + 3] += ai * cx
-        b[6 * i + 4] += ai * cy
-        b[6 * i + 5] += ai * cz
+        li = ai + lever_gap * h
+        lj = aj + lever_gap * h
+        b[6 * i + 3] += li * cx
+        b[6 * i + 4] += li * cy
+        b[6 * i + 5] += li * cz
         b[6 * j + 0] -= fx
         b[6 * j + 1] -= fy
         b[6 * j + 2] -= fz
-        b[6 * j + 3] += aj * cx
-        b[6 * j + 4] += aj * cy
-        b[6 * j + 5] += aj * cz
+        b[6 * j + 3] += lj * cx
+        b[6 * j + 4] += lj * cy
+        b[6 * j + 5] += lj * cz
     return max_ov
 
 
@@ -146,13 +153,15 @@ def contact_virial(pi, pj, nvec, dist, gap, fn, ft, pair_class, out):
 
 
 @njit(cache=True)
-def sliding_velocities(radius, pi, pj, nvec, gap, vel, shear_rate, vt):
+def sliding_velocities(radius, pi, pj, nvec, gap, vel, shear_rate, vt, lever_gap=0.0):
     """Tangential relative surface velocity of j w.r.t. i at each contact.
 
     ``vel`` (6N) are the non-affine velocities (u', w'); the affine part adds
     ``shear_rate * r_y e_x`` to u_j - u_i and the imposed rotation
     ``w_inf = -shear_rate/2 e_z`` to both spheres.  ``vt`` (M, 3) is zero for
     open pairs.  Returns the largest sliding speed [a_S x rate].
+    ``lever_gap`` as in :func:`contact_forces` (the rotation lever arms
+    a_i + lever_gap h and a_j + lever_gap h).
     """
     vmax = 0.0
     for p in range(pi.shape[0]):
@@ -172,10 +181,12 @@ def sliding_velocities(radius, pi, pj, nvec, gap, vel, shear_rate, vt):
         v0 = vel[6 * j + 0] - vel[6 * i + 0] + shear_rate * r_y
         v1 = vel[6 * j + 1] - vel[6 * i + 1]
         v2 = vel[6 * j + 2] - vel[6 * i + 2]
-        # minus (a_i w_i + a_j w_j) x n, with w = w' + w_inf
-        w0 = ai * vel[6 * i + 3] + aj * vel[6 * j + 3]
-        w1 = ai * vel[6 * i + 4] + aj * vel[6 * j + 4]
-        w2 = ai * vel[6 * i + 5] + aj * vel[6 * j + 5] - 0.5 * shear_rate * (ai + aj)
+        # minus (l_i w_i + l_j w_j) x n, with w = w' + w_inf and the lever arms l
+        li = ai + lever_gap * gap[p]
+        lj = aj + lever_gap * gap[p]
+        w0 = li * vel[6 * i + 3] + lj * vel[6 * j + 3]
+        w1 = li * vel[6 * i + 4] + lj * vel[6 * j + 4]
+        w2 = li * vel[6 * i + 5] + lj * vel[6 * j + 5] - 0.5 * shear_rate * (li + lj)
         v0 -= w1 * n2 - w2 * n1
         v1 -= w2 * n0 - w0 * n2
         v2 -= w0 * n1 - w1 * n0

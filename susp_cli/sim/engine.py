@@ -256,6 +256,7 @@ class Simulation:
         self.stress = params.stress_sim
         self.critical_load = params.critical_load
         self._ab2 = params.integrator == "ab2"
+        self._lever_gap = 0.5 if params.contact_lever == "contact_point" else 0.0
         self._acc = np.zeros(N_ACC)
         n6 = 6 * self.n
         self._b = np.zeros((n6, 2))
@@ -338,7 +339,7 @@ class Simulation:
         prof["assembly"] += t_c - t1
         max_ov = contact_forces(s.radius, s.pi, s.pj, self._nvec, self._dist, self._gap, s.ut,
                                 s.kn, p.kt_ratio * s.kn, p.mu, self.critical_load, b_con,
-                                self._fn, self._ft, self._fric)
+                                self._fn, self._ft, self._fric, self._lever_gap)
         b[:, 0] = b_strain
         b[:, 1] = b_con
         t2 = clock()
@@ -366,7 +367,8 @@ class Simulation:
         if rate < 0.0:
             rate = 0.0  # cannot flow at this stress right now; the jam test decides
         vel = rate * u1 + uc
-        vslide = sliding_velocities(s.radius, s.pi, s.pj, self._nvec, self._gap, vel, rate, self._vt)
+        vslide = sliding_velocities(s.radius, s.pi, s.pj, self._nvec, self._gap, vel, rate, self._vt,
+                                    self._lever_gap)
         a_min = self._a_min
         vmax = max(_max_speed(vel, n) / a_min, vslide / a_min, rate, self.stress / p.jam_eta_r)
         dt = p.disp_max / vmax

@@ -43,6 +43,12 @@ class SimParams(BaseModel):
                                 description="normal stiffness k_n [F0/a_S^2] (force = k_n abar overlap), in (0, 1e10]; "
                                             "None: automatic from target_overlap")
     kt_ratio: float = Field(0.5, gt=0.0, le=10.0, description="tangential/normal stiffness ratio k_t/k_n [1]")
+    contact_lever: Literal["contact_point", "radius"] = Field(
+        "contact_point",
+        description="lever arm of the tangential contact force and of the rotations in the sliding velocity [-]: "
+                    "contact_point (a_i + h/2 and a_j + h/2, which sum to the centre distance: a rigidly "
+                    "rotating pair keeps its spring) or radius (a_i and a_j, as LF_DEM; a rigid rotation of "
+                    "an overlapping pair then stretches its spring at h W x n)")
     target_overlap: float = Field(0.03, gt=0.0, lt=0.5,
                                   description="target mean-of-largest overlap |h|/abar for automatic k_n [1]")
 
@@ -115,3 +121,22 @@ class SimParams(BaseModel):
         if self.transient_strain >= self.strain:
             raise ValueError(f"transient_strain = {self.transient_strain} must be < strain = {self.strain}")
         return self
+
+
+# Parameters added after job files were first written, with the value that
+# reproduces what the engine did before they existed.  A stored parameter set
+# that lacks one of them was run with that value (params_from_json), and job
+# ids leave them out while they hold it (susp_cli.sweep.grid.job_id), so the
+# shipped jobs keep their ids.
+LATER_FIELDS_NEUTRAL = {"integrator": "euler", "contact_lever": "radius"}
+
+
+def params_from_json(text: str) -> SimParams:
+    """SimParams from a job file's ``params_json``; fields it predates take the
+    values the engine then used (LATER_FIELDS_NEUTRAL), not today's defaults."""
+    import json
+
+    data = json.loads(text)
+    for name, value in LATER_FIELDS_NEUTRAL.items():
+        data.setdefault(name, value)
+    return SimParams.model_validate(data)

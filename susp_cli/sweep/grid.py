@@ -15,16 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from susp_cli.sim.params import SimParams
+from susp_cli.sim.params import LATER_FIELDS_NEUTRAL, SimParams
 from susp_cli.spec import SweepSpec
 
 # Parameters that change what a job writes besides its result, not the
 # result itself (the engine's continued run equals an uninterrupted one):
 # leaving them out of the id means changing them never reruns finished jobs.
 NON_IDENTITY_FIELDS = frozenset({"checkpoint_interval", "snapshot_interval"})
-# Parameters added after job files were shipped: left out of the id while they
-# hold the value that reproduces the older engine, so old jobs keep their ids.
-LATER_FIELDS_NEUTRAL = {"integrator": "euler"}
 
 JOB_ID_LENGTH = 16  # hex digits of sha256: 64 bits, no collision in any feasible campaign
 

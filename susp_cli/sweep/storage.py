@@ -160,7 +160,7 @@ def read_job_summary(path: str | Path, expected_id: str | None = None) -> JobSum
     import xarray as xr
 
     from susp_cli.schema import SUMMARY_VARS, upgrade_names
-    from susp_cli.sim.params import SimParams
+    from susp_cli.sim.params import params_from_json
     from susp_cli.sweep.grid import job_id
 
     try:
@@ -182,7 +182,7 @@ def read_job_summary(path: str | Path, expected_id: str | None = None) -> JobSum
     if expected_id is not None:
         pj = attrs.get("params_json")
         try:
-            got = job_id(SimParams.model_validate_json(pj)) if pj else None
+            got = job_id(params_from_json(pj)) if pj else None
         except ValueError:
             got = None
         if got != expected_id:
