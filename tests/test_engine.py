@@ -125,8 +125,8 @@ def test_checkpoint_of_other_params_is_not_used(tmp_path):
 
 def test_shear_thickening_and_frictional_contacts():
     """Above the critical load contacts turn frictional and eta_r rises."""
-    lo = small(delta=1.4, phi=0.565, n_particles=64, stress=0.1, kn=None, strain=0.3, transient_strain=0.15)
-    hi = small(delta=1.4, phi=0.565, n_particles=64, stress=100.0, kn=None, strain=0.3, transient_strain=0.15)
+    lo = small(delta=1.4, phi=0.55, n_particles=64, stress=0.1, kn=None, strain=0.3, transient_strain=0.15)
+    hi = small(delta=1.4, phi=0.55, n_particles=64, stress=100.0, kn=None, strain=0.3, transient_strain=0.15)
     s_lo = summarize(lo, Simulation(lo).run())
     s_hi = summarize(hi, Simulation(hi).run())
     assert s_lo["frictional_fraction"] < 0.05
