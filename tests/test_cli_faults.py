@@ -176,3 +176,14 @@ def test_a_full_disk_is_one_line_exit_1_and_no_partial_file(tmp_path, capsys, mo
     assert code == 1
     one_line(err, "No space left on device")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_oversized_prediction_is_refused_before_computing(tmp_path, capsys):
+    """--n-alpha x --phi-init x --stress beyond the cap: one line naming the options."""
+    argv = ["predict", "fines", "--delta", "2", "--n-alpha", "100001"]
+    for s in range(30):
+        argv += ["--stress", str(1 + s)]
+    code, _, err = run(argv + ["--output", str(tmp_path / "p.nc")], capsys)
+    assert code == 2
+    one_line(err, "--n-alpha x --phi-init x --stress = 100001 x 3 x 30")
+    assert list(tmp_path.iterdir()) == []

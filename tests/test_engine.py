@@ -243,3 +243,27 @@ def test_all_large_system_is_the_all_small_one_scaled_by_delta():
         assert sim_big.s.strain - g0_b == pytest.approx(sim_small.s.strain - g0_s, rel=1e-6)
         assert sim_big.last_shear_rate * 16.0 == pytest.approx(sim_small.last_shear_rate, rel=1e-6)
     np.testing.assert_allclose(sim_big.s.pos / 4.0, sim_small.s.pos, rtol=0, atol=1e-8)
+
+
+def test_mean_largest_overlap_is_a_time_mean():
+    """mean_max_overlap of a sample is the time mean of the per-step largest
+    overlap |h|/abar (as its unit table says), not a mean over steps, which
+    over-weights the short steps of fast events."""
+    p = small(stress=50.0, phi=0.55, strain=0.05, output_interval=1.0, transient_strain=0.0)
+    rec = []
+
+    class Recording(Simulation):
+        def step(self):
+            super().step()
+            s = self.s
+            touching = self._gap < 0
+            abar = 0.5 * (s.radius[s.pi] + s.radius[s.pj])
+            ov = float(np.max(-self._gap[touching] / abar[touching], initial=0.0))
+            rec.append((ov, self.last_dt))
+
+    st = Recording(p).run()
+    ov, dt = np.array(rec).T
+    assert len(st.samples) == 1 and (ov > 0).sum() > 10 and dt.std() > 0.05 * dt.mean()
+    got = st.samples[0, COL("mean_max_overlap")]
+    assert got == pytest.approx(np.sum(ov * dt) / np.sum(dt), rel=1e-10)
+    assert abs(got - ov.mean()) > 1e-6 * got  # and the two weightings do differ here

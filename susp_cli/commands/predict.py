@@ -49,6 +49,10 @@ PathOpt = Annotated[str, typer.Option(
                    "to the same liquid, phi grows), replace-liquid (total volume fixed: the added particles "
                    "displace an equal volume of liquid, phi grows faster), constant-phi (the added particles "
                    "replace the initial species, phi stays phi_init)")]
+# points of one prediction at most (each costs a few floats in every output
+# variable; 1e7 is ~1 GB of arrays and minutes of plotting)
+MAX_POINTS = 2_000_000
+
 NAlphaOpt = Annotated[int, typer.Option("--n-alpha", help="number of alpha points in [0, 1], in [3, 100001]")]
 
 
@@ -153,6 +157,10 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
     if path not in PATHS:
         raise InputError(f"--path = {path}: must be one of {', '.join(PATHS)}")
     check_range("--n-alpha", n_alpha, 3, 100001)
+    n_points = len(p0s) * len(stresses) * int(n_alpha)
+    if n_points > MAX_POINTS:
+        raise InputError(f"--n-alpha x --phi-init x --stress = {int(n_alpha)} x {len(p0s)} x {len(stresses)} = "
+                         f"{n_points:.3g} points: at most {MAX_POINTS:.0e}; use fewer of them")
     model = build_model(packing, phi_j0, phi_jmu, jamming, ys_constants)
     if isinstance(model.frictionless, FittedPacking):
         for m in (model.frictionless, model.frictional):

@@ -55,7 +55,7 @@ A_CON = 11           # 3 classes, xy of the contact stress
 A_LFDEM = 14         # xy of contact + lubrication stress of the contact-driven velocities
 A_NCON = 15          # 3 classes, number of contacts (time-integrated)
 A_NFRIC = 18         # 3 classes, frictional contacts (time-integrated)
-A_OVSUM = 21         # sum over steps of the per-step largest overlap
+A_OVSUM = 21         # time integral of the per-step largest overlap
 A_OVMAX = 22         # largest overlap in the sample
 A_STEPS = 23         # steps in the sample
 N_ACC = 24
@@ -419,7 +419,7 @@ class Simulation:
         _count_contacts(self._gap, self._fric, self._class, ncon, nfric)
         acc[A_NCON:A_NCON + 3] += ncon * dt
         acc[A_NFRIC:A_NFRIC + 3] += nfric * dt
-        acc[A_OVSUM] += max_ov
+        acc[A_OVSUM] += max_ov * dt
         acc[A_OVMAX] = max(acc[A_OVMAX], max_ov)
         acc[A_STEPS] += 1
         s.max_overlap = max(s.max_overlap, max_ov)
@@ -463,7 +463,7 @@ class Simulation:
             "contacts_per_particle": 2.0 * ntot / self.n,
             "frictional_fraction": nfric.sum() / ntot if ntot > 0 else np.nan,
             "contacts_SS": ncon[0], "contacts_LS": ncon[1], "contacts_LL": ncon[2],
-            "max_overlap": acc[A_OVMAX], "mean_max_overlap": acc[A_OVSUM] / acc[A_STEPS],
+            "max_overlap": acc[A_OVMAX], "mean_max_overlap": acc[A_OVSUM] / t,
             "kn": s.kn, "n_steps": acc[A_STEPS],
         }
         s.samples = np.vstack([s.samples, np.array([[row[k] for k in SAMPLE_FIELDS]])])
