@@ -187,3 +187,30 @@ def test_an_oversized_prediction_is_refused_before_computing(tmp_path, capsys):
     assert code == 2
     one_line(err, "--n-alpha x --phi-init x --stress = 100001 x 3 x 30")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_simulate_takes_every_parameter_a_spec_takes():
+    """One source of truth: every SimParams field is an option of susp
+    simulate (and so a key of the spec, tested in test_spec), with its default."""
+    import inspect
+
+    from susp_cli.commands.simulate import simulate
+
+    sig = inspect.signature(simulate).parameters
+    missing = sorted(set(SimParams.model_fields) - set(sig))
+    assert not missing, missing
+    for name, field in SimParams.model_fields.items():
+        if field.default is not None:
+            assert sig[name].default == field.default, name
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--contact-lever", "middle"], "--contact-lever = middle"),
+    (["--lub-max-gap", "3"], "--lub-max-gap = 3"),
+    (["--max-steps", "0"], "--max-steps = 0"),
+    (["--integrator", "rk4"], "--integrator = rk4"),
+])
+def test_the_other_parameters_are_checked_by_their_range(tmp_path, capsys, extra, needle):
+    code, _, err = run(B + extra + ["--output", str(tmp_path / "o.nc")], capsys)
+    assert code == 2
+    one_line(err, needle)

@@ -59,6 +59,14 @@ def simulate(
     output_interval: Annotated[float, typer.Option(help=_help("output_interval"))] = F["output_interval"].default,
     disp_max: Annotated[float, typer.Option(help=_help("disp_max"))] = F["disp_max"].default,
     integrator: Annotated[str, typer.Option(help=_help("integrator"))] = F["integrator"].default,
+    kt_ratio: Annotated[float, typer.Option(help=_help("kt_ratio"))] = F["kt_ratio"].default,
+    contact_lever: Annotated[str, typer.Option(help=_help("contact_lever"))] = F["contact_lever"].default,
+    lub_max_gap: Annotated[float, typer.Option(help=_help("lub_max_gap"))] = F["lub_max_gap"].default,
+    lub_regularization: Annotated[float, typer.Option(help=_help("lub_regularization"))] = F["lub_regularization"].default,
+    neighbor_skin: Annotated[float, typer.Option(help=_help("neighbor_skin"))] = F["neighbor_skin"].default,
+    max_steps: Annotated[int, typer.Option(help=_help("max_steps"))] = F["max_steps"].default,
+    jam_eta_r: Annotated[float, typer.Option(help=_help("jam_eta_r"))] = F["jam_eta_r"].default,
+    jam_strain_window: Annotated[float, typer.Option(help=_help("jam_strain_window"))] = F["jam_strain_window"].default,
     snapshot_interval: Annotated[Optional[float], typer.Option(
         help="strain between extended-XYZ snapshots [1] (default: none)")] = None,
     snapshots: Annotated[Optional[Path], typer.Option(
@@ -84,7 +92,10 @@ def simulate(
     params = params_from_options(delta=delta, alpha=alpha, phi=phi, stress=stress, n_particles=n_particles,
                                  strain=strain, transient_strain=transient_strain, seed=seed, mu=mu, kn=kn,
                                  target_overlap=target_overlap, output_interval=output_interval,
-                                 disp_max=disp_max, integrator=integrator,
+                                 disp_max=disp_max, integrator=integrator, kt_ratio=kt_ratio,
+                                 contact_lever=contact_lever, lub_max_gap=lub_max_gap,
+                                 lub_regularization=lub_regularization, neighbor_skin=neighbor_skin,
+                                 max_steps=max_steps, jam_eta_r=jam_eta_r, jam_strain_window=jam_strain_window,
                                  snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval)
     from susp_cli.sim.solver import BACKENDS
 
