@@ -109,12 +109,11 @@ QUANTITIES = (
 # helpers
 # ---------------------------------------------------------------------------
 def atomic_write_json(path: Path, obj) -> None:
+    """Compact JSON, written atomically by the project's own writer."""
+    from susp_cli.sweep.storage import atomic_write_text
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(obj, f, separators=(",", ":"), allow_nan=True)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
+    atomic_write_text(path, json.dumps(obj, separators=(",", ":"), allow_nan=True))
 
 
 def run_key(code: str, n: int, stress: float, seed: int, strain: float) -> str:
