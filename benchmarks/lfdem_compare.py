@@ -108,6 +108,16 @@ QUANTITIES = (
 # ---------------------------------------------------------------------------
 # helpers
 # ---------------------------------------------------------------------------
+def _susp_commit() -> str:
+    """The git commit of the susp checkout that ran (which engine a run file comes from)."""
+    try:
+        out = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "describe",
+                              "--always", "--dirty"], capture_output=True, text=True, timeout=30)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
 def atomic_write_json(path: Path, obj) -> None:
     """Compact JSON, written atomically by the project's own writer."""
     from susp_cli.sweep.storage import atomic_write_text
@@ -661,6 +671,7 @@ def do_runs(args) -> None:
                         print(f"[fail] {key}: {e}", flush=True)
                         continue
                     res["finished"] = time.strftime("%Y-%m-%d %H:%M:%S")
+                    res["susp_commit"] = _susp_commit()
                     atomic_write_json(path, res)
                     print(f"[done] {key}: eta_r {res['eta_r']:.4g} +- {res['eta_r_sem']:.2g}, "
                           f"contact {res['eta_r_contact']:.4g}, ff {res['frictional_fraction']:.3f}, "
