@@ -38,7 +38,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationErr
 from pydantic.fields import FieldInfo
 
 from susp_cli.errors import InputError
-from susp_cli.sim.params import SimParams
+from susp_cli.sim.params import STRESS_ALLOWED, SimParams, check_stress
 
 # Which SimParams fields go where in the spec (each in exactly one place).
 GRID_FIELDS = ("delta", "alpha", "phi", "stress")
@@ -69,18 +69,9 @@ def _item_type(name: str):
     """The type of one grid value: SimParams' constraints; finite, except the
     stress, whose inf (YAML ``.inf``) is the frictional limit."""
     meta = SimParams.model_fields[name].metadata
-    if name == "stress":
-        return Annotated[(float, *meta, Field(allow_inf_nan=True), AfterValidator(_not_nan))]
+    if name == "stress":  # check_stress is the whole range (SimParams uses the same)
+        return Annotated[float, Field(allow_inf_nan=True), AfterValidator(check_stress)]
     return Annotated[(float, *meta, Field(allow_inf_nan=False))]
-
-
-STRESS_ALLOWED = "must be a number in [0, inf] (0 and .inf: the frictionless and frictional limits)"
-
-
-def _not_nan(v: float) -> float:
-    if math.isnan(v):
-        raise ValueError(STRESS_ALLOWED)
-    return v
 
 
 def _grid_list(name: str) -> FieldInfo:

@@ -93,8 +93,11 @@ BAD = [
     (with_("grid.phi", [0.5, 0.5]), "grid.phi[1] = 0.5: duplicate value"),
     (with_("grid.phi", []), "grid.phi: must not be empty"),
     (with_("grid.phi", "dense"), "grid.phi[0] = 'dense': must be a number in (0, 0.7]"),
-    (with_("grid.stress", [1, -3]), "grid.stress[1] = -3: must be a number in [0, inf] (0 and .inf: the"),
-    (with_("grid.stress", [1, float("nan")]), "grid.stress[1] = nan: must be a number in [0, inf] (0 and .inf"),
+    (with_("grid.stress", [1, -3]), "grid.stress[1] = -3: must be 0, inf, or a number in [1e-06, 1e+06] (0 and inf"),
+    (with_("grid.stress", [1, float("nan")]), "grid.stress[1] = nan: must be 0, inf, or a number in [1e-06, 1e+06]"),
+    # a finite stress whose force and time scales under- or overflow is its limit: 0 or .inf
+    (with_("grid.stress", [1e-9]), "grid.stress[0] = 1e-09: must be 0, inf, or a number in [1e-06, 1e+06]"),
+    (with_("grid.stress", [0, 5e6]), "grid.stress[1] = 5e+06: must be 0, inf, or a number in [1e-06, 1e+06]"),
     (with_("grid.delta", [0.5]), "grid.delta[0] = 0.5: must be a number in [1, 20]"),
     (with_("grid.realizations", 0), "grid.realizations = 0: must be an integer in [1, 1000]"),
     (without("grid.alpha"), "grid.alpha: missing"),

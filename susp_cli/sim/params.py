@@ -9,14 +9,30 @@ stress sigma0 = F0/(6 pi a_S^2), rate F0/(6 pi eta0 a_S^2), strain 1.
 from __future__ import annotations
 
 import math
-from typing import Literal, Optional
+from typing import Annotated, Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
 
 # In the stress 0 and stress inf limits the imposed stress is the force unit
 # (see SimParams.stress_sim): the engine imposes this stress.
 LIMIT_STRESS = 1.0
+
+
+# A finite stress outside this range is its limit to within 1e-6 in the
+# critical-load model (frictional fraction exp(-1/stress) per unit load), and
+# its force and time scales under- or overflow: the limits are 0 and inf.
+STRESS_FINITE_MIN = 1e-6
+STRESS_FINITE_MAX = 1e6
+STRESS_ALLOWED = (f"must be 0, inf, or a number in [{STRESS_FINITE_MIN:g}, {STRESS_FINITE_MAX:g}] "
+                  "(0 and inf, YAML .inf: the frictionless and frictional limits)")
+
+
+def check_stress(v: float) -> float:
+    """The one range check of an imposed stress sigma/sigma0 (SimParams, the spec's grid)."""
+    if math.isnan(v) or v < 0 or (0 < v < STRESS_FINITE_MIN) or (STRESS_FINITE_MAX < v < math.inf):
+        raise ValueError(STRESS_ALLOWED)
+    return v
 
 
 class SimParams(BaseModel):
@@ -31,9 +47,10 @@ class SimParams(BaseModel):
     alpha: float = Field(0.25, ge=0.0, le=1.0,
                          description="volume fraction of the solids that is small particles [1], in [0, 1]")
     phi: float = Field(0.55, gt=0.0, le=0.7, description="total solids volume fraction [1], in (0, 0.7]")
-    stress: float = Field(100.0, ge=0.0, allow_inf_nan=True,
-                          description="imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)], >= 0; "
-                                      "0 = the frictionless limit, inf = the fully frictional limit")
+    stress: Annotated[float, AfterValidator(check_stress)] = Field(
+        100.0, allow_inf_nan=True,
+        description=f"imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)]: 0 (the frictionless limit), "
+                    f"inf (the fully frictional limit) or in [{STRESS_FINITE_MIN:g}, {STRESS_FINITE_MAX:g}]")
     n_particles: int = Field(500, ge=2, le=200_000, description="number of particles N [1], in [2, 200000]")
     seed: int = Field(1, ge=0, description="seed of the initial configuration (and any randomness) [1], >= 0")
 
@@ -116,8 +133,6 @@ class SimParams(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> "SimParams":
-        if math.isnan(self.stress):
-            raise ValueError("stress must be a number >= 0 (0 and inf are the two rate-independent limits)")
         if self.transient_strain >= self.strain:
             raise ValueError(f"transient_strain = {self.transient_strain} must be < strain = {self.strain}")
         return self
