@@ -2,17 +2,17 @@
 # (sigma -> inf) against alpha for delta = 2, 3, 4, 6, 12, from eta_r(phi) on
 # the low- and high-stress branches (`susp fit` fits (1 - phi/phi_J)^-2 on them).
 # The limits are approached with stress 0.01 (nearly no frictional contacts) and
-# 1000 sigma0 (nearly all frictional).  N = 6000 for delta <= 6 and 12000 for
-# delta = 12, as in the paper; 5 realizations.  5 x 12 x 10 x 2 x 5 = 6000 jobs:
-# a cluster campaign (docs/cluster.md).  Caveat: at delta = 12 and alpha >= 0.4 a
-# box of 12000 particles (at most ~10 of them large) is narrower than twice the
-# range of a large pair, which the engine refuses: those jobs fail at once and are
-# recorded as failed (raise n_particles_by_delta for delta 12 if you need them).  Then
+# 1000 sigma0 (nearly all frictional).  N = 6000 for delta <= 6, as in the paper;
+# 5 realizations.  5 x 12 x 10 x 2 x 5 = 6000 jobs: a cluster campaign
+# (docs/cluster.md).  delta = 12 runs at N = 16000, not the paper's 12000: at
+# alpha >= 0.7 a box of 12000 particles (three or fewer of them large) is narrower
+# than twice the contact range of a large pair, which the engine refuses (the spec
+# is refused with it, naming the smallest N: 15963 at alpha 0.9, phi 0.67).  Then
 #     susp fit runs/fig2_deltas/results.nc --output runs/fig2_deltas/jamming.nc --plot fig2.png
 name: fig2_deltas
 system:
   n_particles: 6000
-  n_particles_by_delta: {12: 12000}
+  n_particles_by_delta: {12: 16000}
   mu: 1.0
 grid:
   delta: [2, 3, 4, 6, 12]

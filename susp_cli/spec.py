@@ -38,6 +38,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationErr
 from pydantic.fields import FieldInfo
 
 from susp_cli.errors import InputError
+from susp_cli.sim.composition import box_too_small
 from susp_cli.sim.params import STRESS_ALLOWED, SimParams, check_stress
 
 # Which SimParams fields go where in the spec (each in exactly one place).
@@ -85,7 +86,8 @@ def _scalar_to_list(v: Any) -> Any:
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, ser_json_inf_nan="constants")
+    # strict: a YAML true is not the integer 1, a quoted "500" is not a number
+    model_config = ConfigDict(extra="forbid", frozen=True, ser_json_inf_nan="constants", strict=True)
 
 
 def _sim_section(name: str, doc: str, fields: tuple[str, ...], **extra) -> type[_Section]:
@@ -185,10 +187,28 @@ class SweepSpec(_Section):
             if d not in self.grid.delta:
                 errors.append(f"system.n_particles_by_delta.{_fmt(d)}: not in grid.delta "
                               f"({', '.join(map(_fmt, self.grid.delta))})")
+        if not errors:
+            errors += self._box_errors()
         if errors:
             # Plain ValueError text is turned into the path-named message by load_spec.
             raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
         return self
+
+    def _box_errors(self) -> list[str]:
+        """The engine refuses a box too small for its largest spheres: say so for the
+        first grid point of each size ratio where that happens, before any job runs."""
+        errors = []
+        for d in self.grid.delta:
+            n = self.n_particles_for(d)
+            for a in self.grid.alpha:
+                why = next(filter(None, (box_too_small(n, a, d, p) for p in sorted(self.grid.phi, reverse=True))), None)
+                if why:
+                    key = (f"system.n_particles_by_delta.{_fmt(d)}" if d in self.system.n_particles_by_delta
+                           else "system.n_particles")
+                    errors.append(f"{key} = {n}: {why.removeprefix('box too small: ')} (grid point delta "
+                                  f"{_fmt(d)}, alpha {_fmt(a)}; set system.n_particles_by_delta for this delta)")
+                    break
+        return errors
 
     # ------------------------------------------------------------------ helpers
     def n_particles_for(self, delta: float) -> int:
@@ -367,14 +387,61 @@ def parse_spec(data: Any, source: str | None = None) -> SweepSpec:
         raise InputError(format_validation_error(exc, source)) from None
 
 
+class _SpecLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with what a spec needs of YAML 1.2: ``1e4`` is a
+    number (PyYAML, YAML 1.1, reads it as the string "1e4"); a number too
+    large for a double is refused, not read as inf (only ``.inf`` means the
+    frictional limit); a key given twice in one mapping is refused, not
+    silently replaced by its last value."""
+
+
+# YAML 1.2 core schema floats, exponent without a dot included
+_FLOAT_12 = re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"
+                       r"|^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$")
+_SpecLoader.yaml_implicit_resolvers = {k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:float"]
+                                       for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_SpecLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
+
+
+def _construct_float(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> float:
+    text = loader.construct_scalar(node)
+    value = yaml.SafeLoader.construct_yaml_float(loader, node)
+    if re.fullmatch(r"[-+]?[0-9]+[eE]\+?[0-9]+", text) and value.is_integer() and abs(value) < 2 ** 53:
+        return int(value)  # 1e3 particles is the integer 1000 (a float field takes it too)
+    if math.isinf(value) and "inf" not in text.lower():
+        raise yaml.constructor.ConstructorError(None, None, f"{text}: too large for a number (at most ~1.8e308; "
+                                                "write .inf for infinity)", node.start_mark)
+    return value
+
+
+def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key {key!r} appears twice in one mapping (first at line {seen[key] + 1})",
+                key_node.start_mark)
+        seen[key] = key_node.start_mark.line
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_SpecLoader.add_constructor("tag:yaml.org,2002:float", _construct_float)
+_SpecLoader.add_constructor("tag:yaml.org,2002:map", _construct_mapping)
+
+
 def load_spec(path: str | Path) -> tuple[SweepSpec, str]:
     """Read and validate a YAML run spec; return it with the file's text (kept as provenance)."""
     p = Path(path)
     if not p.is_file():
         raise InputError(f"SPEC = {path}: no such file (a YAML run spec; see configs/example.yaml)")
-    text = p.read_text()
     try:
-        data = yaml.safe_load(text)
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"SPEC = {path}: not a text file (byte {exc.start} is not UTF-8); "
+                         "a run spec is YAML text, see configs/example.yaml") from None
+    try:
+        data = yaml.load(text, Loader=_SpecLoader)  # noqa: S506 (a SafeLoader subclass)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""

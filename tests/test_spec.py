@@ -75,14 +75,14 @@ def test_every_field_is_documented_with_a_unit():
 
 
 def test_a_valid_spec_resolves_to_the_parameters_it_says():
-    d = with_("system", {"n_particles": 300, "mu": 0.5, "kn": 2e4, "n_particles_by_delta": {12: 900}})
+    d = with_("system", {"n_particles": 300, "mu": 0.5, "kn": 2e4, "n_particles_by_delta": {12: 7000}})
     d["grid"]["delta"] = [4, 12]
     d["run"] = {"strain": 3, "transient_strain": 1, "seed": 5, "checkpoint_interval": 0.25}
     spec = parse_spec(d)
     p = spec.sim_params(4.0, 0.5, 0.5, 100.0, seed=11)
     assert (p.n_particles, p.mu, p.kn, p.strain, p.transient_strain, p.checkpoint_interval, p.seed) == \
         (300, 0.5, 2e4, 3.0, 1.0, 0.25, 11)
-    assert spec.sim_params(12.0, 0.5, 0.5, 100.0, seed=11).n_particles == 900
+    assert spec.sim_params(12.0, 0.5, 0.5, 100.0, seed=11).n_particles == 7000
     # a scalar grid value is a one-element list
     assert parse_spec(with_("grid.delta", 4)).grid.delta == [4.0]
 
@@ -110,6 +110,12 @@ BAD = [
     (with_("system.kn", 0), "system.kn = 0: must be a number in (0, 1e+10] or null"),
     (with_("system.n_particles_by_delta", {4: 1}), "system.n_particles_by_delta.4 = 1: must be an integer in"),
     (with_("system.n_particles_by_delta", {6: 100}), "system.n_particles_by_delta.6: not in grid.delta (4)"),
+    # a box the engine would refuse is refused with the spec, before any job runs (the rule of
+    # sim.packing.box_too_small, the engine's: contacts of the largest pair reach less than L/2)
+    (with_("system.n_particles", 100), "system.n_particles = 100: L = 12.4 a_S but contacts of the largest "
+                                       "particles reach 8 a_S (must be < L/2): n_particles = 100 is too few at "
+                                       "delta = 4, alpha = 0.5, phi = 0.5; use n_particles >= 237"),
+    (with_("system.n_particles_by_delta", {4: 100}), "system.n_particles_by_delta.4 = 100: L = 12.4 a_S"),
     (with_("system", 5), "system = 5: must be a mapping with keys n_particles"),
     (with_("run", {"strain": 1, "transient_strain": 2}), "run.transient_strain = 2: must be < run.strain = 1"),
     (with_("run.seed", -1), "run.seed = -1: must be an integer in [0, inf)"),
@@ -197,7 +203,7 @@ def test_paper_figure_specs_use_the_papers_scale():
     assert fig1.run.strain - fig1.run.transient_strain >= 5  # 5 strain units averaged
     fig2, _ = load_spec(CONFIGS / "fig2_deltas.yaml")
     assert fig2.grid.delta == [2.0, 3.0, 4.0, 6.0, 12.0]
-    assert [fig2.n_particles_for(d) for d in fig2.grid.delta] == [6000, 6000, 6000, 6000, 12000]
+    assert [fig2.n_particles_for(d) for d in fig2.grid.delta] == [6000, 6000, 6000, 6000, 16000]
     assert len(fig2.grid.stress) == 2 and len(fig2.grid.phi) >= 5
 
 

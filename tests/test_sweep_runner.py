@@ -35,7 +35,7 @@ FAKE = "sweep_fakes:fake_job"
 
 
 def make_spec(alpha=(0.0, 0.5), phi=(0.3,), stress=(1.0, 10.0), realizations=1, name="fake"):
-    data = {"name": name, "system": {"n_particles": 20},
+    data = {"name": name, "system": {"n_particles": 60},
             "grid": {"delta": [2.0], "alpha": list(alpha), "phi": list(phi), "stress": list(stress),
                      "realizations": realizations},
             "run": {"strain": 0.5, "transient_strain": 0.1}}
@@ -278,7 +278,7 @@ def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
         atomic_to_netcdf(ds, path)
     bigger, _ = make_spec(alpha=(0.0, 0.5, 1.0), stress=(1.0,), realizations=2)
     p = plan(bigger, out)
-    model = p.cost.job_seconds(20, 0.5, p.jobs[0].params.disp_max)
+    model = p.cost.job_seconds(60, 0.5, p.jobs[0].params.disp_max)
     assert p.scale == pytest.approx(20.0 / model)
     est = {(j.alpha, j.realization): p.seconds(j) for j in p.jobs}
     assert est[(0.0, 1)] == pytest.approx(10.0) and est[(0.5, 1)] == pytest.approx(30.0)
@@ -288,7 +288,7 @@ def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
     fresh = plan(bigger, tmp_path / "fresh")
     assert fresh.scale == 1.0 and fresh.seconds(p.jobs[0]) == pytest.approx(model)
     # steps per strain scale as 1/disp_max: a job at half the step costs twice as much
-    assert p.cost.job_seconds(20, 0.5, 0.5 * p.cost.disp_max) == pytest.approx(2 * p.cost.job_seconds(20, 0.5))
+    assert p.cost.job_seconds(60, 0.5, 0.5 * p.cost.disp_max) == pytest.approx(2 * p.cost.job_seconds(60, 0.5))
 
 
 def test_corrupt_job_files_found_on_a_rerun_are_recomputed_in_that_run(tmp_path):

@@ -31,7 +31,7 @@ REPO = Path(__file__).resolve().parent.parent
 def spec_and_text():
     text = textwrap.dedent("""\
         name: store
-        system: {n_particles: 20}
+        system: {n_particles: 60}
         grid: {delta: [2], alpha: [0.0, 0.5], phi: [0.3, 0.62], stress: [1, 10], realizations: 1}
         run: {strain: 0.5, transient_strain: 0.1}
         """)

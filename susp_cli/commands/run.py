@@ -85,6 +85,12 @@ def run(
     out = Path(output) if output is not None else runner.default_output(sweep)
     if out.exists() and not out.is_dir():
         raise InputError(f"--output = {out}: exists and is not a folder")
+    if not dry_run and not out.exists():
+        # the runner's first act; done here so a folder that cannot be made is bad input (exit 2)
+        try:
+            out.mkdir(parents=True)
+        except OSError as exc:
+            raise InputError(f"--output = {out}: cannot create the folder: {exc.strerror or exc}") from None
     console = Console(highlight=False)
     if not console.is_terminal:
         console = Console(highlight=False, width=160)

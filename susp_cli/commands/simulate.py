@@ -7,7 +7,6 @@ truth); the sweep runner calls the same :func:`susp_cli.jobrun.run_job`.
 from __future__ import annotations
 
 import math
-import os
 import re
 from pathlib import Path
 from typing import Annotated, Optional
@@ -101,14 +100,9 @@ def simulate(
 
     if solver != "auto" and solver not in BACKENDS:
         raise InputError(f"--solver = {solver}: must be auto or one of {', '.join(BACKENDS)}")
-    if output.suffix != ".nc":
-        raise InputError(f"--output = {output}: must be a .nc file")
-    if output.is_dir():
-        raise InputError(f"--output = {output}: is a folder; name a .nc file")
-    if not output.parent.exists():
-        raise InputError(f"--output = {output}: folder {output.parent} does not exist")
-    if not os.access(output.parent if str(output.parent) else ".", os.W_OK):
-        raise InputError(f"--output = {output}: folder {output.parent} is not writable")
+    from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
+
+    check_output_path(output, "--output", (".nc",))
     if checkpoint is not None:
         from susp_cli.jobrun import CheckpointRefused, check_job_paths
 
@@ -119,11 +113,15 @@ def simulate(
         except CheckpointRefused as exc:
             raise InputError(f"--checkpoint = {exc}") from None
     if snapshot_png is not None:
-        from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
-
         check_output_path(snapshot_png, "--snapshot-png", FIGURE_SUFFIXES)
-    if snapshots is None and snapshot_interval is not None:
-        snapshots = output.with_suffix(".xyz")
+    if snapshots is not None and snapshot_interval is None:
+        raise InputError(f"--snapshots = {snapshots}: needs --snapshot-interval (the strain between snapshots)")
+    if snapshot_interval is not None:
+        # the run starts this file anew (or trims it to a resumed checkpoint): it must be susp's
+        given = snapshots is not None
+        snapshots = snapshots if given else output.with_suffix(".xyz")
+        check_output_path(snapshots, "--snapshots" if given else "--snapshots (default OUTPUT with .xyz)",
+                          (".xyz",))
 
     with Progress(TextColumn("[bold]strain {task.completed:.3f}/{task.total:.2f}"), BarColumn(),
                   TextColumn("eta_r {task.fields[eta]}"), TextColumn("steps {task.fields[steps]}"),

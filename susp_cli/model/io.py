@@ -17,6 +17,7 @@ import xarray as xr
 
 from susp_cli.atomic import default_file_mode
 from susp_cli.errors import InputError
+from susp_cli.ownership import figure_metadata, refuse_foreign
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -42,7 +43,8 @@ def open_jamming(path) -> xr.Dataset:
 
 
 def check_output_path(path, option: str, suffixes: tuple[str, ...] | None = None) -> Path:
-    """Validate an output path before any work: its folder exists, its suffix is allowed."""
+    """Validate an output path before any work: its folder exists and is writable, its suffix
+    is allowed, and an existing file there is one susp wrote (susp_cli.ownership)."""
     p = Path(path)
     if suffixes is not None and p.suffix.lower() not in suffixes:
         raise InputError(f"{option} = {path}: the file name must end in {' or '.join(suffixes)}")
@@ -53,8 +55,9 @@ def check_output_path(path, option: str, suffixes: tuple[str, ...] | None = None
         raise InputError(f"{option} = {path}: folder {parent} is not writable")
     if p.is_dir():
         raise InputError(f"{option} = {path}: is a folder; name a file")
-    if p.is_dir():
-        raise InputError(f"{option} = {path}: is a folder, not a file name")
+    why = refuse_foreign(p)
+    if why:
+        raise InputError(f"{option} = {path}: {why}")
     return p
 
 
@@ -100,7 +103,7 @@ def figure_writer(fig, target, dpi: int = 200) -> Callable[[Path], None]:
     fmt = Path(target).suffix.lower().lstrip(".") or "png"
 
     def write(tmp: Path) -> None:
-        fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
+        fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight", metadata=figure_metadata(fmt))
 
     return write
 

@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 from matplotlib.figure import Figure  # noqa: E402
 
 from susp_cli.errors import InputError  # noqa: E402
+from susp_cli.ownership import figure_metadata  # noqa: E402
 
 #: rcParams of every figure: small print sizes for a journal column, ticks in.
 STYLE = {
@@ -46,7 +47,7 @@ def save(fig: Figure, path) -> None:
                          f"(use one of {', '.join(sorted(supported))})")
     tmp = os.path.join(directory, f".{os.path.basename(path)}.tmp{os.getpid()}.{ext}")
     try:
-        fig.savefig(tmp, format=ext, bbox_inches="tight", pad_inches=0.04)
+        fig.savefig(tmp, format=ext, bbox_inches="tight", pad_inches=0.04, metadata=figure_metadata(ext))
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

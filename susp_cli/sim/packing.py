@@ -23,6 +23,8 @@ import numpy as np
 from numba import njit
 
 from .box import pair_displacement, volume_fraction, wrap_positions
+# the mixture's composition and box size, kept free of numba (a spec is validated without compiling)
+from .composition import box_side, box_too_small, min_particles_for_box, species_counts  # noqa: F401
 from .neighbors import needs_rebuild, neighbor_pairs
 
 # relative inflation of the radii during relaxation: the real gaps end >= _INFLATE * (a_i + a_j) / 2
@@ -35,67 +37,6 @@ _F_INC = 1.1
 _F_DEC = 0.5
 _ALPHA0 = 0.1
 _F_ALPHA = 0.99
-
-
-def box_side(n_particles: int, alpha: float, delta: float, phi: float) -> float:
-    """Side L [a_S] of the cubic box holding N particles of the mixture at phi."""
-    n_small, n_large, _ = species_counts(n_particles, alpha, delta)
-    vol = 4.0 / 3.0 * math.pi * (n_small + n_large * float(delta) ** 3)
-    return (vol / phi) ** (1.0 / 3.0)
-
-
-def min_particles_for_box(alpha: float, delta: float, phi: float, radii_per_half_box: float = 2.0) -> int:
-    """Smallest N whose box is large enough for the largest spheres present:
-    ``radii_per_half_box * a_max < L / 2`` (2: contacts of the largest pair,
-    reach 2 a_max, never see two images of a particle, the engine's rule)."""
-    a_max = 1.0 if alpha == 1.0 else float(delta)
-
-    def ok(n: int) -> bool:
-        return radii_per_half_box * a_max < 0.5 * box_side(n, alpha, delta, phi)
-
-    hi = 2
-    while not ok(hi):
-        hi *= 2
-    lo = max(1, hi // 2)
-    while lo < hi:  # L grows with N (up to the rounding of the species counts)
-        mid = (lo + hi) // 2
-        if ok(mid):
-            hi = mid
-        else:
-            lo = mid + 1
-    return lo
-
-
-def species_counts(n_particles: int, alpha: float, delta: float) -> tuple[int, int, float]:
-    """Numbers of small and large particles for N, alpha, delta.
-
-    ``N_S / N_L = alpha / (1 - alpha) * delta^3`` rounded with N kept; alpha = 0
-    gives only large particles and alpha = 1 only small ones; for
-    0 < alpha < 1 both species get at least one particle.  Returns
-    ``(n_small, n_large, alpha_realized)`` with the realised small-particle
-    volume fraction of the solids ``N_S / (N_S + N_L delta^3)`` [1].
-    """
-    n = int(n_particles)
-    if n != n_particles or n < 1:
-        raise ValueError(f"n_particles = {n_particles}: must be an integer >= 1")
-    if not (0.0 <= alpha <= 1.0):
-        raise ValueError(f"alpha = {alpha}: must be in [0, 1]")
-    if not (delta >= 1.0) or not math.isfinite(delta):
-        raise ValueError(f"delta = {delta}: must be >= 1 and finite")
-    if alpha == 0.0:
-        n_small = 0
-    elif alpha == 1.0:
-        n_small = n
-    else:
-        if n < 2:
-            raise ValueError(f"n_particles = {n}: a mixture (0 < alpha < 1) needs at least 2 particles")
-        # number fraction of small particles
-        ratio = alpha / (1.0 - alpha) * delta ** 3
-        n_small = int(round(n * ratio / (1.0 + ratio)))
-        n_small = min(max(n_small, 1), n - 1)
-    n_large = n - n_small
-    alpha_realized = n_small / (n_small + n_large * delta ** 3)
-    return n_small, n_large, float(alpha_realized)
 
 
 @njit(cache=True)
