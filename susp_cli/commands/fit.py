@@ -16,9 +16,7 @@ import numpy as np
 import typer
 
 from susp_cli.errors import InputError
-
-DEFAULT_PHI_J0 = 0.64
-DEFAULT_PHI_JMU = 0.58
+from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 
 
 def yu_standish_curves(jam, n_alpha: int = 201) -> dict:
@@ -26,7 +24,8 @@ def yu_standish_curves(jam, n_alpha: int = 201) -> dict:
 
     The pure-species values are the fitted ones at alpha = 0 (large) and
     alpha = 1 (small) where those exist, else the monodisperse defaults
-    (0.64 frictionless, 0.58 frictional).
+    ``DEFAULT_PHI_J0`` (frictionless) and ``DEFAULT_PHI_JMU`` (frictional) of
+    :mod:`susp_cli.model.packing`.
     """
     from susp_cli.model.packing import YuStandish
 

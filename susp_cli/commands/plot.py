@@ -106,7 +106,7 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
         res = open_dataset(results, "--results", "a results.nc from `susp run`")
         if dataset_kind(res) != "results":
             raise InputError(f"--results = {results}: is not a results dataset (needs a results.nc from `susp run`)")
-    from susp_cli.commands.fit import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
+    from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 
     # as `susp fit --plot`: the monodisperse defaults where no pure species was fitted
     ys = rp.yu_standish_from_endpoints(ds, ys_constants or "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))

@@ -16,10 +16,9 @@ import numpy as np
 import typer
 
 from susp_cli.errors import InputError, check_range
+from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 
 STRESS_HELP_UNIT = "sigma/sigma0 with sigma0 = F0/(6 pi a_S^2)"
-DEFAULT_PHI_J0 = 0.64
-DEFAULT_PHI_JMU = 0.58
 
 # --- option declarations shared by the three scenarios -----------------------------------------
 DeltaOpt = Annotated[float, typer.Option("--delta", help="size ratio a_L/a_S, >= 1")]
@@ -27,10 +26,10 @@ StressOpt = Annotated[Optional[list[float]], typer.Option(
     "--stress", help=f"shear stress {STRESS_HELP_UNIT}, in [0, inf]; 'inf' (frictional limit) and 0 "
                      "(frictionless limit) allowed; repeat for several")]
 PhiJ0Opt = Annotated[float, typer.Option(
-    "--phi-j0", help="frictionless jamming point of monodisperse spheres (default 0.64, as reported by "
+    "--phi-j0", help="frictionless jamming point of monodisperse spheres (as reported by "
                      "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
 PhiJmuOpt = Annotated[float, typer.Option(
-    "--phi-jmu", help="frictional (mu = 1) jamming point of monodisperse spheres (default 0.58, as reported by "
+    "--phi-jmu", help="frictional (mu = 1) jamming point of monodisperse spheres (as reported by "
                       "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
 PackingOpt = Annotated[str, typer.Option(
     "--packing", help="packing model for phi_J(delta, alpha): yu-standish, de-larrard, or fitted "

@@ -34,6 +34,13 @@ from susp_cli.errors import InputError
 
 BRANCHES = ("0", "mu")  # frictionless (phi_J^0) and frictional (phi_J^mu) jamming
 
+#: Jamming points [1] of monodisperse spheres, frictionless and frictional (mu = 1), as reported
+#: by Mari et al. 2014 and Singh et al. 2018: the pure-species values of the packing models, the
+#: defaults of `susp predict --phi-j0/--phi-jmu`, and what the jamming figures use for a branch
+#: whose pure species a campaign did not fit.  The one place these numbers are written.
+DEFAULT_PHI_J0 = 0.64
+DEFAULT_PHI_JMU = 0.58
+
 
 class PackingModel(ABC):
     """The jamming point of a binary mixture of spheres.
@@ -151,7 +158,7 @@ class LinearMixturePacking(PackingModel):
     small species (equal for size-invariant spheres in the same state).
     """
 
-    def __init__(self, phi_l: float = 0.64, phi_s: float | None = None):
+    def __init__(self, phi_l: float = DEFAULT_PHI_J0, phi_s: float | None = None):
         self.phi_l = _check_pure("phi_L", phi_l)
         self.phi_s = self.phi_l if phi_s is None else _check_pure("phi_S", phi_s)
 
@@ -180,7 +187,7 @@ YS_CONSTANTS: dict[str, tuple[float, float, float, float, float, float]] = {
 class YuStandish(LinearMixturePacking):
     """Yu & Standish (1991) linear-mixture model; ``constants`` "1991" (default) or "1996"."""
 
-    def __init__(self, phi_l: float = 0.64, phi_s: float | None = None, constants: str = "1991"):
+    def __init__(self, phi_l: float = DEFAULT_PHI_J0, phi_s: float | None = None, constants: str = "1991"):
         super().__init__(phi_l, phi_s)
         if str(constants) not in YS_CONSTANTS:
             raise InputError(f"--ys-constants = {constants}: must be one of {', '.join(YS_CONSTANTS)}")
