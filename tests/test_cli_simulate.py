@@ -12,7 +12,7 @@ SMALL = ["simulate", "--delta", "1.4", "--alpha", "0.5", "--phi", "0.5", "--stre
 def test_simulate_writes_dataset_snapshots_and_summary(tmp_path, capsys):
     out = tmp_path / "job.nc"
     code, stdout, _ = run(SMALL + ["--output", str(out), "--snapshot-interval", "0.02",
-                                   "--snapshot-png", str(tmp_path / "snap.png")], capsys)
+                                   "--plot", str(tmp_path / "snap.png")], capsys)
     assert code == 0
     assert "eta_r = " in stdout and "status ok" in stdout
     ds = xr.open_dataset(out)

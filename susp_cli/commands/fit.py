@@ -15,6 +15,7 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
+from susp_cli.commands.options import FLOAT, PATH
 from susp_cli.errors import InputError
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 
@@ -47,17 +48,22 @@ def yu_standish_curves(jam, n_alpha: int = 201) -> dict:
 
 def fit(
     results: Annotated[str, typer.Argument(help="results.nc of a campaign (dims delta, alpha, phi, stress, "
-                                                "realization; variable eta_r)", show_default=False)],
-    output: Annotated[Optional[str], typer.Option("--output", help="write the jamming points to this NetCDF "
-                                                                   "file (jamming.nc)")] = None,
-    plot: Annotated[Optional[str], typer.Option("--plot", help="draw phi_J^0 and phi_J^mu against alpha per delta "
-                                                               "with the Yu-Standish prediction (.png, .pdf, .svg)")] = None,
+                                                "realization; variable eta_r)", show_default=False,
+                                           metavar="RESULTS")],
+    output: Annotated[Optional[str], typer.Option("--output", "-o", metavar=PATH,
+                                                  help="write the jamming points to this NetCDF file "
+                                                       "(jamming.nc)")] = None,
+    plot: Annotated[Optional[str], typer.Option("--plot", metavar=PATH,
+                                                help="draw phi_J^0 and phi_J^mu against alpha per delta with the "
+                                                     "Yu-Standish prediction (.png, .pdf, .svg)")] = None,
     low_stress: Annotated[Optional[float], typer.Option(
-        "--low-stress", help="stress of the frictionless branch (sigma/sigma0, one of the file's stresses; "
-                             "default the lowest: 0, the exact frictionless limit, when the file has it)")] = None,
+        "--low-stress", metavar=FLOAT,
+        help="stress of the frictionless branch (sigma/sigma0, one of the file's stresses; "
+             "default the lowest: 0, the exact frictionless limit, when the file has it)")] = None,
     high_stress: Annotated[Optional[float], typer.Option(
-        "--high-stress", help="stress of the frictional branch (sigma/sigma0, one of the file's stresses; "
-                              "default the highest: inf, the exact frictional limit, when the file has it)")] = None,
+        "--high-stress", metavar=FLOAT,
+        help="stress of the frictional branch (sigma/sigma0, one of the file's stresses; "
+             "default the highest: inf, the exact frictional limit, when the file has it)")] = None,
 ) -> None:
     """Fit the jamming points phi_J^0 (low stress) and phi_J^mu (high stress) per (delta, alpha).
 

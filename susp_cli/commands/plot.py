@@ -1,11 +1,11 @@
 """``susp plot``: the paper's figures from a results or a jamming dataset.
 
-    susp plot results.nc --kind flow-curve --delta 4 --phi 0.57 --per alpha --output fig1c.png
-    susp plot results.nc --kind flow-curve --delta 4 --alpha 0.25 --per phi --output fig1b.png
-    susp plot results.nc --kind eta-alpha  --delta 4 --stress 100 --per phi --output fig1d.png
-    susp plot results.nc --kind eta-alpha  --delta 4 --phi 0.57 --per stress --output fig1e.png
-    susp plot jamming.nc --kind jamming [--results results.nc] --output fig2ab.png
-    susp plot results.nc --kind contacts   --delta 4 --phi 0.57 --stress 100 --output fig4a.png
+    susp plot results.nc --kind flow-curve --delta 4 --phi 0.57 --per alpha --plot fig1c.png
+    susp plot results.nc --kind flow-curve --delta 4 --alpha 0.25 --per phi --plot fig1b.png
+    susp plot results.nc --kind eta-alpha  --delta 4 --stress 100 --per phi --plot fig1d.png
+    susp plot results.nc --kind eta-alpha  --delta 4 --phi 0.57 --per stress --plot fig1e.png
+    susp plot jamming.nc --kind jamming [--results results.nc] --plot fig2ab.png
+    susp plot results.nc --kind contacts   --delta 4 --phi 0.57 --stress 100 --plot fig4a.png
 
 A selection option may be left out when the dataset has a single value of it.
 Everything is checked before the figure is drawn; the figure is written
@@ -18,7 +18,9 @@ from typing import Annotated, Optional
 
 import typer
 
+from susp_cli.commands.options import FLOAT, PATH, alias, choices
 from susp_cli.errors import InputError
+from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU, YS_CONSTANTS, YS_DEFAULT
 
 KINDS = {
     "flow-curve": "eta_r against stress per alpha or per phi (Fig. 1b-c)",
@@ -77,8 +79,6 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
             how = f" --per {per}" if kind in PER_CHOICES else ""
             raise InputError(f"{name}: not used by --kind {kind}{how} (it uses {', '.join(sorted(used))})")
     if ys_constants is not None:
-        from susp_cli.model.packing import YS_CONSTANTS
-
         if ys_constants not in YS_CONSTANTS:
             raise InputError(f"--ys-constants = {ys_constants}: must be one of {', '.join(YS_CONSTANTS)}")
 
@@ -106,43 +106,53 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
         res = open_dataset(results, "--results", "a results.nc from `susp run`")
         if dataset_kind(res) != "results":
             raise InputError(f"--results = {results}: is not a results dataset (needs a results.nc from `susp run`)")
-    from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
-
     # as `susp fit --plot`: the monodisperse defaults where no pure species was fitted
-    ys = rp.yu_standish_from_endpoints(ds, ys_constants or "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
+    ys = rp.yu_standish_from_endpoints(ds, ys_constants or YS_DEFAULT, fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
     return rp.jamming_points(ds, ys=ys, results=res, delta=delta,
-                             ys_label=f"Yu-Standish ({ys_constants or '1991'})")
+                             ys_label=f"Yu-Standish ({ys_constants or YS_DEFAULT})")
 
 
 def register(app: typer.Typer) -> None:
     @app.command("plot")
     def plot(
         file: Annotated[str, typer.Argument(help="results.nc (from `susp run`) or jamming.nc (from `susp fit`)",
-                                            show_default=False)],
-        kind: Annotated[str, typer.Option("--kind", help="figure: " + "; ".join(f"{k}: {v}" for k, v in KINDS.items()),
+                                            show_default=False, metavar="FILE")],
+        kind: Annotated[str, typer.Option("--kind", metavar=choices(KINDS),
+                                          help="figure: " + "; ".join(f"{k}: {v}" for k, v in KINDS.items()),
                                           show_default=False)],
-        output: Annotated[str, typer.Option("--output", "-o", help="image to write (.png, .pdf or .svg)",
-                                            show_default=False)],
-        delta: Annotated[Optional[float], typer.Option("--delta", help="size ratio a_L/a_S to show (needed when "
-                                                       "the file has several; jamming: all when left out)")] = None,
-        phi: Annotated[Optional[float], typer.Option("--phi", help="solids volume fraction held fixed")] = None,
-        alpha: Annotated[Optional[float], typer.Option("--alpha", help="small-particle fraction of the solids "
-                                                       "held fixed (flow-curve --per phi)")] = None,
-        stress: Annotated[Optional[float], typer.Option("--stress", help="stress sigma/sigma0 held fixed, "
-                                                        "sigma0 = F0/(6 pi a_S^2)")] = None,
-        per: Annotated[Optional[str], typer.Option("--per", help="one line per: alpha or phi (flow-curve, "
-                                                   "default alpha); phi or stress (eta-alpha, default phi)")] = None,
-        results: Annotated[Optional[str], typer.Option("--results", help="jamming: also show the sampled "
-                                                       "(alpha, phi) state points of this results.nc")] = None,
-        ys_constants: Annotated[Optional[str], typer.Option("--ys-constants", help="jamming: Yu-Standish "
-                                                            "constant set, 1991 (default) or 1996")] = None,
+        plot: Annotated[Optional[str], typer.Option("--plot", metavar=PATH, show_default=False,
+                                                    help="image to write (.png, .pdf or .svg; required)")] = None,
+        output: Annotated[Optional[str], typer.Option("--output", "-o", hidden=True)] = None,  # old --plot
+        delta: Annotated[Optional[float], typer.Option("--delta", metavar=FLOAT,
+                                                       help="size ratio a_L/a_S to show (needed when the file has "
+                                                            "several; jamming: all when left out)")] = None,
+        phi: Annotated[Optional[float], typer.Option("--phi", metavar=FLOAT,
+                                                     help="solids volume fraction held fixed")] = None,
+        alpha: Annotated[Optional[float], typer.Option("--alpha", metavar=FLOAT,
+                                                       help="small-particle fraction of the solids held fixed "
+                                                            "(flow-curve --per phi)")] = None,
+        stress: Annotated[Optional[float], typer.Option("--stress", metavar=FLOAT,
+                                                        help="stress sigma/sigma0 held fixed, "
+                                                             "sigma0 = F0/(6 pi a_S^2)")] = None,
+        per: Annotated[Optional[str], typer.Option("--per", metavar=choices(("alpha", "phi", "stress")),
+                                                   help="one line per: alpha or phi (flow-curve, default alpha); "
+                                                        "phi or stress (eta-alpha, default phi)")] = None,
+        results: Annotated[Optional[str], typer.Option("--results", metavar=PATH,
+                                                       help="jamming: also show the sampled (alpha, phi) state "
+                                                            "points of this results.nc")] = None,
+        ys_constants: Annotated[Optional[str], typer.Option("--ys-constants", metavar=choices(YS_CONSTANTS),
+                                                            show_default=YS_DEFAULT,
+                                                            help="jamming: Yu-Standish constant set")] = None,
     ) -> None:
         """Draw one of the paper's figures from a results or jamming dataset."""
         from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
         from susp_cli.plotting.common import save
 
-        check_output_path(output, "--output", FIGURE_SUFFIXES)
+        target, option = alias(plot, "--plot", output, "--output")
+        if target is None:
+            raise InputError("--plot: required (the image to write, .png, .pdf or .svg)")
+        check_output_path(target, option, FIGURE_SUFFIXES)
         fig = make_figure(file, kind, delta=delta, phi=phi, alpha=alpha, stress=stress, per=per,
                           results=results, ys_constants=ys_constants)
-        save(fig, output)
-        typer.echo(f"wrote {output} ({kind})")
+        save(fig, target)
+        typer.echo(f"wrote {target} ({kind})")

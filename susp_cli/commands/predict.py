@@ -15,44 +15,57 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
+from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, choices
 from susp_cli.errors import InputError, check_range
-from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
+from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU, YS_CONSTANTS, YS_DEFAULT
 
 STRESS_HELP_UNIT = "sigma/sigma0 with sigma0 = F0/(6 pi a_S^2)"
 
 # --- option declarations shared by the three scenarios -----------------------------------------
-DeltaOpt = Annotated[float, typer.Option("--delta", help="size ratio a_L/a_S, >= 1")]
-StressOpt = Annotated[Optional[list[float]], typer.Option(
-    "--stress", help=f"shear stress {STRESS_HELP_UNIT}, in [0, inf]; 'inf' (frictional limit) and 0 "
-                     "(frictionless limit) allowed; repeat for several")]
+DEFAULT_PHI_INIT = (0.50, 0.55, 0.57)  # the paper's Fig. 3
+DeltaOpt = Annotated[float, typer.Option("--delta", metavar=FLOAT, help="size ratio a_L/a_S, >= 1")]
+STRESS_HELP = (f"shear stress {STRESS_HELP_UNIT}, in [0, inf]; 'inf' (frictional limit) and 0 "
+               "(frictionless limit) allowed; repeat for several")
+StressOpt = Annotated[Optional[list[float]], typer.Option("--stress", metavar=FLOAT, help=STRESS_HELP)]
+# the addition scenarios default to the frictional limit (the paper's Fig. 3)
+AdditionStressOpt = Annotated[Optional[list[float]], typer.Option("--stress", metavar=FLOAT, help=STRESS_HELP,
+                                                                  show_default="inf")]
 PhiJ0Opt = Annotated[float, typer.Option(
-    "--phi-j0", help="frictionless jamming point of monodisperse spheres (as reported by "
-                     "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
+    "--phi-j0", metavar=FLOAT,
+    help="frictionless jamming point of monodisperse spheres (as reported by "
+         "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
 PhiJmuOpt = Annotated[float, typer.Option(
-    "--phi-jmu", help="frictional (mu = 1) jamming point of monodisperse spheres (as reported by "
-                      "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
+    "--phi-jmu", metavar=FLOAT,
+    help="frictional (mu = 1) jamming point of monodisperse spheres (as reported by "
+         "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
 PackingOpt = Annotated[str, typer.Option(
-    "--packing", help="packing model for phi_J(delta, alpha): yu-standish, de-larrard, or fitted "
-                      "(jamming points from `susp fit`, needs --jamming); others can be registered")]
+    "--packing", metavar=TEXT,
+    help="packing model for phi_J(delta, alpha): yu-standish, de-larrard, or fitted "
+         "(jamming points from `susp fit`, needs --jamming); others can be registered")]
 JammingOpt = Annotated[Optional[str], typer.Option(
-    "--jamming", help="jamming.nc written by `susp fit` (with --packing fitted)")]
+    "--jamming", metavar=PATH, help="jamming.nc written by `susp fit` (with --packing fitted)")]
 YSOpt = Annotated[Optional[str], typer.Option(
-    "--ys-constants", help="Yu-Standish constant set: 1991 (default) or 1996 (with --packing yu-standish)")]
-OutputOpt = Annotated[Optional[str], typer.Option("--output", help="write the prediction to this NetCDF file (.nc)")]
-PlotOpt = Annotated[Optional[str], typer.Option("--plot", help="draw the figure to this file (.png, .pdf or .svg)")]
+    "--ys-constants", metavar=choices(YS_CONSTANTS),
+    help="Yu-Standish constant set (with --packing yu-standish)", show_default=YS_DEFAULT)]
+OutputOpt = Annotated[Optional[str], typer.Option("--output", "-o", metavar=PATH,
+                                                  help="write the prediction to this NetCDF file (.nc)")]
+PlotOpt = Annotated[Optional[str], typer.Option("--plot", metavar=PATH,
+                                                help="draw the figure to this file (.png, .pdf or .svg)")]
 PhiInitOpt = Annotated[Optional[list[float]], typer.Option(
-    "--phi-init", help="solids fraction of the initial monodisperse suspension, in (0, 1); repeat for several "
-                       "(default 0.50, 0.55, 0.57)")]
+    "--phi-init", metavar=FLOAT, show_default=", ".join(f"{p:.2f}" for p in DEFAULT_PHI_INIT),
+    help="solids fraction of the initial monodisperse suspension, in (0, 1); repeat for several")]
 PathOpt = Annotated[str, typer.Option(
-    "--path", help="what is held fixed while particles are added: fixed-liquid (default: dry particles added "
-                   "to the same liquid, phi grows), replace-liquid (total volume fixed: the added particles "
-                   "displace an equal volume of liquid, phi grows faster), constant-phi (the added particles "
-                   "replace the initial species, phi stays phi_init)")]
+    "--path", metavar=TEXT,
+    help="what is held fixed while particles are added: fixed-liquid (dry particles added "
+         "to the same liquid, phi grows), replace-liquid (total volume fixed: the added particles "
+         "displace an equal volume of liquid, phi grows faster), constant-phi (the added particles "
+         "replace the initial species, phi stays phi_init)")]
 # points of one prediction at most (each costs a few floats in every output
 # variable; 1e7 is ~1 GB of arrays and minutes of plotting)
 MAX_POINTS = 2_000_000
 
-NAlphaOpt = Annotated[int, typer.Option("--n-alpha", help="number of alpha points in [0, 1], in [3, 100001]")]
+NAlphaOpt = Annotated[int, typer.Option("--n-alpha", metavar=INTEGER,
+                                        help="number of alpha points in [0, 1], in [3, 100001]")]
 
 
 def _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot,
@@ -90,7 +103,7 @@ def build_model(packing: str, phi_j0: float, phi_jmu: float, jamming: str | None
 
     options: dict = {}
     if packing == "yu-standish":
-        options["constants"] = ys_constants or "1991"
+        options["constants"] = ys_constants or YS_DEFAULT
     if packing == "fitted":
         from susp_cli.model.io import open_jamming
 
@@ -109,7 +122,7 @@ def _attrs(packing, phi_j0, phi_jmu, jamming, ys_constants) -> dict:
         attrs.update(pure_phi_j0=float(phi_j0), pure_phi_jmu=float(phi_jmu))
         name = {"yu-standish": "Yu-Standish", "de-larrard": "de Larrard"}.get(packing, packing)
         if packing == "yu-standish":
-            attrs["ys_constants"] = ys_constants or "1991"
+            attrs["ys_constants"] = ys_constants or YS_DEFAULT
             name += f" ({attrs['ys_constants']} constants)"
         attrs["packing_summary"] = (f"{name} packing, monodisperse phi_J^0 = {phi_j0:g}, "
                                     f"phi_J^mu = {phi_jmu:g}")
@@ -149,7 +162,7 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
     from susp_cli.model.scenarios import PATHS, path_summary, predict_addition
 
     stresses = _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot)
-    p0s = [0.50, 0.55, 0.57] if not phi_init else list(phi_init)
+    p0s = list(DEFAULT_PHI_INIT) if not phi_init else list(phi_init)
     for p in p0s:
         check_range("--phi-init", p, 0.0, 1.0, lo_open=True, hi_open=True)
     p0s = sorted(set(float(p) for p in p0s))
@@ -208,7 +221,7 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
     _write_outputs(ds, fig, output, plot, console)
 
 
-def fines(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: StressOpt = None,
+def fines(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: AdditionStressOpt = None,
           phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
           packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
           path: PathOpt = "fixed-liquid", n_alpha: NAlphaOpt = 201, output: OutputOpt = None,
@@ -216,13 +229,13 @@ def fines(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: StressOpt 
     """Add small particles (fines) to a monodisperse suspension of large ones (paper Fig. 3b-d).
 
     alpha runs from 0 upward; with the default path the liquid volume is fixed, so
-    phi = phi_init/(phi_init + (1-alpha)(1-phi_init)).  Stress defaults to inf.
+    phi = phi_init/(phi_init + (1-alpha)(1-phi_init)).
     """
     _addition("fines", delta, phi_init, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, path,
               n_alpha, output, plot)
 
 
-def coarse(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: StressOpt = None,
+def coarse(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: AdditionStressOpt = None,
            phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
            packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
            path: PathOpt = "fixed-liquid", n_alpha: NAlphaOpt = 201, output: OutputOpt = None,
@@ -230,7 +243,7 @@ def coarse(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: StressOpt
     """Add large particles (coarse) to a monodisperse suspension of small ones (paper Fig. 3e-g).
 
     alpha runs from 1 downward; with the default path the liquid volume is fixed, so
-    phi = phi_init/(phi_init + alpha(1-phi_init)).  Stress defaults to inf.
+    phi = phi_init/(phi_init + alpha(1-phi_init)).
     """
     _addition("coarse", delta, phi_init, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, path,
               n_alpha, output, plot)
@@ -239,14 +252,17 @@ def coarse(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: StressOpt
 def flow_curve(
     delta: DeltaOpt = 4.0,
     alpha: Annotated[Optional[list[float]], typer.Option(
-        "--alpha", help="small-particle fraction of the solids, in [0, 1]; repeat for several (required)")] = None,
+        "--alpha", metavar=FLOAT,
+        help="small-particle fraction of the solids, in [0, 1]; repeat for several (required)")] = None,
     phi: Annotated[Optional[list[float]], typer.Option(
-        "--phi", help="solids volume fraction, in (0, 1); repeat for several (required)")] = None,
+        "--phi", metavar=FLOAT, help="solids volume fraction, in (0, 1); repeat for several (required)")] = None,
     stress: StressOpt = None,
     stress_range: Annotated[Optional[tuple[float, float]], typer.Option(
-        "--stress-range", help=f"log-spaced stresses from LO to HI ({STRESS_HELP_UNIT}), 0 < LO < HI < inf; "
-                               "with neither this nor --stress: 0.01 to 1000 plus the limits 0 and inf")] = None,
-    n_stress: Annotated[int, typer.Option("--n-stress", help="number of stresses in --stress-range, in [2, 10000]")] = 50,
+        "--stress-range", metavar="LO HI",
+        help=f"log-spaced stresses from LO to HI ({STRESS_HELP_UNIT}), 0 < LO < HI < inf; "
+             "with neither this nor --stress: 0.01 to 1000 plus the limits 0 and inf")] = None,
+    n_stress: Annotated[int, typer.Option("--n-stress", metavar=INTEGER,
+                                          help="number of stresses in --stress-range, in [2, 10000]")] = 50,
     phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
     packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
     output: OutputOpt = None, plot: PlotOpt = None,

@@ -13,6 +13,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from susp_cli.commands.options import INTEGER, PATH
 from susp_cli.errors import InputError
 
 HELP = """Run a campaign: every (delta, alpha, phi, stress, realization) of the spec's grid is one job.
@@ -34,27 +35,28 @@ a laptop-sized one: configs/quick.yaml):
 \b
 Unknown keys are errors; every error names the YAML path and what is allowed.
 \b
-DIR (default runs/<name>/) holds jobs/ (one NetCDF per job, written
-atomically; checkpoints; failure records), results.nc (the grid, rebuilt from
-jobs/, read by `susp fit` and `susp show`), run.log and the lock file.
-Job files from other folders or machines can be copied into DIR/jobs/;
---collect then rebuilds results.nc from them without running anything.
+The output folder (-o PATH, default runs/<name>/) holds jobs/ (one NetCDF
+per job, written atomically; checkpoints; failure records), results.nc (the
+grid, rebuilt from jobs/, read by `susp fit` and `susp show`), run.log and
+the lock file.  Job files from other folders or machines can be copied into
+its jobs/; --collect then rebuilds results.nc from them without running
+anything.
 \b
 Rerunning the same command skips finished jobs and continues checkpointed
-ones; jobs that failed are retried.  One runner per DIR: a second one refuses
-(a lock left by a dead runner is taken over).  Ctrl-C once: no new jobs
-start, running ones finish; twice: they stop now and resume next time.
+ones; jobs that failed are retried.  One runner per output folder: a second
+one refuses (a lock left by a dead runner is taken over).  Ctrl-C once: no
+new jobs start, running ones finish; twice: they stop now and resume next time.
 Exit codes: 0 all done, 1 some jobs failed, 2 bad input, 130 interrupted.
 """
 
 
 def run(
     spec: Annotated[str, typer.Argument(help="the run spec, a YAML file (see configs/example.yaml)",
-                                        show_default=False, metavar="SPEC.yaml")],
+                                        show_default=False, metavar="SPEC")],
     output: Annotated[Optional[str], typer.Option(
-        "--output", "-o", metavar="DIR", help="output folder (default runs/<spec name>/)")] = None,
+        "--output", "-o", metavar=PATH, help="output folder (default runs/<spec name>/)")] = None,
     workers: Annotated[Optional[int], typer.Option(
-        "--workers", metavar="N", help="local pool: number of worker processes, >= 1 (default execution.workers of the spec, "
+        "--workers", metavar=INTEGER, help="local pool: number of worker processes, >= 1 (default execution.workers of the spec, "
                           "else one per core); numba threads per worker are set so workers x threads <= cores")] = None,
     scheduler: Annotated[Optional[str], typer.Option(
         "--scheduler", metavar="tcp://HOST:PORT", help="run on a dask.distributed cluster at this address, e.g. tcp://HOST:8786 (default "
@@ -62,7 +64,8 @@ def run(
     dry_run: Annotated[bool, typer.Option(
         "--dry-run", help="list the jobs, which are done, and a cost estimate; run nothing, write nothing")] = False,
     collect: Annotated[bool, typer.Option(
-        "--collect", help="run nothing: rebuild DIR/results.nc for this spec from the job files in DIR/jobs "
+        "--collect", help="run nothing: rebuild results.nc of the output folder for this spec from the job "
+                          "files in its jobs/ "
                           "(e.g. gathered from other folders or machines); unfinished points are 'missing'")] = False,
     resummarize: Annotated[bool, typer.Option(
         "--resummarize", help="run nothing: recompute every finished job's steady-state summary from its stored "

@@ -15,6 +15,7 @@ import numpy as np
 import typer
 import xarray as xr
 
+from susp_cli.commands.options import TEXT
 from susp_cli.errors import InputError
 from susp_cli.schema import DIMS, STATUS_VALUES, SUMMARY_VARS
 
@@ -59,11 +60,12 @@ def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total
 
 def show(
     results: Annotated[str, typer.Argument(help="results.nc of a campaign (written by `susp run`)",
-                                           show_default=False, metavar="RESULTS.nc")],
-    var: Annotated[str, typer.Option("--var", help="summary variable to tabulate (default eta_r), e.g. "
-                                                   "shear_rate, eta_r_contact_LS, frictional_fraction")] = "eta_r",
+                                           show_default=False, metavar="RESULTS")],
+    var: Annotated[str, typer.Option("--var", metavar=TEXT, help="summary variable to tabulate, e.g. "
+                                                                 "shear_rate, eta_r_contact_LS, "
+                                                                 "frictional_fraction")] = "eta_r",
 ) -> None:
-    """Summarise a campaign's results.nc: grid, status counts, and VAR (default eta_r) with its standard error
+    """Summarise a campaign's results.nc: grid, status counts, and --var (eta_r) with its standard error
     over realizations, per (delta, alpha, phi) and stress."""
     from rich.console import Console
     from rich.table import Table

@@ -10,11 +10,12 @@ import math
 import os
 import re
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Literal, Optional, get_args, get_origin
 
 import typer
 from pydantic import ValidationError
 
+from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, alias, choices
 from susp_cli.errors import InputError
 from susp_cli.sim.params import SimParams
 
@@ -22,7 +23,20 @@ F = SimParams.model_fields
 
 
 def _help(name: str) -> str:
-    return f"{F[name].description} (default {F[name].default})"
+    # typer prints the default once ([default: ...]); the description gives meaning, unit, range
+    return F[name].description
+
+
+def _metavar(name: str) -> str:
+    kind = F[name].annotation
+    if get_origin(kind) is Literal:
+        return choices(get_args(kind))
+    return {float: FLOAT, int: INTEGER}.get(kind, TEXT)
+
+
+def _opt(name: str):
+    """The option of SimParams field ``name``: its description and a metavar from its type."""
+    return typer.Option(f"--{name.replace('_', '-')}", help=_help(name), metavar=_metavar(name))
 
 
 def params_from_options(**kw) -> SimParams:
@@ -44,40 +58,46 @@ def params_from_options(**kw) -> SimParams:
 
 
 def simulate(
-    delta: Annotated[float, typer.Option(help=_help("delta"))] = F["delta"].default,
-    alpha: Annotated[float, typer.Option(help=_help("alpha"))] = F["alpha"].default,
-    phi: Annotated[float, typer.Option(help=_help("phi"))] = F["phi"].default,
-    stress: Annotated[float, typer.Option(help=_help("stress"))] = F["stress"].default,
-    n_particles: Annotated[int, typer.Option("--n-particles", help=_help("n_particles"))] = F["n_particles"].default,
-    strain: Annotated[float, typer.Option(help=_help("strain"))] = F["strain"].default,
-    transient_strain: Annotated[float, typer.Option(help=_help("transient_strain"))] = F["transient_strain"].default,
-    seed: Annotated[int, typer.Option(help=_help("seed"))] = F["seed"].default,
-    mu: Annotated[float, typer.Option(help=_help("mu"))] = F["mu"].default,
-    kn: Annotated[Optional[float], typer.Option(help="fixed normal stiffness k_n [F0/a_S^2]; default: automatic "
-                                                     "from --target-overlap")] = None,
-    target_overlap: Annotated[float, typer.Option(help=_help("target_overlap"))] = F["target_overlap"].default,
-    output_interval: Annotated[float, typer.Option(help=_help("output_interval"))] = F["output_interval"].default,
-    disp_max: Annotated[float, typer.Option(help=_help("disp_max"))] = F["disp_max"].default,
-    integrator: Annotated[str, typer.Option(help=_help("integrator"))] = F["integrator"].default,
-    kt_ratio: Annotated[float, typer.Option(help=_help("kt_ratio"))] = F["kt_ratio"].default,
-    contact_lever: Annotated[str, typer.Option(help=_help("contact_lever"))] = F["contact_lever"].default,
-    lub_max_gap: Annotated[float, typer.Option(help=_help("lub_max_gap"))] = F["lub_max_gap"].default,
-    lub_regularization: Annotated[float, typer.Option(help=_help("lub_regularization"))] = F["lub_regularization"].default,
-    neighbor_skin: Annotated[float, typer.Option(help=_help("neighbor_skin"))] = F["neighbor_skin"].default,
-    max_steps: Annotated[int, typer.Option(help=_help("max_steps"))] = F["max_steps"].default,
-    jam_eta_r: Annotated[float, typer.Option(help=_help("jam_eta_r"))] = F["jam_eta_r"].default,
-    jam_strain_window: Annotated[float, typer.Option(help=_help("jam_strain_window"))] = F["jam_strain_window"].default,
+    delta: Annotated[float, _opt("delta")] = F["delta"].default,
+    alpha: Annotated[float, _opt("alpha")] = F["alpha"].default,
+    phi: Annotated[float, _opt("phi")] = F["phi"].default,
+    stress: Annotated[float, _opt("stress")] = F["stress"].default,
+    n_particles: Annotated[int, _opt("n_particles")] = F["n_particles"].default,
+    strain: Annotated[float, _opt("strain")] = F["strain"].default,
+    transient_strain: Annotated[float, _opt("transient_strain")] = F["transient_strain"].default,
+    seed: Annotated[int, _opt("seed")] = F["seed"].default,
+    mu: Annotated[float, _opt("mu")] = F["mu"].default,
+    kn: Annotated[Optional[float], typer.Option(
+        metavar=FLOAT, help="fixed normal stiffness k_n [F0/a_S^2]; default: automatic from --target-overlap")] = None,
+    target_overlap: Annotated[float, _opt("target_overlap")] = F["target_overlap"].default,
+    output_interval: Annotated[float, _opt("output_interval")] = F["output_interval"].default,
+    disp_max: Annotated[float, _opt("disp_max")] = F["disp_max"].default,
+    integrator: Annotated[str, _opt("integrator")] = F["integrator"].default,
+    kt_ratio: Annotated[float, _opt("kt_ratio")] = F["kt_ratio"].default,
+    contact_lever: Annotated[str, _opt("contact_lever")] = F["contact_lever"].default,
+    lub_max_gap: Annotated[float, _opt("lub_max_gap")] = F["lub_max_gap"].default,
+    lub_regularization: Annotated[float, _opt("lub_regularization")] = F["lub_regularization"].default,
+    neighbor_skin: Annotated[float, _opt("neighbor_skin")] = F["neighbor_skin"].default,
+    max_steps: Annotated[int, _opt("max_steps")] = F["max_steps"].default,
+    jam_eta_r: Annotated[float, _opt("jam_eta_r")] = F["jam_eta_r"].default,
+    jam_strain_window: Annotated[float, _opt("jam_strain_window")] = F["jam_strain_window"].default,
     snapshot_interval: Annotated[Optional[float], typer.Option(
-        help="strain between extended-XYZ snapshots [1] (default: none)")] = None,
+        metavar=FLOAT, help="strain between extended-XYZ snapshots [1] (default: none)")] = None,
     snapshots: Annotated[Optional[Path], typer.Option(
-        help="extended-XYZ file for snapshots (default: OUTPUT with .xyz when --snapshot-interval is set)")] = None,
-    snapshot_png: Annotated[Optional[Path], typer.Option(
-        help="PNG picture of the final configuration, particles coloured by species")] = None,
+        metavar=PATH, help="extended-XYZ file for snapshots (default: OUTPUT with .xyz when --snapshot-interval "
+                           "is set)")] = None,
+    plot: Annotated[Optional[Path], typer.Option(
+        "--plot", metavar=PATH, help="picture of the final configuration, particles coloured by species "
+                                     "(.png, .pdf or .svg)")] = None,
+    snapshot_png: Annotated[Optional[Path], typer.Option("--snapshot-png", hidden=True)] = None,  # old --plot
     checkpoint: Annotated[Optional[Path], typer.Option(
-        help="checkpoint file: saved every --checkpoint-interval strain; an existing one is continued")] = None,
-    checkpoint_interval: Annotated[float, typer.Option(help=_help("checkpoint_interval"))] = F["checkpoint_interval"].default,
-    solver: Annotated[str, typer.Option(help="sparse solver backend: auto, pardiso, cholespy, superlu, ...")] = "auto",
-    output: Annotated[Path, typer.Option(help="per-job NetCDF dataset to write")] = Path("job.nc"),
+        metavar=PATH, help="checkpoint file: saved every --checkpoint-interval strain; an existing one is "
+                           "continued")] = None,
+    checkpoint_interval: Annotated[float, _opt("checkpoint_interval")] = F["checkpoint_interval"].default,
+    solver: Annotated[str, typer.Option(metavar=TEXT, help="sparse solver backend: auto, pardiso, cholespy, "
+                                                           "superlu, ...")] = "auto",
+    output: Annotated[Path, typer.Option("--output", "-o", metavar=PATH,
+                                         help="per-job NetCDF dataset to write")] = Path("job.nc"),
 ) -> None:
     """Simulate one state point (delta, alpha, phi, stress) and one realization (seed).
 
@@ -118,10 +138,11 @@ def simulate(
             check_job_paths(params, output, checkpoint)
         except CheckpointRefused as exc:
             raise InputError(f"--checkpoint = {exc}") from None
-    if snapshot_png is not None:
+    plot, plot_option = alias(plot, "--plot", snapshot_png, "--snapshot-png")
+    if plot is not None:
         from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
 
-        check_output_path(snapshot_png, "--snapshot-png", FIGURE_SUFFIXES)
+        check_output_path(plot, plot_option, FIGURE_SUFFIXES)
     if snapshots is None and snapshot_interval is not None:
         snapshots = output.with_suffix(".xyz")
 
@@ -150,7 +171,7 @@ def simulate(
 
             raise RunFailed(f"the run failed: {type(exc).__name__}: {exc}") from None
 
-    if snapshot_png is not None:
+    if plot is not None:
         from susp_cli.plotting.snapshot import plot_snapshot
 
         pos = ds["final_pos"].values
@@ -158,7 +179,7 @@ def simulate(
         species = ds["species"].values
         L = float(ds.attrs["box_length"])
         off = float(ds.attrs["final_le_offset"])
-        plot_snapshot(pos, radius, L, snapshot_png, le_offset=off, species=species,
+        plot_snapshot(pos, radius, L, plot, le_offset=off, species=species,
                       title=f"delta {params.delta:g}, alpha {params.alpha:g}, phi {params.phi:g}, "
                             f"stress {params.stress:g}")
     eta = float(ds["eta_r"])

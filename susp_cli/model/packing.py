@@ -181,13 +181,14 @@ YS_CONSTANTS: dict[str, tuple[float, float, float, float, float, float]] = {
     "1991": (3.33, 2.81, 2.77, 1.97, 0.36, 3.67),
     "1996": (3.3, 2.8, 2.7, 2.0, 0.4, 3.7),
 }
+YS_DEFAULT = "1991"
 
 
 @register_packing("yu-standish")
 class YuStandish(LinearMixturePacking):
     """Yu & Standish (1991) linear-mixture model; ``constants`` "1991" (default) or "1996"."""
 
-    def __init__(self, phi_l: float = DEFAULT_PHI_J0, phi_s: float | None = None, constants: str = "1991"):
+    def __init__(self, phi_l: float = DEFAULT_PHI_J0, phi_s: float | None = None, constants: str = YS_DEFAULT):
         super().__init__(phi_l, phi_s)
         if str(constants) not in YS_CONSTANTS:
             raise InputError(f"--ys-constants = {constants}: must be one of {', '.join(YS_CONSTANTS)}")
