@@ -12,13 +12,21 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Annotated, Optional
+
+import typer
 
 from susp_cli.errors import InputError
+from susp_cli.units import ETA0_HELP, ETA0_OPTION, SIGMA0_HELP, SIGMA0_OPTION
 
 PATH = "PATH"
 FLOAT = "FLOAT"
 INTEGER = "INTEGER"
 TEXT = "TEXT"
+
+# physical units of the dimensionless results (susp_cli.units), on predict and plot
+Sigma0Opt = Annotated[Optional[float], typer.Option(SIGMA0_OPTION, metavar=FLOAT, help=SIGMA0_HELP)]
+Eta0Opt = Annotated[Optional[float], typer.Option(ETA0_OPTION, metavar=FLOAT, help=ETA0_HELP)]
 
 
 def choices(values: Iterable[str]) -> str:

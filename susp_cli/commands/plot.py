@@ -18,9 +18,10 @@ from typing import Annotated, Optional
 
 import typer
 
-from susp_cli.commands.options import FLOAT, PATH, alias, choices
+from susp_cli.commands.options import FLOAT, PATH, Eta0Opt, Sigma0Opt, alias, choices
 from susp_cli.errors import InputError
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU, YS_CONSTANTS, YS_DEFAULT
+from susp_cli.units import ETA0_OPTION, SIGMA0_OPTION, PhysicalUnits
 
 KINDS = {
     "flow-curve": "eta_r against stress per alpha or per phi (Fig. 1b-c)",
@@ -51,18 +52,23 @@ def dataset_kind(ds) -> str:
 
 
 def _used_options(kind: str, per: str | None) -> set[str]:
+    # the figures with a stress or a viscosity to show in Pa and Pa s
+    units = {SIGMA0_OPTION, ETA0_OPTION}
     if kind == "flow-curve":
-        return {"--delta", "--per", "--phi" if per == "alpha" else "--alpha"}
+        return {"--delta", "--per", "--phi" if per == "alpha" else "--alpha"} | units
     if kind == "eta-alpha":
-        return {"--delta", "--per", "--stress" if per == "phi" else "--phi"}
+        return {"--delta", "--per", "--stress" if per == "phi" else "--phi"} | units
     if kind == "contacts":
         return {"--delta", "--phi", "--stress"}
     return {"--delta", "--results", "--ys-constants"}
 
 
 def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stress=None, per=None,
-                results: str | None = None, ys_constants: str | None = None):
-    """Validate the request, open the data and draw the figure (not saved)."""
+                results: str | None = None, ys_constants: str | None = None,
+                sigma0_pa: float | None = None, eta0_pa_s: float | None = None):
+    """Validate the request, open the data and draw the figure (not saved).
+
+    ``sigma0_pa`` [Pa] and ``eta0_pa_s`` [Pa s] draw stresses and viscosities in SI units too."""
     from susp_cli.model.io import open_dataset
 
     if kind not in KINDS:
@@ -72,12 +78,14 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
     if kind in PER_CHOICES and per is None:
         per = PER_DEFAULT[kind]
     given = {"--delta": delta, "--phi": phi, "--alpha": alpha, "--stress": stress, "--per": per,
-             "--results": results, "--ys-constants": ys_constants}
+             "--results": results, "--ys-constants": ys_constants, SIGMA0_OPTION: sigma0_pa,
+             ETA0_OPTION: eta0_pa_s}
     used = _used_options(kind, per)
     for name, value in given.items():
         if value is not None and name not in used:
             how = f" --per {per}" if kind in PER_CHOICES else ""
             raise InputError(f"{name}: not used by --kind {kind}{how} (it uses {', '.join(sorted(used))})")
+    units = PhysicalUnits.from_options(sigma0_pa, eta0_pa_s)
     if ys_constants is not None:
         if ys_constants not in YS_CONSTANTS:
             raise InputError(f"--ys-constants = {ys_constants}: must be one of {', '.join(YS_CONSTANTS)}")
@@ -96,9 +104,9 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
     from susp_cli.plotting import results as rp
 
     if kind == "flow-curve":
-        return rp.flow_curves(ds, delta=delta, phi=phi, alpha=alpha, per=per)
+        return rp.flow_curves(ds, delta=delta, phi=phi, alpha=alpha, per=per, units=units)
     if kind == "eta-alpha":
-        return rp.eta_alpha(ds, delta=delta, phi=phi, stress=stress, per=per)
+        return rp.eta_alpha(ds, delta=delta, phi=phi, stress=stress, per=per, units=units)
     if kind == "contacts":
         return rp.contact_contributions(ds, delta=delta, phi=phi, stress=stress)
     res = None
@@ -143,6 +151,8 @@ def register(app: typer.Typer) -> None:
         ys_constants: Annotated[Optional[str], typer.Option("--ys-constants", metavar=choices(YS_CONSTANTS),
                                                             show_default=YS_DEFAULT,
                                                             help="jamming: Yu-Standish constant set")] = None,
+        sigma0_pa: Sigma0Opt = None,
+        eta0_pa_s: Eta0Opt = None,
     ) -> None:
         """Draw one of the paper's figures from a results or jamming dataset."""
         from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
@@ -153,6 +163,6 @@ def register(app: typer.Typer) -> None:
             raise InputError("--plot: required (the image to write, .png, .pdf or .svg)")
         check_output_path(target, option, FIGURE_SUFFIXES)
         fig = make_figure(file, kind, delta=delta, phi=phi, alpha=alpha, stress=stress, per=per,
-                          results=results, ys_constants=ys_constants)
+                          results=results, ys_constants=ys_constants, sigma0_pa=sigma0_pa, eta0_pa_s=eta0_pa_s)
         save(fig, target)
         typer.echo(f"wrote {target} ({kind})")

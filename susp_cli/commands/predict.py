@@ -15,9 +15,10 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
-from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, choices
+from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, Eta0Opt, Sigma0Opt, choices
 from susp_cli.errors import InputError, check_range
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU, YS_CONSTANTS, YS_DEFAULT
+from susp_cli.units import PhysicalUnits, add_physical_variables
 
 STRESS_HELP_UNIT = "sigma/sigma0 with sigma0 = F0/(6 pi a_S^2)"
 
@@ -69,7 +70,8 @@ NAlphaOpt = Annotated[int, typer.Option("--n-alpha", metavar=INTEGER,
 
 
 def _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot,
-                     default_stress=(math.inf,)):
+                     sigma0_pa=None, eta0_pa_s=None, default_stress=(math.inf,)):
+    """Check every common option; returns (sorted stresses, PhysicalUnits)."""
     from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
     from susp_cli.model.packing import get_packing
 
@@ -92,7 +94,8 @@ def _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_consta
         check_output_path(plot, "--plot", FIGURE_SUFFIXES)
     if output is not None and plot is not None and Path(output).resolve() == Path(plot).resolve():
         raise InputError(f"--plot = {plot}: same file as --output")
-    return sorted(set(float(s) for s in stresses))
+    units = PhysicalUnits.from_options(sigma0_pa, eta0_pa_s)
+    return sorted(set(float(s) for s in stresses)), units
 
 
 def build_model(packing: str, phi_j0: float, phi_jmu: float, jamming: str | None = None,
@@ -148,6 +151,13 @@ def _fmt_stress(s: float) -> str:
     return "inf" if math.isinf(s) else f"{s:.4g}"
 
 
+def _fmt_si(x: float) -> str:
+    """A value in SI units (Pa, Pa s, 1/s) for a table cell."""
+    if math.isnan(x):
+        return "-"
+    return "inf" if math.isinf(x) else f"{x:.4g}"
+
+
 def _write_outputs(ds, fig, output, plot, console):
     from susp_cli.model.io import write_outputs
 
@@ -155,13 +165,14 @@ def _write_outputs(ds, fig, output, plot, console):
 
 
 def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, path,
-              n_alpha, output, plot) -> None:
+              n_alpha, output, plot, sigma0_pa=None, eta0_pa_s=None) -> None:
     from rich.table import Table
 
     from susp_cli.model.packing import FittedPacking
     from susp_cli.model.scenarios import PATHS, path_summary, predict_addition
 
-    stresses = _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot)
+    stresses, units = _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
+                                       plot, sigma0_pa, eta0_pa_s)
     p0s = list(DEFAULT_PHI_INIT) if not phi_init else list(phi_init)
     for p in p0s:
         check_range("--phi-init", p, 0.0, 1.0, lo_open=True, hi_open=True)
@@ -179,23 +190,30 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
             m.phi_j(delta, np.array([0.0, 1.0]))  # InputError unless the file covers alpha in [0, 1]
     ds = predict_addition(model, scenario, delta, p0s, stresses, n_alpha=int(n_alpha), path=path)
     ds.attrs.update(_attrs(packing, phi_j0, phi_jmu, jamming, ys_constants))
+    ds = add_physical_variables(ds, units)
     fig = None
     if plot is not None:
         from susp_cli.model.figures import addition_figure
 
-        fig = addition_figure(ds)
+        fig = addition_figure(ds, units=units)
     console = _console()
 
     what = "small particles added to large" if scenario == "fines" else "large particles added to small"
     summary = Table(title=f"susp predict {scenario}: {what}, delta = {delta:g}, path {path}",
                     caption=model.describe(), title_justify="left", caption_justify="left")
-    for col in ("phi_init", "stress", "eta_r start", "lowest eta_r", "at alpha", "phi there",
-                "start/lowest", "flows for alpha in"):
+    columns = ["phi_init", "stress"] + (["stress [Pa]"] if units.sigma0_pa else []) + ["eta_r start", "lowest eta_r"]
+    columns += (["eta start [Pa s]", "lowest eta [Pa s]"] if units.eta0_pa_s else [])
+    for col in columns + ["at alpha", "phi there", "start/lowest", "flows for alpha in"]:
         summary.add_column(col, justify="right")
     for r in path_summary(ds):
         lo, hi = r["alpha_flow"]
-        summary.add_row(f"{r['phi_init']:.3g}", _fmt_stress(r["stress"]), _fmt_eta(r["eta_start"]),
-                        _fmt_eta(r["eta_min"]), f"{r['alpha_min']:.3f}", f"{r['phi_min']:.4f}",
+        cells = [f"{r['phi_init']:.3g}", _fmt_stress(r["stress"])]
+        if units.sigma0_pa:
+            cells.append(_fmt_si(float(units.stress_pa(r["stress"]))))
+        cells += [_fmt_eta(r["eta_start"]), _fmt_eta(r["eta_min"])]
+        if units.eta0_pa_s:
+            cells += [_fmt_si(float(units.eta_pa_s(r["eta_start"]))), _fmt_si(float(units.eta_pa_s(r["eta_min"])))]
+        summary.add_row(*cells, f"{r['alpha_min']:.3f}", f"{r['phi_min']:.4f}",
                         "-" if math.isnan(r["reduction"]) else ("inf" if math.isinf(r["reduction"])
                                                                 else f"{r['reduction']:.3g}x"),
                         "nowhere" if math.isnan(lo) else f"[{lo:.3f}, {hi:.3f}]")
@@ -205,7 +223,9 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
     if scenario == "coarse":
         picks = picks[::-1]
     for s in stresses:
-        t = Table(title=f"eta_r (phi) along the path, stress = {_fmt_stress(s)}", title_justify="left")
+        what = "eta_r (phi), eta [Pa s]" if units.eta0_pa_s else "eta_r (phi)"
+        t = Table(title=f"{what} along the path, stress = {_fmt_stress(s)}{units.stress_text(s)}",
+                  title_justify="left")
         t.add_column("alpha", justify="right")
         t.add_column("phi_m", justify="right")
         for p in p0s:
@@ -215,7 +235,11 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
             cells = [f"{alpha[i]:.2f}", f"{float(sub['phi_m'].values[0, i]):.4f}"]
             for k in range(len(p0s)):
                 phi = float(sub["phi"].values[k, i])
-                cells.append(f"{_fmt_eta(float(sub['eta_r'].values[k, i]))} ({'-' if math.isnan(phi) else f'{phi:.3f}'})")
+                eta_r = float(sub["eta_r"].values[k, i])
+                cell = f"{_fmt_eta(eta_r)} ({'-' if math.isnan(phi) else f'{phi:.3f}'})"
+                if units.eta0_pa_s:
+                    cell += f", {_fmt_si(float(units.eta_pa_s(eta_r)))}"
+                cells.append(cell)
             t.add_row(*cells)
         console.print(t)
     _write_outputs(ds, fig, output, plot, console)
@@ -225,28 +249,30 @@ def fines(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: AdditionSt
           phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
           packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
           path: PathOpt = "fixed-liquid", n_alpha: NAlphaOpt = 201, output: OutputOpt = None,
-          plot: PlotOpt = None) -> None:
+          plot: PlotOpt = None, sigma0_pa: Sigma0Opt = None,
+          eta0_pa_s: Eta0Opt = None) -> None:
     """Add small particles (fines) to a monodisperse suspension of large ones (paper Fig. 3b-d).
 
     alpha runs from 0 upward; with the default path the liquid volume is fixed, so
     phi = phi_init/(phi_init + (1-alpha)(1-phi_init)).
     """
     _addition("fines", delta, phi_init, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, path,
-              n_alpha, output, plot)
+              n_alpha, output, plot, sigma0_pa, eta0_pa_s)
 
 
 def coarse(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: AdditionStressOpt = None,
            phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
            packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
            path: PathOpt = "fixed-liquid", n_alpha: NAlphaOpt = 201, output: OutputOpt = None,
-           plot: PlotOpt = None) -> None:
+           plot: PlotOpt = None, sigma0_pa: Sigma0Opt = None,
+           eta0_pa_s: Eta0Opt = None) -> None:
     """Add large particles (coarse) to a monodisperse suspension of small ones (paper Fig. 3e-g).
 
     alpha runs from 1 downward; with the default path the liquid volume is fixed, so
     phi = phi_init/(phi_init + alpha(1-phi_init)).
     """
     _addition("coarse", delta, phi_init, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, path,
-              n_alpha, output, plot)
+              n_alpha, output, plot, sigma0_pa, eta0_pa_s)
 
 
 def flow_curve(
@@ -265,7 +291,7 @@ def flow_curve(
                                           help="number of stresses in --stress-range, in [2, 10000]")] = 50,
     phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
     packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
-    output: OutputOpt = None, plot: PlotOpt = None,
+    output: OutputOpt = None, plot: PlotOpt = None, sigma0_pa: Sigma0Opt = None, eta0_pa_s: Eta0Opt = None,
 ) -> None:
     """eta_r against stress at given (alpha, phi): the bidisperse flow curve.
 
@@ -276,8 +302,8 @@ def flow_curve(
     from susp_cli.model.scenarios import predict_flow_curve
 
     listed = list(stress) if stress else []
-    stresses = _validate_common(delta, listed, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot,
-                                default_stress=())
+    stresses, units = _validate_common(delta, listed, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
+                                       plot, sigma0_pa, eta0_pa_s, default_stress=())
     if not alpha:
         raise InputError("--alpha: required (small-particle fraction of the solids, in [0, 1]; repeatable)")
     if not phi:
@@ -300,22 +326,32 @@ def flow_curve(
     model.jamming_points(delta, np.asarray(alphas))  # InputError if a fitted file does not cover them
     ds = predict_flow_curve(model, delta, alphas, phis, stresses)
     ds.attrs.update(_attrs(packing, phi_j0, phi_jmu, jamming, ys_constants))
+    ds = add_physical_variables(ds, units)
     fig = None
     if plot is not None:
         from susp_cli.model.figures import flow_curve_figure
 
-        fig = flow_curve_figure(ds)
+        fig = flow_curve_figure(ds, units=units)
     console = _console()
 
     info = Table(title=f"susp predict flow-curve: delta = {delta:g}", caption=model.describe(),
                  title_justify="left", caption_justify="left")
-    for col in ("alpha", "phi", "sigma0_eff", "phi_J^0", "phi_J^mu", "eta_r(stress->0)", "eta_r(stress->inf)"):
+    columns = ["alpha", "phi", "sigma0_eff"] + (["sigma0_eff [Pa]"] if units.sigma0_pa else [])
+    columns += ["phi_J^0", "phi_J^mu", "eta_r(stress->0)", "eta_r(stress->inf)"]
+    columns += ["eta(stress->0) [Pa s]", "eta(stress->inf) [Pa s]"] if units.eta0_pa_s else []
+    for col in columns:
         info.add_column(col, justify="right")
     combos = [(a, p) for a in alphas for p in phis]
     for a, p in combos:
         st = model.evaluate(delta, a, p, np.array([0.0, math.inf]))
-        info.add_row(f"{a:g}", f"{p:g}", f"{float(st.sigma0_eff[0]):.4g}", f"{float(st.phi_j0[0]):.4f}",
-                     f"{float(st.phi_jmu[0]):.4f}", _fmt_eta(float(st.eta_r[0])), _fmt_eta(float(st.eta_r[1])))
+        cells = [f"{a:g}", f"{p:g}", f"{float(st.sigma0_eff[0]):.4g}"]
+        if units.sigma0_pa:
+            cells.append(_fmt_si(float(units.stress_pa(st.sigma0_eff[0]))))
+        cells += [f"{float(st.phi_j0[0]):.4f}", f"{float(st.phi_jmu[0]):.4f}", _fmt_eta(float(st.eta_r[0])),
+                  _fmt_eta(float(st.eta_r[1]))]
+        if units.eta0_pa_s:
+            cells += [_fmt_si(float(units.eta_pa_s(st.eta_r[0]))), _fmt_si(float(units.eta_pa_s(st.eta_r[1])))]
+        info.add_row(*cells)
     console.print(info)
     s_all = ds["stress"].values
     if len(s_all) > 16:  # a readable sample: the limits, and about a dozen log-spaced stresses
@@ -325,14 +361,28 @@ def flow_curve(
         rows = sorted(keep)
     else:
         rows = list(range(len(s_all)))
-    t = Table(title="eta_r against stress", caption=f"stress = {STRESS_HELP_UNIT}", title_justify="left",
+    rate = units.sigma0_pa is not None and units.eta0_pa_s is not None
+    what = "eta_r" + (", eta [Pa s]" if units.eta0_pa_s else "") + (", shear rate [1/s]" if rate else "")
+    t = Table(title=f"{what} against stress", caption=f"stress = {STRESS_HELP_UNIT}", title_justify="left",
               caption_justify="left")
     t.add_column("stress", justify="right")
+    if units.sigma0_pa:
+        t.add_column("stress [Pa]", justify="right")
     for a, p in combos:
         t.add_column(f"alpha {a:g}, phi {p:g}", justify="right")
+
+    def cell(a, p, i) -> str:
+        point = ds.sel(alpha=a, phi=p).isel(stress=i)
+        text = _fmt_eta(float(point["eta_r"]))
+        if units.eta0_pa_s:
+            text += f", {_fmt_si(float(point['eta_pa_s']))}"
+        if rate:
+            text += f", {_fmt_si(float(point['shear_rate_per_s']))}"
+        return text
+
     for i in rows:
-        t.add_row(_fmt_stress(float(s_all[i])),
-                  *[_fmt_eta(float(ds["eta_r"].sel(alpha=a, phi=p).values[i])) for a, p in combos])
+        first = [_fmt_stress(float(s_all[i]))] + ([_fmt_si(float(ds["stress_pa"].values[i]))] if units.sigma0_pa else [])
+        t.add_row(*first, *[cell(a, p, i) for a, p in combos])
     console.print(t)
     _write_outputs(ds, fig, output, plot, console)
 

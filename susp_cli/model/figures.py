@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from susp_cli.units import NONE, PhysicalUnits
+
 ALPHA_LABEL = r"$\alpha$ (small-particle fraction of the solids)"
 PHI_LABEL = r"$\phi$ (solids volume fraction)"
 ETA_LABEL = r"$\eta_r = \eta/\eta_0$"
@@ -86,8 +88,11 @@ def _eta_ylim(eta: np.ndarray) -> tuple[float, float]:
     return 1.0, min(top, 1e6)
 
 
-def addition_figure(ds):
-    """Fig. 3-style panels per stress: (a) phi and phi_m vs alpha, (b) eta_r vs alpha, (c) eta_r vs phi."""
+def addition_figure(ds, units: PhysicalUnits = NONE):
+    """Fig. 3-style panels per stress: (a) phi and phi_m vs alpha, (b) eta_r vs alpha, (c) eta_r vs phi.
+
+    With ``units`` (sigma0 [Pa], eta0 [Pa s]) the viscosity axes are eta [Pa s] and the
+    panel titles give each stress in Pa too."""
     plt = _plt()
     stresses = ds["stress"].values
     p0s = ds["phi_init"].values
@@ -103,7 +108,8 @@ def addition_figure(ds):
     for row, s in enumerate(stresses):
         sub = ds.sel(stress=s)
         phi = sub["phi"].values            # (phi_init, alpha)
-        eta = sub["eta_r"].values
+        eta_r = sub["eta_r"].values
+        eta = eta_r * units.viscosity_scale  # what the viscosity axes show: eta_r, or eta in Pa s
         jam = sub["jammed"].values.astype(bool)
         pm = sub["phi_m"].isel(phi_init=0).values
         j0 = sub["phi_j0"].isel(phi_init=0).values
@@ -124,7 +130,8 @@ def addition_figure(ds):
         ax.set_xlim(0, 1)
         ax.set_xlabel(ALPHA_LABEL)
         ax.set_ylabel(r"$\phi$, $\phi_m$")
-        ax.set_title(f"({next(letters)}) {_stress_text(s)}: " + r"$\phi$ and $\phi_m$", fontsize=10, loc="left")
+        ax.set_title(f"({next(letters)}) {_stress_text(s)}{units.stress_text(s)}: " + r"$\phi$ and $\phi_m$",
+                     fontsize=10, loc="left")
         from matplotlib.lines import Line2D
 
         handles, labels = ax.get_legend_handles_labels()
@@ -132,7 +139,7 @@ def addition_figure(ds):
         labels.append(r"$\phi$ where jammed ($\phi \geq \phi_m$)")
         ax.legend(handles, labels, fontsize=7.5, frameon=False, loc="best")
 
-        ylim = _eta_ylim(eta)
+        ylim = tuple(v * units.viscosity_scale for v in _eta_ylim(eta_r))
         # (b) eta_r against alpha and (c) eta_r against phi, each with its jammed strip
         for col, (xs, xlabel, what) in enumerate(((np.broadcast_to(alpha, phi.shape), ALPHA_LABEL, r"$\alpha$"),
                                                   (phi, PHI_LABEL, r"$\phi$")), start=1):
@@ -150,7 +157,7 @@ def addition_figure(ds):
             ax.set_yscale("log")
             ax.set_ylim(*ylim)
             ax.set_xlabel(xlabel)
-            ax.set_ylabel(ETA_LABEL)
+            ax.set_ylabel(units.viscosity_label(ETA_LABEL))
             ax.grid(True, which="major", color="0.9", lw=0.6)
             if col == 1:
                 ax.set_xlim(0, 1)
@@ -177,7 +184,8 @@ def addition_figure(ds):
                         strip.plot([pj.min(), max(pj.max(), hi)], [n - 1 - k] * 2, color=c, lw=4,
                                    solid_capstyle="butt")
                 _strip_style(strip)
-            strip.set_title(f"({next(letters)}) {_stress_text(s)}: " + r"$\eta_r$ against " + what,
+            strip.set_title(f"({next(letters)}) {_stress_text(s)}{units.stress_text(s)}: "
+                            + (r"$\eta$" if units.eta0_pa_s else r"$\eta_r$") + " against " + what,
                             fontsize=10, loc="left")
     title = ("Adding small particles to a suspension of large ones" if scenario == "fines"
              else "Adding large particles to a suspension of small ones")
@@ -195,14 +203,18 @@ def _short_packing(desc: str) -> str:
         "phi_jmu", r"$\phi_J^\mu$")
 
 
-def flow_curve_figure(ds):
-    """eta_r against stress, log-log, one curve per (alpha, phi); the 0 and inf limits as lines."""
+def flow_curve_figure(ds, units: PhysicalUnits = NONE):
+    """eta_r against stress, log-log, one curve per (alpha, phi); the 0 and inf limits as lines.
+
+    With ``units`` the stress axis is sigma [Pa] (given sigma0) and the viscosity axis
+    eta [Pa s] (given eta0)."""
     plt = _plt()
     from matplotlib.lines import Line2D
     from matplotlib.transforms import blended_transform_factory
 
     stress = ds["stress"].values
     finite = np.isfinite(stress) & (stress > 0)
+    x_stress = stress * units.stress_scale  # what the stress axis shows: sigma/sigma0, or sigma in Pa
     alphas, phis = ds["alpha"].values, ds["phi"].values
     combos = [(a, p) for a in alphas for p in phis]
     colors = _colors(len(combos))
@@ -214,17 +226,17 @@ def flow_curve_figure(ds):
         ax = fig.add_subplot(gs[1], sharex=strip)
     else:
         strip, ax = None, fig.add_subplot()
-    xs = stress[finite] if finite.any() else np.array([1e-2, 1e3])
+    xs = x_stress[finite] if finite.any() else np.array([1e-2, 1e3]) * units.stress_scale
     x_lo, x_hi = xs.min() / 1.5, xs.max() * 1.5
     on_bottom = blended_transform_factory(ax.transData, ax.transAxes)
     jam_rows = []
     for (a, p), c in zip(combos, colors):
         sub = ds.sel(alpha=a, phi=p)
-        eta = sub["eta_r"].values
+        eta = sub["eta_r"].values * units.viscosity_scale
         jam = sub["jammed"].values.astype(bool)
         label = rf"$\alpha = {a:g}$, $\phi = {p:g}$"
         if finite.any():
-            ax.plot(stress[finite], np.where(jam[finite], np.nan, eta[finite]), "-", color=c, lw=2,
+            ax.plot(x_stress[finite], np.where(jam[finite], np.nan, eta[finite]), "-", color=c, lw=2,
                     marker="o" if finite.sum() <= 12 else None, ms=4, label=label)
             label = None
         for lim, ls in ((0.0, ":"), (np.inf, "--")):
@@ -232,16 +244,16 @@ def flow_curve_figure(ds):
             if idx.size and np.isfinite(eta[idx[0]]):
                 ax.axhline(eta[idx[0]], color=c, ls=ls, lw=1, label=label)
                 label = None
-        s0 = float(sub["sigma0_eff"].values.flat[0])
+        s0 = float(sub["sigma0_eff"].values.flat[0]) * units.stress_scale
         if x_lo < s0 < x_hi:
             ax.plot([s0], [0.0], marker="^", ms=8, color=c, transform=on_bottom, clip_on=False)
         jam_rows.append(jam[finite] if finite.any() else np.zeros(2, bool))
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlim(x_lo, x_hi)
-    ax.set_ylim(*_eta_ylim(ds["eta_r"].values))
-    ax.set_xlabel(STRESS_LABEL)
-    ax.set_ylabel(ETA_LABEL)
+    ax.set_ylim(*(v * units.viscosity_scale for v in _eta_ylim(ds["eta_r"].values)))
+    ax.set_xlabel(units.stress_label(STRESS_LABEL))
+    ax.set_ylabel(units.viscosity_label(ETA_LABEL))
     ax.grid(True, which="major", color="0.9", lw=0.6)
     handles, labels = ax.get_legend_handles_labels()
     extra = []

@@ -40,6 +40,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from susp_cli.analysis import realization_mean_error  # noqa: E402
 from susp_cli.errors import InputError  # noqa: E402
 from susp_cli.plotting.common import STYLE, save  # noqa: E402
+from susp_cli.units import NONE, PhysicalUnits  # noqa: E402
 
 __all__ = ["flow_curves", "eta_alpha", "jamming_points", "contact_contributions", "realization_stats",
            "yu_standish_from_endpoints", "save", "JAMMED_GID", "STRESS_LABEL"]
@@ -353,11 +354,17 @@ def _need_values(stats_list: list[dict], what: str) -> None:
 # ---------------------------------------------------------------------------
 
 
+def _in_units(stats: dict, scale: float) -> dict:
+    """Realization statistics of eta_r in the viscosity unit of the axis (eta_r, or eta [Pa s])."""
+    return {**stats, "mean": stats["mean"] * scale, "err": stats["err"] * scale}
+
+
 @_styled
 def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
-                alpha: float | None = None, per: str = "alpha") -> Figure:
+                alpha: float | None = None, per: str = "alpha", units: PhysicalUnits = NONE) -> Figure:
     """eta_r against stress (log-log), one line per alpha at fixed (delta, phi)
-    (Fig. 1c) or per phi at fixed (delta, alpha) (Fig. 1b)."""
+    (Fig. 1c) or per phi at fixed (delta, alpha) (Fig. 1b).  With ``units`` the stress
+    axis is sigma [Pa] (given sigma0) and the viscosity axis eta [Pa s] (given eta0)."""
     _check_results(ds)
     if per not in ("alpha", "phi"):
         raise InputError(f"--per = {per}: must be alpha or phi for a flow curve")
@@ -370,6 +377,8 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
     values = np.asarray(ds[per].values, dtype=float)
     stats = [realization_stats(sub.sel({per: v}).transpose("stress", "realization")) for v in values]
     _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
+    stats = [_in_units(st, units.viscosity_scale) for st in stats]
+    stress = stress * units.stress_scale  # sigma/sigma0, or sigma [Pa]: 0 and inf stay the limits
     any_jam = False
     # the finite stresses as curves; the exact limits 0 and inf as plateaus at the axis ends
     finite = (stress > 0) & np.isfinite(stress)
@@ -383,8 +392,8 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
     _log_axes(ax, "xy")
     if not finite.all():
         _label_limits(ax, stress)
-    ax.set_xlabel(STRESS_LABEL)
-    ax.set_ylabel(ETA_LABEL)
+    ax.set_xlabel(units.stress_label(STRESS_LABEL))
+    ax.set_ylabel(units.viscosity_label(ETA_LABEL))
     ax.set_title(_title(delta=d, **{fixed_dim: f}))
     _finish(ax, any_jammed=any_jam, n_real=_runs_used(stats))
     return fig
@@ -397,9 +406,10 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
 
 @_styled
 def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
-              stress: float | None = None, per: str = "phi") -> Figure:
+              stress: float | None = None, per: str = "phi", units: PhysicalUnits = NONE) -> Figure:
     """eta_r against alpha (log y), one line per phi at fixed (delta, stress)
-    (Fig. 1d) or per stress at fixed (delta, phi) (Fig. 1e)."""
+    (Fig. 1d) or per stress at fixed (delta, phi) (Fig. 1e).  With ``units`` the
+    viscosity axis is eta [Pa s] (given eta0) and each stress is also given in Pa."""
     _check_results(ds)
     if per not in ("phi", "stress"):
         raise InputError(f"--per = {per}: must be phi or stress for eta_r against alpha")
@@ -411,17 +421,18 @@ def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None =
     values = np.asarray(ds[per].values, dtype=float)
     stats = [realization_stats(sub.sel({per: v}).transpose("alpha", "realization")) for v in values]
     _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
+    stats = [_in_units(st, units.viscosity_scale) for st in stats]
     fig, (ax,) = _new_figure()
     any_jam = False
     colors = _series_colors(len(values), "plasma" if per == "stress" else "viridis")
     for v, st, c in zip(values, stats, colors):
-        _plot_series(ax, alpha, st, c, _value_label(per, v))
+        _plot_series(ax, alpha, st, c, _value_label(per, v) + (units.stress_text(v) if per == "stress" else ""))
         any_jam |= bool(st["jammed"].any())
     _log_axes(ax, "y")
     ax.set_xlim(-0.04, 1.04)
     ax.set_xlabel(ALPHA_LABEL)
-    ax.set_ylabel(ETA_LABEL)
-    ax.set_title(_title(delta=d, **{fixed_dim: f}))
+    ax.set_ylabel(units.viscosity_label(ETA_LABEL))
+    ax.set_title(_title(delta=d, **{fixed_dim: f}) + (units.stress_text(f) if fixed_dim == "stress" else ""))
     _finish(ax, any_jammed=any_jam, n_real=_runs_used(stats))
     return fig
 
