@@ -57,10 +57,6 @@ class PhysicalUnits:
         return cls(None if sigma0_pa is None else float(sigma0_pa), None if eta0_pa_s is None else float(eta0_pa_s))
 
     @property
-    def any(self) -> bool:
-        return self.sigma0_pa is not None or self.eta0_pa_s is not None
-
-    @property
     def stress_scale(self) -> float:
         """Pa per unit of ``stress`` (1 when sigma0 is not given: the axis stays dimensionless)."""
         return 1.0 if self.sigma0_pa is None else self.sigma0_pa
