@@ -1,11 +1,11 @@
 """``susp plot``: the paper's figures from a results or a jamming dataset.
 
-    susp plot results.nc --kind flow-curve --delta 4 --phi 0.57 --per alpha --output fig1c.png
-    susp plot results.nc --kind flow-curve --delta 4 --alpha 0.25 --per phi --output fig1b.png
-    susp plot results.nc --kind eta-alpha  --delta 4 --stress 100 --per phi --output fig1d.png
-    susp plot results.nc --kind eta-alpha  --delta 4 --phi 0.57 --per stress --output fig1e.png
-    susp plot jamming.nc --kind jamming [--results results.nc] --output fig2ab.png
-    susp plot results.nc --kind contacts   --delta 4 --phi 0.57 --stress 100 --output fig4a.png
+    susp plot results.nc --kind flow-curve --delta 4 --phi 0.57 --per alpha --plot fig1c.png
+    susp plot results.nc --kind flow-curve --delta 4 --alpha 0.25 --per phi --plot fig1b.png
+    susp plot results.nc --kind eta-alpha  --delta 4 --stress 100 --per phi --plot fig1d.png
+    susp plot results.nc --kind eta-alpha  --delta 4 --phi 0.57 --per stress --plot fig1e.png
+    susp plot jamming.nc --kind jamming [--results results.nc] --plot fig2ab.png
+    susp plot results.nc --kind contacts   --delta 4 --phi 0.57 --stress 100 --plot fig4a.png
 
 A selection option may be left out when the dataset has a single value of it.
 Everything is checked before the figure is drawn; the figure is written
@@ -18,7 +18,10 @@ from typing import Annotated, Optional
 
 import typer
 
+from susp_cli.commands.options import FLOAT, PATH, Eta0Opt, Sigma0Opt, alias, choices
 from susp_cli.errors import InputError
+from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU, YS_CONSTANTS, YS_DEFAULT
+from susp_cli.units import ETA0_OPTION, SIGMA0_OPTION, PhysicalUnits
 
 KINDS = {
     "flow-curve": "eta_r against stress per alpha or per phi (Fig. 1b-c)",
@@ -49,18 +52,23 @@ def dataset_kind(ds) -> str:
 
 
 def _used_options(kind: str, per: str | None) -> set[str]:
+    # the figures with a stress or a viscosity to show in Pa and Pa s
+    units = {SIGMA0_OPTION, ETA0_OPTION}
     if kind == "flow-curve":
-        return {"--delta", "--per", "--phi" if per == "alpha" else "--alpha"}
+        return {"--delta", "--per", "--phi" if per == "alpha" else "--alpha"} | units
     if kind == "eta-alpha":
-        return {"--delta", "--per", "--stress" if per == "phi" else "--phi"}
+        return {"--delta", "--per", "--stress" if per == "phi" else "--phi"} | units
     if kind == "contacts":
         return {"--delta", "--phi", "--stress"}
     return {"--delta", "--results", "--ys-constants"}
 
 
 def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stress=None, per=None,
-                results: str | None = None, ys_constants: str | None = None):
-    """Validate the request, open the data and draw the figure (not saved)."""
+                results: str | None = None, ys_constants: str | None = None,
+                sigma0_pa: float | None = None, eta0_pa_s: float | None = None):
+    """Validate the request, open the data and draw the figure (not saved).
+
+    ``sigma0_pa`` [Pa] and ``eta0_pa_s`` [Pa s] draw stresses and viscosities in SI units too."""
     from susp_cli.model.io import open_dataset
 
     if kind not in KINDS:
@@ -70,15 +78,15 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
     if kind in PER_CHOICES and per is None:
         per = PER_DEFAULT[kind]
     given = {"--delta": delta, "--phi": phi, "--alpha": alpha, "--stress": stress, "--per": per,
-             "--results": results, "--ys-constants": ys_constants}
+             "--results": results, "--ys-constants": ys_constants, SIGMA0_OPTION: sigma0_pa,
+             ETA0_OPTION: eta0_pa_s}
     used = _used_options(kind, per)
     for name, value in given.items():
         if value is not None and name not in used:
             how = f" --per {per}" if kind in PER_CHOICES else ""
             raise InputError(f"{name}: not used by --kind {kind}{how} (it uses {', '.join(sorted(used))})")
+    units = PhysicalUnits.from_options(sigma0_pa, eta0_pa_s)
     if ys_constants is not None:
-        from susp_cli.model.packing import YS_CONSTANTS
-
         if ys_constants not in YS_CONSTANTS:
             raise InputError(f"--ys-constants = {ys_constants}: must be one of {', '.join(YS_CONSTANTS)}")
 
@@ -96,9 +104,9 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
     from susp_cli.plotting import results as rp
 
     if kind == "flow-curve":
-        return rp.flow_curves(ds, delta=delta, phi=phi, alpha=alpha, per=per)
+        return rp.flow_curves(ds, delta=delta, phi=phi, alpha=alpha, per=per, units=units)
     if kind == "eta-alpha":
-        return rp.eta_alpha(ds, delta=delta, phi=phi, stress=stress, per=per)
+        return rp.eta_alpha(ds, delta=delta, phi=phi, stress=stress, per=per, units=units)
     if kind == "contacts":
         return rp.contact_contributions(ds, delta=delta, phi=phi, stress=stress)
     res = None
@@ -106,43 +114,55 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
         res = open_dataset(results, "--results", "a results.nc from `susp run`")
         if dataset_kind(res) != "results":
             raise InputError(f"--results = {results}: is not a results dataset (needs a results.nc from `susp run`)")
-    from susp_cli.commands.fit import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
-
     # as `susp fit --plot`: the monodisperse defaults where no pure species was fitted
-    ys = rp.yu_standish_from_endpoints(ds, ys_constants or "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
+    ys = rp.yu_standish_from_endpoints(ds, ys_constants or YS_DEFAULT, fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
     return rp.jamming_points(ds, ys=ys, results=res, delta=delta,
-                             ys_label=f"Yu-Standish ({ys_constants or '1991'})")
+                             ys_label=f"Yu-Standish ({ys_constants or YS_DEFAULT})")
 
 
 def register(app: typer.Typer) -> None:
     @app.command("plot")
     def plot(
         file: Annotated[str, typer.Argument(help="results.nc (from `susp run`) or jamming.nc (from `susp fit`)",
-                                            show_default=False)],
-        kind: Annotated[str, typer.Option("--kind", help="figure: " + "; ".join(f"{k}: {v}" for k, v in KINDS.items()),
+                                            show_default=False, metavar="FILE")],
+        kind: Annotated[str, typer.Option("--kind", metavar=choices(KINDS),
+                                          help="figure: " + "; ".join(f"{k}: {v}" for k, v in KINDS.items()),
                                           show_default=False)],
-        output: Annotated[str, typer.Option("--output", "-o", help="image to write (.png, .pdf or .svg)",
-                                            show_default=False)],
-        delta: Annotated[Optional[float], typer.Option("--delta", help="size ratio a_L/a_S to show (needed when "
-                                                       "the file has several; jamming: all when left out)")] = None,
-        phi: Annotated[Optional[float], typer.Option("--phi", help="solids volume fraction held fixed")] = None,
-        alpha: Annotated[Optional[float], typer.Option("--alpha", help="small-particle fraction of the solids "
-                                                       "held fixed (flow-curve --per phi)")] = None,
-        stress: Annotated[Optional[float], typer.Option("--stress", help="stress sigma/sigma0 held fixed, "
-                                                        "sigma0 = F0/(6 pi a_S^2)")] = None,
-        per: Annotated[Optional[str], typer.Option("--per", help="one line per: alpha or phi (flow-curve, "
-                                                   "default alpha); phi or stress (eta-alpha, default phi)")] = None,
-        results: Annotated[Optional[str], typer.Option("--results", help="jamming: also show the sampled "
-                                                       "(alpha, phi) state points of this results.nc")] = None,
-        ys_constants: Annotated[Optional[str], typer.Option("--ys-constants", help="jamming: Yu-Standish "
-                                                            "constant set, 1991 (default) or 1996")] = None,
+        plot: Annotated[Optional[str], typer.Option("--plot", metavar=PATH, show_default=False,
+                                                    help="image to write (.png, .pdf or .svg; required)")] = None,
+        output: Annotated[Optional[str], typer.Option("--output", "-o", hidden=True)] = None,  # old --plot
+        delta: Annotated[Optional[float], typer.Option("--delta", metavar=FLOAT,
+                                                       help="size ratio a_L/a_S to show (needed when the file has "
+                                                            "several; jamming: all when left out)")] = None,
+        phi: Annotated[Optional[float], typer.Option("--phi", metavar=FLOAT,
+                                                     help="solids volume fraction held fixed")] = None,
+        alpha: Annotated[Optional[float], typer.Option("--alpha", metavar=FLOAT,
+                                                       help="small-particle fraction of the solids held fixed "
+                                                            "(flow-curve --per phi)")] = None,
+        stress: Annotated[Optional[float], typer.Option("--stress", metavar=FLOAT,
+                                                        help="stress sigma/sigma0 held fixed, "
+                                                             "sigma0 = F0/(6 pi a_S^2)")] = None,
+        per: Annotated[Optional[str], typer.Option("--per", metavar=choices(("alpha", "phi", "stress")),
+                                                   help="one line per: alpha or phi (flow-curve, default alpha); "
+                                                        "phi or stress (eta-alpha, default phi)")] = None,
+        results: Annotated[Optional[str], typer.Option("--results", metavar=PATH,
+                                                       help="jamming: also show the sampled (alpha, phi) state "
+                                                            "points of this results.nc")] = None,
+        ys_constants: Annotated[Optional[str], typer.Option("--ys-constants", metavar=choices(YS_CONSTANTS),
+                                                            show_default=YS_DEFAULT,
+                                                            help="jamming: Yu-Standish constant set")] = None,
+        sigma0_pa: Sigma0Opt = None,
+        eta0_pa_s: Eta0Opt = None,
     ) -> None:
         """Draw one of the paper's figures from a results or jamming dataset."""
         from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
         from susp_cli.plotting.common import save
 
-        check_output_path(output, "--output", FIGURE_SUFFIXES)
+        target, option = alias(plot, "--plot", output, "--output")
+        if target is None:
+            raise InputError("--plot: required (the image to write, .png, .pdf or .svg)")
+        check_output_path(target, option, FIGURE_SUFFIXES)
         fig = make_figure(file, kind, delta=delta, phi=phi, alpha=alpha, stress=stress, per=per,
-                          results=results, ys_constants=ys_constants)
-        save(fig, output)
-        typer.echo(f"wrote {output} ({kind})")
+                          results=results, ys_constants=ys_constants, sigma0_pa=sigma0_pa, eta0_pa_s=eta0_pa_s)
+        save(fig, target)
+        typer.echo(f"wrote {target} ({kind})")
