@@ -10,7 +10,7 @@ particles moved by ~1e-3 a_S, as between two time steps). It times
 with two right-hand sides (every step) for every backend, and writes
 benchmarks/results/solvers.csv and solvers.png.
 
-Matrices: ``susp_cli.sim.lubrication.resistance_matrix_csr`` on
+Matrices: ``susp_cli.sim.assembly.resistance_matrix_csr`` on
 ``susp_cli.sim.packing.random_packing`` when both exist (``real``), otherwise
 a lubrication-like synthetic matrix built here (``synthetic``): pairs with gap
 h < 0.5 * (pair length), squeeze ``a g1(beta) / (xi + 1e-3)`` on the normal
@@ -156,7 +156,7 @@ def synthetic_resistance(pos, radius, L, i, j) -> sp.csr_matrix:
 
 def _real_builders():
     try:
-        from susp_cli.sim.lubrication import resistance_matrix_csr
+        from susp_cli.sim.assembly import resistance_matrix_csr
         from susp_cli.sim.packing import random_packing
 
         # Its dependencies are imported lazily: one tiny call proves it works.

@@ -17,8 +17,8 @@ from susp_cli.sim.lubrication import (
     pair_strain_forcing,
     pair_strain_stresslet,
     pair_velocity_stresslet,
-    resistance_matrix_csr,
 )
+from susp_cli.sim.assembly import resistance_matrix_csr
 
 BETAS = [1.0, 2.0, 4.0, 12.0]
 DELTA_LUB = 1e-3

@@ -1,5 +1,9 @@
 """Per-step assembly: pair geometry, the resistance matrix values in a reused
-upper-triangular CSR pattern, and the strain forcing (R_FE : E).
+upper-triangular CSR pattern, and the strain forcing (R_FE : E); and, for
+tests and benchmarks, the whole matrix as scipy CSR (:func:`resistance_matrix_csr`).
+
+The pair kernels come from :mod:`susp_cli.sim.lubrication`, which imports
+nothing from here: physics of one pair below, the sum over pairs above.
 
 Degrees of freedom are interleaved per particle, (u_x, u_y, u_z, w_x, w_y,
 w_z), so particle i owns rows 6i..6i+5.  The pattern holds one dense 6x6
@@ -230,3 +234,32 @@ def lubricated_pairs_dense(pos, radius, L, offset, lub_max_gap, delta_lub):
         blocks.append(blk.copy())
     keep = np.asarray(keep, dtype=np.int64)
     return pi[keep], pj[keep], np.asarray(blocks).reshape(-1, 12, 12)
+
+
+def resistance_matrix_csr(pos, radius, L, offset, lub_max_gap=0.5, lub_regularization=1e-3):
+    """Full symmetric 6N x 6N resistance matrix (Stokes drag + lubrication) as scipy CSR.
+
+    A convenience for tests and solver benchmarks (the engine fills the same
+    values into a reused pattern).  Units: 6 pi eta0 (drag of a sphere = a).
+    """
+    import scipy.sparse as sp
+
+    pi, pj, blocks = lubricated_pairs_dense(np.asarray(pos, float), np.asarray(radius, float),
+                                            float(L), float(offset), float(lub_max_gap),
+                                            float(lub_regularization))
+    n = len(radius)
+    rows, cols, vals = [], [], []
+    d = drag_diagonal(np.asarray(radius, float))
+    rows.append(np.arange(6 * n))
+    cols.append(np.arange(6 * n))
+    vals.append(d)
+    idx6 = np.arange(6)
+    for p in range(len(pi)):
+        ids = np.concatenate([6 * pi[p] + idx6, 6 * pj[p] + idx6])
+        rr, cc = np.meshgrid(ids, ids, indexing="ij")
+        rows.append(rr.ravel())
+        cols.append(cc.ravel())
+        vals.append(blocks[p].ravel())
+    m = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(6 * n, 6 * n))
+    return m.tocsr()

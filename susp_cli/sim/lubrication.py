@@ -363,34 +363,3 @@ def pair_strain_stresslet(n, lub, loglub, c, s):
     # (3/2) XM n n (nEn) + YM (n (E n) + (E n) n - 2 n n (nEn)),  E n = (n1/2, n0/2, 0)
     _sym_add(s, 0.5 * (1.5 * xm * nEn - 2.0 * ym * nEn), n0, n1, n2, n0, n1, n2)
     _sym_add(s, ym, n0, n1, n2, 0.5 * n1, 0.5 * n0, 0.0)
-
-
-def resistance_matrix_csr(pos, radius, L, offset, lub_max_gap=0.5, lub_regularization=1e-3):
-    """Full symmetric 6N x 6N resistance matrix (Stokes drag + lubrication) as scipy CSR.
-
-    A convenience for tests and solver benchmarks (the engine fills the same
-    values into a reused pattern).  Units: 6 pi eta0 (drag of a sphere = a).
-    """
-    import scipy.sparse as sp
-
-    from susp_cli.sim.assembly import drag_diagonal, lubricated_pairs_dense
-
-    pi, pj, blocks = lubricated_pairs_dense(np.asarray(pos, float), np.asarray(radius, float),
-                                            float(L), float(offset), float(lub_max_gap),
-                                            float(lub_regularization))
-    n = len(radius)
-    rows, cols, vals = [], [], []
-    d = drag_diagonal(np.asarray(radius, float))
-    rows.append(np.arange(6 * n))
-    cols.append(np.arange(6 * n))
-    vals.append(d)
-    idx6 = np.arange(6)
-    for p in range(len(pi)):
-        ids = np.concatenate([6 * pi[p] + idx6, 6 * pj[p] + idx6])
-        rr, cc = np.meshgrid(ids, ids, indexing="ij")
-        rows.append(rr.ravel())
-        cols.append(cc.ravel())
-        vals.append(blocks[p].ravel())
-    m = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                      shape=(6 * n, 6 * n))
-    return m.tocsr()
