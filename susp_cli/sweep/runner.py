@@ -76,6 +76,50 @@ def _point_key(job: Job) -> tuple:
 
 
 @dataclass
+class RunContext:
+    """What one ``susp run`` works with, from taking the lock to the last combine.
+
+    Built once by :func:`run_campaign` and handed down instead of a long row of
+    positional arguments; the last two fields fill up as the run goes.
+    """
+
+    spec: SweepSpec
+    spec_text: str
+    campdir: CampaignDir
+    log: logging.Logger
+    console: Console
+    workers: int | None                # local pool size (None: plan_local decides)
+    threads: int | None                # numba/MKL threads per job
+    cluster: DaskExecutor | None       # the dask executor, already connected, or None: the local pool
+    job_fn: JobFn                      # runs one job (engine contract)
+    poll_s: float                      # [s] between looks at the executor
+    combine_every_s: float             # [s] between interim rebuilds of results.nc
+    cost_csv: str | Path | None        # benchmark table of the cost model (None: the shipped one)
+    run_jobs: bool = True              # False: --collect, only rebuild results.nc
+    resummarize: bool = False          # recompute finished jobs' summaries first
+    cache: SummaryCache = field(default_factory=SummaryCache)   # job summaries read so far
+    failed_now: dict[str, str] = field(default_factory=dict)    # job id -> error, failed in this run
+
+    def combine(self, jobs: list[Job]):
+        """Rebuild results.nc from the job files (:func:`susp_cli.sweep.storage.combine`)."""
+        return combine(self.spec, self.spec_text, jobs, self.campdir, self.cache, self.log,
+                       failed_now=self.failed_now)
+
+
+@dataclass
+class _InFlight:
+    """The jobs handed to an executor and not yet collected, with the live display."""
+
+    executor: Executor
+    pending: dict                      # executor handle -> Job
+    queue: deque                       # jobs not yet submitted, in order
+    started: set[str]                  # ids of the jobs that reported their start
+    lost: dict[str, int]               # job id -> times its worker died under it
+    state: CampaignProgress
+    display: Display
+
+
+@dataclass
 class Plan:
     """The jobs of a spec and what the output folder already holds of them.
 
@@ -308,9 +352,11 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
         with RunLock(campdir.root, spec.name) as lock:
             campdir.create()
             log, handler = _logger(campdir)
+            ctx = RunContext(spec, spec_text, campdir, log, console, workers=workers, threads=threads,
+                             cluster=cluster, job_fn=job_fn, poll_s=poll_s, combine_every_s=combine_every_s,
+                             cost_csv=cost_csv, run_jobs=run_jobs, resummarize=resummarize)
             try:
-                return _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, threads,
-                                   job_fn, poll_s, combine_every_s, cost_csv, run_jobs, resummarize)
+                return _run_locked(ctx, lock)
             finally:
                 log.removeHandler(handler)
                 handler.close()
@@ -319,8 +365,8 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
             cluster.close()
 
 
-def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, threads, job_fn, poll_s,
-                combine_every_s, cost_csv, run_jobs=True, resummarize=False) -> int:
+def _run_locked(ctx: RunContext, lock: RunLock) -> int:
+    spec, campdir, log, console = ctx.spec, ctx.campdir, ctx.log, ctx.console
     if lock.took_over:
         msg = (f"took over the lock of a runner that is gone (pid {lock.took_over.get('pid')} on "
                f"{lock.took_over.get('host')})")
@@ -330,34 +376,31 @@ def _run_locked(spec, spec_text, campdir, lock, log, console, workers, cluster, 
     remove_stale_temporaries(campdir.jobs, older_than_s=60)
     # the engine's own temporaries ('.<name>.*.tmp'); an hour old is surely from a dead writer
     remove_stale_temporaries(campdir.jobs, older_than_s=3600, pattern=".*.tmp")
-    cache = SummaryCache()
-    p = plan(spec, campdir.root, cost_csv, cache)
-    jobs_by_id = {j.job_id: j for j in p.jobs}
+    p = plan(spec, campdir.root, ctx.cost_csv, ctx.cache)
     todo = p.to_run()
     n_done = sum(1 for s in p.states.values() if s == "done")
     n_ckpt = sum(1 for s in p.states.values() if s == "checkpoint")
     log.info("campaign %s: %d jobs, %d done, %d to run (%d from checkpoints), output %s",
              spec.name, len(p.jobs), n_done, len(todo), n_ckpt, campdir.root)
-    if resummarize:
+    if ctx.resummarize:
         _resummarize(p, campdir, log, console)
-        cache = SummaryCache()  # the job files were rewritten: read them afresh
+        ctx.cache = SummaryCache()  # the job files were rewritten: read them afresh
     signals = _Signals()
     interrupted_msg = None
-    failed_now: dict[str, str] = {}
     with signals:
-        if todo and not run_jobs:
+        if todo and not ctx.run_jobs:
             console.print(f"{spec.name}: collecting {n_done} finished of {len(p.jobs)} jobs, running none; "
                           f"rebuilding {campdir.results}", markup=False)
             log.info("collect: %d of %d jobs done, none run", n_done, len(p.jobs))
         elif todo:
-            executor, notes = (cluster, []) if cluster is not None else \
-                make_executor(len(todo), workers=workers, threads=threads, scheduler=None, job_fn=job_fn)
-            interrupted_msg = _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, notes,
-                                       poll_s, combine_every_s, spec, spec_text, cache, failed_now)
+            executor, notes = (ctx.cluster, []) if ctx.cluster is not None else \
+                make_executor(len(todo), workers=ctx.workers, threads=ctx.threads, scheduler=None,
+                              job_fn=ctx.job_fn)
+            interrupted_msg = _execute(ctx, p, todo, signals, executor, notes)
         else:
             console.print(f"{spec.name}: all {len(p.jobs)} jobs are done; rebuilding {campdir.results}",
                           markup=False)
-        ds = combine(spec, spec_text, p.jobs, campdir, cache, log, failed_now=failed_now)
+        ds = ctx.combine(p.jobs)
     counts = {k: int(ds.attrs[f"n_{k}"]) for k in ("ok", "jammed", "failed", "missing")}
     log.info("wrote %s: %s", campdir.results, counts)
     console.print(f"results: {campdir.results}  (ok {counts['ok']}, jammed {counts['jammed']}, "
@@ -396,11 +439,14 @@ def _resummarize(p: Plan, campdir: CampaignDir, log, console: Console) -> None:
     log.info(msg)
 
 
-def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, notes, poll_s, combine_every_s, spec,
-             spec_text, cache, failed_now: dict[str, str]) -> str | None:
-    """Submit the jobs to ``executor`` and follow them; return a message if interrupted.
-    ``failed_now`` collects the jobs that failed in this run (job id -> error), so
-    that they count as failed even where their failure record could not be written."""
+def _execute(ctx: RunContext, p: Plan, todo: list[Job], signals: _Signals, executor: Executor,
+             notes: list[str]) -> str | None:
+    """Submit the jobs ``todo`` of plan ``p`` to ``executor`` and follow them; return a
+    message if interrupted.  ``ctx.failed_now`` collects the jobs that failed in this run
+    (job id -> error), so that they count as failed even where their failure record
+    could not be written."""
+    campdir, log, console, cache, failed_now = ctx.campdir, ctx.log, ctx.console, ctx.cache, ctx.failed_now
+    jobs_by_id = {j.job_id: j for j in p.jobs}
     for n in notes:
         log.warning(n)
         console.print(f"note: {n}", markup=False)
@@ -412,7 +458,7 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, note
     message = None
     desc = executor.describe()
     log.info("executor: %s", desc)
-    console.print(f"{spec.name}: running {len(todo)} of {len(p.jobs)} jobs on {desc}; output {campdir.root}",
+    console.print(f"{ctx.spec.name}: running {len(todo)} of {len(p.jobs)} jobs on {desc}; output {campdir.root}",
                   markup=False)
 
     def submit(job: Job) -> None:
@@ -500,8 +546,8 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, note
                     on_result(job, res)
                     finished_since_combine += 1
                 if broken is not None:
-                    _recover(executor, pending, queue, started, lost, state, log, display, broken, record_lost,
-                             finished_meanwhile)
+                    _recover(_InFlight(executor, pending, queue, started, lost, state, display), log, broken,
+                             record_lost, finished_meanwhile)
                 if signals.level >= 1 and state.stopping is None:
                     n = len(queue)
                     for handle, job in list(pending.items()):
@@ -524,19 +570,18 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, note
                     pending.clear()
                     message = "stopped: rerun the same command to continue"
                     break
-                if finished_since_combine and time.time() - last_combine >= combine_every_s:
-                    combine(spec, spec_text, p.jobs, campdir, cache, log, failed_now=failed_now)
+                if finished_since_combine and time.time() - last_combine >= ctx.combine_every_s:
+                    ctx.combine(p.jobs)
                     last_combine, finished_since_combine = time.time(), 0
                 display.refresh()
                 if pending:
-                    time.sleep(poll_s)
+                    time.sleep(ctx.poll_s)
         finally:
             executor.close()
     return message
 
 
-def _recover(executor, pending, queue, started, lost, state, log, display, exc, record_lost,
-             finished_meanwhile) -> None:
+def _recover(flight: _InFlight, log: logging.Logger, exc: Exception, record_lost, finished_meanwhile) -> None:
     """A local worker died: the pool is then broken for every queued job; restart it and resubmit.
 
     The pool stops the other workers when one dies; the job whose worker died
@@ -545,29 +590,29 @@ def _recover(executor, pending, queue, started, lost, state, log, display, exc, 
     resubmitted (they continue from their checkpoints).  When the culprit
     cannot be told, every job that was running is charged.
     """
-    dead = executor.dead_workers()
+    dead = flight.executor.dead_workers()
     culprits = {pid for pid, code in dead.items() if code is not None and code != -signal.SIGTERM}
     codes = ", ".join(f"pid {pid}: {_exit_text(code)}" for pid, code in dead.items() if pid in culprits)
     why = f"its worker process died ({codes or 'killed, out of memory or crashed'})"
     log.warning("%s; worker exit codes: %s", exc, dead)
-    display.line(f"warning: a worker process died ({codes or exc}); restarting the pool")
-    jobs = list(pending.values())
-    pending.clear()
-    executor.restart()
+    flight.display.line(f"warning: a worker process died ({codes or exc}); restarting the pool")
+    jobs = list(flight.pending.values())
+    flight.pending.clear()
+    flight.executor.restart()
     again = []
     for job in jobs:
-        if job.job_id in started:
-            started.discard(job.job_id)
-            state.forget(job.job_id)
+        if job.job_id in flight.started:
+            flight.started.discard(job.job_id)
+            flight.state.forget(job.job_id)
             if finished_meanwhile(job):
                 continue
-            if not culprits or state.pid_of.get(job.job_id) in culprits:
-                lost[job.job_id] = lost.get(job.job_id, 0) + 1
-                if lost[job.job_id] >= MAX_LOST:
+            if not culprits or flight.state.pid_of.get(job.job_id) in culprits:
+                flight.lost[job.job_id] = flight.lost.get(job.job_id, 0) + 1
+                if flight.lost[job.job_id] >= MAX_LOST:
                     record_lost(job, f"{why} {MAX_LOST} times")
                     continue
         again.append(job)
-    queue.extendleft(reversed(again))  # first in line, in their order
+    flight.queue.extendleft(reversed(again))  # first in line, in their order
 
 
 def _exit_text(code: int) -> str:
