@@ -20,7 +20,7 @@ import xarray as xr
 
 from susp_cli.analysis import thickening_onset
 from susp_cli.model.packing import YuStandish
-from susp_cli.plotting.results import realization_stats
+from susp_cli.plotting.results import curve_stats
 
 import os
 DATA = Path(os.environ.get("SUSP_VALIDATION_DATA", Path(__file__).resolve().parent / "data"))
@@ -40,7 +40,7 @@ def curve(ds: xr.Dataset, var: str = "eta_r", over: str | None = None, **sel) ->
     sub = ds.sel(**sel)
     free = [d for d in sub["eta_r"].dims if d != "realization"]
     assert len(free) == 1, free
-    return sub[free[0]].values, realization_stats(sub.transpose(free[0], "realization"), var, over=over)
+    return sub[free[0]].values, curve_stats(sub.transpose(free[0], "realization"), var, over=over)
 
 
 def main() -> None:
@@ -73,7 +73,7 @@ def main() -> None:
             if not (st["n"] > 0).any() and not st["jammed"].any():
                 continue
             cells = [f"{a:g}: {fmt(m, e, j, n)}" for a, m, e, j, n in
-                     zip(alpha, st["mean"], st["err"], st["jammed"], st["n"]) if n > 0 or j]
+                     zip(alpha, st["mean"], st["sem"], st["jammed"], st["n"]) if n > 0 or j]
             print(f"phi {phi:g}, stress {s:g}: " + "; ".join(cells))
 
     print("\n## claim 1: minimum of eta_r(alpha) at stress", hi, "and the pure ends")
@@ -82,13 +82,13 @@ def main() -> None:
         m = np.isfinite(st["mean"])
         if m.sum() >= 3:
             k = int(np.nanargmin(np.where(m, st["mean"], np.nan)))
-            print(f"phi {phi:g}: lowest eta_r {fmt(st['mean'][k], st['err'][k])} at alpha {alpha[k]:g}")
+            print(f"phi {phi:g}: lowest eta_r {fmt(st['mean'][k], st['sem'][k])} at alpha {alpha[k]:g}")
         i0, i1 = np.nonzero(alpha == 0.0)[0], np.nonzero(alpha == 1.0)[0]
         if i0.size and i1.size and m[i0[0]] and m[i1[0]]:
             a, b = i0[0], i1[0]
-            z = (st["mean"][a] - st["mean"][b]) / math.hypot(st["err"][a], st["err"][b])
-            print(f"phi {phi:g}: alpha 0 {fmt(st['mean'][a], st['err'][a])} vs alpha 1 "
-                  f"{fmt(st['mean'][b], st['err'][b])}: difference {z:+.1f} combined errors")
+            z = (st["mean"][a] - st["mean"][b]) / math.hypot(st["sem"][a], st["sem"][b])
+            print(f"phi {phi:g}: alpha 0 {fmt(st['mean'][a], st['sem'][a])} vs alpha 1 "
+                  f"{fmt(st['mean'][b], st['sem'][b])}: difference {z:+.1f} combined errors")
 
     print("\n## claim 2: thickening onset (log-midpoint of the flow curve) per alpha")
     for phi in res["phi"].values:
@@ -115,8 +115,8 @@ def main() -> None:
             else:
                 top = int(np.argmax(np.where(ok1, s1, -np.inf))) if ok1.any() else None
                 other = (f"alpha 1 at {target:g} not bracketed; at its highest stress {s1[top]:g}: "
-                         f"{fmt(st1['mean'][top], st1['err'][top])}" if top is not None else "alpha 1 not run")
-            print(f"phi {phi:g}: alpha 0 at {sv:g}: {fmt(st0['mean'][k], st0['err'][k])}; {other}")
+                         f"{fmt(st1['mean'][top], st1['sem'][top])}" if top is not None else "alpha 1 not run")
+            print(f"phi {phi:g}: alpha 0 at {sv:g}: {fmt(st0['mean'][k], st0['sem'][k])}; {other}")
 
     print("\n## claim 4: contact shares of eta_r at stress", hi, "(LS / LL / SS, all contacts)")
     for phi in res["phi"].values:
@@ -137,7 +137,7 @@ def main() -> None:
     phi = float(res["phi"].values.max())
     alpha, st = curve(res, delta=delta, phi=phi, stress=hi)
     print(f"phi {phi:g}: " + "; ".join(f"{a:g}: {fmt(m, e, j, n)}" for a, m, e, j, n in
-                                       zip(alpha, st["mean"], st["err"], st["jammed"], st["n"]) if n > 0 or j))
+                                       zip(alpha, st["mean"], st["sem"], st["jammed"], st["n"]) if n > 0 or j))
 
     print("\n## shear thickening: eta_r(stress", hi, ") / eta_r(stress", lo, ")")
     for phi in res["phi"].values:

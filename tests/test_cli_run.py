@@ -223,32 +223,39 @@ def test_run_help_explains_the_spec():
 
 
 def test_show_statistics_over_realizations():
-    from susp_cli.commands.show import _cell, realization_stats
+    """show's cells: the shared statistic (susp_cli.analysis.realization_stats), a point with a
+    jammed realization is jammed, and how many runs stand behind a cell."""
+    from susp_cli.analysis import realization_stats
+    from susp_cli.commands.show import _cell
     from susp_cli.schema import empty_results
 
-    ds = empty_results([4], [0.0, 0.5], [0.55], [1.0], 4)
+    ds = empty_results([4], [0.0, 0.5, 1.0], [0.55], [1.0], 4)
     rng = np.random.default_rng(1)
     vals = rng.uniform(5, 50, size=ds["eta_r"].shape)
     ds["eta_r"].values[...] = vals
     ds["status"].values[...] = "ok"
-    # alpha = 0.5: one realization jammed (inf, not averaged), one missing
+    # alpha = 0.5: one realization jammed, one missing: the point is jammed
     ds["eta_r"].values[0, 1, 0, 0, 0] = np.inf
     ds["status"].values[0, 1, 0, 0, 0] = "jammed"
     ds["eta_r"].values[0, 1, 0, 0, 1] = np.nan
     ds["status"].values[0, 1, 0, 0, 1] = "missing"
+    # alpha = 1: one failed, the three others flowed
+    ds["eta_r"].values[0, 2, 0, 0, 3] = np.nan
+    ds["status"].values[0, 2, 0, 0, 3] = "failed"
     st = realization_stats(ds)
+
+    def cell(alpha):
+        pt = st.sel(delta=4, alpha=alpha, phi=0.55, stress=1.0)
+        return _cell(float(pt["mean"]), float(pt["sem"]), int(pt["n"]), int(pt["n_jammed"]),
+                     int(pt["n_failed"]), int(pt["n_total"]))
+
     full = vals[0, 0, 0, 0, :]
-    pt = st.sel(delta=4, alpha=0.0, phi=0.55, stress=1.0)
-    assert float(pt["mean"]) == pytest.approx(full.mean())
-    assert float(pt["sem"]) == pytest.approx(full.std(ddof=1) / 2.0)
-    part = vals[0, 1, 0, 0, 2:]
-    pt = st.sel(delta=4, alpha=0.5, phi=0.55, stress=1.0)
-    assert (int(pt["n"]), int(pt["n_jammed"])) == (2, 1)
-    assert float(pt["mean"]) == pytest.approx(part.mean())
-    assert float(pt["sem"]) == pytest.approx(part.std(ddof=1) / np.sqrt(2))
-    assert _cell(float(pt["mean"]), float(pt["sem"]), 2, 1, 0, 4) == \
-        f"{part.mean():.4g} ± {part.std(ddof=1) / np.sqrt(2):.2g} (1 jammed, 2/4)"
+    assert cell(0.0) == f"{full.mean():.4g} ± {full.std(ddof=1) / 2.0:.2g}"
+    assert cell(0.5) == "jammed (1 of 4 runs)"
+    part = vals[0, 2, 0, 0, :3]
+    assert cell(1.0) == f"{part.mean():.4g} ± {part.std(ddof=1) / np.sqrt(3):.2g} (3 of 4 runs)"
     assert _cell(np.nan, np.nan, 0, 3, 0, 3) == "jammed" and _cell(np.nan, np.nan, 0, 0, 2, 2) == "failed"
+    assert _cell(np.nan, np.nan, 0, 0, 0, 2) == "-"
 
 
 def test_collect_builds_results_from_gathered_job_files_and_runs_nothing(spec_file, reference, tmp_path):

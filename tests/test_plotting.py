@@ -12,7 +12,7 @@ from matplotlib.container import ErrorbarContainer
 
 from susp_cli.errors import InputError
 from susp_cli.plotting.results import (JAMMED_GID, STRESS_LABEL, contact_contributions, eta_alpha,
-                                       flow_curves, jamming_points, realization_stats, save,
+                                       flow_curves, jamming_points, save,
                                        yu_standish_from_endpoints)
 from susp_cli.plotting.snapshot import LARGE_COLOR, SMALL_COLOR, classify_large, plot_snapshot
 from susp_cli.schema import empty_jamming, empty_results
@@ -198,29 +198,6 @@ def test_contact_shares_are_realization_means_of_the_ratios():
     # the jammed flag is eta_r's: one marker per jammed alpha, not one per pair
     np.testing.assert_array_equal(jammed_x(ax), [0.0, 1.0])
     assert ax.get_ylim()[0] == 0
-
-
-def test_realization_stats_without_status_infers_it_from_eta_r():
-    ds = make_results().drop_vars("status")
-    sub = ds.sel(delta=4.0, phi=0.6, stress=100.0).transpose("alpha", "realization")
-    st = realization_stats(sub)
-    np.testing.assert_array_equal(st["jammed"], [True, False, False, True])
-    assert st["n"][1] == 3 and np.isnan(st["mean"][0])
-
-
-def test_realization_error_never_below_the_runs_own_errors():
-    """Two realizations that agree by chance must not give a vanishing error bar; two that
-    disagree beyond their own errors give the spread's standard error."""
-    ds = make_results()
-    sub = ds.sel(delta=4.0, phi=0.6, stress=100.0, alpha=0.25).isel(realization=[0, 1]).copy(deep=True)
-    sub["status"].values[:] = "ok"
-    sub["eta_r"].values[:] = [50.0, 50.0 + 1e-9]
-    sub["eta_r_sem"].values[:] = [3.0, 4.0]
-    st = realization_stats(sub)
-    assert st["n"] == 2 and st["err"] == pytest.approx(5.0 / 2.0)  # sqrt(3^2 + 4^2) / 2
-    sub["eta_r"].values[:] = [40.0, 60.0]
-    st = realization_stats(sub)
-    assert st["mean"] == pytest.approx(50.0) and st["err"] == pytest.approx(10.0)  # std 14.14 / sqrt 2
 
 
 def make_jamming():

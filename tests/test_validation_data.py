@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from susp_cli.plotting.results import realization_stats
+from susp_cli.plotting.results import curve_stats
 from susp_cli.schema import check_results
 
 DATA = Path(__file__).resolve().parents[1] / "docs" / "data"
@@ -57,7 +57,7 @@ def _curve(ds: xr.Dataset, var: str = "eta_r", over: str | None = None, **sel) -
     sub = ds.sel(**sel)
     free = [d for d in sub["eta_r"].dims if d != "realization"]
     assert len(free) == 1, free
-    return sub[free[0]].values, realization_stats(sub, var, over=over)
+    return sub[free[0]].values, curve_stats(sub, var, over=over)
 
 
 def _alpha_curves(ds: xr.Dataset, stress: float):
@@ -149,7 +149,7 @@ def test_shear_thickening(results):
             alpha, st_lo = _curve(results, delta=delta, phi=phi, stress=lo)
             _, st_hi = _curve(results, delta=delta, phi=phi, stress=hi)
             both = _measured(st_lo) & _measured(st_hi)
-            err = np.hypot(st_lo["err"], st_hi["err"])
+            err = np.hypot(st_lo["sem"], st_hi["sem"])
             for i in np.nonzero(both)[0]:
                 assert st_hi["mean"][i] - st_lo["mean"][i] > 2.0 * err[i], (delta, alpha[i], phi)
                 checked += 1
@@ -166,7 +166,7 @@ def test_eta_r_minimum_at_intermediate_alpha(results):
         m = _measured(st)
         if m.sum() < 3 or not (m[alpha <= 0.1].any() and m[alpha >= 0.75].any()):
             continue  # needs points on both sides of the middle
-        a, eta, err = alpha[m], st["mean"][m], st["err"][m]
+        a, eta, err = alpha[m], st["mean"][m], st["sem"][m]
         k = int(np.argmin(eta))
         assert 0 < k < len(a) - 1, (delta, phi, a[k])
         for end in (0, len(a) - 1):
@@ -187,7 +187,7 @@ def test_pure_species_agree_at_high_stress(results):
         if alpha[i0] != 0.0 or alpha[i1] != 1.0 or not (_measured(st)[i0] and _measured(st)[i1]):
             continue
         diff = abs(st["mean"][i0] - st["mean"][i1])
-        assert diff <= 2.0 * np.hypot(st["err"][i0], st["err"][i1]), (delta, phi)
+        assert diff <= 2.0 * np.hypot(st["sem"][i0], st["sem"][i1]), (delta, phi)
         checked += 1
     if not checked:
         pytest.skip("not measured yet: alpha 0 and alpha 1 at stress 100 (configs/validation.yaml)")
@@ -207,7 +207,7 @@ def test_large_particles_thicken_first(results):
             continue
         j = one[0]
         for i in small:
-            assert st["mean"][i] - st["mean"][j] > 2.0 * np.hypot(st["err"][i], st["err"][j]), (delta, phi, alpha[i])
+            assert st["mean"][i] - st["mean"][j] > 2.0 * np.hypot(st["sem"][i], st["sem"][j]), (delta, phi, alpha[i])
             checked += 1
     if not checked:
         pytest.skip("not measured yet: alpha 0 and alpha 1 at the lowest stress (configs/validation.yaml)")
@@ -291,7 +291,7 @@ def test_mixtures_below_pure_small_at_high_stress(results):
             continue
         k = mix[int(np.argmin(st["mean"][mix]))]
         j = one[0]
-        assert st["mean"][j] - st["mean"][k] > 2.0 * np.hypot(st["err"][j], st["err"][k]), (delta, phi)
+        assert st["mean"][j] - st["mean"][k] > 2.0 * np.hypot(st["sem"][j], st["sem"][k]), (delta, phi)
         checked += 1
     if not checked:
         pytest.skip("not measured yet: a mixture and alpha 1 at stress 100")

@@ -2,7 +2,9 @@
 
 The grid, the status counts, and a table of eta_r (or another summary
 variable) averaged over realizations with its standard error, one row per
-(delta, alpha, phi) and one column per stress.
+(delta, alpha, phi) and one column per stress.  The statistic is
+:func:`susp_cli.analysis.realization_stats`, the one ``susp plot`` draws and
+``susp fit`` fits.
 """
 
 from __future__ import annotations
@@ -13,48 +15,23 @@ from typing import Annotated, Optional
 
 import numpy as np
 import typer
-import xarray as xr
 
+from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
 from susp_cli.schema import DIMS, STATUS_VALUES, SUMMARY_VARS
 
 
-def realization_stats(ds: xr.Dataset, var: str = "eta_r") -> xr.Dataset:
-    """Per state point: mean of ``var`` over flowing realizations, its standard error, and counts.
-
-    ``sem`` is std/sqrt(n) over realizations when n >= 2, else the single
-    job's own ``<var>_sem`` when the file has it.  ``n_jammed`` counts
-    jammed realizations (their eta_r is inf and is not averaged).
-    """
-    status = ds["status"].astype(str)
-    values = ds[var].where(status == "ok")
-    n = values.notnull().sum("realization")
-    mean = values.mean("realization", skipna=True)
-    sem = values.std("realization", ddof=1, skipna=True) / np.sqrt(n.where(n >= 2))
-    own = f"{var}_sem"
-    if own in ds:
-        single = ds[own].where(status == "ok").mean("realization", skipna=True)
-        sem = sem.where(n >= 2, single.where(n == 1))
-    return xr.Dataset({"mean": mean, "sem": sem, "n": n,
-                       "n_jammed": (status == "jammed").sum("realization"),
-                       "n_failed": (status == "failed").sum("realization"),
-                       "n_total": status.sizes["realization"] + 0 * n})
-
-
 def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total: int) -> str:
+    """One table cell from :func:`susp_cli.analysis.realization_stats` of a state point."""
+    if n_jammed:
+        # any jammed realization makes the point jammed (as plot and fit count it)
+        return "jammed" if n_jammed == n_total else f"jammed ({n_jammed} of {n_total} runs)"
     if n == 0:
-        if n_jammed:
-            return "jammed"
         return "failed" if n_failed else "-"
     text = f"{mean:.4g}"
     if math.isfinite(sem):
         text += f" ± {sem:.2g}"
-    notes = []
-    if n_jammed:
-        notes.append(f"{n_jammed} jammed")
-    if n < n_total - n_jammed:
-        notes.append(f"{n}/{n_total}")
-    return text + (f" ({', '.join(notes)})" if notes else "")
+    return text + (f" ({n} of {n_total} runs)" if n < n_total else "")
 
 
 def show(
@@ -111,8 +88,8 @@ def show(
 
     st = realization_stats(ds, var)
     units = ds[var].attrs.get("units", "")
-    table = Table(title=f"{var} [{units}]: mean ± standard error over realizations (one realization: the "
-                        f"job's own error); columns: stress sigma/sigma0", title_justify="left")
+    table = Table(title=f"{var} [{units}]: mean ± standard error over realizations; columns: stress sigma/sigma0",
+                  title_justify="left")
     for col in ("delta", "alpha", "phi"):
         table.add_column(col, justify="right")
     stresses = ds["stress"].values
@@ -130,6 +107,9 @@ def show(
                          for s in stresses]
                 table.add_row(f"{d:g}", f"{a:g}", f"{p:g}", *cells)
     console.print(table)
+    console.print("±: the larger of the spread over realizations and the jobs' own (blocking) errors pooled; one "
+                  "realization: its own error.  A point where any realization jammed is jammed (as `susp plot` "
+                  "draws it and `susp fit` counts it); failed and missing runs are left out.", markup=False)
 
 
 def register(app: typer.Typer) -> None:

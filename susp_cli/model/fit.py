@@ -5,9 +5,10 @@ For each (delta, alpha) of a results dataset (``schema.empty_results``):
 1. take eta_r(phi) on the low-stress branch (default: the lowest stress in
    the data; the frictionless limit) and on the high-stress branch (default:
    the highest stress; the frictional limit);
-2. average over realizations.  A phi where any realization jammed
-   (eta_r = inf or status "jammed") has an infinite mean: it is a jammed
-   point.  Failed and missing points (NaN) are left out;
+2. average over realizations (:func:`susp_cli.analysis.realization_stats`,
+   the statistic of ``susp show`` and ``susp plot``).  A phi where any
+   realization jammed (eta_r = inf or status "jammed") has an infinite mean:
+   it is a jammed point.  Failed and missing points (NaN) are left out;
 3. fit ``eta_r = (1 - phi/phi_J)^-2`` by weighted least squares of the line
    ``eta_r^-1/2 = a + b phi`` through the flowing points; phi_J = -a/b is
    where the line reaches zero, its standard error follows from the
@@ -33,7 +34,7 @@ import numpy as np
 import xarray as xr
 
 from susp_cli import __version__
-from susp_cli.analysis import realization_mean_error
+from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
 from susp_cli.schema import check_results, empty_jamming
 
@@ -116,23 +117,14 @@ def fit_branch(phi, eta_mean, eta_sem=None) -> BranchFit:
 
 
 def realization_mean(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
-    """Mean eta_r over realizations and its standard error.
+    """Mean eta_r over realizations and its standard error, as fitted.
 
-    Jammed points (eta_r = inf or status "jammed") make the mean inf;
-    NaN (failed / missing) realizations are left out.  The standard error is
-    the larger of the spread between realizations (std/sqrt(n), n >= 2) and
-    the propagated per-realization ``eta_r_sem`` (sqrt(sum sem^2)/n).
+    :func:`susp_cli.analysis.realization_stats` (the statistic ``susp show``
+    prints and ``susp plot`` draws), with a jammed point's mean set to inf:
+    a point where any realization jammed bounds phi_J.
     """
-    eta = ds["eta_r"].astype(float)
-    if "status" in ds:
-        status = ds["status"].astype(str)
-        eta = xr.where(status == "jammed", np.inf, eta)
-        eta = xr.where(status.isin(["failed", "missing"]), np.nan, eta)
-    any_jam = np.isposinf(eta).any("realization")
-    finite = eta.where(np.isfinite(eta))
-    mean, sem, _ = realization_mean_error(finite, ds["eta_r_sem"] if "eta_r_sem" in ds else None)
-    mean = xr.where(any_jam, np.inf, mean)
-    return mean, sem
+    st = realization_stats(ds, "eta_r")
+    return xr.where(st["jammed"], np.inf, st["mean"]), st["sem"]
 
 
 def _pick_stress(stresses: np.ndarray, value: float | None, option: str, lowest: bool) -> float:
@@ -193,10 +185,7 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
     # large spheres feel delta^2 times the stress in their own units)
     fric = None
     if "frictional_fraction" in ds:
-        ff = ds["frictional_fraction"].where(np.isfinite(ds["eta_r"]))
-        if "status" in ds:
-            ff = ff.where(ds["status"].astype(str) == "ok")
-        fric = ff.mean("realization", skipna=True)
+        fric = realization_stats(ds, "frictional_fraction")["mean"]
     notes = {b: np.full(shape, "", dtype=object) for b in ("0", "mu")}
     fric_used = {b: np.full(shape, np.nan) for b in ("0", "mu")}
     bounds = {b: np.full(shape, np.nan) for b in ("0", "mu")}

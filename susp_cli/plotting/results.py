@@ -9,14 +9,15 @@ jamming dataset (``jamming.nc``, dims ``delta, alpha``).
 * :func:`contact_contributions`: eta_r^LL, eta_r^LS, eta_r^SS over eta_r
   against alpha (Fig. 4a).
 
-Statistics over realizations (:func:`realization_stats`): the point is the
-mean over the realizations that flowed (status ``ok``) and the error bar its
-standard error (std with ddof 1 over sqrt(n)); with a single realization the
-error bar is that job's own block-averaging error (``eta_r_sem``).  A point is
-*jammed* when any of its finished realizations jammed (its mean eta_r is then
-infinite): it is drawn as an upward triangle at the top edge of the axes, in
-the colour of its line, never hidden.  Missing and failed jobs are left out;
-a point with none finished is a gap.
+Statistics over realizations: :func:`susp_cli.analysis.realization_stats`,
+the same that ``susp show`` prints and ``susp fit`` fits.  The point is the
+mean over the realizations that flowed and the error bar its standard error
+(the larger of the spread's and the jobs' own block-averaging errors pooled;
+one realization: its own error).  A point is *jammed* when any of its
+finished realizations jammed (its mean eta_r is then infinite): it is drawn as
+an upward triangle at the top edge of the axes, in the colour of its line,
+never hidden.  Missing and failed jobs are left out; a point with none
+finished is a gap.
 
 Units: stress sigma/sigma0 with sigma0 = F0/(6 pi a_S^2); eta_r = eta/eta0.
 """
@@ -37,11 +38,11 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from susp_cli.analysis import realization_mean_error  # noqa: E402
+from susp_cli.analysis import realization_stats  # noqa: E402
 from susp_cli.errors import InputError  # noqa: E402
 from susp_cli.plotting.common import STYLE, save  # noqa: E402
 
-__all__ = ["flow_curves", "eta_alpha", "jamming_points", "contact_contributions", "realization_stats",
+__all__ = ["flow_curves", "eta_alpha", "jamming_points", "contact_contributions", "curve_stats",
            "yu_standish_from_endpoints", "save", "JAMMED_GID", "STRESS_LABEL"]
 
 STRESS_LABEL = r"$\sigma/\sigma_0$,  $\sigma_0 = F_0/6\pi a_S^2$"
@@ -81,54 +82,16 @@ def pick(ds: xr.Dataset, dim: str, value: float | None, why: str = "") -> float:
     return float(coord[hit[0]])
 
 
-def _status(ds: xr.Dataset) -> xr.DataArray:
-    if "status" in ds:
-        return ds["status"].astype(str)
-    # no status variable: infer it from eta_r (inf jammed, finite ok, NaN missing)
-    eta = ds["eta_r"]
-    return xr.where(np.isinf(eta), "jammed", xr.where(np.isfinite(eta), "ok", "missing"))
-
-
-def realization_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = None) -> dict[str, np.ndarray]:
-    """Mean, error bar, jammed flag and count over ``realization``.
+def curve_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = None) -> dict[str, np.ndarray]:
+    """:func:`susp_cli.analysis.realization_stats` of one curve, as numpy arrays.
 
     ``ds`` is a selection whose only dimensions besides ``realization`` are
-    the ones of the curve.  ``var`` is a data variable, or ``over`` given:
-    the ratio ``var / over`` taken realization by realization (e.g. the
-    contact share ``eta_r_contact_LS / eta_r``).  Returns numpy arrays
-    ``mean``, ``err``, ``jammed`` (bool), ``n`` (flowing realizations used).
-
-    err: for n >= 2 the larger of the standard error over realizations and
-    the jobs' own errors pooled (sqrt(sum sem^2)/n); for n == 1 the job's own
-    error, ``<var>_sem`` if the dataset has it (``eta_r_sem`` for
-    eta_r), combined in quadrature with the relative error of ``over`` for a
-    ratio; NaN when no such variable exists.
+    the ones of the curve.  Keys ``mean``, ``sem``, ``jammed`` (bool) and
+    ``n`` (flowing realizations).
     """
-    status = _status(ds)
-    ok = status == "ok"
-    jammed_r = (status == "jammed") | (np.isinf(ds["eta_r"]) & (status != "failed") & (status != "missing"))
-    values = ds[var] if over is None else ds[var] / ds[over]
-    good = ok & np.isfinite(values)
-    v = values.where(good)
-
-    def own_sem(name: str) -> xr.DataArray | None:
-        sem_name = "eta_r_sem" if name == "eta_r" else f"{name}_sem"
-        return ds[sem_name] if sem_name in ds else None
-
-    per_r = own_sem(var)
-    if over is not None:
-        s_over = own_sem(over)
-        if per_r is not None or s_over is not None:
-            # a relative error that is not known (NaN) counts as 0, so the other still shows
-            rel_var = (per_r / ds[var]).fillna(0.0) if per_r is not None else 0.0 * ds[var]
-            rel_over = (s_over / ds[over]).fillna(0.0) if s_over is not None else 0.0 * ds[over]
-            per_r = np.abs(values) * np.sqrt(rel_var ** 2 + rel_over ** 2)
-    mean, err, n = realization_mean_error(v, per_r)
-    jammed = jammed_r.any("realization")
-    mean = mean.where(~jammed & (n > 0))
-    err = err.where(~jammed & (n > 0))
-    return {"mean": np.asarray(mean.values, dtype=float), "err": np.asarray(err.values, dtype=float),
-            "jammed": np.asarray(jammed.values, dtype=bool), "n": np.asarray(n.values, dtype=int)}
+    st = realization_stats(ds, var, over=over)
+    return {"mean": np.asarray(st["mean"].values, dtype=float), "sem": np.asarray(st["sem"].values, dtype=float),
+            "jammed": np.asarray(st["jammed"].values, dtype=bool), "n": np.asarray(st["n"].values, dtype=int)}
 
 
 # ---------------------------------------------------------------------------
@@ -187,7 +150,7 @@ def _plot_series(ax: Axes, x, stats, color, label, marker="o", jammed=True, ls="
     """One curve with error bars, and its jammed points as triangles at the top
     edge.  Returns whether anything was drawn."""
     x = np.asarray(x, dtype=float)
-    mean, err = stats["mean"], stats["err"]
+    mean, err = stats["mean"], stats["sem"]
     has_data = bool(np.isfinite(mean).any())
     if has_data:
         # error bars where known; points without one are still drawn
@@ -245,7 +208,7 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: tuple[int, int] | None =
     if n_real is None:
         labels.append("error bar: s.e.m. over\nrealizations")
     elif n_real[1] <= 1:
-        # one realization: realization_stats uses the job's own (block-averaged) standard error
+        # one realization: the error bar is the job's own (block-averaged) standard error
         labels.append("error bar: standard error\n(blocking, 1 run)")
     elif n_real[0] == n_real[1]:
         labels.append(f"error bar: s.e.m. over\n{n_real[1]} realizations")
@@ -287,7 +250,7 @@ def _plot_limits(ax: Axes, stress: np.ndarray, stats: dict, color) -> None:
         if s not in pos:
             continue
         x = pos[s]
-        m, e = stats["mean"][k], stats["err"][k]
+        m, e = stats["mean"][k], stats["sem"][k]
         if np.isfinite(m):
             xs = [x / 10 ** LIMIT_HALF_DECADES, x * 10 ** LIMIT_HALF_DECADES]
             ax.plot(xs, [m, m], color=color, lw=2.2, solid_capstyle="butt", zorder=3)
@@ -368,7 +331,7 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
     stress = np.asarray(ds["stress"].values, dtype=float)
     fig, (ax,) = _new_figure()
     values = np.asarray(ds[per].values, dtype=float)
-    stats = [realization_stats(sub.sel({per: v}).transpose("stress", "realization")) for v in values]
+    stats = [curve_stats(sub.sel({per: v}).transpose("stress", "realization")) for v in values]
     _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
     any_jam = False
     # the finite stresses as curves; the exact limits 0 and inf as plateaus at the axis ends
@@ -409,7 +372,7 @@ def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None =
     sub = ds.sel(delta=d, **{fixed_dim: f})
     alpha = np.asarray(ds["alpha"].values, dtype=float)
     values = np.asarray(ds[per].values, dtype=float)
-    stats = [realization_stats(sub.sel({per: v}).transpose("alpha", "realization")) for v in values]
+    stats = [curve_stats(sub.sel({per: v}).transpose("alpha", "realization")) for v in values]
     _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
     fig, (ax,) = _new_figure()
     any_jam = False
@@ -444,11 +407,11 @@ def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: fl
     s = pick(ds, "stress", stress, " for the contact contributions")
     sub = ds.sel(delta=d, phi=p, stress=s).transpose("alpha", "realization")
     alpha = np.asarray(ds["alpha"].values, dtype=float)
-    stats = [realization_stats(sub, name, over="eta_r") for name in names]
+    stats = [curve_stats(sub, name, over="eta_r") for name in names]
     _need_values(stats, f"at delta = {_fmt(d)}, phi = {_fmt(p)}, stress = {_fmt(s)}")
     fig, (ax,) = _new_figure()
     if "eta_r_contact" in sub:
-        _plot_series(ax, alpha, realization_stats(sub, "eta_r_contact", over="eta_r"), "0.55",
+        _plot_series(ax, alpha, curve_stats(sub, "eta_r_contact", over="eta_r"), "0.55",
                      "all contacts", marker="", jammed=False, ls="--")
     for (pair, color, marker), st in zip(PAIRS, stats):
         _plot_series(ax, alpha, st, color, rf"$\eta_r^{{\rm {pair}}}/\eta_r$", marker=marker, jammed=False)
@@ -515,10 +478,9 @@ def _overlay_sampled(ax: Axes, results: xr.Dataset, delta: float, stress: float,
     """The (alpha, phi) state points of ``results`` at one stress: hollow
     circles where they flowed, crosses where they jammed (shifted by
     ``shift`` in alpha so that several deltas stay apart)."""
-    sub = results.sel(delta=delta, stress=stress)
-    status = _status(sub)
-    jam = ((status == "jammed") | np.isinf(sub["eta_r"])).any("realization").transpose("alpha", "phi").values
-    flow = (status == "ok").any("realization").transpose("alpha", "phi").values & ~jam
+    st = realization_stats(results.sel(delta=delta, stress=stress)).transpose("alpha", "phi")
+    jam = st["jammed"].values
+    flow = (st["n"] > 0).values & ~jam
     aa, pp = np.meshgrid(np.asarray(results["alpha"].values, dtype=float) + shift, results["phi"].values,
                          indexing="ij")
     if flow.any():
