@@ -19,9 +19,10 @@ import numpy as np
 import xarray as xr
 
 from susp_cli.cli import main
-from susp_cli.commands.fit import yu_standish_curves
-from susp_cli.model.figures import addition_figure, jamming_figure
+from susp_cli.commands.fit import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 from susp_cli.model.packing import YuStandish
+from susp_cli.plotting.model import addition_figure
+from susp_cli.plotting.results import jamming_points, yu_standish_from_endpoints
 from susp_cli.schema import empty_results
 
 HERE = Path(__file__).resolve().parent
@@ -73,4 +74,5 @@ if __name__ == "__main__":
         synthetic_results(tmp / "results.nc")
         run(["fit", tmp / "results.nc", "--output", tmp / "jamming.nc"])
         jam = xr.load_dataset(tmp / "jamming.nc")
-        save(jamming_figure(jam, yu_standish_curves(jam)), "fit_example.png")
+        ys = yu_standish_from_endpoints(jam, "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
+        save(jamming_points(jam, ys=ys, ys_label="Yu-Standish (1991)"), "fit_example.png")

@@ -12,38 +12,12 @@ import math
 from pathlib import Path
 from typing import Annotated, Optional
 
-import numpy as np
 import typer
 
 from susp_cli.errors import InputError
 
 DEFAULT_PHI_J0 = 0.64
 DEFAULT_PHI_JMU = 0.58
-
-
-def yu_standish_curves(jam, n_alpha: int = 201) -> dict:
-    """Yu-Standish phi_J(alpha) per (branch, delta) for the jamming figure.
-
-    The pure-species values are the fitted ones at alpha = 0 (large) and
-    alpha = 1 (small) where those exist, else the monodisperse defaults
-    (0.64 frictionless, 0.58 frictional).
-    """
-    from susp_cli.model.packing import YuStandish
-
-    alpha = np.linspace(0.0, 1.0, n_alpha)
-    curves = {}
-    a = jam["alpha"].values
-    for branch, var, default in (("0", "phi_j0", DEFAULT_PHI_J0), ("mu", "phi_jmu", DEFAULT_PHI_JMU)):
-        for d in jam["delta"].values:
-            y = jam[var].sel(delta=d).values
-
-            def pure(at):
-                k = np.nonzero(np.isclose(a, at))[0]
-                return float(y[k[0]]) if k.size and np.isfinite(y[k[0]]) else default
-
-            model = YuStandish(pure(0.0), pure(1.0))
-            curves[(branch, float(d))] = (alpha, model.phi_j(float(d), alpha))
-    return curves
 
 
 def fit(
@@ -85,9 +59,11 @@ def fit(
     jam, fits = fit_jamming(ds, low_stress=low_stress, high_stress=high_stress, source=str(results))
     fig = None
     if plot is not None:
-        from susp_cli.model.figures import jamming_figure
+        from susp_cli.plotting.results import jamming_points, yu_standish_from_endpoints
 
-        fig = jamming_figure(jam, yu_standish_curves(jam))
+        # the figure of `susp plot --kind jamming`; pure species not fitted: the monodisperse defaults
+        ys = yu_standish_from_endpoints(jam, "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
+        fig = jamming_points(jam, ys=ys, ys_label="Yu-Standish (1991)")
 
     console = Console()
     if not console.is_terminal:

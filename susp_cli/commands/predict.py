@@ -169,7 +169,7 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
     ds.attrs.update(_attrs(packing, phi_j0, phi_jmu, jamming, ys_constants))
     fig = None
     if plot is not None:
-        from susp_cli.model.figures import addition_figure
+        from susp_cli.plotting.model import addition_figure
 
         fig = addition_figure(ds)
     console = _console()
@@ -287,7 +287,7 @@ def flow_curve(
     ds.attrs.update(_attrs(packing, phi_j0, phi_jmu, jamming, ys_constants))
     fig = None
     if plot is not None:
-        from susp_cli.model.figures import flow_curve_figure
+        from susp_cli.plotting.model import flow_curve_figure
 
         fig = flow_curve_figure(ds)
     console = _console()

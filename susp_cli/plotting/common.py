@@ -1,4 +1,4 @@
-"""Helpers shared by the figure modules: saving, and the house style."""
+"""Saving figures (the house style and the axis labels are in :mod:`susp_cli.plotting.style`)."""
 
 from __future__ import annotations
 
@@ -11,25 +11,6 @@ matplotlib.use("Agg")
 from matplotlib.figure import Figure  # noqa: E402
 
 from susp_cli.errors import InputError  # noqa: E402
-
-#: rcParams of every figure: small print sizes for a journal column, ticks in.
-STYLE = {
-    "font.size": 9,
-    "axes.labelsize": 9,
-    "axes.titlesize": 9,
-    "legend.fontsize": 7.5,
-    "xtick.labelsize": 8,
-    "ytick.labelsize": 8,
-    "xtick.direction": "in",
-    "ytick.direction": "in",
-    "xtick.top": True,
-    "ytick.right": True,
-    "axes.linewidth": 0.8,
-    "lines.linewidth": 1.2,
-    "lines.markersize": 4,
-    "mathtext.fontset": "dejavusans",
-    "savefig.dpi": 200,
-}
 
 
 def save(fig: Figure, path) -> None:

@@ -40,17 +40,17 @@ from matplotlib.lines import Line2D  # noqa: E402
 
 from susp_cli.analysis import realization_stats  # noqa: E402
 from susp_cli.errors import InputError  # noqa: E402
-from susp_cli.plotting.common import STYLE, save  # noqa: E402
+from susp_cli.plotting.common import save  # noqa: E402
+from susp_cli.plotting.style import LABELS, SYMBOLS, fmt, log_axes, series_colors, styled, value_label  # noqa: E402
 
 __all__ = ["flow_curves", "eta_alpha", "jamming_points", "contact_contributions", "curve_stats",
            "yu_standish_from_endpoints", "save", "JAMMED_GID", "STRESS_LABEL"]
 
-STRESS_LABEL = r"$\sigma/\sigma_0$,  $\sigma_0 = F_0/6\pi a_S^2$"
-ETA_LABEL = r"relative viscosity $\eta_r = \eta/\eta_0$"
-ALPHA_LABEL = r"$\alpha$ (small-particle fraction of the solids volume)"
-SYMBOL = {"delta": r"\Delta", "alpha": r"\alpha", "phi": r"\phi", "stress": r"\sigma/\sigma_0"}
+STRESS_LABEL, ETA_LABEL, ALPHA_LABEL = LABELS["stress"], LABELS["eta_r"], LABELS["alpha"]
 #: gid of the Line2D that carries the jammed markers of one series.
 JAMMED_GID = "jammed"
+#: gid of the open circles over the jamming points that `susp fit` flagged.
+FLAGGED_GID = "flagged"
 JAMMED_Y = 0.965  # axes fraction of the jammed markers: just under the top edge
 JAMMED_STEP = 0.045  # axes fraction between jammed markers of several series at one x
 PAIRS = (("LL", "#0072B2", "s"), ("LS", "#009E73", "o"), ("SS", "#E69F00", "D"))
@@ -60,10 +60,6 @@ PAIRS = (("LL", "#0072B2", "s"), ("LS", "#009E73", "o"), ("SS", "#E69F00", "D"))
 # ---------------------------------------------------------------------------
 
 
-def _fmt(v: float) -> str:
-    return f"{float(v):g}"
-
-
 def pick(ds: xr.Dataset, dim: str, value: float | None, why: str = "") -> float:
     """The coordinate value of ``dim`` matching ``value``.
 
@@ -71,14 +67,14 @@ def pick(ds: xr.Dataset, dim: str, value: float | None, why: str = "") -> float:
     naming the option ``--dim`` and listing the available values.
     """
     coord = np.asarray(ds[dim].values, dtype=float)
-    avail = ", ".join(_fmt(v) for v in coord)
+    avail = ", ".join(fmt(v) for v in coord)
     if value is None:
         if len(coord) == 1:
             return float(coord[0])
         raise InputError(f"--{dim}: required{why}, the dataset has several values (available: {avail})")
     hit = np.nonzero(np.isclose(coord, float(value), rtol=1e-6, atol=1e-12))[0]
     if len(hit) == 0:
-        raise InputError(f"--{dim} = {_fmt(value)}: not in the dataset (available: {avail})")
+        raise InputError(f"--{dim} = {fmt(value)}: not in the dataset (available: {avail})")
     return float(coord[hit[0]])
 
 
@@ -99,51 +95,10 @@ def curve_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = None) -> 
 # ---------------------------------------------------------------------------
 
 
-def _styled(func):
-    """Run a figure function under the house style (rcParams are read when
-    artists are created, so the whole drawing happens inside the context)."""
-    import functools
-
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        with matplotlib.rc_context(STYLE):
-            return func(*args, **kwargs)
-
-    return wrapper
-
-
-class _LogLabels(matplotlib.ticker.LogFormatterSciNotation):
-    """Log-axis labels: plain numbers (20, 40, 100) on an axis spanning less
-    than two decades, where '4 x 10^1' is hard to read; powers of ten otherwise."""
-
-    def __call__(self, x, pos=None):
-        label = super().__call__(x, pos)
-        if not label or self.axis is None:
-            return label
-        lo, hi = sorted(abs(v) for v in self.axis.get_view_interval())
-        if lo > 0 and np.log10(hi / lo) < 2 and 1e-3 <= abs(x) < 1e5:
-            return f"{x:g}"
-        return label
-
-
-def _log_axes(ax: Axes, which: str = "xy") -> None:
-    for name in which:
-        axis = ax.xaxis if name == "x" else ax.yaxis
-        (ax.set_xscale if name == "x" else ax.set_yscale)("log")
-        axis.set_major_formatter(_LogLabels())
-        axis.set_minor_formatter(_LogLabels(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
-
-
 def _new_figure(ncols: int = 1, width: float | None = None) -> tuple[Figure, list[Axes]]:
     fig = Figure(figsize=(width or 4.8 * ncols, 3.0), dpi=200, layout="constrained")
     axes = [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
     return fig, axes
-
-
-def _series_colors(n: int, cmap: str = "viridis") -> list:
-    cm = matplotlib.colormaps[cmap]
-    top = 0.78 if cmap == "plasma" else 0.85  # stop before the colours too pale on white
-    return [cm(x) for x in (np.linspace(0.0, top, n) if n > 1 else [0.35])]
 
 
 def _plot_series(ax: Axes, x, stats, color, label, marker="o", jammed=True, ls="-") -> bool:
@@ -221,13 +176,6 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: tuple[int, int] | None =
               frameon=False, handlelength=1.8)
 
 
-def _value_label(dim: str, v: float) -> str:
-    if dim == "stress" and (v == 0 or np.isinf(v)):
-        end = "0" if v == 0 else r"\infty"
-        return f"${SYMBOL[dim]} \\to {end}$"
-    return f"${SYMBOL[dim]} = {_fmt(v)}$"
-
-
 # where the two rate-independent limits sit on a log stress axis: this many
 # decades beyond the finite stresses, drawn as short plateaus of this half-width
 LIMIT_GAP_DECADES = 0.9
@@ -297,7 +245,7 @@ def _label_limits(ax: Axes, stress: np.ndarray) -> None:
 
 
 def _title(**fixed: float) -> str:
-    return ",  ".join(_value_label(k, v) for k, v in fixed.items())
+    return ",  ".join(value_label(k, v) for k, v in fixed.items())
 
 
 def _check_results(ds: xr.Dataset, needs: tuple[str, ...] = ("eta_r",)) -> None:
@@ -316,7 +264,7 @@ def _need_values(stats_list: list[dict], what: str) -> None:
 # ---------------------------------------------------------------------------
 
 
-@_styled
+@styled
 def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
                 alpha: float | None = None, per: str = "alpha") -> Figure:
     """eta_r against stress (log-log), one line per alpha at fixed (delta, phi)
@@ -332,18 +280,18 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
     fig, (ax,) = _new_figure()
     values = np.asarray(ds[per].values, dtype=float)
     stats = [curve_stats(sub.sel({per: v}).transpose("stress", "realization")) for v in values]
-    _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
+    _need_values(stats, f"at delta = {fmt(d)}, {fixed_dim} = {fmt(f)}")
     any_jam = False
     # the finite stresses as curves; the exact limits 0 and inf as plateaus at the axis ends
     finite = (stress > 0) & np.isfinite(stress)
-    for v, st, c in zip(values, stats, _series_colors(len(values))):
-        _plot_series(ax, stress[finite], {k: a[finite] for k, a in st.items()}, c, _value_label(per, v))
+    for v, st, c in zip(values, stats, series_colors(len(values))):
+        _plot_series(ax, stress[finite], {k: a[finite] for k, a in st.items()}, c, value_label(per, v))
         if not finite.all():
             if not finite.any():
-                ax.plot([], [], color=c, lw=2.2, label=_value_label(per, v))
+                ax.plot([], [], color=c, lw=2.2, label=value_label(per, v))
             _plot_limits(ax, stress, st, c)
         any_jam |= bool(st["jammed"].any())
-    _log_axes(ax, "xy")
+    log_axes(ax, "xy")
     if not finite.all():
         _label_limits(ax, stress)
     ax.set_xlabel(STRESS_LABEL)
@@ -358,7 +306,7 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
 # ---------------------------------------------------------------------------
 
 
-@_styled
+@styled
 def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
               stress: float | None = None, per: str = "phi") -> Figure:
     """eta_r against alpha (log y), one line per phi at fixed (delta, stress)
@@ -373,14 +321,14 @@ def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None =
     alpha = np.asarray(ds["alpha"].values, dtype=float)
     values = np.asarray(ds[per].values, dtype=float)
     stats = [curve_stats(sub.sel({per: v}).transpose("alpha", "realization")) for v in values]
-    _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
+    _need_values(stats, f"at delta = {fmt(d)}, {fixed_dim} = {fmt(f)}")
     fig, (ax,) = _new_figure()
     any_jam = False
-    colors = _series_colors(len(values), "plasma" if per == "stress" else "viridis")
+    colors = series_colors(len(values), "plasma" if per == "stress" else "viridis")
     for v, st, c in zip(values, stats, colors):
-        _plot_series(ax, alpha, st, c, _value_label(per, v))
+        _plot_series(ax, alpha, st, c, value_label(per, v))
         any_jam |= bool(st["jammed"].any())
-    _log_axes(ax, "y")
+    log_axes(ax, "y")
     ax.set_xlim(-0.04, 1.04)
     ax.set_xlabel(ALPHA_LABEL)
     ax.set_ylabel(ETA_LABEL)
@@ -394,7 +342,7 @@ def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None =
 # ---------------------------------------------------------------------------
 
 
-@_styled
+@styled
 def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
                           stress: float | None = None) -> Figure:
     """eta_r^XX / eta_r for contact pairs XX = LL, LS, SS against alpha at
@@ -408,7 +356,7 @@ def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: fl
     sub = ds.sel(delta=d, phi=p, stress=s).transpose("alpha", "realization")
     alpha = np.asarray(ds["alpha"].values, dtype=float)
     stats = [curve_stats(sub, name, over="eta_r") for name in names]
-    _need_values(stats, f"at delta = {_fmt(d)}, phi = {_fmt(p)}, stress = {_fmt(s)}")
+    _need_values(stats, f"at delta = {fmt(d)}, phi = {fmt(p)}, stress = {fmt(s)}")
     fig, (ax,) = _new_figure()
     if "eta_r_contact" in sub:
         _plot_series(ax, alpha, curve_stats(sub, "eta_r_contact", over="eta_r"), "0.55",
@@ -422,7 +370,7 @@ def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: fl
     ax.set_xlim(-0.04, 1.04)
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel(ALPHA_LABEL)
-    ax.set_ylabel(r"contact share $\eta_r^{XX}/\eta_r$")
+    ax.set_ylabel(LABELS["contact_share"])
     ax.set_title(_title(delta=d, phi=p, stress=s))
     _finish(ax, any_jammed=any_jam, n_real=_runs_used(stats))
     return fig
@@ -490,7 +438,7 @@ def _overlay_sampled(ax: Axes, results: xr.Dataset, delta: float, stress: float,
         ax.plot(aa[jam], pp[jam], ls="", marker="x", ms=3.5, color=color, mew=0.8, gid="sampled-jammed", zorder=1)
 
 
-@_styled
+@styled
 def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset | None = None,
                    delta: float | None = None, ys_label: str = "Yu-Standish") -> Figure:
     """phi_J^0 (a) and phi_J^mu (b) against alpha, one colour per delta:
@@ -501,7 +449,11 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     model curves (default: :func:`yu_standish_from_endpoints`); ``results``
     adds the sampled (alpha, phi) state points of the lowest stress to (a) and
     of the highest to (b), hollow where they flowed and crossed where they
-    jammed.  ``delta`` restricts the plot to one size ratio.
+    jammed.  ``delta`` restricts the plot to one size ratio.  Fits that
+    ``susp fit`` flagged (``phi_j*_note`` other than "ok") get an open
+    circle; each panel's title names the stress branch of the fit
+    (``phi_j*_stress``).  ``susp fit --plot`` and ``susp plot --kind
+    jamming`` both draw this figure.
     """
     for need in ("delta", "alpha"):
         if need not in jam.dims:
@@ -520,8 +472,8 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     alpha = np.asarray(jam["alpha"].values, dtype=float)
     fine = np.linspace(0.0, 1.0, 201)
     fig, axes = _new_figure(2, width=7.2)
-    colors = _series_colors(len(deltas), "plasma")
-    drawn = False
+    colors = series_colors(len(deltas), "plasma")
+    drawn = flagged_any = False
     for j, (d, c) in enumerate(zip(deltas, colors)):
         model = ys(float(d), fine)
         for k, (ax, var) in enumerate(zip(axes, ("phi_j0", "phi_jmu"))):
@@ -533,7 +485,14 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
             if ok.any():
                 drawn = True
                 ax.errorbar(alpha[ok], y[ok], yerr=np.where(np.isfinite(e[ok]), e[ok], 0.0), color=c,
-                            marker="o", capsize=2, elinewidth=0.8, label=_value_label("delta", d), zorder=3)
+                            marker="o", capsize=2, elinewidth=0.8, label=value_label("delta", d), zorder=3)
+                if f"{var}_note" in jam:
+                    # fits that `susp fit` flagged (clipped to a jammed point, partly frictional branch...)
+                    flagged = ok & (np.asarray(jam[f"{var}_note"].sel(delta=d).values).astype(str) != "ok")
+                    if flagged.any():
+                        ax.plot(alpha[flagged], y[flagged], ls="", marker="o", ms=6.5, mfc="white", mec=c,
+                                mew=1.2, gid=FLAGGED_GID, zorder=4)
+                        flagged_any = True
             m = np.asarray(model[k], dtype=float)
             if np.isfinite(m).any():
                 ax.plot(fine, m, color=c, ls="--", lw=1.0, gid="model", zorder=2)
@@ -546,11 +505,16 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
                                      shift=0.012 * (j - 0.5 * (len(deltas) - 1)))
     if not drawn:
         raise InputError("jamming dataset: no finite phi_j0 or phi_jmu to plot")
-    for ax, sym, tag in zip(axes, (r"\phi_J^0", r"\phi_J^\mu"), ("(a) frictionless", "(b) frictional")):
+    for ax, var, tag in zip(axes, ("phi_j0", "phi_jmu"), ("(a) frictionless", "(b) frictional")):
         ax.set_xlim(-0.04, 1.04)
         ax.set_xlabel(ALPHA_LABEL)
-        ax.set_ylabel(f"jamming point ${sym}$")
-        ax.set_title(f"{tag}: ${sym}$", loc="left")
+        ax.set_ylabel(LABELS[var])
+        title = f"{tag}: ${SYMBOLS[var]}$"
+        branch = np.asarray(jam[f"{var}_stress"].values, dtype=float) if f"{var}_stress" in jam else np.array([])
+        branch = np.unique(branch[~np.isnan(branch)])
+        if branch.size == 1:  # the stress branch the fit used (`susp fit --low-stress/--high-stress`)
+            title += f", {value_label('stress', branch[0])}"
+        ax.set_title(title, loc="left")
     # one legend for both panels, below them
     by_label = {}
     for ax in axes:
@@ -559,6 +523,9 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     handles, labels = list(by_label.values()), list(by_label)
     handles += [Line2D([], [], color="0.3", marker="o", ms=3.5), Line2D([], [], color="0.3", ls="--", lw=1.0)]
     labels += ["simulation (fit, ± s.e.)", f"{ys_label} model"]
+    if flagged_any:
+        handles.append(Line2D([], [], ls="", marker="o", ms=6.5, mfc="white", mec="0.3", mew=1.2))
+        labels.append("flagged fit (see phi_j*_note)")
     if results is not None:
         handles += [Line2D([], [], ls="", marker="o", ms=3, mfc="none", mec="0.3"),
                     Line2D([], [], ls="", marker="x", ms=3.5, color="0.3")]

@@ -1,44 +1,34 @@
-"""Figures of the model's outputs (matplotlib, Agg backend; nothing is shown).
+"""Figures of the constitutive model's predictions (``susp predict ... --plot``).
 
-Each function takes a dataset made by :mod:`susp_cli.model.scenarios` or
-:mod:`susp_cli.model.fit` and returns a ``matplotlib.figure.Figure``; the
-caller saves it.  Jammed states (eta_r = inf) cannot sit on a log axis, so
-they are drawn as bars in a "jammed" strip above each viscosity panel.
+Each function takes a dataset made by :mod:`susp_cli.model.scenarios` and
+returns a ``matplotlib.figure.Figure`` (Agg, nothing is shown); the caller
+saves it.  They draw in the house style with the axis labels of
+:mod:`susp_cli.plotting.style`, as the figures of simulation results do.
+Jammed states (eta_r = inf) cannot sit on a log axis, so they are drawn as
+bars in a "jammed" strip above each viscosity panel.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
+import matplotlib
 
-ALPHA_LABEL = r"$\alpha$ (small-particle fraction of the solids)"
-PHI_LABEL = r"$\phi$ (solids volume fraction)"
-ETA_LABEL = r"$\eta_r = \eta/\eta_0$"
-STRESS_LABEL = r"$\sigma/\sigma_0$  [$\sigma_0 = F_0/(6\pi a_S^2)$]"
+matplotlib.use("Agg")
 
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.transforms import blended_transform_factory  # noqa: E402
 
-def _plt():
-    import matplotlib
+from susp_cli.plotting.style import LABELS, SYMBOLS, series_colors, styled, value_label  # noqa: E402
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _stress_text(s: float) -> str:
-    if math.isinf(s):
-        return r"$\sigma/\sigma_0 = \infty$"
-    if s == 0:
-        return r"$\sigma/\sigma_0 = 0$"
-    return rf"$\sigma/\sigma_0 = {s:g}$"
+ALPHA_LABEL, PHI_LABEL, ETA_LABEL, STRESS_LABEL = (LABELS[k] for k in ("alpha", "phi", "eta_r", "stress"))
 
 
 def _colors(n: int):
-    plt = _plt()
-    # blue (lowest phi_init) to dark, as in the paper's Fig. 3
-    return plt.cm.viridis(np.linspace(0.85, 0.0, n)) if n > 1 else [plt.cm.viridis(0.3)]
+    # light (lowest phi_init) to dark, as in the paper's Fig. 3
+    return series_colors(n, reverse=True)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -70,7 +60,7 @@ def _jam_strip(ax, x, jammed_rows, colors, edge_pad=0.0):
 
 
 def _strip_style(ax):
-    ax.set_ylabel("jammed", rotation=0, ha="right", va="center", fontsize=8, color="0.3")
+    ax.set_ylabel("jammed", rotation=0, ha="right", va="center", color="0.3")
     ax.tick_params(axis="x", labelbottom=False)
     for side in ("top", "right", "left"):
         ax.spines[side].set_visible(False)
@@ -86,16 +76,16 @@ def _eta_ylim(eta: np.ndarray) -> tuple[float, float]:
     return 1.0, min(top, 1e6)
 
 
-def addition_figure(ds):
+@styled
+def addition_figure(ds) -> Figure:
     """Fig. 3-style panels per stress: (a) phi and phi_m vs alpha, (b) eta_r vs alpha, (c) eta_r vs phi."""
-    plt = _plt()
     stresses = ds["stress"].values
     p0s = ds["phi_init"].values
     alpha = ds["alpha"].values
     scenario = ds.attrs.get("scenario", "fines")
     colors = _colors(len(p0s))
     nrow = len(stresses)
-    fig = plt.figure(figsize=(13.5, 4.3 * nrow), layout="constrained")
+    fig = Figure(figsize=(11.0, 3.6 * nrow), layout="constrained")
     outer = fig.add_gridspec(nrow, 3)
     arrow = (r"adding small particles $\rightarrow$" if scenario == "fines"
              else r"$\leftarrow$ adding large particles")
@@ -113,24 +103,22 @@ def addition_figure(ds):
         ax = fig.add_subplot(outer[row, 0])
         for k, c in enumerate(colors):
             flow = np.where(jam[k], np.nan, phi[k])
-            ax.plot(alpha, flow, color=c, lw=2, label=rf"$\phi$ from $\phi_{{init}} = {p0s[k]:.3g}$")
+            ax.plot(alpha, flow, color=c, lw=2, label=rf"$\phi$ from ${SYMBOLS['phi_init']} = {p0s[k]:.3g}$")
             ax.plot(alpha, phi[k], color=c, lw=1, ls=":")
-        ax.plot(alpha, pm, color="k", lw=2, label=r"$\phi_m$")
+        ax.plot(alpha, pm, color="k", lw=2, label=f"${SYMBOLS['phi_m']}$")
         if not (math.isinf(s) or s == 0):
-            ax.plot(alpha, j0, color="0.55", lw=1.2, ls="--", label=r"$\phi_J^0$")
-            ax.plot(alpha, jmu, color="0.55", lw=1.2, ls="-.", label=r"$\phi_J^\mu$")
+            ax.plot(alpha, j0, color="0.55", lw=1.2, ls="--", label=f"${SYMBOLS['phi_j0']}$")
+            ax.plot(alpha, jmu, color="0.55", lw=1.2, ls="-.", label=f"${SYMBOLS['phi_jmu']}$")
         finite_phi = phi[np.isfinite(phi)]
         ax.set_ylim(max(0.0, finite_phi.min() - 0.03), min(1.0, max(np.nanmax(pm), np.nanmax(j0)) + 0.08))
         ax.set_xlim(0, 1)
         ax.set_xlabel(ALPHA_LABEL)
-        ax.set_ylabel(r"$\phi$, $\phi_m$")
-        ax.set_title(f"({next(letters)}) {_stress_text(s)}: " + r"$\phi$ and $\phi_m$", fontsize=10, loc="left")
-        from matplotlib.lines import Line2D
-
+        ax.set_ylabel(LABELS["phi_and_phi_m"])
+        ax.set_title(f"({next(letters)}) {value_label('stress', s)}: " + r"$\phi$ and $\phi_m$", loc="left")
         handles, labels = ax.get_legend_handles_labels()
         handles.append(Line2D([], [], color="0.4", ls=":", lw=1))
         labels.append(r"$\phi$ where jammed ($\phi \geq \phi_m$)")
-        ax.legend(handles, labels, fontsize=7.5, frameon=False, loc="best")
+        ax.legend(handles, labels, frameon=False, loc="best")
 
         ylim = _eta_ylim(eta)
         # (b) eta_r against alpha and (c) eta_r against phi, each with its jammed strip
@@ -143,7 +131,7 @@ def addition_figure(ds):
             for k, c in enumerate(colors):
                 x = xs[k]
                 ax.plot(x, np.where(jam[k], np.nan, eta[k]), color=c, lw=2,
-                        label=rf"$\phi_{{init}} = {p0s[k]:.3g}$")
+                        label=rf"${SYMBOLS['phi_init']} = {p0s[k]:.3g}$")
                 start = 0 if scenario == "fines" else len(alpha) - 1
                 if np.isfinite(eta[k, start]):
                     ax.plot(x[start], eta[k, start], "o", color=c, ms=5)
@@ -151,16 +139,14 @@ def addition_figure(ds):
             ax.set_ylim(*ylim)
             ax.set_xlabel(xlabel)
             ax.set_ylabel(ETA_LABEL)
-            ax.grid(True, which="major", color="0.9", lw=0.6)
             if col == 1:
                 ax.set_xlim(0, 1)
                 strip_x = alpha
                 rows = [jam[k] for k in range(len(p0s))]
                 _jam_strip(strip, strip_x, rows, colors)
-                ax.text(0.5, 0.03, arrow, transform=ax.transAxes, ha="center", va="bottom", fontsize=8.5,
-                        color="0.25")
-                ax.legend(fontsize=7.5, loc="best", frameon=False, title="o: initial suspension",
-                          title_fontsize=7.5)
+                ax.text(0.5, 0.03, arrow, transform=ax.transAxes, ha="center", va="bottom", color="0.25")
+                ax.legend(loc="best", frameon=False, title="o: initial suspension",
+                          title_fontsize="small")
             else:
                 flow_phi = phi[~jam & np.isfinite(phi)]
                 lo = p0s.min() - 0.02
@@ -177,14 +163,14 @@ def addition_figure(ds):
                         strip.plot([pj.min(), max(pj.max(), hi)], [n - 1 - k] * 2, color=c, lw=4,
                                    solid_capstyle="butt")
                 _strip_style(strip)
-            strip.set_title(f"({next(letters)}) {_stress_text(s)}: " + r"$\eta_r$ against " + what,
-                            fontsize=10, loc="left")
+            strip.set_title(f"({next(letters)}) {value_label('stress', s)}: " + r"$\eta_r$ against " + what,
+                            loc="left")
     title = ("Adding small particles to a suspension of large ones" if scenario == "fines"
              else "Adding large particles to a suspension of small ones")
     path = {"fixed-liquid": "liquid volume fixed", "replace-liquid": "total volume fixed (added particles replace liquid)",
             "constant-phi": r"$\phi$ fixed (added particles replace the initial species)"}.get(ds.attrs.get("path"), "")
-    fig.suptitle(f"{title}: $\\Delta = {ds.attrs.get('delta', float('nan')):g}$, {path}\n"
-                 f"{_short_packing(ds.attrs.get('packing_summary', ds.attrs.get('packing_model', '')))}", fontsize=11)
+    fig.suptitle(f"{title}: {value_label('delta', ds.attrs.get('delta', float('nan')))}, {path}\n"
+                 f"{_short_packing(ds.attrs.get('packing_summary', ds.attrs.get('packing_model', '')))}")
     return fig
 
 
@@ -195,19 +181,16 @@ def _short_packing(desc: str) -> str:
         "phi_jmu", r"$\phi_J^\mu$")
 
 
-def flow_curve_figure(ds):
+@styled
+def flow_curve_figure(ds) -> Figure:
     """eta_r against stress, log-log, one curve per (alpha, phi); the 0 and inf limits as lines."""
-    plt = _plt()
-    from matplotlib.lines import Line2D
-    from matplotlib.transforms import blended_transform_factory
-
     stress = ds["stress"].values
     finite = np.isfinite(stress) & (stress > 0)
     alphas, phis = ds["alpha"].values, ds["phi"].values
     combos = [(a, p) for a in alphas for p in phis]
     colors = _colors(len(combos))
     any_jam = bool(ds["jammed"].values[..., finite].any()) if finite.any() else False
-    fig = plt.figure(figsize=(7.0, 5.4), layout="constrained")
+    fig = Figure(figsize=(5.6, 4.2), layout="constrained")
     if any_jam:
         gs = fig.add_gridspec(2, 1, height_ratios=[0.04 + 0.035 * len(combos), 1], hspace=0.03)
         strip = fig.add_subplot(gs[0])
@@ -222,7 +205,7 @@ def flow_curve_figure(ds):
         sub = ds.sel(alpha=a, phi=p)
         eta = sub["eta_r"].values
         jam = sub["jammed"].values.astype(bool)
-        label = rf"$\alpha = {a:g}$, $\phi = {p:g}$"
+        label = f"{value_label('alpha', a)}, {value_label('phi', p)}"
         if finite.any():
             ax.plot(stress[finite], np.where(jam[finite], np.nan, eta[finite]), "-", color=c, lw=2,
                     marker="o" if finite.sum() <= 12 else None, ms=4, label=label)
@@ -242,71 +225,22 @@ def flow_curve_figure(ds):
     ax.set_ylim(*_eta_ylim(ds["eta_r"].values))
     ax.set_xlabel(STRESS_LABEL)
     ax.set_ylabel(ETA_LABEL)
-    ax.grid(True, which="major", color="0.9", lw=0.6)
     handles, labels = ax.get_legend_handles_labels()
     extra = []
     if (stress == 0).any():
-        extra.append((Line2D([], [], color="0.4", ls=":", lw=1), r"$\sigma/\sigma_0 = 0$ (frictionless limit)"))
+        extra.append((Line2D([], [], color="0.4", ls=":", lw=1), f"{value_label('stress', 0.0)} (frictionless limit)"))
     if np.isposinf(stress).any():
-        extra.append((Line2D([], [], color="0.4", ls="--", lw=1), r"$\sigma/\sigma_0 = \infty$ (frictional limit)"))
-    extra.append((Line2D([], [], color="0.4", ls="none", marker="^", ms=7), r"onset $\sigma_0^{eff}(\alpha)$"))
-    ax.legend(handles + [h for h, _ in extra], labels + [t for _, t in extra], fontsize=8, frameon=False,
-              loc="upper left")
-    title = (f"Flow curves, $\\Delta = {ds.attrs.get('delta', float('nan')):g}$\n"
+        extra.append((Line2D([], [], color="0.4", ls="--", lw=1),
+                      f"{value_label('stress', math.inf)} (frictional limit)"))
+    extra.append((Line2D([], [], color="0.4", ls="none", marker="^", ms=7),
+                  f"onset ${SYMBOLS['sigma0_eff']}(\\alpha)$"))
+    ax.legend(handles + [h for h, _ in extra], labels + [t for _, t in extra], frameon=False, loc="upper left")
+    title = (f"Flow curves, {value_label('delta', ds.attrs.get('delta', float('nan')))}\n"
              f"{_short_packing(ds.attrs.get('packing_summary', ds.attrs.get('packing_model', '')))}")
     if strip is not None:
         _jam_strip(strip, xs, jam_rows, colors)
         strip.set_xscale("log")
-        strip.set_title(title, fontsize=8.5, loc="left")
+        strip.set_title(title, loc="left")
     else:
-        ax.set_title(title, fontsize=8.5, loc="left")
-    return fig
-
-
-def jamming_figure(jam, ys_curves: dict | None = None):
-    """phi_J^0 and phi_J^mu against alpha per delta, with error bars (the paper's Fig. 2a-b).
-
-    ``ys_curves``: optional ``{(branch, delta): (alpha, phi_j)}`` model
-    predictions drawn dashed in the colour of that delta.
-    """
-    plt = _plt()
-    deltas = jam["delta"].values
-    alpha = jam["alpha"].values
-    colors = plt.cm.plasma(np.linspace(0.0, 0.8, len(deltas))) if len(deltas) > 1 else [plt.cm.plasma(0.2)]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
-    for ax, (branch, var, title) in zip(axes, (("0", "phi_j0", r"(a) frictionless $\phi_J^0$ (low-stress branch)"),
-                                                ("mu", "phi_jmu", r"(b) frictional $\phi_J^\mu$ (high-stress branch)"))):
-        any_flagged = False
-        for d, c in zip(deltas, colors):
-            y = jam[var].sel(delta=d).values
-            e = jam[var + "_err"].sel(delta=d).values
-            ok = np.isfinite(y)
-            ax.errorbar(alpha[ok], y[ok], yerr=np.where(np.isfinite(e[ok]), e[ok], 0), color=c, marker="o",
-                        ms=5, lw=1.6, capsize=3, label=rf"$\Delta = {d:g}$ (fit)")
-            if var + "_note" in jam:
-                flagged = ok & (jam[var + "_note"].sel(delta=d).values.astype(str) != "ok")
-                if flagged.any():  # clipped to the jammed bound, or otherwise doubtful
-                    ax.plot(alpha[flagged], y[flagged], "o", ms=8, mfc="white", mec=c, mew=1.5, zorder=5)
-                    any_flagged = True
-            if ys_curves and (branch, float(d)) in ys_curves:
-                a_m, p_m = ys_curves[(branch, float(d))]
-                ax.plot(a_m, p_m, color=c, ls="--", lw=1.2)
-        from matplotlib.lines import Line2D
-
-        handles, labels = ax.get_legend_handles_labels()
-        if ys_curves:
-            handles.append(Line2D([], [], color="0.4", ls="--", lw=1.2))
-            labels.append("Yu-Standish")
-        if any_flagged:
-            handles.append(Line2D([], [], color="0.4", ls="none", marker="o", ms=8, mfc="white", mew=1.5))
-            labels.append("flagged (e.g. clipped to a jammed point)")
-        ax.legend(handles, labels, fontsize=8, frameon=False)
-        stress = jam[var + "_stress"].values
-        s = stress[np.isfinite(stress)]
-        sub = f" ($\\sigma/\\sigma_0 = {s.flat[0]:g}$)" if s.size else ""
-        ax.set_title(title + sub, fontsize=10, loc="left")
-        ax.set_xlabel(ALPHA_LABEL)
-        ax.set_ylabel(r"$\phi_J^0$" if branch == "0" else r"$\phi_J^\mu$")
-        ax.set_xlim(-0.03, 1.03)
-        ax.grid(True, color="0.92", lw=0.6)
+        ax.set_title(title, loc="left")
     return fig
