@@ -1,4 +1,4 @@
-"""Engine speed on the reference state point of VALIDATION.md.
+"""Engine speed on the reference state point of docs/validation_targets.md (section 3).
 
 delta 4, alpha 0.25, phi 0.55, stress 1885, k_n 2e5 (k_t = 0.5 k_n), at
 N = 250, 500, 1000, 2000: each run starts from a fresh packing, is sheared to
@@ -13,7 +13,7 @@ per strain per particle) and ``engine.png``.
 
 The steady-state seconds per unit strain multiply the measured ms per step by
 the steady-state steps per strain of the reference run (about 13,200 at
-N = 500, the same as LF_DEM's 13,500), as VALIDATION.md does for LF_DEM.
+N = 500, the same as LF_DEM's 13,500), as docs/validation_targets.md (section 4) does for LF_DEM.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import platform
 import time
 from pathlib import Path
 
-# LF_DEM on this machine kind, single-threaded (VALIDATION.md section 4)
+# LF_DEM on this machine kind, single-threaded (docs/validation_targets.md section 4)
 LFDEM_MS_PER_STEP = {250: 3.7, 500: 9.9, 1000: 31.6, 2000: 100.6}
 LFDEM_S_PER_STRAIN = {250: 49.0, 500: 124.0, 1000: 430.0, 2000: 1360.0}
 LFDEM_WINDOW_S = {500: 9.5, 2000: 89.0}

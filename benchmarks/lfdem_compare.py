@@ -37,8 +37,8 @@ LF_DEM variants (``--codes``):
 
 * ``lfdem``: LF_DEM with ``contact_relaxation_time = -1``: its contact
   dashpot is then the lubrication resistance at h = 0 (normal 1/delta_lub,
-  tangential log(1/delta_lub)), which is susp's model (PHYSICS.md:
-  "the lubrication at contact is the contact's dashpot");
+  tangential log(1/delta_lub)), which is susp's model (docs/physics.md, "Resistance":
+  the lubrication at contact is the contact's dashpot);
 * ``lfdem_rt``: LF_DEM's default ``contact_relaxation_time = 1e-3`` (in the
   critical-load time unit): a normal dashpot ``4 k_n t_r`` in place of
   ``1/delta_lub`` (40 instead of 1000 at k_n = 1e4), the tangential one

@@ -1,4 +1,4 @@
-"""Scaling of the neighbour search at size ratio 12 (PHYSICS.md: must stay O(N)).
+"""Scaling of the neighbour search at size ratio 12 (docs/physics.md, "Neighbour search": must stay O(N)).
 
 For N = 1000 .. 16000 at delta = 12, phi = 0.55, alpha = 0.5 (mostly small
 particles, a few very large ones), alpha = 0 (all large) and alpha = 0.05

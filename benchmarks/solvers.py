@@ -41,7 +41,7 @@ sys.path.insert(0, str(ROOT))
 from susp_cli.sim.solver import SPDSolver, SolverError, available_backends  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
-LFDEM_MS = {250: 3.7, 500: 9.9, 1000: 31.6, 2000: 100.6}  # VALIDATION.md section 4, whole step, 1 core
+LFDEM_MS = {250: 3.7, 500: 9.9, 1000: 31.6, 2000: 100.6}  # docs/validation_targets.md section 4, whole step, 1 core
 LUB_REG = 1e-3
 LUB_MAX_GAP = 0.5
 

@@ -4,7 +4,7 @@
 #     susp run my.yaml --dry-run     # the jobs and a cost estimate
 #     susp run my.yaml               # output in runs/<name>/
 #
-# Units (PHYSICS.md): lengths in a_S (small-particle radius), forces in F0 (the
+# Units (docs/physics.md, Units): lengths in a_S (small-particle radius), forces in F0 (the
 # critical load of the friction model), stress sigma0 = F0/(6 pi a_S^2), rates
 # F0/(6 pi eta0 a_S^2), viscosities relative to the solvent eta0.  Unknown keys
 # are errors.  Every (delta, alpha, phi, stress, realization) of the grid is one

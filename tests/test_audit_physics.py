@@ -31,7 +31,7 @@ from susp_cli.sim.stress import hydro_stresslets
 COL = SAMPLE_FIELDS.index
 DELTA_LUB = 1e-3
 E_HAT = np.array([[0.0, 0.5, 0.0], [0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])  # simple shear, unit rate
-K_T_OVER_K_N = 0.5  # PHYSICS.md: k_t = 0.5 k_n
+K_T_OVER_K_N = 0.5  # docs/physics.md, "Contacts": k_t = 0.5 k_n
 
 
 # --- small helpers ------------------------------------------------------------
@@ -523,7 +523,7 @@ def analytic_contact_stress(ai, aj, h, n, ut, kn, kt):
     """sym(r_ij (x) F_i) of one contact, r_ij = x_j - x_i = (a_i + a_j + h) n, F_i the
     contact force on i: repulsive normal spring -k_n abar |h| n plus the tangential
     spring +k_t abar u_t (i is pulled along the stretch of j relative to i).
-    PHYSICS.md: sigma_C = -(1/V) sum r_ij (x) F_ij (F_ij on j = -F_i), so
+    docs/physics.md ("Stress and observables"): sigma_C = -(1/V) sum r_ij (x) F_ij (F_ij on j = -F_i), so
     sigma_C [sigma0] = (6 pi / V) sym(r_ij (x) F_i) in the code's units."""
     abar = 0.5 * (ai + aj)
     F_i = -kn * abar * abs(h) * n + kt * abar * ut
@@ -602,7 +602,7 @@ def test_engine_books_the_contact_stress_with_6pi_over_V():
 
 
 def test_engine_tangential_stiffness_is_half_the_normal():
-    """k_t = k_n / 2 (PHYSICS.md) on the engine's path (Simulation passes
+    """k_t = k_n / 2 (docs/physics.md, "Contacts") on the engine's path (Simulation passes
     p.kt_ratio * kn, kt_ratio from the SimParams defaults).  The contact lies
     along y and its spring is stretched by u_t along x, so the normal force
     has no xy stress and the contact shear stress is the tangential spring's

@@ -1,5 +1,5 @@
 """The two rate-independent limits, stress 0 (frictionless) and stress inf
-(fully frictional), simulated exactly (PHYSICS.md).
+(fully frictional), simulated exactly (docs/physics.md, "The two rate-independent limits").
 
 In both limits there is no critical load: the imposed stress is the force
 unit and eta_r depends on the stress only through the stiffness ratio

@@ -1,4 +1,4 @@
-"""Packing models: the checks of MODEL.md, invariants, the registry and the fitted model."""
+"""Packing models: the checks of docs/model.md ("Packing models"), invariants, the registry and the fitted model."""
 
 import numpy as np
 import pytest
@@ -49,7 +49,7 @@ def test_interaction_in_unit_interval_and_decreasing(model):
         assert np.all(np.diff(h) <= 1e-12)
 
 
-# --- MODEL.md checks ----------------------------------------------------------------------------
+# --- the checks of docs/model.md ----------------------------------------------------------------------------
 
 @pytest.mark.parametrize("constants", ALL_CONSTANTS)
 @pytest.mark.parametrize("pure", [(0.64, 0.64), (0.58, 0.58), (0.60, 0.66)])
@@ -101,7 +101,8 @@ def test_1991_and_1996_constants_agree():
             d = np.abs(YuStandish(p, constants="1991").phi_j(delta, alpha)
                        - YuStandish(p, constants="1996").phi_j(delta, alpha))
             worst = max(worst, d.max())
-    # MODEL.md: "to about 0.001 in phi"; the largest difference (delta 3-4) is 0.0022
+    # the design notes said "to about 0.001 in phi"; the largest difference (delta 3-4) is 0.0022
+    # (docs/model.md, "Where the code differs from the design notes")
     assert 0 < worst < 0.0025
 
 

@@ -1,4 +1,5 @@
-"""Addition scenarios and the paper's qualitative claims (MODEL.md, VALIDATION.md item 6)."""
+"""Addition scenarios and the paper's qualitative claims (docs/model.md, "Addition scenarios";
+docs/validation_targets.md section 5, claim 6)."""
 
 import numpy as np
 import pytest

@@ -11,7 +11,7 @@ from susp_cli.sim.packing import max_overlap, random_packing, species_counts
 
 
 def test_species_counts_reference_state_point():
-    # VALIDATION.md: N = 500, delta 4, alpha 0.25 -> 478 small, 22 large, realised alpha 0.2534
+    # docs/validation_targets.md section 3: N = 500, delta 4, alpha 0.25 -> 478 small, 22 large, realised 0.2534
     n_small, n_large, alpha_r = species_counts(500, 0.25, 4.0)
     assert (n_small, n_large) == (478, 22)
     assert round(alpha_r, 4) == 0.2534
@@ -62,7 +62,7 @@ def min_gap(pos, radius, L):
 
 
 CASES = [
-    (500, 0.55, 4.0, 0.25),   # the reference state point of VALIDATION.md
+    (500, 0.55, 4.0, 0.25),   # the reference state point of docs/validation_targets.md
     (500, 0.62, 1.4, 0.5),    # dense, for the jamming test
     (500, 0.66, 4.0, 0.25),   # the top of the range
     (600, 0.55, 12.0, 0.5),   # largest size ratio: one large sphere among many small

@@ -30,7 +30,7 @@ DELTA2_JAMMING = DATA / "validation_delta2" / "jamming.nc"
 # (Euler at disp_max 2e-3, single-precision PARDISO refined): the same point, three seeds each
 REFERENCE_SETS = {"reference": {"disp_max": 1e-3}, "reference_default": {"disp_max": 2e-3}}
 
-# LF_DEM's public reference point (shared/design/VALIDATION.md section 3).
+# LF_DEM's public reference point (docs/validation_targets.md section 3).
 LFDEM_POINT = {"delta": 4.0, "alpha": 0.25, "phi": 0.55, "stress": 1885.0, "kn": 2e5, "n_particles": 500}
 LFDEM_ETA_R, LFDEM_SEM = 96.0, 10.0
 LFDEM_CONTACT_SHARE = 0.93
@@ -91,7 +91,7 @@ def test_reference_runs_match_lfdem(folder):
             for key, value in {**LFDEM_POINT, **REFERENCE_SETS[folder]}.items():
                 assert params[key] == pytest.approx(value), (path.name, key)
             assert str(ds["status"].values) == "ok"
-            assert float(ds["strain_reached"]) - params["transient_strain"] >= 5.0  # VALIDATION.md: >= 5 strain units
+            assert float(ds["strain_reached"]) - params["transient_strain"] >= 5.0  # docs/validation_targets.md section 3: >= 5 strain units
             eta.append(float(ds["eta_r"]))
             sem.append(float(ds["eta_r_sem"]))
             contact.append(float(ds["eta_r_contact"]) / float(ds["eta_r"]))
@@ -140,7 +140,7 @@ def _measured(st: dict) -> np.ndarray:
 
 
 def test_shear_thickening(results):
-    """Claim (VALIDATION.md 2): eta_r on the frictional branch (stress 100) is well above the
+    """Claim (docs/validation_targets.md section 5, claim 2): eta_r on the frictional branch (stress 100) is well above the
     nearly frictionless one (stress 0.1), at every (alpha, phi) where both flowed."""
     lo, hi = _branches(results)
     checked = 0

@@ -8,7 +8,7 @@ One frame per snapshot, appended to one file per job::
     La  x y z  a
     ...
 
-Conventions (PHYSICS.md): lengths in a_S (the small-particle radius); x is the
+Conventions (docs/physics.md, "System"): lengths in a_S (the small-particle radius); x is the
 flow direction, y the gradient direction, z the vorticity direction; the box is
 the cube [0, L)^3 (or wherever the engine keeps its positions: they are written
 as given).

@@ -16,7 +16,7 @@ rest of ``susp``::
 is imported, or without any import if a package announces it under the entry
 point group ``susp.packing_models`` (``name = "module:Class"``).
 
-Notation (MODEL.md): ``delta = a_L/a_S >= 1``, ``r = 1/delta``, ``alpha`` =
+Notation (docs/model.md): ``delta = a_L/a_S >= 1``, ``r = 1/delta``, ``alpha`` =
 volume fraction of the solids that is small particles, specific volumes
 ``V = 1/phi``.  All quantities are dimensionless volume fractions.
 """
@@ -123,10 +123,11 @@ def linear_mixture_phi_j(phi_l, phi_s, alpha, f, g) -> np.ndarray:
         V_small_dominant = (V_L - (V_L - 1) g) X_L + V_S X_S
         phi_J = 1 / max(V_large_dominant, V_small_dominant)
 
-    MODEL.md writes the fines term of the large-dominant branch with V_L; that
+    The design notes wrote the fines term of the large-dominant branch with V_L; that
     is the same for equal pure values (the only case its checks use), but only
     V_S makes ``alpha = 1`` give ``phi_S`` and ``delta = 1`` the linear mix
-    ``V_L X_L + V_S X_S`` when the pure values differ (de Larrard's form).
+    ``V_L X_L + V_S X_S`` when the pure values differ (de Larrard's form;
+    docs/model.md, "Where the code differs from the design notes").
     """
     v_l = 1.0 / np.asarray(phi_l, dtype=float)
     v_s = 1.0 / np.asarray(phi_s, dtype=float)
@@ -169,7 +170,7 @@ class LinearMixturePacking(PackingModel):
         return f"{self.name} (phi_L = {self.phi_l:g}, phi_S = {self.phi_s:g})"
 
 
-# Yu-Standish constants (MODEL.md): f = (1-r)^a + b r (1-r)^c, g = (1-r)^d + e r (1-r)^h.
+# Yu-Standish constants (docs/model.md, "Packing models"): f = (1-r)^a + b r (1-r)^c, g = (1-r)^d + e r (1-r)^h.
 YS_CONSTANTS: dict[str, tuple[float, float, float, float, float, float]] = {
     "1991": (3.33, 2.81, 2.77, 1.97, 0.36, 3.67),
     "1996": (3.3, 2.8, 2.7, 2.0, 0.4, 3.7),

@@ -1,6 +1,6 @@
 """Cubic periodic box with Lees-Edwards images in the gradient direction.
 
-Conventions (PHYSICS.md): x = flow, y = gradient, z = vorticity; the box is
+Conventions (docs/physics.md, "System"): x = flow, y = gradient, z = vorticity; the box is
 [0, L)^3 with L in units of a_S.  The periodic image of the box at +L in y
 is shifted by +offset in x, with ``offset = (strain * L) mod L`` in [0, L):
 the image box at +L moves with velocity ``+shear_rate * L * e_x`` relative

@@ -9,7 +9,7 @@ Conventions (Kim & Karrila, "Microhydrodynamics", ch. 11):
 * the singular terms are ``~ 1/xi`` (X^A, X^G, X^M) and ``~ log(1/xi)``
   (Y^A, Y^B, Y^C, Y^G, Y^H, Y^M).  The regularised coefficients are
   ``lub = 1/(xi + delta_lub)`` and ``loglub = log(lub)``; at and past
-  contact (xi <= 0) the value at xi = 0 is kept (PHYSICS.md);
+  contact (xi <= 0) the value at xi = 0 is kept (docs/physics.md, "Resistance");
 * units: forces F/(6 pi eta0), i.e. the Stokes drag of a sphere of radius a
   is ``a``; the dimensional prefactors of the 11/12/21/22 functions
   (6 pi a0, 3 pi (a0+a1), 4 pi a0^2, pi (a0+a1)^2, 8 pi a0^3 ...) are

@@ -3,7 +3,7 @@
 A pair (i, j) is a neighbour when the minimum-image centre distance is
 ``r < a_i + a_j + gap_factor * lub_length(a_i, a_j) + skin`` [a_S].
 
-Scheme (PHYSICS.md, performance notes): particles are split into radius
+Scheme (docs/physics.md, "Neighbour search"): particles are split into radius
 classes (factor-2 bins above the smallest radius present; a bidisperse
 system has one class per species when delta >= 2).  Each class has its own
 cell grid, with cells half as wide as the class's own pair range (wider
@@ -51,7 +51,7 @@ def lub_length(a_i, a_j):
     """Length that scales the lubrication cut-off gap of a pair [a_S].
 
     ``(a_i + a_j)/2`` when ``0.5 < a_i/a_j < 2``, else ``min(a_i, a_j)``
-    (LF_DEM's rule, PHYSICS.md).  Written in terms of (larger, smaller) so
+    (LF_DEM's rule; docs/physics.md, "Resistance").  Written in terms of (larger, smaller) so
     it is exactly symmetric in its arguments.
     """
     big = max(a_i, a_j)

@@ -2,7 +2,7 @@
 names, defaults, units and allowed ranges.  The run spec (``susp_cli.spec``)
 and the ``susp simulate`` options take their defaults from here.
 
-Units (PHYSICS.md): length a_S, force F0 (critical load), viscosity eta0,
+Units (docs/physics.md, "Units"): length a_S, force F0 (critical load), viscosity eta0,
 stress sigma0 = F0/(6 pi a_S^2), rate F0/(6 pi eta0 a_S^2), strain 1.
 """
 

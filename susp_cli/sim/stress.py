@@ -1,7 +1,7 @@
 """Particle stress of the pair interactions, split by pair class (SS, LS, LL).
 
 All sums here are in reduced units (forces F/(6 pi eta0) x lengths); the
-stress in sigma0 is ``6 pi / V`` times them (PHYSICS.md units: sigma0 =
+stress in sigma0 is ``6 pi / V`` times them (docs/physics.md, "Units": sigma0 =
 F0/(6 pi a_S^2) and the drag of a sphere is a).  Components are stored as
 (xx, xy, xz, yy, yz, zz).
 """

@@ -24,8 +24,8 @@ from pathlib import Path
 import susp_cli
 
 # Placeholder until benchmarks/results/engine.csv exists: 0.1 s per unit strain
-# per particle at N = 500, step cost growing as N^1.6 (VALIDATION.md: the
-# sparse Cholesky of LF_DEM).
+# per particle at N = 500, step cost growing as N^1.6 (docs/validation_targets.md
+# section 4: the sparse Cholesky of LF_DEM).
 PLACEHOLDER_S_PER_STRAIN_PER_PARTICLE = 0.1
 PLACEHOLDER_N_REF = 500
 PLACEHOLDER_EXPONENT = 1.6
