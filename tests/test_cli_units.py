@@ -11,7 +11,7 @@ import xarray as xr
 from cli_helpers import run
 from susp_cli.commands.plot import make_figure
 from susp_cli.commands.predict import build_model
-from susp_cli.model.figures import addition_figure, flow_curve_figure
+from susp_cli.plotting.model import addition_figure, flow_curve_figure
 from susp_cli.model.scenarios import predict_addition, predict_flow_curve
 from susp_cli.units import PhysicalUnits, add_physical_variables
 from test_plotting import errorbars, make_results

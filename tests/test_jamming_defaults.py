@@ -8,8 +8,8 @@ import pytest
 import xarray as xr
 
 from cli_helpers import run
-from susp_cli.commands.fit import yu_standish_curves
 from susp_cli.commands.plot import make_figure
+from susp_cli.plotting.results import yu_standish_from_endpoints
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 from susp_cli.schema import empty_jamming
 
@@ -34,9 +34,9 @@ def test_jamming_figures_fall_back_to_the_packing_defaults(tmp_path):
         # the pure species (alpha = 0 and 1) of the Yu-Standish curve are the defaults
         assert x[0] == 0.0 and x[-1] == 1.0
         assert y[0] == pytest.approx(want) and y[-1] == pytest.approx(want)
-    curves = yu_standish_curves(mixtures_only())
-    for branch, want in (("0", DEFAULT_PHI_J0), ("mu", DEFAULT_PHI_JMU)):
-        alpha, phi_j = curves[(branch, 4.0)]
+    # `susp fit --plot` draws the same figure from the same curves, with the same fallback
+    ys = yu_standish_from_endpoints(mixtures_only(), "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
+    for phi_j, want in zip(ys(4.0, np.array([0.0, 1.0])), (DEFAULT_PHI_J0, DEFAULT_PHI_JMU)):
         assert phi_j[0] == pytest.approx(want) and phi_j[-1] == pytest.approx(want)
 
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from susp_cli.plotting.results import realization_stats
+from susp_cli.plotting.results import curve_stats
 from susp_cli.schema import check_results
 
 DATA = Path(__file__).resolve().parents[1] / "docs" / "data"
@@ -30,7 +30,7 @@ DELTA2_JAMMING = DATA / "validation_delta2" / "jamming.nc"
 # (Euler at disp_max 2e-3, single-precision PARDISO refined): the same point, three seeds each
 REFERENCE_SETS = {"reference": {"disp_max": 1e-3}, "reference_default": {"disp_max": 2e-3}}
 
-# LF_DEM's public reference point (shared/design/VALIDATION.md section 3).
+# LF_DEM's public reference point (docs/validation_targets.md section 3).
 LFDEM_POINT = {"delta": 4.0, "alpha": 0.25, "phi": 0.55, "stress": 1885.0, "kn": 2e5, "n_particles": 500}
 LFDEM_ETA_R, LFDEM_SEM = 96.0, 10.0
 LFDEM_CONTACT_SHARE = 0.93
@@ -57,7 +57,7 @@ def _curve(ds: xr.Dataset, var: str = "eta_r", over: str | None = None, **sel) -
     sub = ds.sel(**sel)
     free = [d for d in sub["eta_r"].dims if d != "realization"]
     assert len(free) == 1, free
-    return sub[free[0]].values, realization_stats(sub, var, over=over)
+    return sub[free[0]].values, curve_stats(sub, var, over=over)
 
 
 def _alpha_curves(ds: xr.Dataset, stress: float):
@@ -91,7 +91,7 @@ def test_reference_runs_match_lfdem(folder):
             for key, value in {**LFDEM_POINT, **REFERENCE_SETS[folder]}.items():
                 assert params[key] == pytest.approx(value), (path.name, key)
             assert str(ds["status"].values) == "ok"
-            assert float(ds["strain_reached"]) - params["transient_strain"] >= 5.0  # VALIDATION.md: >= 5 strain units
+            assert float(ds["strain_reached"]) - params["transient_strain"] >= 5.0  # docs/validation_targets.md section 3: >= 5 strain units
             eta.append(float(ds["eta_r"]))
             sem.append(float(ds["eta_r_sem"]))
             contact.append(float(ds["eta_r_contact"]) / float(ds["eta_r"]))
@@ -140,7 +140,7 @@ def _measured(st: dict) -> np.ndarray:
 
 
 def test_shear_thickening(results):
-    """Claim (VALIDATION.md 2): eta_r on the frictional branch (stress 100) is well above the
+    """Claim (docs/validation_targets.md section 5, claim 2): eta_r on the frictional branch (stress 100) is well above the
     nearly frictionless one (stress 0.1), at every (alpha, phi) where both flowed."""
     lo, hi = _branches(results)
     checked = 0
@@ -149,7 +149,7 @@ def test_shear_thickening(results):
             alpha, st_lo = _curve(results, delta=delta, phi=phi, stress=lo)
             _, st_hi = _curve(results, delta=delta, phi=phi, stress=hi)
             both = _measured(st_lo) & _measured(st_hi)
-            err = np.hypot(st_lo["err"], st_hi["err"])
+            err = np.hypot(st_lo["sem"], st_hi["sem"])
             for i in np.nonzero(both)[0]:
                 assert st_hi["mean"][i] - st_lo["mean"][i] > 2.0 * err[i], (delta, alpha[i], phi)
                 checked += 1
@@ -166,7 +166,7 @@ def test_eta_r_minimum_at_intermediate_alpha(results):
         m = _measured(st)
         if m.sum() < 3 or not (m[alpha <= 0.1].any() and m[alpha >= 0.75].any()):
             continue  # needs points on both sides of the middle
-        a, eta, err = alpha[m], st["mean"][m], st["err"][m]
+        a, eta, err = alpha[m], st["mean"][m], st["sem"][m]
         k = int(np.argmin(eta))
         assert 0 < k < len(a) - 1, (delta, phi, a[k])
         for end in (0, len(a) - 1):
@@ -187,7 +187,7 @@ def test_pure_species_agree_at_high_stress(results):
         if alpha[i0] != 0.0 or alpha[i1] != 1.0 or not (_measured(st)[i0] and _measured(st)[i1]):
             continue
         diff = abs(st["mean"][i0] - st["mean"][i1])
-        assert diff <= 2.0 * np.hypot(st["err"][i0], st["err"][i1]), (delta, phi)
+        assert diff <= 2.0 * np.hypot(st["sem"][i0], st["sem"][i1]), (delta, phi)
         checked += 1
     if not checked:
         pytest.skip("not measured yet: alpha 0 and alpha 1 at stress 100 (configs/validation.yaml)")
@@ -207,7 +207,7 @@ def test_large_particles_thicken_first(results):
             continue
         j = one[0]
         for i in small:
-            assert st["mean"][i] - st["mean"][j] > 2.0 * np.hypot(st["err"][i], st["err"][j]), (delta, phi, alpha[i])
+            assert st["mean"][i] - st["mean"][j] > 2.0 * np.hypot(st["sem"][i], st["sem"][j]), (delta, phi, alpha[i])
             checked += 1
     if not checked:
         pytest.skip("not measured yet: alpha 0 and alpha 1 at the lowest stress (configs/validation.yaml)")
@@ -291,7 +291,7 @@ def test_mixtures_below_pure_small_at_high_stress(results):
             continue
         k = mix[int(np.argmin(st["mean"][mix]))]
         j = one[0]
-        assert st["mean"][j] - st["mean"][k] > 2.0 * np.hypot(st["err"][j], st["err"][k]), (delta, phi)
+        assert st["mean"][j] - st["mean"][k] > 2.0 * np.hypot(st["sem"][j], st["sem"][k]), (delta, phi)
         checked += 1
     if not checked:
         pytest.skip("not measured yet: a mixture and alpha 1 at stress 100")

@@ -193,7 +193,7 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
     ds = add_physical_variables(ds, units)
     fig = None
     if plot is not None:
-        from susp_cli.model.figures import addition_figure
+        from susp_cli.plotting.model import addition_figure
 
         fig = addition_figure(ds, units=units)
     console = _console()
@@ -329,7 +329,7 @@ def flow_curve(
     ds = add_physical_variables(ds, units)
     fig = None
     if plot is not None:
-        from susp_cli.model.figures import flow_curve_figure
+        from susp_cli.plotting.model import flow_curve_figure
 
         fig = flow_curve_figure(ds, units=units)
     console = _console()

@@ -9,14 +9,15 @@ jamming dataset (``jamming.nc``, dims ``delta, alpha``).
 * :func:`contact_contributions`: eta_r^LL, eta_r^LS, eta_r^SS over eta_r
   against alpha (Fig. 4a).
 
-Statistics over realizations (:func:`realization_stats`): the point is the
-mean over the realizations that flowed (status ``ok``) and the error bar its
-standard error (std with ddof 1 over sqrt(n)); with a single realization the
-error bar is that job's own block-averaging error (``eta_r_sem``).  A point is
-*jammed* when any of its finished realizations jammed (its mean eta_r is then
-infinite): it is drawn as an upward triangle at the top edge of the axes, in
-the colour of its line, never hidden.  Missing and failed jobs are left out;
-a point with none finished is a gap.
+Statistics over realizations: :func:`susp_cli.analysis.realization_stats`,
+the same that ``susp show`` prints and ``susp fit`` fits.  The point is the
+mean over the realizations that flowed and the error bar its standard error
+(the larger of the spread's and the jobs' own block-averaging errors pooled;
+one realization: its own error).  A point is *jammed* when any of its
+finished realizations jammed (its mean eta_r is then infinite): it is drawn as
+an upward triangle at the top edge of the axes, in the colour of its line,
+never hidden.  Missing and failed jobs are left out; a point with none
+finished is a gap.
 
 Units: stress sigma/sigma0 with sigma0 = F0/(6 pi a_S^2); eta_r = eta/eta0.
 """
@@ -37,20 +38,20 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from susp_cli.analysis import realization_mean_error  # noqa: E402
+from susp_cli.analysis import realization_stats  # noqa: E402
 from susp_cli.errors import InputError  # noqa: E402
-from susp_cli.plotting.common import STYLE, save  # noqa: E402
+from susp_cli.plotting.common import save  # noqa: E402
+from susp_cli.plotting.style import LABELS, SYMBOLS, fmt, log_axes, series_colors, styled, value_label  # noqa: E402
 from susp_cli.units import NONE, PhysicalUnits  # noqa: E402
 
-__all__ = ["flow_curves", "eta_alpha", "jamming_points", "contact_contributions", "realization_stats",
+__all__ = ["flow_curves", "eta_alpha", "jamming_points", "contact_contributions", "curve_stats",
            "yu_standish_from_endpoints", "save", "JAMMED_GID", "STRESS_LABEL"]
 
-STRESS_LABEL = r"$\sigma/\sigma_0$,  $\sigma_0 = F_0/6\pi a_S^2$"
-ETA_LABEL = r"relative viscosity $\eta_r = \eta/\eta_0$"
-ALPHA_LABEL = r"$\alpha$ (small-particle fraction of the solids volume)"
-SYMBOL = {"delta": r"\Delta", "alpha": r"\alpha", "phi": r"\phi", "stress": r"\sigma/\sigma_0"}
+STRESS_LABEL, ETA_LABEL, ALPHA_LABEL = LABELS["stress"], LABELS["eta_r"], LABELS["alpha"]
 #: gid of the Line2D that carries the jammed markers of one series.
 JAMMED_GID = "jammed"
+#: gid of the open circles over the jamming points that `susp fit` flagged.
+FLAGGED_GID = "flagged"
 JAMMED_Y = 0.965  # axes fraction of the jammed markers: just under the top edge
 JAMMED_STEP = 0.045  # axes fraction between jammed markers of several series at one x
 PAIRS = (("LL", "#0072B2", "s"), ("LS", "#009E73", "o"), ("SS", "#E69F00", "D"))
@@ -60,10 +61,6 @@ PAIRS = (("LL", "#0072B2", "s"), ("LS", "#009E73", "o"), ("SS", "#E69F00", "D"))
 # ---------------------------------------------------------------------------
 
 
-def _fmt(v: float) -> str:
-    return f"{float(v):g}"
-
-
 def pick(ds: xr.Dataset, dim: str, value: float | None, why: str = "") -> float:
     """The coordinate value of ``dim`` matching ``value``.
 
@@ -71,105 +68,32 @@ def pick(ds: xr.Dataset, dim: str, value: float | None, why: str = "") -> float:
     naming the option ``--dim`` and listing the available values.
     """
     coord = np.asarray(ds[dim].values, dtype=float)
-    avail = ", ".join(_fmt(v) for v in coord)
+    avail = ", ".join(fmt(v) for v in coord)
     if value is None:
         if len(coord) == 1:
             return float(coord[0])
         raise InputError(f"--{dim}: required{why}, the dataset has several values (available: {avail})")
     hit = np.nonzero(np.isclose(coord, float(value), rtol=1e-6, atol=1e-12))[0]
     if len(hit) == 0:
-        raise InputError(f"--{dim} = {_fmt(value)}: not in the dataset (available: {avail})")
+        raise InputError(f"--{dim} = {fmt(value)}: not in the dataset (available: {avail})")
     return float(coord[hit[0]])
 
 
-def _status(ds: xr.Dataset) -> xr.DataArray:
-    if "status" in ds:
-        return ds["status"].astype(str)
-    # no status variable: infer it from eta_r (inf jammed, finite ok, NaN missing)
-    eta = ds["eta_r"]
-    return xr.where(np.isinf(eta), "jammed", xr.where(np.isfinite(eta), "ok", "missing"))
-
-
-def realization_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = None) -> dict[str, np.ndarray]:
-    """Mean, error bar, jammed flag and count over ``realization``.
+def curve_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = None) -> dict[str, np.ndarray]:
+    """:func:`susp_cli.analysis.realization_stats` of one curve, as numpy arrays.
 
     ``ds`` is a selection whose only dimensions besides ``realization`` are
-    the ones of the curve.  ``var`` is a data variable, or ``over`` given:
-    the ratio ``var / over`` taken realization by realization (e.g. the
-    contact share ``eta_r_contact_LS / eta_r``).  Returns numpy arrays
-    ``mean``, ``err``, ``jammed`` (bool), ``n`` (flowing realizations used).
-
-    err: for n >= 2 the larger of the standard error over realizations and
-    the jobs' own errors pooled (sqrt(sum sem^2)/n); for n == 1 the job's own
-    error, ``<var>_sem`` if the dataset has it (``eta_r_sem`` for
-    eta_r), combined in quadrature with the relative error of ``over`` for a
-    ratio; NaN when no such variable exists.
+    the ones of the curve.  Keys ``mean``, ``sem``, ``jammed`` (bool) and
+    ``n`` (flowing realizations).
     """
-    status = _status(ds)
-    ok = status == "ok"
-    jammed_r = (status == "jammed") | (np.isinf(ds["eta_r"]) & (status != "failed") & (status != "missing"))
-    values = ds[var] if over is None else ds[var] / ds[over]
-    good = ok & np.isfinite(values)
-    v = values.where(good)
-
-    def own_sem(name: str) -> xr.DataArray | None:
-        sem_name = "eta_r_sem" if name == "eta_r" else f"{name}_sem"
-        return ds[sem_name] if sem_name in ds else None
-
-    per_r = own_sem(var)
-    if over is not None:
-        s_over = own_sem(over)
-        if per_r is not None or s_over is not None:
-            # a relative error that is not known (NaN) counts as 0, so the other still shows
-            rel_var = (per_r / ds[var]).fillna(0.0) if per_r is not None else 0.0 * ds[var]
-            rel_over = (s_over / ds[over]).fillna(0.0) if s_over is not None else 0.0 * ds[over]
-            per_r = np.abs(values) * np.sqrt(rel_var ** 2 + rel_over ** 2)
-    mean, err, n = realization_mean_error(v, per_r)
-    jammed = jammed_r.any("realization")
-    mean = mean.where(~jammed & (n > 0))
-    err = err.where(~jammed & (n > 0))
-    return {"mean": np.asarray(mean.values, dtype=float), "err": np.asarray(err.values, dtype=float),
-            "jammed": np.asarray(jammed.values, dtype=bool), "n": np.asarray(n.values, dtype=int)}
+    st = realization_stats(ds, var, over=over)
+    return {"mean": np.asarray(st["mean"].values, dtype=float), "sem": np.asarray(st["sem"].values, dtype=float),
+            "jammed": np.asarray(st["jammed"].values, dtype=bool), "n": np.asarray(st["n"].values, dtype=int)}
 
 
 # ---------------------------------------------------------------------------
 # drawing helpers
 # ---------------------------------------------------------------------------
-
-
-def _styled(func):
-    """Run a figure function under the house style (rcParams are read when
-    artists are created, so the whole drawing happens inside the context)."""
-    import functools
-
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        with matplotlib.rc_context(STYLE):
-            return func(*args, **kwargs)
-
-    return wrapper
-
-
-class _LogLabels(matplotlib.ticker.LogFormatterSciNotation):
-    """Log-axis labels: plain numbers (20, 40, 100) on an axis spanning less
-    than two decades, where '4 x 10^1' is hard to read; powers of ten otherwise."""
-
-    def __call__(self, x, pos=None):
-        label = super().__call__(x, pos)
-        if not label or self.axis is None:
-            return label
-        lo, hi = sorted(abs(v) for v in self.axis.get_view_interval())
-        if lo > 0 and np.log10(hi / lo) < 2 and 1e-3 <= abs(x) < 1e5:
-            return f"{x:g}"
-        return label
-
-
-def _log_axes(ax: Axes, which: str = "xy") -> None:
-    for name in which:
-        axis = ax.xaxis if name == "x" else ax.yaxis
-        (ax.set_xscale if name == "x" else ax.set_yscale)("log")
-        axis.set_major_formatter(_LogLabels())
-        axis.set_minor_formatter(_LogLabels(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
 
 
 def _new_figure(ncols: int = 1, width: float | None = None) -> tuple[Figure, list[Axes]]:
@@ -178,17 +102,11 @@ def _new_figure(ncols: int = 1, width: float | None = None) -> tuple[Figure, lis
     return fig, axes
 
 
-def _series_colors(n: int, cmap: str = "viridis") -> list:
-    cm = matplotlib.colormaps[cmap]
-    top = 0.78 if cmap == "plasma" else 0.85  # stop before the colours too pale on white
-    return [cm(x) for x in (np.linspace(0.0, top, n) if n > 1 else [0.35])]
-
-
 def _plot_series(ax: Axes, x, stats, color, label, marker="o", jammed=True, ls="-") -> bool:
     """One curve with error bars, and its jammed points as triangles at the top
     edge.  Returns whether anything was drawn."""
     x = np.asarray(x, dtype=float)
-    mean, err = stats["mean"], stats["err"]
+    mean, err = stats["mean"], stats["sem"]
     has_data = bool(np.isfinite(mean).any())
     if has_data:
         # error bars where known; points without one are still drawn
@@ -246,7 +164,7 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: tuple[int, int] | None =
     if n_real is None:
         labels.append("error bar: s.e.m. over\nrealizations")
     elif n_real[1] <= 1:
-        # one realization: realization_stats uses the job's own (block-averaged) standard error
+        # one realization: the error bar is the job's own (block-averaged) standard error
         labels.append("error bar: standard error\n(blocking, 1 run)")
     elif n_real[0] == n_real[1]:
         labels.append(f"error bar: s.e.m. over\n{n_real[1]} realizations")
@@ -257,13 +175,6 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: tuple[int, int] | None =
         labels.append("jammed")
     ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
               frameon=False, handlelength=1.8)
-
-
-def _value_label(dim: str, v: float) -> str:
-    if dim == "stress" and (v == 0 or np.isinf(v)):
-        end = "0" if v == 0 else r"\infty"
-        return f"${SYMBOL[dim]} \\to {end}$"
-    return f"${SYMBOL[dim]} = {_fmt(v)}$"
 
 
 # where the two rate-independent limits sit on a log stress axis: this many
@@ -288,7 +199,7 @@ def _plot_limits(ax: Axes, stress: np.ndarray, stats: dict, color) -> None:
         if s not in pos:
             continue
         x = pos[s]
-        m, e = stats["mean"][k], stats["err"][k]
+        m, e = stats["mean"][k], stats["sem"][k]
         if np.isfinite(m):
             xs = [x / 10 ** LIMIT_HALF_DECADES, x * 10 ** LIMIT_HALF_DECADES]
             ax.plot(xs, [m, m], color=color, lw=2.2, solid_capstyle="butt", zorder=3)
@@ -335,7 +246,7 @@ def _label_limits(ax: Axes, stress: np.ndarray) -> None:
 
 
 def _title(**fixed: float) -> str:
-    return ",  ".join(_value_label(k, v) for k, v in fixed.items())
+    return ",  ".join(value_label(k, v) for k, v in fixed.items())
 
 
 def _check_results(ds: xr.Dataset, needs: tuple[str, ...] = ("eta_r",)) -> None:
@@ -356,10 +267,10 @@ def _need_values(stats_list: list[dict], what: str) -> None:
 
 def _in_units(stats: dict, scale: float) -> dict:
     """Realization statistics of eta_r in the viscosity unit of the axis (eta_r, or eta [Pa s])."""
-    return {**stats, "mean": stats["mean"] * scale, "err": stats["err"] * scale}
+    return {**stats, "mean": stats["mean"] * scale, "sem": stats["sem"] * scale}
 
 
-@_styled
+@styled
 def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
                 alpha: float | None = None, per: str = "alpha", units: PhysicalUnits = NONE) -> Figure:
     """eta_r against stress (log-log), one line per alpha at fixed (delta, phi)
@@ -375,21 +286,21 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
     stress = np.asarray(ds["stress"].values, dtype=float)
     fig, (ax,) = _new_figure()
     values = np.asarray(ds[per].values, dtype=float)
-    stats = [realization_stats(sub.sel({per: v}).transpose("stress", "realization")) for v in values]
-    _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
+    stats = [curve_stats(sub.sel({per: v}).transpose("stress", "realization")) for v in values]
+    _need_values(stats, f"at delta = {fmt(d)}, {fixed_dim} = {fmt(f)}")
     stats = [_in_units(st, units.viscosity_scale) for st in stats]
     stress = stress * units.stress_scale  # sigma/sigma0, or sigma [Pa]: 0 and inf stay the limits
     any_jam = False
     # the finite stresses as curves; the exact limits 0 and inf as plateaus at the axis ends
     finite = (stress > 0) & np.isfinite(stress)
-    for v, st, c in zip(values, stats, _series_colors(len(values))):
-        _plot_series(ax, stress[finite], {k: a[finite] for k, a in st.items()}, c, _value_label(per, v))
+    for v, st, c in zip(values, stats, series_colors(len(values))):
+        _plot_series(ax, stress[finite], {k: a[finite] for k, a in st.items()}, c, value_label(per, v))
         if not finite.all():
             if not finite.any():
-                ax.plot([], [], color=c, lw=2.2, label=_value_label(per, v))
+                ax.plot([], [], color=c, lw=2.2, label=value_label(per, v))
             _plot_limits(ax, stress, st, c)
         any_jam |= bool(st["jammed"].any())
-    _log_axes(ax, "xy")
+    log_axes(ax, "xy")
     if not finite.all():
         _label_limits(ax, stress)
     ax.set_xlabel(units.stress_label(STRESS_LABEL))
@@ -404,7 +315,7 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
 # ---------------------------------------------------------------------------
 
 
-@_styled
+@styled
 def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
               stress: float | None = None, per: str = "phi", units: PhysicalUnits = NONE) -> Figure:
     """eta_r against alpha (log y), one line per phi at fixed (delta, stress)
@@ -419,16 +330,16 @@ def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None =
     sub = ds.sel(delta=d, **{fixed_dim: f})
     alpha = np.asarray(ds["alpha"].values, dtype=float)
     values = np.asarray(ds[per].values, dtype=float)
-    stats = [realization_stats(sub.sel({per: v}).transpose("alpha", "realization")) for v in values]
-    _need_values(stats, f"at delta = {_fmt(d)}, {fixed_dim} = {_fmt(f)}")
+    stats = [curve_stats(sub.sel({per: v}).transpose("alpha", "realization")) for v in values]
+    _need_values(stats, f"at delta = {fmt(d)}, {fixed_dim} = {fmt(f)}")
     stats = [_in_units(st, units.viscosity_scale) for st in stats]
     fig, (ax,) = _new_figure()
     any_jam = False
-    colors = _series_colors(len(values), "plasma" if per == "stress" else "viridis")
+    colors = series_colors(len(values), "plasma" if per == "stress" else "viridis")
     for v, st, c in zip(values, stats, colors):
-        _plot_series(ax, alpha, st, c, _value_label(per, v) + (units.stress_text(v) if per == "stress" else ""))
+        _plot_series(ax, alpha, st, c, value_label(per, v) + (units.stress_text(v) if per == "stress" else ""))
         any_jam |= bool(st["jammed"].any())
-    _log_axes(ax, "y")
+    log_axes(ax, "y")
     ax.set_xlim(-0.04, 1.04)
     ax.set_xlabel(ALPHA_LABEL)
     ax.set_ylabel(units.viscosity_label(ETA_LABEL))
@@ -442,7 +353,7 @@ def eta_alpha(ds: xr.Dataset, *, delta: float | None = None, phi: float | None =
 # ---------------------------------------------------------------------------
 
 
-@_styled
+@styled
 def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
                           stress: float | None = None) -> Figure:
     """eta_r^XX / eta_r for contact pairs XX = LL, LS, SS against alpha at
@@ -455,11 +366,11 @@ def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: fl
     s = pick(ds, "stress", stress, " for the contact contributions")
     sub = ds.sel(delta=d, phi=p, stress=s).transpose("alpha", "realization")
     alpha = np.asarray(ds["alpha"].values, dtype=float)
-    stats = [realization_stats(sub, name, over="eta_r") for name in names]
-    _need_values(stats, f"at delta = {_fmt(d)}, phi = {_fmt(p)}, stress = {_fmt(s)}")
+    stats = [curve_stats(sub, name, over="eta_r") for name in names]
+    _need_values(stats, f"at delta = {fmt(d)}, phi = {fmt(p)}, stress = {fmt(s)}")
     fig, (ax,) = _new_figure()
     if "eta_r_contact" in sub:
-        _plot_series(ax, alpha, realization_stats(sub, "eta_r_contact", over="eta_r"), "0.55",
+        _plot_series(ax, alpha, curve_stats(sub, "eta_r_contact", over="eta_r"), "0.55",
                      "all contacts", marker="", jammed=False, ls="--")
     for (pair, color, marker), st in zip(PAIRS, stats):
         _plot_series(ax, alpha, st, color, rf"$\eta_r^{{\rm {pair}}}/\eta_r$", marker=marker, jammed=False)
@@ -470,7 +381,7 @@ def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: fl
     ax.set_xlim(-0.04, 1.04)
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel(ALPHA_LABEL)
-    ax.set_ylabel(r"contact share $\eta_r^{XX}/\eta_r$")
+    ax.set_ylabel(LABELS["contact_share"])
     ax.set_title(_title(delta=d, phi=p, stress=s))
     _finish(ax, any_jammed=any_jam, n_real=_runs_used(stats))
     return fig
@@ -526,10 +437,9 @@ def _overlay_sampled(ax: Axes, results: xr.Dataset, delta: float, stress: float,
     """The (alpha, phi) state points of ``results`` at one stress: hollow
     circles where they flowed, crosses where they jammed (shifted by
     ``shift`` in alpha so that several deltas stay apart)."""
-    sub = results.sel(delta=delta, stress=stress)
-    status = _status(sub)
-    jam = ((status == "jammed") | np.isinf(sub["eta_r"])).any("realization").transpose("alpha", "phi").values
-    flow = (status == "ok").any("realization").transpose("alpha", "phi").values & ~jam
+    st = realization_stats(results.sel(delta=delta, stress=stress)).transpose("alpha", "phi")
+    jam = st["jammed"].values
+    flow = (st["n"] > 0).values & ~jam
     aa, pp = np.meshgrid(np.asarray(results["alpha"].values, dtype=float) + shift, results["phi"].values,
                          indexing="ij")
     if flow.any():
@@ -539,7 +449,7 @@ def _overlay_sampled(ax: Axes, results: xr.Dataset, delta: float, stress: float,
         ax.plot(aa[jam], pp[jam], ls="", marker="x", ms=3.5, color=color, mew=0.8, gid="sampled-jammed", zorder=1)
 
 
-@_styled
+@styled
 def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset | None = None,
                    delta: float | None = None, ys_label: str = "Yu-Standish") -> Figure:
     """phi_J^0 (a) and phi_J^mu (b) against alpha, one colour per delta:
@@ -550,7 +460,11 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     model curves (default: :func:`yu_standish_from_endpoints`); ``results``
     adds the sampled (alpha, phi) state points of the lowest stress to (a) and
     of the highest to (b), hollow where they flowed and crossed where they
-    jammed.  ``delta`` restricts the plot to one size ratio.
+    jammed.  ``delta`` restricts the plot to one size ratio.  Fits that
+    ``susp fit`` flagged (``phi_j*_note`` other than "ok") get an open
+    circle; each panel's title names the stress branch of the fit
+    (``phi_j*_stress``).  ``susp fit --plot`` and ``susp plot --kind
+    jamming`` both draw this figure.
     """
     for need in ("delta", "alpha"):
         if need not in jam.dims:
@@ -569,8 +483,8 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     alpha = np.asarray(jam["alpha"].values, dtype=float)
     fine = np.linspace(0.0, 1.0, 201)
     fig, axes = _new_figure(2, width=7.2)
-    colors = _series_colors(len(deltas), "plasma")
-    drawn = False
+    colors = series_colors(len(deltas), "plasma")
+    drawn = flagged_any = False
     for j, (d, c) in enumerate(zip(deltas, colors)):
         model = ys(float(d), fine)
         for k, (ax, var) in enumerate(zip(axes, ("phi_j0", "phi_jmu"))):
@@ -582,7 +496,14 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
             if ok.any():
                 drawn = True
                 ax.errorbar(alpha[ok], y[ok], yerr=np.where(np.isfinite(e[ok]), e[ok], 0.0), color=c,
-                            marker="o", capsize=2, elinewidth=0.8, label=_value_label("delta", d), zorder=3)
+                            marker="o", capsize=2, elinewidth=0.8, label=value_label("delta", d), zorder=3)
+                if f"{var}_note" in jam:
+                    # fits that `susp fit` flagged (clipped to a jammed point, partly frictional branch...)
+                    flagged = ok & (np.asarray(jam[f"{var}_note"].sel(delta=d).values).astype(str) != "ok")
+                    if flagged.any():
+                        ax.plot(alpha[flagged], y[flagged], ls="", marker="o", ms=6.5, mfc="white", mec=c,
+                                mew=1.2, gid=FLAGGED_GID, zorder=4)
+                        flagged_any = True
             m = np.asarray(model[k], dtype=float)
             if np.isfinite(m).any():
                 ax.plot(fine, m, color=c, ls="--", lw=1.0, gid="model", zorder=2)
@@ -595,11 +516,16 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
                                      shift=0.012 * (j - 0.5 * (len(deltas) - 1)))
     if not drawn:
         raise InputError("jamming dataset: no finite phi_j0 or phi_jmu to plot")
-    for ax, sym, tag in zip(axes, (r"\phi_J^0", r"\phi_J^\mu"), ("(a) frictionless", "(b) frictional")):
+    for ax, var, tag in zip(axes, ("phi_j0", "phi_jmu"), ("(a) frictionless", "(b) frictional")):
         ax.set_xlim(-0.04, 1.04)
         ax.set_xlabel(ALPHA_LABEL)
-        ax.set_ylabel(f"jamming point ${sym}$")
-        ax.set_title(f"{tag}: ${sym}$", loc="left")
+        ax.set_ylabel(LABELS[var])
+        title = f"{tag}: ${SYMBOLS[var]}$"
+        branch = np.asarray(jam[f"{var}_stress"].values, dtype=float) if f"{var}_stress" in jam else np.array([])
+        branch = np.unique(branch[~np.isnan(branch)])
+        if branch.size == 1:  # the stress branch the fit used (`susp fit --low-stress/--high-stress`)
+            title += f", {value_label('stress', branch[0])}"
+        ax.set_title(title, loc="left")
     # one legend for both panels, below them
     by_label = {}
     for ax in axes:
@@ -608,6 +534,9 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     handles, labels = list(by_label.values()), list(by_label)
     handles += [Line2D([], [], color="0.3", marker="o", ms=3.5), Line2D([], [], color="0.3", ls="--", lw=1.0)]
     labels += ["simulation (fit, ± s.e.)", f"{ys_label} model"]
+    if flagged_any:
+        handles.append(Line2D([], [], ls="", marker="o", ms=6.5, mfc="white", mec="0.3", mew=1.2))
+        labels.append("flagged fit (see phi_j*_note)")
     if results is not None:
         handles += [Line2D([], [], ls="", marker="o", ms=3, mfc="none", mec="0.3"),
                     Line2D([], [], ls="", marker="x", ms=3.5, color="0.3")]
