@@ -120,7 +120,7 @@ def _susp_commit() -> str:
 
 def atomic_write_json(path: Path, obj) -> None:
     """Compact JSON, written atomically by the project's own writer."""
-    from susp_cli.sweep.storage import atomic_write_text
+    from susp_cli.atomic import atomic_write_text
 
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, json.dumps(obj, separators=(",", ":"), allow_nan=True))
@@ -756,24 +756,22 @@ def do_report(args) -> list[dict]:
     fields = ["n", "stress", "strain", "lfdem_variant", "quantity", "n_pairs", "seeds", "susp_mean", "susp_se",
               "lfdem_mean", "lfdem_se", "diff", "diff_se", "z", "significant", "rel_diff", "rel_diff_se",
               "susp_mean_all", "susp_n_all", "lfdem_mean_all", "lfdem_n_all", "per_seed"]
-    tmp = out / "compare.csv.tmp"
-    with open(tmp, "w", newline="") as f:
+    from susp_cli.atomic import atomic_path
+
+    with atomic_path(out / "compare.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         w.writeheader()
         for r in rows:
             w.writerow(r)
-    os.replace(tmp, out / "compare.csv")
     # per-run table with timings
-    tmp = out / "runs.csv.tmp"
     rf = ["code", "n", "stress", "seed", "strain", "eta_r", "eta_r_sem", "eta_r_contact", "eta_r_hydro",
           "eta_r_contact_driven", "eta_r_contact_lfbook", "N1_over_stress", "frictional_fraction", "contacts_per_particle",
           "mean_max_overlap", "peak_overlap", "n_steps", "wall_time"]
-    with open(tmp, "w", newline="") as f:
+    with atomic_path(out / "runs.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=rf, extrasaction="ignore")
         w.writeheader()
         for r in sorted(runs, key=lambda r: (r["n"], r["stress"], r["seed"], r["code"])):
             w.writerow(r)
-    os.replace(tmp, out / "runs.csv")
     try:
         plot(rows, out / "compare.png")
     except Exception as e:

@@ -8,19 +8,19 @@ physics lives in :mod:`susp_cli.sim`, which knows nothing of files.
 from __future__ import annotations
 
 import json
-import os
-import platform
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-import susp_cli
 from susp_cli.atomic import atomic_path
-from susp_cli.schema import SUMMARY_VARS, upgrade_names
+from susp_cli.io.netcdf import write_netcdf
+from susp_cli.provenance import code_version, library_versions
+from susp_cli.schema import SUMMARY_VARS, add_history, cf_header, upgrade_names, var_attrs
 from susp_cli.sim.box import le_offset
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, SimState, summarize
+from susp_cli.sim.observables import series_vars
 from susp_cli.sim.params import SimParams, params_from_json
 
 CHECKPOINT_FORMAT = "susp-checkpoint-1"
@@ -35,35 +35,17 @@ FORCE_SCALE = {
                   "(see stress_over_kn)",
 }
 
-SAMPLE_ATTRS: dict[str, tuple[str, str]] = {
-    "strain": ("1", "strain at the end of the sample"),
-    "time": ("6 pi eta0 a_S^2 / F0", "time at the end of the sample"),
-    "shear_rate": ("F0/(6 pi eta0 a_S^2)", "mean shear rate over the sample"),
-    "sigma_xx": ("sigma0", "particle stress xx (lubrication + contacts), time mean"),
-    "sigma_xy": ("sigma0", "particle stress xy (lubrication + contacts), time mean"),
-    "sigma_xz": ("sigma0", "particle stress xz, time mean"),
-    "sigma_yy": ("sigma0", "particle stress yy, time mean"),
-    "sigma_yz": ("sigma0", "particle stress yz, time mean"),
-    "sigma_zz": ("sigma0", "particle stress zz, time mean"),
-    "contacts_SS": ("1", "mean number of small-small contacts"),
-    "contacts_LS": ("1", "mean number of large-small contacts"),
-    "contacts_LL": ("1", "mean number of large-large contacts"),
-    "n_steps": ("1", "time steps in the sample"),
-}
-
-
-def library_versions() -> dict[str, str]:
-    import numba
-    import scipy
-
-    return {"numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
-            "xarray": xr.__version__, "python": platform.python_version()}
+# the time series of a job file: sample field -> (units, long_name), from the engine's table
+SERIES_VARS: dict[str, tuple[str, str]] = series_vars()
+#: the time-series variable that is the coordinate of the others (dimension ``sample``)
+SERIES_COORD = "ts_strain"
 
 
 def save_checkpoint(path: Path, params: SimParams, state: SimState) -> None:
     d = state.to_dict()
     d["params_json"] = params.model_dump_json()
     d["format"] = CHECKPOINT_FORMAT
+    d["sample_fields"] = np.array(SAMPLE_FIELDS)
 
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
@@ -88,6 +70,10 @@ def inspect_checkpoint(path: Path, params: SimParams) -> tuple[SimState | None, 
                 return None, "not a susp checkpoint"
             if str(z["params_json"]) != params.model_dump_json():
                 return None, "another run's checkpoint (other parameters)"
+            # the samples' columns (checkpoints before they were stored: the layout of then, 31 columns)
+            fields = tuple(str(f) for f in z["sample_fields"]) if "sample_fields" in z.files else None
+            if fields != SAMPLE_FIELDS and not (fields is None and z["samples"].shape[-1] == len(SAMPLE_FIELDS)):
+                return None, "another version's checkpoint (other time-series columns)"
             return SimState.from_dict({k: z[k] for k in z.files}), ""
     except (KeyError, EOFError):
         return None, "unreadable checkpoint"  # one of ours, cut short: safe to start again
@@ -124,25 +110,32 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
     summ = summarize(params, state)
     data = {}
     for name, (units, long_name) in SUMMARY_VARS.items():
-        data[name] = ((), float(summ[name]), {"units": units, "long_name": long_name})
-    data["status"] = ((), state.status, {"units": "1", "long_name": "job status: ok or jammed"})
+        data[name] = ((), float(summ[name]), var_attrs(units, long_name))
+    data["status"] = ((), state.status, {"long_name": "job status: ok or jammed"})
     S = state.samples
     for k, name in enumerate(SAMPLE_FIELDS):
-        units, long_name = SAMPLE_ATTRS.get(name) or SUMMARY_VARS.get(name, ("1", name))
-        data[f"ts_{name}"] = (("sample",), S[:, k] if len(S) else np.zeros(0),
-                              {"units": units, "long_name": f"time series: {long_name}"})
+        units, long_name = SERIES_VARS[name]
+        data[f"ts_{name}"] = (("sample",), S[:, k] if len(S) else np.zeros(0), var_attrs(units, long_name))
     data["final_pos"] = (("particle", "xyz"), state.pos.copy(),
-                         {"units": "a_S", "long_name": "final particle positions in [0, L)^3"})
-    data["radius"] = (("particle",), state.radius.copy(), {"units": "a_S", "long_name": "particle radius"})
+                         var_attrs("a_S", "final particle positions in [0, L)^3"))
+    data["radius"] = (("particle",), state.radius.copy(), var_attrs("a_S", "particle radius"))
     data["species"] = (("particle",), state.species.astype(np.int8),
-                       {"units": "1", "long_name": "species: 0 small, 1 large"})
-    ds = xr.Dataset(data, coords={"sample": np.arange(len(S))})
+                       {"units": "1", "long_name": "species: 0 small, 1 large",
+                        "flag_values": np.array([0, 1], np.int8), "flag_meanings": "small large"})
+    ds = xr.Dataset(data, coords={"sample": np.arange(len(S), dtype=np.int32)})
     ds["sample"].attrs.update({"units": "1", "long_name": "index of the strain interval (output_interval)"})
+    ds = ds.set_coords(SERIES_COORD)  # the strain of each sample labels the time series
+    version = code_version()
+    ds.attrs.update(cf_header("susp simulation job: stress-controlled LF-DEM of a bidisperse suspension",
+                              "particle simulation: lubrication + critical-load-model frictional contacts under "
+                              "imposed shear stress in a Lees-Edwards box"))
+    add_history(ds.attrs, f"simulated delta {params.delta:g}, alpha {params.alpha:g}, phi {params.phi:g}, "
+                          f"stress {params.stress:g}, seed {params.seed} to strain {state.strain:.4g} "
+                          f"({state.status})")
     ds.attrs.update({
-        "title": "susp simulation job: stress-controlled LF-DEM of a bidisperse suspension",
         "status": state.status,
         "params_json": params.model_dump_json(),
-        "code_version": susp_cli.__version__,
+        "code_version": version,
         "library_versions": json.dumps(library_versions()),
         "solver": solver_name,
         "stress_unit": "sigma0 = F0/(6 pi a_S^2) (critical-load units of LF_DEM; the paper writes F0/a_S^2)",
@@ -173,9 +166,13 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
     path = Path(path)
     with xr.open_dataset(path) as ds:
         ds = upgrade_names(ds.load())
+    if SERIES_COORD in ds.data_vars:  # a file from before the strain was the series' coordinate
+        ds = ds.set_coords(SERIES_COORD)
     params = params_from_json(ds.attrs["params_json"])
     n = ds.sizes.get("sample", 0)
-    samples = (np.column_stack([ds[f"ts_{name}"].values for name in SAMPLE_FIELDS]) if n
+    # a series the file predates (an observable added since) is NaN
+    samples = (np.column_stack([ds[f"ts_{name}"].values if f"ts_{name}" in ds.variables else np.full(n, np.nan)
+                                for name in SAMPLE_FIELDS]) if n
                else np.zeros((0, len(SAMPLE_FIELDS))))
     state = SimState(pos=ds["final_pos"].values, radius=ds["radius"].values, species=ds["species"].values,
                      L=float(ds.attrs["box_length"]), strain=float(ds["strain_reached"]), step=int(ds["n_steps"]),
@@ -188,7 +185,7 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
     for name, (units, long_name) in SUMMARY_VARS.items():
         new = float(summ[name])
         if name not in ds:  # a file from before this variable existed
-            ds[name] = ((), new, {"units": units, "long_name": long_name})
+            ds[name] = ((), new, var_attrs(units, long_name))
             changed[name] = (float("nan"), new)
             continue
         old = float(ds[name])
@@ -196,14 +193,16 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
             ds[name] = ds[name].copy(data=new)
             changed[name] = (old, new)
     if changed:
-        ds.attrs["summary_code_version"] = susp_cli.__version__
+        ds.attrs["summary_code_version"] = code_version()
+        add_history(ds.attrs, "steady-state summary recomputed from the time series (" +
+                    ", ".join(sorted(changed)) + ")")
         write_dataset(ds, path)
     return changed
 
 
 def write_dataset(ds: xr.Dataset, path: Path) -> None:
-    with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
+    """Write a job file (atomically, CF-1.8: :func:`susp_cli.io.netcdf.write_netcdf`)."""
+    write_netcdf(ds, path)
 
 
 def _trim_snapshots(path: Path, strain: float) -> None:
@@ -213,16 +212,13 @@ def _trim_snapshots(path: Path, strain: float) -> None:
     if not path.exists():
         return
     frames = [f for f in read_extxyz(path) if f["strain"] <= strain + 1e-12]
-    tmp = path.with_name(f".{path.name}.tmp")
-    if tmp.exists():
-        tmp.unlink()
-    for f in frames:
-        write_extxyz(tmp, f["pos"], f["radius"], f["L"], f["strain"], f["le_offset"],
-                     f["is_large"].astype(int), append=True, extra={"time": f["info"].get("time", 0.0)})
-    if frames:
-        os.replace(tmp, path)
-    else:
+    if not frames:
         path.unlink()
+        return
+    with atomic_path(path) as tmp:
+        for f in frames:
+            write_extxyz(tmp, f["pos"], f["radius"], f["L"], f["strain"], f["le_offset"],
+                         f["is_large"].astype(int), append=True, extra={"time": f["info"].get("time", 0.0)})
 
 
 def run_job(params: SimParams, output: str | Path, *, checkpoint: str | Path | None = None,

@@ -19,63 +19,125 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
+from susp_cli.sim.observables import summary_vars
+
 DIMS = ("delta", "alpha", "phi", "stress", "realization")
 
+# ----------------------------------------------------------------------------- CF conventions
+# Files are written in the CF-1.8 conventions (susp_cli.io.netcdf applies the
+# rules below to every dataset it writes; tests/test_cf.py runs a CF checker).
+
+CONVENTIONS = "CF-1.8"
+PAPER = ("A. Singh, C. Ness, A. K. Sharma, J. J. de Pablo and H. M. Jaeger, "
+         "Rheology of bidisperse non-Brownian suspensions")
+SIMULATION_REFERENCES = (f"{PAPER}; the simulation method: R. Seto, R. Mari, J. F. Morris and M. M. Denn, "
+                         "Phys. Rev. Lett. 111, 218301 (2013) and R. Mari, R. Seto, J. F. Morris and M. M. Denn, "
+                         "J. Rheol. 58, 1693 (2014)")
+MODEL_REFERENCES = f"{PAPER}; the model: M. Wyart and M. E. Cates, Phys. Rev. Lett. 112, 098302 (2014)"
+
+# The code's units are not SI: every quantity is a number in a reference unit
+# of the system (sigma0, eta0, a_S, ...).  CF wants a UDUNITS string in
+# ``units``, so such a variable has ``units = "1"`` (the numbers are ratios)
+# and names its reference unit in ``unit_definition``.  Keys: the spelling the
+# tables below use; values: the unit_definition stored.
+UNIT_DEFINITIONS: dict[str, str] = {
+    "sigma0": "sigma0 = F0/(6 pi a_S^2)",
+    "eta/eta0": "eta/eta0",
+    "F0/(6 pi eta0 a_S^2)": "F0/(6 pi eta0 a_S^2)",
+    "6 pi eta0 a_S^2/F0": "6 pi eta0 a_S^2/F0",
+    "a_S": "a_S (small-particle radius)",
+    "a_bar = (a_i+a_j)/2": "a_bar = (a_i+a_j)/2",
+    "F0/a_S^2": "F0/a_S^2",
+}
+# unit strings of files written before the CF conventions -> the spelling above
+LEGACY_UNITS = {
+    "1 (eta/eta0)": "eta/eta0",
+    "sigma0 = F0/(6 pi a_S^2)": "sigma0",
+    "6 pi eta0 a_S^2 / F0": "6 pi eta0 a_S^2/F0",
+}
+
+
+def cf_units(units: str) -> dict[str, str]:
+    """The CF attributes of a unit: ``{"units": "1", "unit_definition": ...}`` for the code's own units."""
+    units = LEGACY_UNITS.get(units, units)
+    if units in UNIT_DEFINITIONS:
+        return {"units": "1", "unit_definition": UNIT_DEFINITIONS[units]}
+    return {"units": units}
+
+
+def var_attrs(units: str, long_name: str) -> dict[str, str]:
+    """``units`` (CF form, see :func:`cf_units`) and ``long_name`` of a variable."""
+    return {**cf_units(units), "long_name": long_name}
+
+
+def cf_attrs(attrs: dict) -> dict:
+    """A variable's attributes with its units in CF form (a copy; a set unit_definition is kept)."""
+    out = dict(attrs)
+    units = out.get("units")
+    if isinstance(units, str) and "unit_definition" not in out:
+        out.pop("units")
+        out = {**cf_units(units), **out}
+    return out
+
+
+def display_units(attrs: dict) -> str:
+    """The unit to show a person: the unit_definition where there is one, else ``units``."""
+    return str(attrs.get("unit_definition") or attrs.get("units", ""))
+
+
+def cf_header(title: str, source: str, references: str = SIMULATION_REFERENCES) -> dict:
+    """The CF global attributes of a new dataset but ``history`` (which says what was done: :func:`add_history`)."""
+    from susp_cli.provenance import code_version, institution
+
+    return {"Conventions": CONVENTIONS, "title": title, "institution": institution(),
+            "source": f"{source}; susp {code_version()}", "references": references}
+
+
+def cf_global_attrs(attrs: dict, references: str = SIMULATION_REFERENCES) -> dict:
+    """``attrs`` with the CF global attributes: Conventions set, defaults for what is missing."""
+    from susp_cli.provenance import code_version, history_line, institution
+
+    out = dict(attrs)
+    out["Conventions"] = CONVENTIONS
+    out.setdefault("title", "susp dataset")
+    out.setdefault("institution", institution())
+    out.setdefault("source", f"susp {code_version()}")
+    out.setdefault("history", history_line("written"))
+    out.setdefault("references", references)
+    order = ("Conventions", "title", "institution", "source", "history", "references")
+    return {**{k: out[k] for k in order}, **{k: v for k, v in out.items() if k not in order}}
+
+
+def add_history(attrs: dict, action: str) -> None:
+    """Prepend a line to the ``history`` attribute (newest first, as NCO does)."""
+    from susp_cli.provenance import history_line
+
+    old = str(attrs.get("history", "")).strip()
+    attrs["history"] = history_line(action) + ("\n" + old if old else "")
+
+
 COORD_ATTRS = {
-    "delta": {"units": "1", "long_name": "size ratio a_L/a_S"},
-    "alpha": {"units": "1", "long_name": "volume fraction of the solids that is small particles (requested)"},
-    "phi": {"units": "1", "long_name": "total solids volume fraction"},
-    "stress": {"units": "sigma0 = F0/(6 pi a_S^2)",
-               "long_name": "imposed shear stress sigma/sigma0; 0 = frictionless limit, inf = frictional limit"},
-    "realization": {"units": "1", "long_name": "index of the independent initial configuration"},
+    "delta": var_attrs("1", "size ratio a_L/a_S"),
+    "alpha": var_attrs("1", "volume fraction of the solids that is small particles (requested)"),
+    "phi": var_attrs("1", "total solids volume fraction"),
+    "stress": var_attrs("sigma0", "imposed shear stress sigma/sigma0; 0 = frictionless limit, "
+                                  "inf = frictional limit"),
+    "realization": var_attrs("1", "index of the independent initial configuration"),
 }
 
 STATUS_VALUES = ("ok", "jammed", "failed", "missing")
 
-# Steady-state summary of one job: name -> (units, long_name).  The sweep
-# runner copies exactly these into the results grid; the engine produces them.
-SUMMARY_VARS: dict[str, tuple[str, str]] = {
-    "eta_r": ("1 (eta/eta0)", "relative viscosity sigma/(eta0 shear_rate), steady-state mean; inf if jammed"),
-    "eta_r_sem": ("1 (eta/eta0)", "standard error of eta_r from block averaging"),
-    "eta_r_std": ("1 (eta/eta0)", "standard deviation of the instantaneous eta_r in steady state"),
-    "shear_rate": ("F0/(6 pi eta0 a_S^2)", "steady-state mean shear rate"),
-    "eta_r_solvent": ("1 (eta/eta0)", "solvent contribution to eta_r (= 1)"),
-    "eta_r_hydro": ("1 (eta/eta0)", "lubrication (hydrodynamic stresslet) contribution to eta_r, all velocities"),
-    "eta_r_contact": ("1 (eta/eta0)", "contact-force contribution to eta_r (-(1/V) sum r F), all pairs"),
-    "eta_r_contact_LL": ("1 (eta/eta0)", "contact contribution to eta_r from large-large pairs"),
-    "eta_r_contact_LS": ("1 (eta/eta0)", "contact contribution to eta_r from large-small pairs"),
-    "eta_r_contact_SS": ("1 (eta/eta0)", "contact contribution to eta_r from small-small pairs"),
-    "eta_r_hydro_LL": ("1 (eta/eta0)", "lubrication contribution to eta_r from large-large pairs"),
-    "eta_r_hydro_LS": ("1 (eta/eta0)", "lubrication contribution to eta_r from large-small pairs"),
-    "eta_r_hydro_SS": ("1 (eta/eta0)", "lubrication contribution to eta_r from small-small pairs"),
-    "eta_r_contact_driven": ("1 (eta/eta0)", "contact stress plus the lubrication stresslets of the contact-driven "
-                                             "velocities U_C (R U_C = F_C): the stress the contact forces cause. Not "
-                                             "LF_DEM's contact viscosity, which books the dashpot of touching pairs "
-                                             "from the full velocities instead"),
-    "frictional_fraction": ("1", "fraction of contacts that are frictional (F_n >= F0), steady-state mean"),
-    "contacts_per_particle": ("1", "mean number of contacts per particle"),
-    "N1": ("sigma0", "first normal stress difference sigma_xx - sigma_yy, steady-state mean"),
-    "N2": ("sigma0", "second normal stress difference sigma_yy - sigma_zz, steady-state mean"),
-    "pressure": ("sigma0", "particle pressure -(1/3) tr(sigma_particles), steady-state mean"),
-    "max_overlap": ("a_bar = (a_i+a_j)/2", "largest overlap |h|/a_bar over the run"),
-    "mean_max_overlap": ("a_bar = (a_i+a_j)/2", "time-mean of the per-step largest overlap |h|/a_bar"),
-    "eta_r_hydro_sem": ("1 (eta/eta0)", "standard error of eta_r_hydro (block averaging)"),
-    "eta_r_contact_sem": ("1 (eta/eta0)", "standard error of eta_r_contact (block averaging)"),
-    "eta_r_contact_LL_sem": ("1 (eta/eta0)", "standard error of eta_r_contact_LL (block averaging)"),
-    "eta_r_contact_LS_sem": ("1 (eta/eta0)", "standard error of eta_r_contact_LS (block averaging)"),
-    "eta_r_contact_SS_sem": ("1 (eta/eta0)", "standard error of eta_r_contact_SS (block averaging)"),
-    "N1_sem": ("sigma0", "standard error of N1 (block averaging)"),
-    "N2_sem": ("sigma0", "standard error of N2 (block averaging)"),
-    "pressure_sem": ("sigma0", "standard error of the particle pressure (block averaging)"),
-    "kn": ("F0/a_S^2", "normal contact stiffness used (force = kn * a_bar * overlap); at stress 0 and inf, "
-                       "where there is no F0, the force unit is 6 pi a_S^2 sigma instead"),
-    "stress_over_kn": ("1", "imposed shear stress over the normal stiffness, sigma/k_n: the force scale of the "
-                            "run (the only one at stress 0 and inf; overlaps grow with it)"),
-    "alpha_realized": ("1", "realised small-particle volume fraction of the solids"),
-    "phi_realized": ("1", "realised solids volume fraction"),
-    "strain_reached": ("1", "total strain reached"),
-    "n_steps": ("1", "number of time steps"),
-    "wall_time": ("s", "wall-clock time of the job"),
+# Steady-state summary of one job: name -> (units, long_name), built from the
+# engine's table of observables (susp_cli.sim.observables: edit there).  The
+# sweep runner copies exactly these into the results grid; the engine produces them.
+SUMMARY_VARS: dict[str, tuple[str, str]] = summary_vars()
+
+# The string variables of a results grid besides the summary: name -> long_name.
+RESULT_STRINGS = {
+    "status": "job status: " + " / ".join(STATUS_VALUES),
+    "job_id": "stable id of the job (hash of its resolved parameters)",
+    "code_version": "version of susp that ran the job (with its git commit, '-dirty' if modified; "
+                    "empty where there is no job file)",
 }
 
 RESULT_VARS = tuple(SUMMARY_VARS)
@@ -102,9 +164,9 @@ def results_coords(delta: Sequence[float], alpha: Sequence[float], phi: Sequence
                    stress: Sequence[float], realizations: int | Sequence[int]) -> dict[str, np.ndarray]:
     """Sorted coordinate arrays of the results grid."""
     if isinstance(realizations, (int, np.integer)):
-        real = np.arange(int(realizations))
+        real = np.arange(int(realizations), dtype=np.int32)
     else:
-        real = np.asarray(sorted(realizations), dtype=int)
+        real = np.asarray(sorted(realizations), dtype=np.int32)
     return {
         "delta": np.asarray(sorted(set(map(float, delta))), dtype=float),
         "alpha": np.asarray(sorted(set(map(float, alpha))), dtype=float),
@@ -123,16 +185,18 @@ def empty_results(delta, alpha, phi, stress, realizations, attrs: dict | None = 
     shape = tuple(len(coords[d]) for d in DIMS)
     data_vars = {}
     for name, (units, long_name) in SUMMARY_VARS.items():
-        data_vars[name] = (DIMS, np.full(shape, np.nan), {"units": units, "long_name": long_name})
-    data_vars["status"] = (DIMS, np.full(shape, "missing", dtype=object),
-                           {"units": "1", "long_name": "job status: " + " / ".join(STATUS_VALUES)})
-    data_vars["job_id"] = (DIMS, np.full(shape, "", dtype=object),
-                           {"units": "1", "long_name": "stable id of the job (hash of its resolved parameters)"})
+        data_vars[name] = (DIMS, np.full(shape, np.nan), var_attrs(units, long_name))
+    for name, long_name in RESULT_STRINGS.items():
+        fill = "missing" if name == "status" else ""
+        data_vars[name] = (DIMS, np.full(shape, fill, dtype=object), {"long_name": long_name})
     ds = xr.Dataset(data_vars, coords=coords)
     for d in DIMS:
         ds[d].attrs.update(COORD_ATTRS[d])
+    ds.attrs.update(cf_header(
+        "susp results: steady-state rheology of bidisperse suspensions",
+        "stress-controlled LF-DEM simulations (lubrication + critical-load-model contacts), one job file per "
+        "grid point"))
     ds.attrs.update({
-        "title": "susp results: steady-state rheology of bidisperse suspensions",
         "stress_unit": "sigma0 = F0/(6 pi a_S^2) (critical-load units of LF_DEM; the paper writes F0/a_S^2)",
         "length_unit": "a_S (small-particle radius)",
         "schema": "susp-results-1",
@@ -175,12 +239,14 @@ def empty_jamming(delta: Sequence[float], alpha: Sequence[float], attrs: dict | 
     coords = {"delta": np.asarray(sorted(set(map(float, delta)))),
               "alpha": np.asarray(sorted(set(map(float, alpha))))}
     shape = (len(coords["delta"]), len(coords["alpha"]))
-    ds = xr.Dataset({name: (("delta", "alpha"), np.full(shape, np.nan), {"units": u, "long_name": ln})
+    ds = xr.Dataset({name: (("delta", "alpha"), np.full(shape, np.nan), var_attrs(u, ln))
                      for name, (u, ln) in JAMMING_VARS.items()}, coords=coords)
     for d in ("delta", "alpha"):
         ds[d].attrs.update(COORD_ATTRS[d])
-    ds.attrs.update({"title": "susp jamming points fitted with eta_r = (1 - phi/phi_J)^-2",
-                     "schema": "susp-jamming-1"})
+    ds.attrs.update(cf_header("susp jamming points fitted with eta_r = (1 - phi/phi_J)^-2",
+                              "susp fit: weighted least-squares lines eta_r^-1/2 = a + b phi through the flowing "
+                              "points of a susp results file"))
+    ds.attrs["schema"] = "susp-jamming-1"
     if attrs:
         ds.attrs.update(attrs)
     return ds

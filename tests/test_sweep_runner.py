@@ -85,7 +85,9 @@ def test_campaign_runs_every_job_and_combines_them(tmp_path):
     assert ds.attrs["job_code_versions"] == "fake-1"
     assert (ds.attrs["n_ok"], ds.attrs["n_jammed"], ds.attrs["n_failed"], ds.attrs["n_missing"]) == (8, 8, 0, 0)
     for name in ds.data_vars:
-        assert {"units", "long_name"} <= set(ds[name].attrs)
+        # every number has its unit (CF: units "1" + unit_definition for the code's units); strings have none
+        want = {"long_name"} if ds[name].dtype.kind in "OSU" else {"units", "long_name"}
+        assert want <= set(ds[name].attrs), name
     assert not (out / LOCK_NAME).exists()  # released
     assert "campaign fake: 16 jobs, 0 done, 16 to run" in (out / "run.log").read_text()
 

@@ -16,7 +16,7 @@ import typer
 import xarray as xr
 
 from susp_cli.errors import InputError
-from susp_cli.schema import DIMS, STATUS_VALUES, SUMMARY_VARS
+from susp_cli.schema import DIMS, STATUS_VALUES, SUMMARY_VARS, display_units
 
 
 def realization_stats(ds: xr.Dataset, var: str = "eta_r") -> xr.Dataset:
@@ -73,7 +73,7 @@ def show(
 
     ds = open_dataset(results, "RESULTS", "a results.nc written by `susp run`")
     check_results(ds, f"RESULTS = {results}", required=("eta_r", "status"))
-    if var not in ds.data_vars or var in ("status", "job_id") or set(ds[var].dims) != set(DIMS):
+    if var not in ds.data_vars or var in ("status", "job_id", "code_version") or set(ds[var].dims) != set(DIMS):
         allowed = [v for v in SUMMARY_VARS if v in ds.data_vars]
         raise InputError(f"--var = {var}: not a summary variable of {results}; allowed: {', '.join(allowed)}")
 
@@ -91,7 +91,7 @@ def show(
     for d in DIMS:
         vals = ds[d].values
         text = ", ".join(f"{v:g}" if d != "realization" else str(int(v)) for v in vals)
-        grid.add_row(d, str(len(vals)), text, str(ds[d].attrs.get("units", "")))
+        grid.add_row(d, str(len(vals)), text, display_units(ds[d].attrs))
     console.print(grid)
 
     status = ds["status"].astype(str).values.ravel()
@@ -110,8 +110,10 @@ def show(
             console.print(f"  ... and {len(failed) - 10} more", markup=False)
 
     st = realization_stats(ds, var)
-    units = ds[var].attrs.get("units", "")
-    table = Table(title=f"{var} [{units}]: mean ± standard error over realizations (one realization: the "
+    from rich.markup import escape
+
+    units = escape(f"[{display_units(ds[var].attrs)}]")  # not a markup tag
+    table = Table(title=f"{var} {units}: mean ± standard error over realizations (one realization: the "
                         f"job's own error); columns: stress sigma/sigma0", title_justify="left")
     for col in ("delta", "alpha", "phi"):
         table.add_column(col, justify="right")

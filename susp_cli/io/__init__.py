@@ -1,2 +1,3 @@
-"""File formats written and read by ``susp`` outside the NetCDF datasets
-(configuration snapshots in extended XYZ)."""
+"""File formats written and read by ``susp``: the NetCDF datasets in CF form
+(:mod:`susp_cli.io.netcdf`) and configuration snapshots in extended XYZ
+(:mod:`susp_cli.io.xyz`)."""

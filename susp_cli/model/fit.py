@@ -176,7 +176,7 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
     s_hi = _pick_stress(stresses, high_stress, "--high-stress", lowest=False)
     mean, sem = realization_mean(ds)
     out = empty_jamming(ds["delta"].values, ds["alpha"].values, attrs={
-        "source": str(source),
+        "results_file": str(source),  # (CF "source" says how the data were made)
         "method": ("per (delta, alpha): realization mean of eta_r on a stress branch, weighted least-squares line "
                    "eta_r^-1/2 = a + b phi through the flowing points, phi_J = -a/b, error from the fit covariance; "
                    "jammed points bound phi_J from above (fits above the bound are clipped and flagged)"),

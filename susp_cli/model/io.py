@@ -1,21 +1,21 @@
 """Reading the model's input files and writing its outputs atomically.
 
-Outputs are written to a temporary file in the target directory and moved
-into place with :func:`os.replace`, so a failed command never leaves a
-partial file behind.  :func:`check_output_path` lets a command refuse a bad
+Outputs are written with the project's atomic writer
+(:func:`susp_cli.atomic.atomic_paths`: temporary files in the target folders,
+flushed to disk, then moved into place), so a failed command never leaves a
+partial file behind and touches no output unless all of them were written.  :func:`check_output_path` lets a command refuse a bad
 output path before it computes anything.
 """
 
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import xarray as xr
 
-from susp_cli.atomic import default_file_mode
+from susp_cli.atomic import atomic_paths
 from susp_cli.errors import InputError
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
@@ -58,39 +58,24 @@ def check_output_path(path, option: str, suffixes: tuple[str, ...] | None = None
     return p
 
 
-def _temp_in(target: Path) -> Path:
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or ".")
-    os.close(fd)
-    return Path(tmp)
-
-
 def write_all_atomic(writers: dict[Path, Callable[[Path], None]]) -> None:
     """Write every output to a temporary file first, then move them all into place.
 
     ``writers`` maps a target path to a function that writes that output to
     the path it is given.  If any writer fails, no target is touched.
     """
-    temps: dict[Path, Path] = {}
-    try:
-        for target, write in writers.items():
-            tmp = _temp_in(Path(target))
-            temps[Path(target)] = tmp
+    targets = [Path(t) for t in writers]
+    with atomic_paths(targets) as temps:
+        for write, tmp in zip(writers.values(), temps):
             write(tmp)
-        mode = default_file_mode()
-        for target, tmp in temps.items():
-            os.chmod(tmp, mode)
-            os.replace(tmp, target)
-    finally:
-        for tmp in temps.values():
-            if tmp.exists():
-                tmp.unlink()
 
 
 def netcdf_writer(ds: xr.Dataset) -> Callable[[Path], None]:
-    """A writer for :func:`write_all_atomic` that stores ``ds`` as NetCDF-4."""
+    """A writer for :func:`write_all_atomic` that stores ``ds`` as CF-1.8 NetCDF-4 (:mod:`susp_cli.io.netcdf`)."""
+    from susp_cli.io.netcdf import to_netcdf_file
 
     def write(tmp: Path) -> None:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        to_netcdf_file(ds, tmp)
 
     return write
 
@@ -109,6 +94,11 @@ def write_outputs(ds, output, fig, plot, console) -> None:
     """Write the optional NetCDF (``output``) and figure (``plot``) of a command, all or nothing."""
     writers = {}
     if output is not None:
+        from susp_cli.provenance import command_line
+        from susp_cli.schema import add_history
+
+        ds = ds.copy()
+        add_history(ds.attrs, command_line())
         writers[Path(output)] = netcdf_writer(ds)
     if plot is not None:
         writers[Path(plot)] = figure_writer(fig, plot)

@@ -71,14 +71,18 @@ def addition_phi(scenario: str, path: str, phi_init, alpha) -> np.ndarray:
 
 
 def _attrs(model: WyartCates, extra: dict) -> dict:
-    attrs = {
-        "title": "susp predict: bidisperse Wyart-Cates model",
+    from susp_cli.schema import MODEL_REFERENCES, cf_header
+
+    attrs = cf_header("susp predict: bidisperse Wyart-Cates model",
+                      "susp predict: the bidisperse Wyart-Cates model over a packing model (attribute packing_model)",
+                      references=MODEL_REFERENCES)
+    attrs.update({
         "model": ("eta_r = (1 - phi/phi_m)^-2, phi_m = f phi_J^mu + (1-f) phi_J^0, "
                   "f = exp(-sigma0_eff/stress), sigma0_eff/sigma0 = 1/(alpha + (1-alpha) delta)^2"),
         "packing_model": model.describe(),
         "stress_unit": STRESS_UNIT + " (critical-load units of LF_DEM; the paper writes F0/a_S^2)",
         "susp_version": __version__,
-    }
+    })
     attrs.update(extra)
     return attrs
 

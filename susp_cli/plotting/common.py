@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 
 from matplotlib.figure import Figure  # noqa: E402
 
+from susp_cli.atomic import atomic_path  # noqa: E402
 from susp_cli.errors import InputError  # noqa: E402
 
 #: rcParams of every figure: small print sizes for a journal column, ticks in.
@@ -33,8 +34,8 @@ STYLE = {
 
 
 def save(fig: Figure, path) -> None:
-    """Save a figure atomically: to a temporary file beside ``path``, then
-    renamed, so a failure leaves no partial output."""
+    """Save a figure atomically (:func:`susp_cli.atomic.atomic_path`): a
+    failure leaves no partial output and the old file, if any, intact."""
     path = os.fspath(path)
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
@@ -44,10 +45,5 @@ def save(fig: Figure, path) -> None:
     if ext not in supported:
         raise InputError(f"--output {path}: unknown image format {ext!r} "
                          f"(use one of {', '.join(sorted(supported))})")
-    tmp = os.path.join(directory, f".{os.path.basename(path)}.tmp{os.getpid()}.{ext}")
-    try:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, format=ext, bbox_inches="tight", pad_inches=0.04)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)

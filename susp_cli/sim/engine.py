@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from susp_cli.sim import observables
 from susp_cli.sim.assembly import assemble, build_pattern, constants_table, pair_geometry
 from susp_cli.sim.box import le_offset, wrap_positions
 from susp_cli.sim.contacts import (
@@ -47,29 +48,23 @@ from susp_cli.sim.stress import CLASS_NAMES, hydro_stresslets, pair_classes
 
 SIX_PI = 6.0 * math.pi
 
-# Per-sample accumulator layout (time integrals unless said otherwise).
-A_TIME, A_STRAIN = 0, 1
-A_SIG = 2            # 6 components of the particle stress (sigma0), time-integrated
-A_HYD = 8            # 3 classes, xy of the lubrication stress
-A_CON = 11           # 3 classes, xy of the contact stress
-A_LFDEM = 14         # xy of contact + lubrication stress of the contact-driven velocities
-A_NCON = 15          # 3 classes, number of contacts (time-integrated)
-A_NFRIC = 18         # 3 classes, frictional contacts (time-integrated)
-A_OVSUM = 21         # time integral of the per-step largest overlap
-A_OVMAX = 22         # largest overlap in the sample
-A_STEPS = 23         # steps in the sample
-N_ACC = 24
-N_OBS = 13           # per-step observables that the integrator weights: sig(6), hydro(3), contact(3), lfdem
+# Per-sample accumulator layout and the sample columns: from the tables of
+# susp_cli.sim.observables (time integrals unless said otherwise there).
+_ACC = observables.accumulator_layout()
+_OBS = observables.observable_layout()
+A_TIME, A_STRAIN = _ACC["time"].start, _ACC["strain"].start
+A_NCON = _ACC["contacts"].start        # 3 classes, number of contacts (time-integrated)
+A_NFRIC = _ACC["frictional"].start     # 3 classes, frictional contacts (time-integrated)
+A_OVSUM = _ACC["overlap_sum"].start    # time integral of the per-step largest overlap
+A_OVMAX = _ACC["overlap_max"].start    # largest overlap in the sample
+A_STEPS = _ACC["steps"].start          # steps in the sample
+N_ACC = max(sl.stop for sl in _ACC.values())
+N_OBS = max(sl.stop for sl in _OBS.values())  # per-step observables that the integrator weights
+O_SIG, O_HYD, O_CON, O_LFDEM = (_OBS[k] for k in ("sigma", "hydro", "contact", "contact_driven"))
+assert observables.CLASSES == CLASS_NAMES
+assert all(observables.SIGMA_COMPONENTS.index(c) == k for c, k in (("xx", XX), ("xy", XY), ("yy", YY), ("zz", ZZ)))
 
-SAMPLE_FIELDS = (
-    "strain", "time", "shear_rate", "eta_r", "eta_r_hydro", "eta_r_contact",
-    "eta_r_hydro_SS", "eta_r_hydro_LS", "eta_r_hydro_LL",
-    "eta_r_contact_SS", "eta_r_contact_LS", "eta_r_contact_LL", "eta_r_contact_driven",
-    "sigma_xx", "sigma_xy", "sigma_xz", "sigma_yy", "sigma_yz", "sigma_zz",
-    "N1", "N2", "pressure", "contacts_per_particle", "frictional_fraction",
-    "contacts_SS", "contacts_LS", "contacts_LL",
-    "max_overlap", "mean_max_overlap", "kn", "n_steps",
-)
+SAMPLE_FIELDS = observables.sample_fields()
 
 
 @njit(cache=True)
@@ -383,10 +378,10 @@ class Simulation:
         con = f * vir[:, XY]
         sig = f * (rate * rate_h.sum(axis=0) + con_h.sum(axis=0) + vir.sum(axis=0))
         obs = np.empty(N_OBS)
-        obs[0:6] = sig
-        obs[6:9] = hyd
-        obs[9:12] = con
-        obs[12] = f * (con_h[:, XY].sum() + vir[:, XY].sum())
+        obs[O_SIG] = sig
+        obs[O_HYD] = hyd
+        obs[O_CON] = con
+        obs[O_LFDEM] = f * (con_h[:, XY].sum() + vir[:, XY].sum())
         c1, c0 = 1.0, 0.0
         if self._ab2 and s.ab_dt > 0.0:
             r = dt / s.ab_dt
@@ -410,10 +405,8 @@ class Simulation:
         acc = self._acc
         acc[A_TIME] += dt
         acc[A_STRAIN] += rate_eff * dt
-        acc[A_SIG:A_SIG + 6] += obs_eff[0:6] * dt
-        acc[A_HYD:A_HYD + 3] += obs_eff[6:9] * dt
-        acc[A_CON:A_CON + 3] += obs_eff[9:12] * dt
-        acc[A_LFDEM] += obs_eff[12] * dt
+        for name, sl in _OBS.items():  # the weighted observables, each into its accumulator block
+            acc[_ACC[name]] += obs_eff[sl] * dt
         ncon = np.zeros(3)
         nfric = np.zeros(3)
         _count_contacts(self._gap, self._fric, self._class, ncon, nfric)
@@ -441,31 +434,7 @@ class Simulation:
     # -- samples ----------------------------------------------------------------
     def _close_sample(self) -> None:
         s, p, acc = self.s, self.p, self._acc
-        t = acc[A_TIME]
-        g = acc[A_STRAIN]
-        sig = acc[A_SIG:A_SIG + 6] / t
-        ncon = acc[A_NCON:A_NCON + 3] / t
-        nfric = acc[A_NFRIC:A_NFRIC + 3] / t
-        eta = self.stress * t / g if g > 0 else math.inf
-        hyd = acc[A_HYD:A_HYD + 3] / g if g > 0 else np.full(3, np.nan)
-        con = acc[A_CON:A_CON + 3] / g if g > 0 else np.full(3, np.nan)
-        lfd = acc[A_LFDEM] / g if g > 0 else np.nan
-        ntot = ncon.sum()
-        row = {
-            "strain": s.strain, "time": s.time, "shear_rate": g / t, "eta_r": eta,
-            "eta_r_hydro": hyd.sum(), "eta_r_contact": con.sum(),
-            "eta_r_hydro_SS": hyd[0], "eta_r_hydro_LS": hyd[1], "eta_r_hydro_LL": hyd[2],
-            "eta_r_contact_SS": con[0], "eta_r_contact_LS": con[1], "eta_r_contact_LL": con[2],
-            "eta_r_contact_driven": lfd,
-            "sigma_xx": sig[0], "sigma_xy": sig[1], "sigma_xz": sig[2],
-            "sigma_yy": sig[3], "sigma_yz": sig[4], "sigma_zz": sig[5],
-            "N1": sig[XX] - sig[YY], "N2": sig[YY] - sig[ZZ], "pressure": -(sig[XX] + sig[YY] + sig[ZZ]) / 3.0,
-            "contacts_per_particle": 2.0 * ntot / self.n,
-            "frictional_fraction": nfric.sum() / ntot if ntot > 0 else np.nan,
-            "contacts_SS": ncon[0], "contacts_LS": ncon[1], "contacts_LL": ncon[2],
-            "max_overlap": acc[A_OVMAX], "mean_max_overlap": acc[A_OVSUM] / t,
-            "kn": s.kn, "n_steps": acc[A_STEPS],
-        }
+        row = observables.sample_row(observables.SampleIntegrals(acc, _ACC, s, self.stress, self.n))
         s.samples = np.vstack([s.samples, np.array([[row[k] for k in SAMPLE_FIELDS]])])
         # automatic stiffness: steer the overlap to its target during the transient
         # only (averages are then taken at fixed parameters), after the start-up
@@ -614,61 +583,6 @@ def blocking_sem(values: np.ndarray, weights: np.ndarray, min_blocks: int = 3) -
     return best
 
 
-# steady-state means that also get a block-averaged standard error ("<name>_sem")
-SEM_STRAIN_WEIGHTED = ("eta_r_hydro", "eta_r_contact", "eta_r_contact_LL", "eta_r_contact_LS", "eta_r_contact_SS")
-SEM_TIME_WEIGHTED = ("N1", "N2", "pressure")
-
-
 def summarize(params: SimParams, state: SimState) -> dict:
-    """Steady-state summary (names of ``susp_cli.schema.SUMMARY_VARS``)."""
-    col = SAMPLE_FIELDS.index
-    S = state.samples
-    out = {k: float("nan") for k in (
-        "eta_r", "eta_r_sem", "eta_r_std", "shear_rate", "eta_r_solvent", "eta_r_hydro", "eta_r_contact",
-        "eta_r_contact_LL", "eta_r_contact_LS", "eta_r_contact_SS", "eta_r_hydro_LL", "eta_r_hydro_LS",
-        "eta_r_hydro_SS", "eta_r_contact_driven", "frictional_fraction", "contacts_per_particle",
-        "N1", "N2", "pressure", "mean_max_overlap")}
-    out.update({f"{k}_sem": float("nan") for k in SEM_STRAIN_WEIGHTED + SEM_TIME_WEIGHTED})
-    out.update({"max_overlap": state.max_overlap, "kn": state.kn, "alpha_realized": state.alpha_realized,
-                "phi_realized": state.phi_realized, "strain_reached": state.strain,
-                "n_steps": float(state.step), "wall_time": state.wall_time,
-                "stress_over_kn": params.stress_sim / (SIX_PI * state.kn)})
-    if len(S) == 0:
-        return out
-    t_end = S[:, col("time")]
-    g_end = S[:, col("strain")]
-    dt = np.diff(np.concatenate([[0.0], t_end]))
-    dg = np.diff(np.concatenate([[0.0], g_end]))
-    if state.status == "jammed":
-        out["eta_r"] = math.inf
-        last = slice(max(0, len(S) - 5), len(S))
-        out["shear_rate"] = float(dg[last].sum() / dt[last].sum())
-        return out
-    sel = g_end > params.transient_strain + 1e-12
-    if not sel.any():
-        sel = np.ones(len(S), bool)
-    T = dt[sel].sum()
-    G = dg[sel].sum()
-    out["eta_r"] = params.stress_sim * T / G
-    out["shear_rate"] = G / T
-    out["eta_r_solvent"] = 1.0
-    for name in ("eta_r_hydro", "eta_r_contact", "eta_r_contact_driven") + tuple(
-            f"eta_r_{kind}_{c}" for kind in ("hydro", "contact") for c in CLASS_NAMES):
-        out[name] = float(np.sum(S[sel, col(name)] * dg[sel]) / G)
-    for name in ("N1", "N2", "pressure", "contacts_per_particle", "mean_max_overlap"):
-        out[name] = float(np.sum(S[sel, col(name)] * dt[sel]) / T)
-    ncon = sum(np.sum(S[sel, col(f"contacts_{c}")] * dt[sel]) for c in CLASS_NAMES)
-    # frictional_fraction per sample is nfric/ncon; weight by contacts * time
-    w = sum(S[sel, col(f"contacts_{c}")] for c in CLASS_NAMES) * dt[sel]
-    ff = S[sel, col("frictional_fraction")]
-    ok = np.isfinite(ff)
-    out["frictional_fraction"] = float(np.sum(ff[ok] * w[ok]) / np.sum(w[ok])) if ncon > 0 and ok.any() else 0.0
-    eta_s = S[sel, col("eta_r")]
-    out["eta_r_std"] = float(np.std(eta_s)) if len(eta_s) > 1 else float("nan")
-    # standard errors by blocking (the series are correlated over ~0.1-1 strain)
-    out["eta_r_sem"] = blocking_sem(eta_s, dg[sel])
-    for name in SEM_STRAIN_WEIGHTED:
-        out[f"{name}_sem"] = blocking_sem(S[sel, col(name)], dg[sel])
-    for name in SEM_TIME_WEIGHTED:
-        out[f"{name}_sem"] = blocking_sem(S[sel, col(name)], dt[sel])
-    return out
+    """Steady-state summary (names of ``susp_cli.schema.SUMMARY_VARS``; the rules: ``observables.OBSERVABLES``)."""
+    return observables.steady_summary(params, state, blocking_sem)

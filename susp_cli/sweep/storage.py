@@ -20,18 +20,14 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import platform
 import socket
-import subprocess
 import sys
 import time
 from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
 
 from typing import TYPE_CHECKING
 
-import susp_cli
 
 if TYPE_CHECKING:  # the heavy imports stay out of the workers, which only record failures from here
     import xarray as xr
@@ -42,24 +38,15 @@ if TYPE_CHECKING:  # the heavy imports stay out of the workers, which only recor
 RESULTS_NAME = "results.nc"
 LOG_NAME = "run.log"
 JOBS_DIR = "jobs"
-from susp_cli.atomic import TMP_PREFIX, atomic_path  # noqa: F401  (re-exported)
-
-LIBRARIES = ("numpy", "scipy", "numba", "xarray", "netCDF4", "pydantic", "dask", "distributed", "cholespy")
-
-
-# ----------------------------------------------------------------------------- atomic writes
-
-
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically."""
-    with atomic_path(path) as tmp:
-        tmp.write_text(text)
+from susp_cli.atomic import TMP_PREFIX, atomic_path, atomic_write_text  # noqa: F401  (re-exported)
+from susp_cli.provenance import LIBRARIES, code_version, library_versions  # noqa: F401  (re-exported)
 
 
 def atomic_to_netcdf(ds: "xr.Dataset", path: str | Path) -> None:
-    """Write ``ds`` to NetCDF at ``path`` atomically (temporary file + rename)."""
-    with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp)
+    """Write ``ds`` to NetCDF at ``path`` atomically and in CF form (:func:`susp_cli.io.netcdf.write_netcdf`)."""
+    from susp_cli.io.netcdf import write_netcdf
+
+    write_netcdf(ds, path)
 
 
 def remove_stale_temporaries(folder: Path, older_than_s: float = 0.0, pattern: str = f"{TMP_PREFIX}*") -> int:
@@ -190,35 +177,6 @@ def read_job_summary(path: str | Path, expected_id: str | None = None) -> JobSum
     return JobSummary(status=status, values=values, code_version=attrs.get("code_version"))
 
 
-# ----------------------------------------------------------------------------- provenance
-
-
-def code_version() -> str:
-    """susp's version, with the git commit (and '-dirty') when run from a checkout."""
-    version = susp_cli.__version__
-    repo = Path(susp_cli.__file__).resolve().parent.parent
-    if (repo / ".git").exists():
-        try:
-            commit = subprocess.run(["git", "-C", str(repo), "describe", "--always", "--dirty", "--abbrev=10"],
-                                    capture_output=True, text=True, timeout=5).stdout.strip()
-        except (OSError, subprocess.SubprocessError):
-            commit = ""
-        if commit:
-            version += f"+g{commit}"
-    return version
-
-
-def library_versions() -> dict[str, str]:
-    """Versions of Python and of the libraries a result depends on."""
-    out = {"python": platform.python_version()}
-    for lib in LIBRARIES:
-        try:
-            out[lib] = metadata.version(lib)
-        except metadata.PackageNotFoundError:
-            out[lib] = "not installed"
-    return out
-
-
 # ----------------------------------------------------------------------------- combine
 
 
@@ -251,14 +209,14 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
     be read is moved aside to ``<id>.nc.corrupt`` (so the next run redoes the
     job) and its point is ``missing``.
     """
-    from susp_cli.schema import SUMMARY_VARS, empty_results
+    from susp_cli.schema import RESULT_STRINGS, SUMMARY_VARS, add_history, empty_results
 
     cache = cache or SummaryCache()
     g = spec.grid
     ds = empty_results(g.delta, g.alpha, g.phi, g.stress, g.realizations)
     dims = ("delta", "alpha", "phi", "stress", "realization")
     index = {d: {float(v) if d != "realization" else int(v): i for i, v in enumerate(ds[d].values)} for d in dims}
-    arrays = {name: ds[name].values for name in list(SUMMARY_VARS) + ["status", "job_id"]}
+    arrays = {name: ds[name].values for name in list(SUMMARY_VARS) + list(RESULT_STRINGS)}
     counts = {"ok": 0, "jammed": 0, "failed": 0, "missing": 0}
     failed: dict[str, str] = {}
     job_versions: set[str] = set()
@@ -282,6 +240,7 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
                     arrays[name][idx] = value
                 if summary.code_version:
                     job_versions.add(summary.code_version)
+                    arrays["code_version"][idx] = summary.code_version
         if status == "missing" and failed_now and job.job_id in failed_now:
             # failed in this run: known here even where its failure record could
             # not be written (permissions, a full disk)
@@ -312,5 +271,7 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
     if extra_attrs:
         attrs.update(extra_attrs)
     ds.attrs.update(attrs)
+    add_history(ds.attrs, f"combined {counts['ok'] + counts['jammed']} of {len(jobs)} job files of campaign "
+                          f"{spec.name} ({attrs['command']})")
     atomic_to_netcdf(ds, campdir.results)
     return ds

@@ -1,0 +1,376 @@
+"""The engine's outputs, declared once: the table every other place is built from.
+
+Two tables:
+
+* :data:`ACCUMULATORS`: what the time loop integrates within a sample (one
+  ``output_interval`` of strain): their order and sizes give the
+  accumulator layout of :mod:`susp_cli.sim.engine` (``A_*`` offsets,
+  ``N_ACC``) and, for the ``weighted`` ones, the per-step observable vector
+  that the integrator extrapolates (``N_OBS``);
+* :data:`OBSERVABLES`: every output variable, with its units and long name,
+  how one sample's value is computed from that sample's integrals
+  (``sample``: the job file's time series ``ts_<name>``), and how the job's
+  steady-state summary is formed (``steady``: the strain- or time-weighted
+  mean of the samples after the transient, or a function; ``sem``: also a
+  block-averaged standard error ``<name>_sem``; ``final``: a value of the
+  final state; ``jammed``: the value of a jammed run).
+
+From them: the sample columns (:func:`sample_fields`, ``engine.SAMPLE_FIELDS``),
+one sample (:func:`sample_row`, ``Simulation._close_sample``), the summary
+(:func:`steady_summary`, ``engine.summarize``), the summary variables of the
+job files and of ``results.nc`` (:func:`summary_vars`, ``schema.SUMMARY_VARS``)
+and the attributes of the time series (:func:`series_vars`).  Adding an output
+computed from the existing integrals is one entry here; a new integral is one
+entry in ACCUMULATORS plus the line of ``Simulation.step`` that computes it.
+
+The order of the sampled entries is the column order of a run's samples (in
+checkpoints too): a new sampled entry goes at the end of its group or, where
+it must go elsewhere, older checkpoints are refused rather than misread
+(``jobrun.inspect_checkpoint`` compares the stored column names).
+
+Units are the code's (stress sigma0 = F0/(6 pi a_S^2), viscosity eta0,
+length a_S, ...; see :mod:`susp_cli.schema` for how they are stored in CF form).
+This module imports neither numba nor the kernels, so that the schema can
+use it anywhere.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+#: pair classes of the per-class quantities (``stress.CLASS_NAMES``)
+CLASSES = ("SS", "LS", "LL")
+#: components of the particle stress in the order the kernels store them (``lubrication.XX`` ...)
+SIGMA_COMPONENTS = ("xx", "xy", "xz", "yy", "yz", "zz")
+_XX, _YY, _ZZ = (SIGMA_COMPONENTS.index(c) for c in ("xx", "yy", "zz"))
+
+
+# ----------------------------------------------------------------------------- accumulators
+
+
+@dataclass(frozen=True)
+class Accumulator:
+    """One block of the per-sample accumulator: ``size`` numbers."""
+
+    name: str
+    size: int
+    doc: str
+    weighted: bool = False  # a per-step observable that the integrator weights (AB2), integrated over time
+
+
+ACCUMULATORS: tuple[Accumulator, ...] = (
+    Accumulator("time", 1, "time: sum of dt"),
+    Accumulator("strain", 1, "strain: sum of shear_rate dt"),
+    Accumulator("sigma", 6, "particle stress (xx xy xz yy yz zz) [sigma0], time integral", weighted=True),
+    Accumulator("hydro", 3, "xy lubrication stress per pair class (SS LS LL) [sigma0], time integral",
+                weighted=True),
+    Accumulator("contact", 3, "xy contact stress per pair class [sigma0], time integral", weighted=True),
+    Accumulator("contact_driven", 1, "xy contact + lubrication stress of the contact-driven velocities "
+                                     "[sigma0], time integral", weighted=True),
+    Accumulator("contacts", 3, "number of contacts per pair class, time integral"),
+    Accumulator("frictional", 3, "number of frictional contacts per pair class, time integral"),
+    Accumulator("overlap_sum", 1, "per-step largest overlap |h|/a_bar, time integral"),
+    Accumulator("overlap_max", 1, "largest overlap |h|/a_bar in the sample (a maximum)"),
+    Accumulator("steps", 1, "number of steps"),
+)
+
+
+def accumulator_layout(accumulators=None) -> dict[str, slice]:
+    """name -> slice of the accumulator vector, in table order."""
+    out, k = {}, 0
+    for a in accumulators or ACCUMULATORS:
+        out[a.name] = slice(k, k + a.size)
+        k += a.size
+    return out
+
+
+def observable_layout(accumulators=None) -> dict[str, slice]:
+    """name -> slice of the per-step observable vector (the ``weighted`` accumulators, in order)."""
+    return accumulator_layout([a for a in accumulators or ACCUMULATORS if a.weighted])
+
+
+class SampleIntegrals:
+    """One sample's integrals, as the ``sample`` functions of the table see them.
+
+    ``t``/``g``: time and strain of the sample; ``raw(name)``: an accumulator
+    block as stored; ``per_time(name)``/``per_strain(name)``: the block divided
+    by the sample's time/strain (NaN where the sample has no strain); scalars
+    for blocks of one number.  ``state`` is the engine state at the end of the
+    sample, ``stress`` the imposed stress in the engine's unit, ``n`` the number
+    of particles.
+    """
+
+    def __init__(self, acc: np.ndarray, layout: dict[str, slice], state: Any, stress: float, n: int):
+        self._acc, self._layout = acc, layout
+        self.state, self.stress, self.n = state, stress, n
+        self.t = acc[layout["time"].start]
+        self.g = acc[layout["strain"].start]
+        self._cache: dict = {}
+
+    def raw(self, name: str):
+        sl = self._layout[name]
+        return self._acc[sl.start] if sl.stop - sl.start == 1 else self._acc[sl]
+
+    def per_time(self, name: str):
+        key = ("t", name)
+        if key not in self._cache:
+            self._cache[key] = self.raw(name) / self.t
+        return self._cache[key]
+
+    def per_strain(self, name: str):
+        key = ("g", name)
+        if key not in self._cache:
+            sl = self._layout[name]
+            size = sl.stop - sl.start
+            if self.g > 0:
+                self._cache[key] = self.raw(name) / self.g
+            else:
+                self._cache[key] = np.nan if size == 1 else np.full(size, np.nan)
+        return self._cache[key]
+
+
+# ----------------------------------------------------------------------------- steady state
+
+
+@dataclass
+class SteadyState:
+    """The samples of a finished run, as the ``steady``/``jammed`` functions of the table see them.
+
+    ``S``: the samples (columns :func:`sample_fields`); ``dt``/``dg``: time and
+    strain of each sample; ``sel``: the samples after the transient; ``T``/``G``:
+    their total time and strain.
+    """
+
+    params: Any
+    state: Any
+    S: np.ndarray
+    fields: tuple[str, ...]
+    dt: np.ndarray
+    dg: np.ndarray
+    sel: np.ndarray | None = None
+    T: float = math.nan
+    G: float = math.nan
+
+    def column(self, name: str) -> np.ndarray:
+        return self.S[:, self.fields.index(name)]
+
+    def series(self, name: str) -> np.ndarray:
+        """The steady-state samples of ``name``."""
+        return self.S[self.sel, self.fields.index(name)]
+
+    def weights(self, kind: str) -> np.ndarray:
+        """The steady-state samples' strains (``"strain"``) or times (``"time"``)."""
+        return {"strain": self.dg, "time": self.dt}[kind][self.sel]
+
+    def mean(self, name: str, kind: str) -> float:
+        """The strain- or time-weighted steady-state mean of ``name``."""
+        return float(np.sum(self.series(name) * self.weights(kind)) / (self.G if kind == "strain" else self.T))
+
+
+def _frictional_fraction(c: SteadyState) -> float:
+    # per sample nfric/ncon; weighted by contacts x time
+    ncon = sum(np.sum(c.series(f"contacts_{k}") * c.dt[c.sel]) for k in CLASSES)
+    w = sum(c.series(f"contacts_{k}") for k in CLASSES) * c.dt[c.sel]
+    ff = c.series("frictional_fraction")
+    ok = np.isfinite(ff)
+    return float(np.sum(ff[ok] * w[ok]) / np.sum(w[ok])) if ncon > 0 and ok.any() else 0.0
+
+
+def _jammed_shear_rate(c: SteadyState) -> float:
+    last = slice(max(0, len(c.S) - 5), len(c.S))
+    return float(c.dg[last].sum() / c.dt[last].sum())
+
+
+# ----------------------------------------------------------------------------- the table
+
+
+@dataclass(frozen=True)
+class Observable:
+    """One output variable of the engine (see the module docstring)."""
+
+    name: str
+    units: str
+    long_name: str
+    sample: Callable[[SampleIntegrals], float] | None = None
+    steady: str | Callable[[SteadyState], float] | None = None
+    sem: str | None = None
+    final: Callable[[Any, Any], float] | None = None
+    jammed: Callable[[SteadyState], float] | None = None
+    ts_long_name: str | None = None  # long name of the time series where it differs from the summary's
+
+    @property
+    def in_summary(self) -> bool:
+        return self.steady is not None or self.final is not None
+
+
+ETA = "eta/eta0"
+SIGMA0 = "sigma0"
+RATE = "F0/(6 pi eta0 a_S^2)"
+
+
+CLASS_LONG = dict(zip(CLASSES, ("small-small", "large-small", "large-large")))
+
+
+def _class_entries(kind: str, what: str, sem: bool) -> list[Observable]:
+    return [Observable(f"eta_r_{kind}_{k}", ETA, f"{what} contribution to eta_r from {CLASS_LONG[k]} pairs",
+                       sample=lambda v, i=i: v.per_strain(kind)[i], steady="strain", sem="strain" if sem else None)
+            for i, k in enumerate(CLASSES)]
+
+
+def _sigma_entries() -> list[Observable]:
+    return [Observable(f"sigma_{c}", SIGMA0, f"particle stress {c} (lubrication + contacts), time mean",
+                       sample=lambda v, i=i: v.per_time("sigma")[i]) for i, c in enumerate(SIGMA_COMPONENTS)]
+
+
+def _default_table() -> list[Observable]:
+    sig = lambda v: v.per_time("sigma")  # noqa: E731
+    ncon = lambda v: v.per_time("contacts").sum()  # noqa: E731
+    return [
+        Observable("strain", "1", "strain at the end of the sample", sample=lambda v: v.state.strain),
+        Observable("time", "6 pi eta0 a_S^2/F0", "time at the end of the sample", sample=lambda v: v.state.time),
+        Observable("shear_rate", RATE, "steady-state mean shear rate", sample=lambda v: v.g / v.t,
+                   steady=lambda c: c.G / c.T, jammed=_jammed_shear_rate,
+                   ts_long_name="mean shear rate over the sample"),
+        Observable("eta_r", ETA, "relative viscosity sigma/(eta0 shear_rate), steady-state mean; inf if jammed",
+                   sample=lambda v: v.stress * v.t / v.g if v.g > 0 else math.inf,
+                   steady=lambda c: c.params.stress_sim * c.T / c.G, sem="strain", jammed=lambda c: math.inf,
+                   ts_long_name="relative viscosity sigma/(eta0 shear_rate) over the sample"),
+        Observable("eta_r_std", ETA, "standard deviation of the instantaneous eta_r in steady state",
+                   steady=lambda c: float(np.std(c.series("eta_r"))) if len(c.series("eta_r")) > 1 else math.nan),
+        Observable("eta_r_solvent", ETA, "solvent contribution to eta_r (= 1)", steady=lambda c: 1.0),
+        Observable("eta_r_hydro", ETA,
+                   "lubrication (hydrodynamic stresslet) contribution to eta_r, all velocities",
+                   sample=lambda v: v.per_strain("hydro").sum(), steady="strain", sem="strain"),
+        Observable("eta_r_contact", ETA, "contact-force contribution to eta_r (-(1/V) sum r F), all pairs",
+                   sample=lambda v: v.per_strain("contact").sum(), steady="strain", sem="strain"),
+        *_class_entries("hydro", "lubrication", sem=False),
+        *_class_entries("contact", "contact", sem=True),
+        Observable("eta_r_contact_driven", ETA,
+                   "contact stress plus the lubrication stresslets of the contact-driven velocities U_C "
+                   "(R U_C = F_C): the stress the contact forces cause. Not LF_DEM's contact viscosity, which "
+                   "books the dashpot of touching pairs from the full velocities instead",
+                   sample=lambda v: v.per_strain("contact_driven"), steady="strain"),
+        *_sigma_entries(),
+        Observable("N1", SIGMA0, "first normal stress difference sigma_xx - sigma_yy, steady-state mean",
+                   sample=lambda v: sig(v)[_XX] - sig(v)[_YY], steady="time", sem="time"),
+        Observable("N2", SIGMA0, "second normal stress difference sigma_yy - sigma_zz, steady-state mean",
+                   sample=lambda v: sig(v)[_YY] - sig(v)[_ZZ], steady="time", sem="time"),
+        Observable("pressure", SIGMA0, "particle pressure -(1/3) tr(sigma_particles), steady-state mean",
+                   sample=lambda v: -(sig(v)[_XX] + sig(v)[_YY] + sig(v)[_ZZ]) / 3.0, steady="time", sem="time"),
+        Observable("contacts_per_particle", "1", "mean number of contacts per particle",
+                   sample=lambda v: 2.0 * ncon(v) / v.n, steady="time"),
+        Observable("frictional_fraction", "1",
+                   "fraction of contacts that are frictional (F_n >= F0), steady-state mean",
+                   sample=lambda v: v.per_time("frictional").sum() / ncon(v) if ncon(v) > 0 else np.nan,
+                   steady=_frictional_fraction),
+        *[Observable(f"contacts_{k}", "1", f"mean number of {CLASS_LONG[k]} contacts",
+                     sample=lambda v, i=i: v.per_time("contacts")[i]) for i, k in enumerate(CLASSES)],
+        Observable("max_overlap", "a_bar = (a_i+a_j)/2", "largest overlap |h|/a_bar over the run",
+                   sample=lambda v: v.raw("overlap_max"), final=lambda p, s: s.max_overlap,
+                   ts_long_name="largest overlap |h|/a_bar in the sample"),
+        Observable("mean_max_overlap", "a_bar = (a_i+a_j)/2", "time-mean of the per-step largest overlap |h|/a_bar",
+                   sample=lambda v: v.per_time("overlap_sum"), steady="time"),
+        Observable("kn", "F0/a_S^2", "normal contact stiffness used (force = kn * a_bar * overlap); at stress 0 "
+                                     "and inf, where there is no F0, the force unit is 6 pi a_S^2 sigma instead",
+                   sample=lambda v: v.state.kn, final=lambda p, s: s.kn),
+        Observable("n_steps", "1", "number of time steps", sample=lambda v: v.raw("steps"),
+                   final=lambda p, s: float(s.step), ts_long_name="time steps in the sample"),
+        Observable("stress_over_kn", "1", "imposed shear stress over the normal stiffness, sigma/k_n: the force "
+                                          "scale of the run (the only one at stress 0 and inf; overlaps grow with it)",
+                   final=lambda p, s: p.stress_sim / (6.0 * math.pi * s.kn)),
+        Observable("alpha_realized", "1", "realised small-particle volume fraction of the solids",
+                   final=lambda p, s: s.alpha_realized),
+        Observable("phi_realized", "1", "realised solids volume fraction", final=lambda p, s: s.phi_realized),
+        Observable("strain_reached", "1", "total strain reached", final=lambda p, s: s.strain),
+        Observable("wall_time", "s", "wall-clock time of the job", final=lambda p, s: s.wall_time),
+    ]
+
+
+#: Every output variable of the engine (edit here to add or remove one).
+OBSERVABLES: list[Observable] = _default_table()
+
+
+def _table(table=None) -> list[Observable]:
+    return list(OBSERVABLES if table is None else table)
+
+
+# ----------------------------------------------------------------------------- what is built from it
+
+
+def sample_fields(table=None) -> tuple[str, ...]:
+    """The columns of a run's samples (the ``ts_*`` series of a job file), in table order."""
+    return tuple(o.name for o in _table(table) if o.sample is not None)
+
+
+def sem_name(name: str) -> str:
+    return f"{name}_sem"
+
+
+def summary_vars(table=None) -> dict[str, tuple[str, str]]:
+    """The steady-state summary of a job: name -> (units, long_name), each ``<name>_sem`` after its value."""
+    out: dict[str, tuple[str, str]] = {}
+    for o in _table(table):
+        if o.in_summary:
+            out[o.name] = (o.units, o.long_name)
+        if o.sem is not None:
+            out[sem_name(o.name)] = (o.units, f"standard error of {o.name} (block averaging)")
+    return out
+
+
+def series_vars(table=None) -> dict[str, tuple[str, str]]:
+    """The time series of a job file: sample field -> (units, long_name)."""
+    return {o.name: (o.units, f"time series: {o.ts_long_name or o.long_name}")
+            for o in _table(table) if o.sample is not None}
+
+
+def sample_row(v: SampleIntegrals, table=None) -> dict[str, float]:
+    """The values of one sample: sample field -> value."""
+    return {o.name: o.sample(v) for o in _table(table) if o.sample is not None}
+
+
+def steady_summary(params, state, blocking_sem: Callable[[np.ndarray, np.ndarray], float],
+                   table=None) -> dict[str, float]:
+    """The steady-state summary of a run (names of :func:`summary_vars`).
+
+    Every value is NaN unless set: ``final`` values always; when the run has
+    samples, a jammed run gets its ``jammed`` values, a flowing one the steady
+    state of the samples past ``params.transient_strain`` (all of them if none
+    is past it) and the block-averaged standard errors.
+    """
+    table = _table(table)
+    out = dict.fromkeys(summary_vars(table), math.nan)
+    for o in table:
+        if o.final is not None:
+            out[o.name] = o.final(params, state)
+    S = state.samples
+    if len(S) == 0:
+        return out
+    fields = sample_fields(table)
+    c = SteadyState(params=params, state=state, S=S, fields=fields, dt=np.array([]), dg=np.array([]))
+    c.dt = np.diff(np.concatenate([[0.0], c.column("time")]))
+    c.dg = np.diff(np.concatenate([[0.0], c.column("strain")]))
+    if state.status == "jammed":
+        for o in table:
+            if o.jammed is not None:
+                out[o.name] = o.jammed(c)
+        return out
+    sel = c.column("strain") > params.transient_strain + 1e-12
+    if not sel.any():
+        sel = np.ones(len(S), bool)
+    c.sel = sel
+    c.T = c.dt[sel].sum()
+    c.G = c.dg[sel].sum()
+    for o in table:
+        if o.steady is None:
+            continue
+        out[o.name] = c.mean(o.name, o.steady) if isinstance(o.steady, str) else o.steady(c)
+    # standard errors by blocking (the series are correlated over ~0.1-1 strain)
+    for o in table:
+        if o.sem is not None:
+            out[sem_name(o.name)] = blocking_sem(c.series(o.name), c.weights(o.sem))
+    return out
