@@ -1,0 +1,197 @@
+"""Bad input, command by command, as a careful (or hostile) user types it.
+
+Each row is one invocation in a folder that holds a user's own files (a
+NetCDF, a figure and a snapshot file that susp did not write), a campaign's
+results and jamming files and some run specs.  Every row must give exactly one
+line on stderr, starting "Error:", naming the option or YAML path as typed and
+saying what is allowed; exit code 2; no traceback; and no file in the folder
+created, changed or deleted (the folder is hashed before and after).
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+
+from cli_helpers import run
+from test_cli_faults import folder_hash
+
+REPO = Path(__file__).resolve().parent.parent
+VALIDATION = REPO / "docs" / "data" / "validation"
+
+SIM = ["simulate", "--delta", "1", "--alpha", "0.5", "--phi", "0.4", "--stress", "10", "--n-particles", "60",
+       "--strain", "0.1", "--transient-strain", "0"]
+GRID = "grid: {delta: [2], alpha: [0.5], phi: [0.4], stress: [10]}\n"
+SPECS = {
+    "good.yaml": "name: g\n" + GRID + "run: {strain: 0.05, transient_strain: 0}\n",
+    "dupkey.yaml": "name: g\n" + GRID + "name: h\n",
+    "huge.yaml": "name: g\ngrid: {delta: [2], alpha: [0.5], phi: [0.4], stress: [1e400]}\n",
+    "tiny_stress.yaml": "name: g\ngrid: {delta: [2], alpha: [0.5], phi: [0.4], stress: [1e-9]}\n",
+    "boolreal.yaml": "name: g\ngrid: {delta: [2], alpha: [0.5], phi: [0.4], stress: [10], realizations: true}\n",
+    "strn.yaml": "name: g\n" + GRID + "system: {n_particles: \"500\"}\n",
+    "smallbox.yaml": "name: g\ngrid: {delta: [4], alpha: [0.5], phi: [0.4], stress: [10]}\n"
+                     "system: {n_particles: 50}\n",
+    "list.yaml": "- 1\n- 2\n",
+    "badyaml.yaml": "name: g\ngrid: {delta: [2\n",
+    "unknown.yaml": "name: g\n" + GRID + "run: {strian: 3}\n",
+}
+
+
+@pytest.fixture
+def userdir(tmp_path, monkeypatch):
+    """A working folder with the user's own files and a finished campaign's outputs."""
+    d = tmp_path / "work"
+    d.mkdir()
+    (d / "mine.nc").write_bytes(b"CDF\x01 my own data, not susp's")
+    (d / "mine.png").write_bytes(b"\x89PNG\r\n\x1a\n my own picture")
+    (d / "mine.xyz").write_text("2\nmy own snapshot\nA 0 0 0\nB 1 1 1\n")
+    (d / "notes.txt").write_text("a user's notes\n")
+    (d / "sub").mkdir()
+    (d / "binary.yaml").write_bytes(bytes(range(128, 256)))
+    for name, text in SPECS.items():
+        (d / name).write_text(text)
+    shutil.copy(VALIDATION / "results.nc", d / "results.nc")
+    shutil.copy(VALIDATION / "jamming.nc", d / "jamming.nc")
+    # another campaign's results in a run folder
+    (d / "other").mkdir()
+    shutil.copy(VALIDATION / "results.nc", d / "other" / "results.nc")
+    monkeypatch.chdir(d)
+    return d
+
+
+# (id, argv, what the one line must say)
+CASES = [
+    # --- simulate: numbers ---------------------------------------------------------------------
+    ("sim-n-negative", SIM + ["--n-particles", "-3"], "--n-particles = -3"),
+    ("sim-n-float", SIM + ["--n-particles", "60.5"], "'--n-particles'"),
+    ("sim-phi-nan", SIM + ["--phi", "nan"], "--phi = nan"),
+    ("sim-phi-above", SIM + ["--phi", "0.71"], "--phi = 0.71"),
+    ("sim-delta-below", SIM + ["--delta", "0.5"], "--delta = 0.5"),
+    ("sim-alpha-above", SIM + ["--alpha", "1.0000001"], "--alpha = 1.0000001"),
+    ("sim-stress-negative", SIM + ["--stress", "-1"], "--stress = -1.0: must be 0, inf, or a number in [1e-06, 1e+06]"),
+    ("sim-stress-denormal", SIM + ["--stress", "1e-320"], "--stress = 1e-320: must be 0, inf, or a number in"),
+    ("sim-stress-huge", SIM + ["--stress", "2e6"], "--stress = 2000000.0: must be 0, inf, or a number in"),
+    ("sim-stress-minus-inf", SIM + ["--stress", "-inf"], "--stress = -inf"),
+    ("sim-strain-inf", SIM + ["--strain", "inf"], "--strain = inf"),
+    ("sim-transient", SIM + ["--transient-strain", "0.2"], "--transient-strain = 0.2 must be < --strain = 0.1"),
+    ("sim-kn-huge", SIM + ["--kn", "1e300"], "--kn = 1e+300"),
+    ("sim-kn-inf", SIM + ["--kn", "inf"], "--kn = inf"),
+    ("sim-mu-nan", SIM + ["--mu", "nan"], "--mu = nan"),
+    ("sim-disp-max", SIM + ["--disp-max", "0"], "--disp-max = 0.0"),
+    ("sim-seed", SIM + ["--seed", "-1"], "--seed = -1"),
+    ("sim-max-steps", SIM + ["--max-steps", "0"], "--max-steps = 0"),
+    ("sim-integrator", SIM + ["--integrator", "EULER"], "--integrator"),
+    ("sim-lever", SIM + ["--contact-lever", "middle"], "--contact-lever"),
+    ("sim-solver", SIM + ["--solver", "bogus"], "--solver = bogus: must be auto or one of"),
+    ("sim-unknown-option", SIM + ["--bogus", "1"], "--bogus"),
+    ("sim-box-too-small", SIM + ["--delta", "4", "--n-particles", "20"], "n_particles >= "),
+    # --- simulate: paths -------------------------------------------------------------------------
+    ("sim-output-foreign", SIM + ["--output", "mine.nc"], "--output = mine.nc: exists and was not written by susp"),
+    ("sim-output-suffix", SIM + ["--output", "o.txt"], "--output = o.txt: the file name must end in .nc"),
+    ("sim-output-folder", SIM + ["--output", "sub"], "--output = sub"),
+    ("sim-output-nofolder", SIM + ["--output", "nodir/o.nc"], "--output = nodir/o.nc: folder nodir does not exist"),
+    ("sim-checkpoint-foreign", SIM + ["--output", "o.nc", "--checkpoint", "mine.nc"], "--checkpoint = mine.nc"),
+    ("sim-checkpoint-same", SIM + ["--output", "o.nc", "--checkpoint", "o.nc"], "the same file as the output"),
+    ("sim-checkpoint-folder", SIM + ["--output", "o.nc", "--checkpoint", "sub"], "--checkpoint = sub: is a folder"),
+    ("sim-plot-foreign", SIM + ["--output", "o.nc", "--plot", "mine.png"], "--plot = mine.png: exists and was not"),
+    ("sim-snapshot-png-foreign", SIM + ["--output", "o.nc", "--snapshot-png", "mine.png"],
+     "--snapshot-png = mine.png: exists and was not written by susp"),
+    ("sim-plot-nofolder", SIM + ["--output", "o.nc", "--plot", "nodir/x.png"], "--plot = nodir/x.png: folder nodir"),
+    ("sim-snapshots-foreign", SIM + ["--output", "o.nc", "--snapshot-interval", "0.01", "--snapshots", "mine.xyz"],
+     "--snapshots = mine.xyz: exists and was not written by susp"),
+    ("sim-snapshots-default-foreign", SIM + ["--output", "mine_run.nc", "--snapshot-interval", "0.01"],
+     None),  # filled in below: OUTPUT.xyz is the user's file
+    ("sim-snapshots-no-interval", SIM + ["--output", "o.nc", "--snapshots", "s.xyz"],
+     "--snapshots = s.xyz: needs --snapshot-interval"),
+    ("sim-snapshots-suffix", SIM + ["--output", "o.nc", "--snapshot-interval", "0.01", "--snapshots", "s.txt"],
+     "--snapshots = s.txt: the file name must end in .xyz"),
+    # --- run -------------------------------------------------------------------------------------
+    ("run-missing", ["run", "nope.yaml"], "SPEC = nope.yaml: no such file"),
+    ("run-folder", ["run", "sub"], "SPEC = sub"),
+    ("run-binary", ["run", "binary.yaml"], "SPEC = binary.yaml: not a text file"),
+    ("run-not-mapping", ["run", "list.yaml"], "list.yaml: a run spec must be a YAML mapping"),
+    ("run-bad-yaml", ["run", "badyaml.yaml"], "badyaml.yaml: not valid YAML at line"),
+    ("run-duplicate-key", ["run", "dupkey.yaml"], "key 'name' appears twice"),
+    ("run-overflow", ["run", "huge.yaml"], "1e400: too large for a number"),
+    ("run-tiny-stress", ["run", "tiny_stress.yaml"], "grid.stress[0] = 1e-09: must be 0, inf, or a number in"),
+    ("run-bool-int", ["run", "boolreal.yaml"], "grid.realizations = True: must be an integer in [1, 1000]"),
+    ("run-string-int", ["run", "strn.yaml"], "system.n_particles = '500': must be an integer"),
+    ("run-small-box", ["run", "smallbox.yaml"], "system.n_particles = 50:"),
+    ("run-unknown-key", ["run", "unknown.yaml"], "run.strian: unknown key (did you mean strain?)"),
+    ("run-output-file", ["run", "good.yaml", "-o", "notes.txt"], "--output = notes.txt: exists and is not a folder"),
+    ("run-output-uncreatable", ["run", "good.yaml", "-o", "notes.txt/x"], "--output = notes.txt/x: cannot create"),
+    ("run-foreign-results", ["run", "good.yaml", "-o", "other"], "other"),
+    ("run-workers", ["run", "good.yaml", "--workers", "0"], "--workers = 0: must be an integer >= 1"),
+    ("run-scheduler", ["run", "good.yaml", "--scheduler", "nonsense"], "--scheduler = nonsense"),
+    ("run-collect-dry", ["run", "good.yaml", "--collect", "--dry-run"], "--collect: cannot be combined with --dry-run"),
+    # --- show ------------------------------------------------------------------------------------
+    ("show-missing", ["show", "nope.nc"], "nope.nc"),
+    ("show-foreign", ["show", "mine.nc"], "mine.nc"),
+    ("show-var", ["show", "results.nc", "--var", "bogus"], "--var = bogus"),
+    # --- fit -------------------------------------------------------------------------------------
+    ("fit-missing", ["fit", "nope.nc"], "nope.nc"),
+    ("fit-foreign", ["fit", "mine.nc"], "mine.nc"),
+    ("fit-jamming-file", ["fit", "jamming.nc"], "jamming.nc"),
+    ("fit-output-foreign", ["fit", "results.nc", "--output", "mine.nc"], "--output = mine.nc: exists and was not"),
+    ("fit-plot-foreign", ["fit", "results.nc", "--plot", "mine.png"], "--plot = mine.png: exists and was not"),
+    ("fit-output-suffix", ["fit", "results.nc", "--output", "j.txt"], "--output = j.txt"),
+    ("fit-low-stress", ["fit", "results.nc", "--low-stress", "7"], "--low-stress"),
+    # --- plot ------------------------------------------------------------------------------------
+    ("plot-kind", ["plot", "results.nc", "--kind", "bogus", "--plot", "f.png"], "--kind"),
+    ("plot-foreign-figure", ["plot", "results.nc", "--kind", "flow-curve", "--phi", "0.55", "--plot", "mine.png"],
+     "--plot = mine.png: exists and was not written by susp"),
+    ("plot-foreign-figure-old-option", ["plot", "results.nc", "--kind", "flow-curve", "--phi", "0.55", "-o",
+                                        "mine.png"], "mine.png: exists and was not written by susp"),
+    ("plot-suffix", ["plot", "results.nc", "--kind", "flow-curve", "--phi", "0.55", "--plot", "f.bmp"], "f.bmp"),
+    ("plot-phi-absent", ["plot", "results.nc", "--kind", "flow-curve", "--phi", "0.9", "--plot", "f.png"], "--phi"),
+    ("plot-foreign-input", ["plot", "mine.nc", "--kind", "flow-curve", "--plot", "f.png"], "mine.nc"),
+    ("plot-sigma0", ["plot", "results.nc", "--kind", "flow-curve", "--phi", "0.55", "--plot", "f.png",
+                     "--sigma0-pa", "-1"], "--sigma0-pa = -1"),
+    # --- predict ---------------------------------------------------------------------------------
+    ("predict-alpha", ["predict", "flow-curve", "--alpha", "1.5", "--phi", "0.5", "--stress", "1"], "--alpha"),
+    ("predict-phi", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "1.2", "--stress", "1"], "--phi"),
+    ("predict-stress", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "-1"], "--stress"),
+    ("predict-delta", ["predict", "flow-curve", "--delta", "0.5", "--alpha", "0.5", "--phi", "0.5", "--stress", "1"],
+     "--delta"),
+    ("predict-output-foreign", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
+                                "--output", "mine.nc"], "--output = mine.nc: exists and was not written by susp"),
+    ("predict-plot-foreign", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
+                              "--plot", "mine.png"], "--plot = mine.png: exists and was not written by susp"),
+    ("predict-jamming-foreign", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
+                                 "--packing", "fitted", "--jamming", "mine.nc"], "mine.nc"),
+    ("predict-eta0", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
+                      "--eta0-pa-s", "0"], "--eta0-pa-s = 0"),
+    ("predict-oversized", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress-range", "1", "100",
+                           "--n-stress", "100000000"], "--n-stress"),
+]
+
+
+def test_the_table_covers_every_command():
+    from susp_cli.cli import app
+
+    commands = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
+    covered = {argv[0] for _, argv, _ in CASES}
+    assert commands <= covered, commands - covered
+
+
+@pytest.mark.parametrize("argv, needle", [(argv, needle) for _, argv, needle in CASES],
+                         ids=[case_id for case_id, _, _ in CASES])
+def test_bad_input_gets_one_line_exit_2_and_changes_no_file(argv, needle, userdir, capsys):
+    if needle is None:  # the default snapshot file OUTPUT.xyz is one of the user's
+        (userdir / "mine_run.xyz").write_text((userdir / "mine.xyz").read_text())
+        needle = "--snapshots (default OUTPUT with .xyz) = mine_run.xyz: exists and was not written by susp"
+    before = folder_hash(userdir)
+    t0 = time.perf_counter()
+    code, out, err = run(argv, capsys)
+    elapsed = time.perf_counter() - t0
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert code == 2, (code, out[-500:], err[-2000:])
+    assert len(lines) == 1, err
+    assert lines[0].startswith("Error: ") and needle in lines[0], lines[0]
+    assert "Traceback" not in err + out
+    assert folder_hash(userdir) == before, "a file changed"
+    # refused before any computation (the slowest row reads a results file or builds a packing)
+    assert elapsed < 30, elapsed
