@@ -245,6 +245,7 @@ def test_misuse_errors():
     assert np.allclose(s.solve(np.ones(6)), 0.5)
 
 
+@pytest.mark.filterwarnings("ignore:solver auto:RuntimeWarning")  # the fallback's notice (tests/test_install.py)
 def test_auto_picks_first_importable(monkeypatch):
     """With the faster backends' packages missing, "auto" falls back in AUTO_ORDER,
     down to scipy's SuperLU, and still solves correctly."""

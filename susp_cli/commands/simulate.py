@@ -97,10 +97,12 @@ def simulate(
                                  lub_regularization=lub_regularization, neighbor_skin=neighbor_skin,
                                  max_steps=max_steps, jam_eta_r=jam_eta_r, jam_strain_window=jam_strain_window,
                                  snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval)
-    from susp_cli.sim.solver import BACKENDS
+    from susp_cli.sim.solver import BACKENDS, unavailable_reason
 
     if solver != "auto" and solver not in BACKENDS:
         raise InputError(f"--solver = {solver}: must be auto or one of {', '.join(BACKENDS)}")
+    if solver != "auto" and (why := unavailable_reason(solver)) is not None:
+        raise InputError(f"--solver = {solver}: {why}")
     if output.suffix != ".nc":
         raise InputError(f"--output = {output}: must be a .nc file")
     if output.is_dir():

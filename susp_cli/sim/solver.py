@@ -41,6 +41,13 @@ Backends (``SPDSolver.name``), fastest first as measured by
   from the previous solution, relative residual 1e-10. Never chosen by
   ``auto``: with the lubrication singularity (entries up to ~1e3 x the drag,
   condition numbers ~3e3) it needs 100-250 iterations, 10-40x a direct solve.
+
+Packages: ``pypardiso`` (MKL, the two PARDISO backends) is the one default
+dependency on x86-64; ``cvxopt``, ``cholespy`` and ``qdldl`` are the
+``susp[solvers]`` extra (``BACKEND_PACKAGES``).  "auto" falls back along
+``AUTO_ORDER`` to what is installed (with a warning once per process when that
+is not the default); a backend named explicitly but not installed raises
+:class:`BackendUnavailable`, whose message says what to install.
 """
 
 from __future__ import annotations
@@ -56,9 +63,35 @@ import scipy.sparse.linalg as spla
 AUTO_ORDER: tuple[str, ...] = ("pardiso32", "pardiso", "cholmod", "cholespy", "qdldl", "superlu")
 BACKENDS: tuple[str, ...] = AUTO_ORDER + ("cg",)
 
+# The package each backend imports and how to get it (pyproject.toml): MKL
+# PARDISO is the default dependency on x86-64, the others are the [solvers]
+# extra; superlu and cg need only scipy.
+BACKEND_PACKAGES: dict[str, tuple[str, str]] = {
+    "pardiso32": ("pypardiso", "pip install pypardiso (a default dependency of susp on x86-64)"),
+    "pardiso": ("pypardiso", "pip install pypardiso (a default dependency of susp on x86-64)"),
+    "cholmod": ("cvxopt", "pip install 'susp[solvers]'"),
+    "cholespy": ("cholespy", "pip install 'susp[solvers]'"),
+    "qdldl": ("qdldl", "pip install 'susp[solvers]'"),
+}
+DEFAULT_BACKEND = AUTO_ORDER[0]
+
 
 class SolverError(RuntimeError):
     """The factorization failed (matrix not positive definite) or the solver was misused."""
+
+
+class BackendUnavailable(ImportError):
+    """A named backend whose package is not installed; the message says what to install."""
+
+
+def unavailable_reason(name: str) -> str | None:
+    """Why backend ``name`` cannot be used here ("needs cvxopt, ...: pip install ..."), or None if it can."""
+    try:
+        _make(name, None)
+    except (ImportError, OSError, AttributeError) as exc:
+        pkg, how = BACKEND_PACKAGES.get(name, ("?", "see the README's Set-up section"))
+        return f"needs {pkg}, which does not load here ({type(exc).__name__}: {exc}): {how}"
+    return None
 
 
 def _upper_to_full(indptr: np.ndarray, indices: np.ndarray, n: int):
@@ -589,6 +622,22 @@ def double_precision_backend() -> str:
     return next(b for b in available_backends() if b not in ("pardiso32", "cg"))
 
 
+_WARNED: set[str] = set()
+
+
+def _warn_slower_default(name: str) -> None:
+    """Once per process: "auto" is not on the fastest backend (its package is missing)."""
+    if name in _WARNED:
+        return
+    _WARNED.add(name)
+    import warnings
+
+    pkg, how = BACKEND_PACKAGES[DEFAULT_BACKEND]
+    warnings.warn(f"solver auto: {DEFAULT_BACKEND} (MKL PARDISO, the fastest) needs {pkg}, which does not load "
+                  f"here; using {name}, about 2x (cholmod) to 13x (superlu) slower per step (benchmarks/solvers.py): {how}",
+                  RuntimeWarning, stacklevel=3)
+
+
 def _make(name: str, threads: int | None) -> _Backend:
     if name == "pardiso":
         return _PardisoBackend(threads)
@@ -616,8 +665,15 @@ class SPDSolver:
                 except (ImportError, OSError, AttributeError):
                     # Missing package or a broken shared library: try the next one.
                     continue
+            if self._b.name != DEFAULT_BACKEND:
+                _warn_slower_default(self._b.name)
         else:
-            self._b = _make(backend, threads)
+            try:
+                self._b = _make(backend, threads)
+            except (ImportError, OSError, AttributeError) as exc:
+                pkg, how = BACKEND_PACKAGES.get(backend, ("?", ""))
+                raise BackendUnavailable(f"solver backend {backend!r} needs {pkg}, which does not load here "
+                                         f"({type(exc).__name__}: {exc}): {how}") from exc
         self.name: str = self._b.name
         self._n: int | None = None
         self._nnz = 0

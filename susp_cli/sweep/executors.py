@@ -372,7 +372,13 @@ class DaskExecutor(Executor):
 
     def __init__(self, address: str, job_fn: JobFn = DEFAULT_JOB_FN, threads: int | None = None,
                  timeout_s: float = 20.0, option: str = "--scheduler"):
-        from distributed import Client
+        try:
+            from distributed import Client
+        except ImportError as exc:  # an optional extra: say which
+            from susp_cli.errors import InputError
+
+            raise InputError(f"{option} = {address}: running on a dask cluster needs dask.distributed, which "
+                             f"is not installed ({exc}): pip install 'susp[cluster]'") from None
 
         self.address, self.job_fn, self.threads = address, job_fn, threads
         try:
