@@ -10,6 +10,7 @@ that window, seconds per unit strain at the steady-state step count, seconds
 per strain per particle) and ``engine.png``.
 
     python benchmarks/engine.py [--n 250 500 1000 2000] [--solver pardiso] [--threads 2]
+    python benchmarks/cost_model.py   # refit the cost model shipped in susp_cli/data/ from it
 
 The steady-state seconds per unit strain multiply the measured ms per step by
 the steady-state steps per strain of the reference run (about 13,200 at

@@ -4,12 +4,20 @@ the wheel give a user.
 * A solver backend or the dask cluster path whose optional package is
   missing stops with one line naming the option and the extra to install
   (exit 2, nothing written); "auto" falls back with a warning naming it.
+* The wheel carries the cost model (``susp_cli/data/cost_model.json``), and
+  an installed package reads it from there, not from the repository's
+  ``benchmarks/``; the shipped file is the fit of the engine benchmark.
 """
 
 from __future__ import annotations
 
+import importlib.util
+import json
+import shutil
+import subprocess
 import sys
 import warnings
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +25,7 @@ import pytest
 
 from cli_helpers import run
 from susp_cli.sim import solver as S
+from susp_cli.sweep.cost import fit_cost_model, load_cost_model, placeholder_model
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -103,3 +112,72 @@ def test_a_cluster_run_without_dask_exits_2_naming_the_extra(monkeypatch, tmp_pa
     assert len(lines) == 1 and lines[0].count(f"{where} = {address}") == 1, err
     assert "susp[cluster]" in lines[0]
     assert not out.exists()
+
+
+def test_the_shipped_cost_model_is_the_fit_of_the_engine_benchmark():
+    """One source: susp_cli/data/cost_model.json is what benchmarks/cost_model.py
+    makes of benchmarks/results/engine.csv (rerun it after the benchmark)."""
+    shipped = load_cost_model()
+    fitted = fit_cost_model(REPO / "benchmarks" / "results" / "engine.csv")
+    assert shipped != placeholder_model() and shipped.source.startswith("susp_cli/data/cost_model.json")
+    assert shipped.n == fitted.n and shipped.disp_max == fitted.disp_max
+    assert shipped.s_per_strain == pytest.approx(fitted.s_per_strain, rel=1e-12)
+    assert shipped.exponent == pytest.approx(fitted.exponent, rel=1e-12)
+
+
+def test_the_refit_script_writes_a_model_that_loads(tmp_path):
+    csv = tmp_path / "engine.csv"
+    csv.write_text("n_particles,solver,s_per_strain,disp_max\n"
+                   + "".join(f"{n},pardiso32,{2e-2 * n ** 1.3},0.002\n" for n in (100, 400, 1600)))
+    out = tmp_path / "model.json"
+    script = REPO / "benchmarks" / "cost_model.py"
+    r = subprocess.run([sys.executable, str(script), "--csv", str(csv), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    m = load_cost_model(out)
+    assert m.exponent == pytest.approx(1.3, rel=1e-9) and m.disp_max == 1e-3
+    # rows at disp_max 2e-3 take half the steps of the model's 1e-3
+    assert m.seconds_per_strain(800) == pytest.approx(2 * 2e-2 * 800 ** 1.3, rel=1e-9)
+    bad = tmp_path / "empty.csv"
+    bad.write_text("n_particles,s_per_strain\n")
+    r = subprocess.run([sys.executable, str(script), "--csv", str(bad), "--out", str(tmp_path / "x.json")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "--csv" in r.stderr and not (tmp_path / "x.json").exists()
+    # a file that is not a cost model is refused: the placeholder, not a wrong model
+    assert load_cost_model(csv.with_suffix(".json")) == placeholder_model()
+    (tmp_path / "other.json").write_text('{"n": [1], "s_per_strain": [1]}')
+    assert load_cost_model(tmp_path / "other.json") == placeholder_model()
+
+
+def test_the_wheel_carries_the_cost_model_and_the_installed_package_reads_it(tmp_path):
+    """Build the wheel from the project's files, unpack it as an installed
+    package away from the repository, and load the cost model there."""
+    src = tmp_path / "src"
+    src.mkdir()
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(REPO / name, src / name)
+    shutil.copytree(REPO / "susp_cli", src / "susp_cli", ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    wheels = tmp_path / "wheels"
+    cmd = [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(src)]
+    if importlib.util.find_spec("setuptools") and importlib.util.find_spec("wheel"):
+        cmd.insert(4, "--no-build-isolation")  # with the build tools here (else pip fetches them, as install does)
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    (wheel,) = wheels.glob("susp-*.whl")
+    site = tmp_path / "site"
+    with zipfile.ZipFile(wheel) as z:
+        assert "susp_cli/data/cost_model.json" in z.namelist()
+        z.extractall(site)
+    code = ("import json, susp_cli; from susp_cli.sweep.cost import load_cost_model; m = load_cost_model(); "
+            "print(json.dumps([susp_cli.__file__, m.source, m.n, m.s_per_strain, m.exponent]))")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    r = subprocess.run([sys.executable, "-c", code], cwd=elsewhere, capture_output=True, text=True,
+                       env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})
+    assert r.returncode == 0, r.stderr
+    path, source, n, s, exponent = json.loads(r.stdout)
+    assert Path(path).is_relative_to(site)
+    shipped = load_cost_model()
+    assert source.startswith("susp_cli/data/cost_model.json")
+    assert tuple(n) == shipped.n and s == pytest.approx(shipped.s_per_strain) and exponent == pytest.approx(
+        shipped.exponent)

@@ -1,36 +1,48 @@
-"""Cost estimate of a campaign for ``susp run --dry-run``.
+"""Cost estimate of a campaign for ``susp run --dry-run`` and the ETA of ``susp run``.
 
 The cost of one job is ``s_per_strain(N) * strain`` wall seconds, with
 ``s_per_strain(N)`` (seconds per unit strain of the whole system, with the
-threads the benchmark used) read from ``benchmarks/results/engine.csv``
-(written by ``benchmarks/engine.py``: columns n_particles, s_per_strain,
-s_per_step, steps_per_strain, solver).  Between measured N it is interpolated
-in log-log; outside, extrapolated with the power law fitted to the
-measurements.  Without the file a placeholder is used (the constants below,
-the one place they live).  The estimate ignores the dependence on phi and
-stress (dense and frictional states take more steps per strain): treat it as
-an order of magnitude.  ``susp run --dry-run`` calibrates it by the finished
-jobs of the output folder (``runner.Plan``), which is what makes it useful
-for the rest of a campaign.
+threads the benchmark used) measured by ``benchmarks/engine.py`` at the
+reference state point.  Between measured N it is interpolated in log-log;
+outside, extrapolated with the power law fitted to the measurements.
+
+The model ships with the package as ``susp_cli/data/cost_model.json`` (fitted
+from ``benchmarks/results/engine.csv`` by ``python benchmarks/cost_model.py``),
+so an installed wheel has it without the repository's ``benchmarks/``.  A CSV
+written by ``benchmarks/engine.py`` can be given instead; without any usable
+data a placeholder is used (the constants below, the one place they live).
+The estimate ignores the dependence on phi and stress (dense and frictional
+states take more steps per strain): treat it as an order of magnitude.
+``susp run --dry-run`` calibrates it by the finished jobs of the output folder
+(``runner.Plan``), and the ETA of a run by the jobs finished and running in it
+(``display.CampaignProgress``).
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from importlib import resources
 from pathlib import Path
 
-import susp_cli
-
-# Placeholder until benchmarks/results/engine.csv exists: 0.1 s per unit strain
-# per particle at N = 500, step cost growing as N^1.6 (VALIDATION.md: the
-# sparse Cholesky of LF_DEM).
+# Placeholder when no cost data can be read: 0.1 s per unit strain per
+# particle at N = 500, step cost growing as N^1.6 (VALIDATION.md: the sparse
+# Cholesky of LF_DEM).
 PLACEHOLDER_S_PER_STRAIN_PER_PARTICLE = 0.1
 PLACEHOLDER_N_REF = 500
 PLACEHOLDER_EXPONENT = 1.6
 
-DEFAULT_CSV = Path(susp_cli.__file__).resolve().parent.parent / "benchmarks" / "results" / "engine.csv"
+# Step of the model's seconds per strain; rows measured at another step are
+# brought to it (steps per strain scale as 1/disp_max).
+MODEL_DISP_MAX = 1e-3
+COST_MODEL_SCHEMA = "susp-cost-model-1"
+
+
+def packaged_model_path():
+    """The cost model inside the installed package (a Traversable; a Path for a plain install)."""
+    return resources.files("susp_cli") / "data" / "cost_model.json"
 
 
 @dataclass(frozen=True)
@@ -41,7 +53,7 @@ class CostModel:
     s_per_strain: tuple[float, ...]
     exponent: float
     source: str
-    disp_max: float = 1e-3        # the benchmark's step (steps per strain scale as 1/disp_max)
+    disp_max: float = MODEL_DISP_MAX  # the step of s_per_strain [a_S] (steps per strain scale as 1/disp_max)
 
     def seconds_per_strain(self, n_particles: int) -> float:
         """Wall seconds per unit strain [s] of one job with ``n_particles`` particles."""
@@ -64,35 +76,60 @@ class CostModel:
         steps = self.disp_max / disp_max if disp_max else 1.0
         return self.seconds_per_strain(n_particles) * strain * steps
 
+    def to_json(self) -> str:
+        """The model as the JSON of ``susp_cli/data/cost_model.json`` (``source`` is where it came from)."""
+        d = {"schema": COST_MODEL_SCHEMA, **asdict(self)}
+        d["units"] = {"n": "1 (particles)", "s_per_strain": "s per unit strain", "disp_max": "a_S"}
+        return json.dumps(d, indent=1) + "\n"
+
+    @classmethod
+    def from_json(cls, text: str, where: str) -> "CostModel":
+        """Parse :meth:`to_json` output; ValueError if it is not a usable model."""
+        d = json.loads(text)
+        if d.get("schema") != COST_MODEL_SCHEMA:
+            raise ValueError(f"not a {COST_MODEL_SCHEMA} file")
+        n = tuple(float(v) for v in d["n"])
+        s = tuple(float(v) for v in d["s_per_strain"])
+        exponent, disp_max = float(d["exponent"]), float(d["disp_max"])
+        values = n + s + (exponent, disp_max)
+        if not n or len(n) != len(s) or list(n) != sorted(set(n)) or not all(map(math.isfinite, values)) \
+                or min(n + s) <= 0 or disp_max <= 0:
+            raise ValueError("n and s_per_strain must be positive, n ascending and of equal length")
+        return cls(n, s, exponent, f"{where} ({d.get('source', '?')})", disp_max)
+
 
 def placeholder_model() -> CostModel:
     s = PLACEHOLDER_S_PER_STRAIN_PER_PARTICLE * PLACEHOLDER_N_REF
     return CostModel((float(PLACEHOLDER_N_REF),), (s,), PLACEHOLDER_EXPONENT,
                      f"placeholder ({PLACEHOLDER_S_PER_STRAIN_PER_PARTICLE} s per strain per particle at "
-                     f"N = {PLACEHOLDER_N_REF}, ~N^{PLACEHOLDER_EXPONENT}; no benchmarks/results/engine.csv)")
+                     f"N = {PLACEHOLDER_N_REF}, ~N^{PLACEHOLDER_EXPONENT}; no cost model data found)",
+                     MODEL_DISP_MAX)
 
 
-def load_cost_model(csv_path: str | Path | None = None) -> CostModel:
-    """The cost model from the benchmark CSV, or the placeholder if it is absent or unusable."""
-    path = Path(csv_path) if csv_path is not None else DEFAULT_CSV
+def fit_cost_model(csv_path: str | Path) -> CostModel | None:
+    """The model fitted to a ``benchmarks/engine.py`` CSV: the fastest solver
+    measured at each N, a least-squares power law in log-log beyond them.
+    None if the file is absent or has no usable row."""
+    path = Path(csv_path)
     try:
         with open(path, newline="") as fh:
             # benchmark files may start with '#' comment lines (machine, load)
             rows = list(csv.DictReader(line for line in fh if not line.lstrip().startswith("#")))
     except OSError:
-        return placeholder_model()
+        return None
     best: dict[float, float] = {}
+    solvers: dict[float, str] = {}
     for row in rows:
         try:
             n = float(row["n_particles"])
-            # rows of another step are brought to disp_max 1e-3 (steps scale as 1/disp_max)
-            s = float(row["s_per_strain"]) * float(row.get("disp_max") or 1e-3) / 1e-3
+            s = float(row["s_per_strain"]) * float(row.get("disp_max") or MODEL_DISP_MAX) / MODEL_DISP_MAX
         except (KeyError, TypeError, ValueError):
             continue
-        if n > 0 and math.isfinite(s) and s > 0:
-            best[n] = min(s, best.get(n, math.inf))  # the fastest solver measured at that N
+        if n > 0 and math.isfinite(s) and 0 < s < best.get(n, math.inf):
+            best[n] = s  # the fastest solver measured at that N
+            solvers[n] = str(row.get("solver") or "?")
     if not best:
-        return placeholder_model()
+        return None
     ns = tuple(sorted(best))
     ss = tuple(best[n] for n in ns)
     if len(ns) >= 2:
@@ -102,5 +139,28 @@ def load_cost_model(csv_path: str | Path | None = None) -> CostModel:
         exponent = sum((a - mx) * (b - my) for a, b in zip(lx, ly)) / sum((a - mx) ** 2 for a in lx)
     else:
         exponent = PLACEHOLDER_EXPONENT
-    return CostModel(ns, ss, exponent, f"{path} (N = {', '.join(f'{n:g}' for n in ns)}; "
-                                       f"~N^{exponent:.2f} beyond)")
+    return CostModel(ns, ss, exponent,
+                     f"{path.name} of benchmarks/engine.py, solver {', '.join(sorted(set(solvers.values())))}; "
+                     f"N = {', '.join(f'{n:g}' for n in ns)}; ~N^{exponent:.2f} beyond", MODEL_DISP_MAX)
+
+
+def load_cost_model(path: str | Path | None = None) -> CostModel:
+    """The cost model: the package's ``data/cost_model.json`` by default, else
+    the given JSON (as written by :meth:`CostModel.to_json`) or benchmark CSV;
+    the placeholder if that cannot be read."""
+    if path is None:
+        try:
+            return CostModel.from_json(packaged_model_path().read_text(encoding="utf-8"),
+                                       "susp_cli/data/cost_model.json")
+        except (OSError, ValueError, KeyError, TypeError):
+            return placeholder_model()
+    path = Path(path)
+    if path.suffix == ".json":
+        try:
+            return CostModel.from_json(path.read_text(encoding="utf-8"), str(path))
+        except (OSError, ValueError, KeyError, TypeError):
+            return placeholder_model()
+    model = fit_cost_model(path)
+    if model is None:
+        return placeholder_model()
+    return CostModel(model.n, model.s_per_strain, model.exponent, f"{path} ({model.source})", model.disp_max)
