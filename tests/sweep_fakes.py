@@ -83,3 +83,16 @@ def fake_job(params, output, *, checkpoint=None, snapshots=None, progress=None):
     if checkpoint is not None and Path(checkpoint).exists():
         Path(checkpoint).unlink()
     return ds
+
+
+class FakeClock:
+    """A clock for ``CampaignProgress(clock=...)``: time [s] moves only when a test says so."""
+
+    def __init__(self, t: float = 1000.0):
+        self.t = t
+
+    def __call__(self) -> float:
+        return self.t
+
+    def advance(self, dt: float) -> None:
+        self.t += dt

@@ -7,10 +7,12 @@ then, so the output stays readable.
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Callable
 
 from rich.console import Console, Group
 from rich.live import Live
@@ -53,18 +55,38 @@ class _Running:
     frac0: float | None = None   # fraction done when first seen (a resumed job starts above 0)
     eta_r: float | None = None
     eta_r_mean: float | None = None
+    t_first: float | None = None  # clock and fraction done at the first progress report: the job's
+    f_first: float | None = None  # own rate is measured from there (start-up, packing excluded)
+    t_last: float | None = None   # clock at the latest progress report
 
 
 @dataclass
 class CampaignProgress:
-    """Counts and ETA of the jobs of this session; fed by the runner."""
+    """Counts and ETA of the jobs of this session; fed by the runner.
+
+    The ETA is the time until the last job of this session ends when the jobs
+    left are dealt to ``slots`` workers in their submission order (the pool's
+    own rule), each job costing:
+
+    * queued: its estimate (``cost``, from the cost model and the folder's
+      finished jobs) times the calibration ``k`` = measured / estimated wall
+      time summed over the jobs finished in this session, jammed ones at the
+      time they really took;
+    * running: what is left of it at its own measured rate since its first
+      progress report, never less (a job that stalls, as one does while it
+      jams, pushes the ETA out as long as it runs); when that is below the
+      calibrated estimate of what is left, a blend of the two, weighted by the
+      share of the job already seen.
+
+    Times are from ``clock`` [s] (``time.time``; tests pass a fake one).
+    """
 
     jobs: dict[str, Job]
-    cost: dict[str, float]            # relative cost of each job to run (seconds estimate)
+    cost: dict[str, float]            # estimated wall time of each job to run [s]
     total: int
     already_done: int
     to_run: list[str]
-    t0: float = field(default_factory=time.time)
+    t0: float | None = None           # session start [s of clock]; None: now
     done: int = 0
     failed: int = 0
     running: dict[str, _Running] = field(default_factory=dict)
@@ -72,10 +94,19 @@ class CampaignProgress:
     finished_ids: set = field(default_factory=set)
     pid_of: dict = field(default_factory=dict)  # job id -> pid of the worker that started it
     stopping: str | None = None
-    _work_done: float = 0.0
+    slots: int | None = None          # jobs run at once (the pool's workers); None: as many as seen running
+    clock: Callable[[], float] = time.time
+    _measured_s: float = 0.0          # wall time of the jobs finished in this session [s]
+    _estimated_s: float = 0.0         # what the estimate said those jobs (or their parts run here) cost [s]
+    _max_running: int = 0
+
+    def __post_init__(self) -> None:
+        if self.t0 is None:
+            self.t0 = self.clock()
 
     def start(self, job_id: str, host: str = "", resumed: bool = False) -> None:
-        self.running[job_id] = _Running(self.jobs[job_id], time.time(), host, resumed)
+        self.running[job_id] = _Running(self.jobs[job_id], self.clock(), host, resumed)
+        self._max_running = max(self._max_running, len(self.running))
 
     def progress(self, job_id: str, info: dict) -> None:
         r = self.running.get(job_id)
@@ -86,6 +117,10 @@ class CampaignProgress:
         r.strain_target = float(info.get("strain_target", r.strain_target) or 0.0)
         if r.frac0 is None:
             r.frac0 = self._frac(r) if r.resumed else 0.0
+        if r.strain_target > 0:
+            r.t_last = self.clock()
+            if r.t_first is None:
+                r.t_first, r.f_first = r.t_last, self._frac(r)
         r.eta_r = info.get("eta_r", r.eta_r)
         r.eta_r_mean = info.get("eta_r_mean", r.eta_r_mean)
 
@@ -97,10 +132,13 @@ class CampaignProgress:
                eta_r_sem: float | None = None, error: str | None = None) -> None:
         r = self.running.pop(job_id, None)
         self.finished_ids.add(job_id)
-        frac0 = r.frac0 if r is not None and r.frac0 is not None else 0.0
         if ok:
             self.done += 1
-            self._work_done += self.cost.get(job_id, 0.0) * (1.0 - frac0)
+            if r is not None and job_id in self.cost:
+                # ok or jammed, at the time it really took; a resumed job only for its part run here
+                frac0 = r.frac0 if r.frac0 is not None else 0.0
+                self._measured_s += max(0.0, self.clock() - r.started)
+                self._estimated_s += self.cost[job_id] * (1.0 - frac0)
         else:
             self.failed += 1
         self.finished.appendleft((self.jobs[job_id], ok, status, eta_r, eta_r_sem, error))
@@ -109,28 +147,45 @@ class CampaignProgress:
         """A job that will be resubmitted (its worker was lost)."""
         self.running.pop(job_id, None)
 
+    def calibration(self) -> float:
+        """k = measured / estimated wall time of the jobs finished in this session (1 before any)."""
+        if self._estimated_s <= 0 or self._measured_s <= 0:
+            return 1.0
+        return self._measured_s / self._estimated_s
+
+    def remaining_s(self, job_id: str) -> float:
+        """Seconds left of running job ``job_id`` (see the class docstring)."""
+        r = self.running[job_id]
+        f = self._frac(r)
+        estimate = self.calibration() * self.cost.get(job_id, 0.0) * (1.0 - f)
+        if r.t_first is None or r.f_first is None or r.t_last is None or f <= r.f_first:
+            return estimate
+        # the rate between the first and the latest report, both in strain and in time
+        own = (r.t_last - r.t_first) * (1.0 - f) / (f - r.f_first)
+        if own >= estimate:
+            return own
+        seen = (f - r.f_first) / (1.0 - r.f_first)  # share of the job's work measured
+        return seen * own + (1.0 - seen) * estimate
+
     def eta_s(self) -> float | None:
-        """Seconds until the jobs of this session are done, from the work done so far."""
-        elapsed = time.time() - self.t0
-        partial = sum(self.cost.get(j, 0.0) * max(0.0, self._frac(r) - (r.frac0 or 0.0))
-                      for j, r in self.running.items())
-        work = self._work_done + partial
-        if work <= 0 or elapsed <= 0:
-            return None
-        remaining = 0.0
+        """Seconds until the jobs of this session are done (see the class docstring)."""
+        k = self.calibration()
+        busy = [self.remaining_s(j) for j in self.running]
+        slots = max(self.slots or 0, self._max_running, len(busy), 1)
+        free = sorted(busy + [0.0] * (slots - len(busy)))
         for j in self.to_run:
-            if j in self.finished_ids:
+            if j in self.finished_ids or j in self.running:
                 continue
-            r = self.running.get(j)
-            remaining += self.cost.get(j, 0.0) * (1.0 - (self._frac(r) if r else 0.0))
-        return remaining * elapsed / work
+            first = heapq.heappop(free)  # the worker free first takes the next job
+            heapq.heappush(free, first + k * self.cost.get(j, 0.0))
+        return max(free)
 
     # ------------------------------------------------------------------ rendering
     def header(self) -> str:
         left = len(self.to_run) - self.done - self.failed - len(self.running)
         text = (f"jobs: {self.total} | done before: {self.already_done} | done now: {self.done} | "
                 f"running: {len(self.running)} | failed: {self.failed} | waiting: {max(0, left)} | "
-                f"elapsed {fmt_duration(time.time() - self.t0)} | ETA {fmt_duration(self.eta_s())}")
+                f"elapsed {fmt_duration(self.clock() - self.t0)} | ETA {fmt_duration(self.eta_s())}")
         if self.stopping:
             text += f"\n{self.stopping}"
         return text
@@ -139,7 +194,7 @@ class CampaignProgress:
         running = Table(title="running", title_justify="left", expand=False)
         for col in ("job", "state point", "host", "strain", "eta_r (now)", "eta_r (mean)", "time"):
             running.add_column(col)
-        now = time.time()
+        now = self.clock()
         for j, r in sorted(self.running.items(), key=lambda kv: kv[1].started):
             strain = f"{r.strain:.2f}/{r.strain_target:g}" if r.strain_target else "starting"
             if r.resumed:

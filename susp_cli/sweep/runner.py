@@ -460,6 +460,7 @@ def _execute(todo, p, jobs_by_id, campdir, log, console, signals, executor, note
     # all at once, so that an adaptive cluster sees the whole queue and scales to it.
     queue = deque(todo)
     capacity = executor.capacity()
+    state.slots = capacity  # the ETA deals the queued jobs to this many workers (None: as many as run)
     with Display(state, console) as display:
         try:
             while pending or (queue and signals.level == 0):
