@@ -2,8 +2,9 @@
 the wheel give a user.
 
 * A solver backend or the dask cluster path whose optional package is
-  missing stops with one line naming the option and the extra to install
-  (exit 2, nothing written); "auto" falls back with a warning naming it.
+  missing stops with one line naming the option, the extra and the package
+  to install (exit 2, nothing written); "auto" falls back with a warning
+  naming it.
 * The wheel carries the cost model (``susp_cli/data/cost_model.json``), and
   an installed package reads it from there, not from the repository's
   ``benchmarks/``; the shipped file is the fit of the engine benchmark.
@@ -38,14 +39,15 @@ def block(monkeypatch, *modules: str) -> None:
 
 @pytest.mark.parametrize("backend", sorted(S.BACKEND_PACKAGES))
 def test_a_named_backend_whose_package_is_missing_says_what_to_install(monkeypatch, backend):
-    package, how = S.BACKEND_PACKAGES[backend]
+    package, extra = S.BACKEND_PACKAGES[backend]
     block(monkeypatch, package)
     with pytest.raises(S.BackendUnavailable) as exc:
         S.SPDSolver(backend)
-    assert package in str(exc.value) and how in str(exc.value)
+    how = f"pip install '.[{extra}]'" if extra else f"pip install {package}"
+    assert f"needs {package}" in str(exc.value) and how in str(exc.value)
     assert isinstance(exc.value, ImportError)  # callers catching ImportError keep working
     why = S.unavailable_reason(backend)
-    assert why is not None and package in why and how in why
+    assert why is not None and f"needs {package}" in why and how in why
 
 
 def test_the_scipy_backends_need_nothing_extra():
@@ -86,7 +88,8 @@ def test_simulate_with_a_solver_that_is_not_installed_exits_2_naming_the_extra(m
                         "--solver", "cholmod", "--output", str(out)], capsys)
     assert code == 2
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and "--solver = cholmod" in lines[0] and "susp[solvers]" in lines[0], err
+    assert len(lines) == 1 and "--solver = cholmod" in lines[0] and "'.[solvers]'" in lines[0], err
+    assert "pip install cvxopt" in lines[0]
     assert list(tmp_path.iterdir()) == []
 
 
@@ -110,7 +113,7 @@ def test_a_cluster_run_without_dask_exits_2_naming_the_extra(monkeypatch, tmp_pa
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].count(f"{where} = {address}") == 1, err
-    assert "susp[cluster]" in lines[0]
+    assert "'.[cluster]'" in lines[0] and "pip install 'dask[distributed]'" in lines[0]
     assert not out.exists()
 
 

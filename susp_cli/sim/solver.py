@@ -44,7 +44,7 @@ Backends (``SPDSolver.name``), fastest first as measured by
 
 Packages: ``pypardiso`` (MKL, the two PARDISO backends) is the one default
 dependency on x86-64; ``cvxopt``, ``cholespy`` and ``qdldl`` are the
-``susp[solvers]`` extra (``BACKEND_PACKAGES``).  "auto" falls back along
+``solvers`` extra of pyproject.toml (``BACKEND_PACKAGES``).  "auto" falls back along
 ``AUTO_ORDER`` to what is installed (with a warning once per process when that
 is not the default); a backend named explicitly but not installed raises
 :class:`BackendUnavailable`, whose message says what to install.
@@ -63,16 +63,25 @@ import scipy.sparse.linalg as spla
 AUTO_ORDER: tuple[str, ...] = ("pardiso32", "pardiso", "cholmod", "cholespy", "qdldl", "superlu")
 BACKENDS: tuple[str, ...] = AUTO_ORDER + ("cg",)
 
-# The package each backend imports and how to get it (pyproject.toml): MKL
-# PARDISO is the default dependency on x86-64, the others are the [solvers]
-# extra; superlu and cg need only scipy.
-BACKEND_PACKAGES: dict[str, tuple[str, str]] = {
-    "pardiso32": ("pypardiso", "pip install pypardiso (a default dependency of susp on x86-64)"),
-    "pardiso": ("pypardiso", "pip install pypardiso (a default dependency of susp on x86-64)"),
-    "cholmod": ("cvxopt", "pip install 'susp[solvers]'"),
-    "cholespy": ("cholespy", "pip install 'susp[solvers]'"),
-    "qdldl": ("qdldl", "pip install 'susp[solvers]'"),
+# The package each backend imports and the extra of pyproject.toml that brings
+# it: MKL PARDISO is the default dependency on x86-64 (no extra), the others
+# are the [solvers] extra; superlu and cg need only scipy.
+BACKEND_PACKAGES: dict[str, tuple[str, str | None]] = {
+    "pardiso32": ("pypardiso", None),
+    "pardiso": ("pypardiso", None),
+    "cholmod": ("cvxopt", "solvers"),
+    "cholespy": ("cholespy", "solvers"),
+    "qdldl": ("qdldl", "solvers"),
 }
+
+
+def install_hint(package: str, extra: str | None) -> str:
+    """What to run to get ``package``: its extra of susp, or the package itself."""
+    if extra is None:
+        return f"pip install {package} (a default dependency of susp on x86-64)"
+    return f"install the {extra} extra (pip install '.[{extra}]' in the susp folder) or pip install {package}"
+
+
 DEFAULT_BACKEND = AUTO_ORDER[0]
 
 
@@ -89,8 +98,8 @@ def unavailable_reason(name: str) -> str | None:
     try:
         _make(name, None)
     except (ImportError, OSError, AttributeError) as exc:
-        pkg, how = BACKEND_PACKAGES.get(name, ("?", "see the README's Set-up section"))
-        return f"needs {pkg}, which does not load here ({type(exc).__name__}: {exc}): {how}"
+        pkg, extra = BACKEND_PACKAGES.get(name, ("?", None))
+        return f"needs {pkg}, which does not load here ({type(exc).__name__}: {exc}): {install_hint(pkg, extra)}"
     return None
 
 
@@ -632,10 +641,10 @@ def _warn_slower_default(name: str) -> None:
     _WARNED.add(name)
     import warnings
 
-    pkg, how = BACKEND_PACKAGES[DEFAULT_BACKEND]
+    pkg, extra = BACKEND_PACKAGES[DEFAULT_BACKEND]
     warnings.warn(f"solver auto: {DEFAULT_BACKEND} (MKL PARDISO, the fastest) needs {pkg}, which does not load "
-                  f"here; using {name}, about 2x (cholmod) to 13x (superlu) slower per step (benchmarks/solvers.py): {how}",
-                  RuntimeWarning, stacklevel=3)
+                  f"here; using {name}, about 2x (cholmod) to 13x (superlu) slower per step "
+                  f"(benchmarks/solvers.py): {install_hint(pkg, extra)}", RuntimeWarning, stacklevel=3)
 
 
 def _make(name: str, threads: int | None) -> _Backend:
@@ -671,9 +680,9 @@ class SPDSolver:
             try:
                 self._b = _make(backend, threads)
             except (ImportError, OSError, AttributeError) as exc:
-                pkg, how = BACKEND_PACKAGES.get(backend, ("?", ""))
+                pkg, extra = BACKEND_PACKAGES.get(backend, ("?", None))
                 raise BackendUnavailable(f"solver backend {backend!r} needs {pkg}, which does not load here "
-                                         f"({type(exc).__name__}: {exc}): {how}") from exc
+                                         f"({type(exc).__name__}: {exc}): {install_hint(pkg, extra)}") from exc
         self.name: str = self._b.name
         self._n: int | None = None
         self._nnz = 0

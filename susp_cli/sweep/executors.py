@@ -378,7 +378,8 @@ class DaskExecutor(Executor):
             from susp_cli.errors import InputError
 
             raise InputError(f"{option} = {address}: running on a dask cluster needs dask.distributed, which "
-                             f"is not installed ({exc}): pip install 'susp[cluster]'") from None
+                             f"is not installed ({exc}): install the cluster extra (pip install '.[cluster]' in "
+                             f"the susp folder) or pip install 'dask[distributed]'") from None
 
         self.address, self.job_fn, self.threads = address, job_fn, threads
         try:
