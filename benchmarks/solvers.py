@@ -328,8 +328,8 @@ def main(argv=None):
         if name not in avail:
             print(f"skip {name}: not importable here")
             continue
-        if name == "pardiso":
-            configs += [("pardiso", 1), ("pardiso", 2)]
+        if name in ("pardiso", "pardiso32"):  # MKL threads matter: time one and two
+            configs += [(name, 1), (name, 2)]
         else:
             configs.append((name, None))
     info = machine_info()
