@@ -160,21 +160,63 @@ def test_calibration_sums_the_finished_jobs_and_counts_a_resumed_job_for_its_par
 
 
 def test_eta_deals_queued_jobs_to_the_workers_and_counts_elapsed_time_of_running_ones():
-    """Two workers, one busy with a job half done at its own rate (10 s run,
-    10 s left), three queued jobs of 10 s each: the free worker takes two of
-    them, the busy one the third after its job: 20 s.  Without a pool size
-    (a dask cluster) the jobs seen running at once count as the workers."""
-    clock = FakeClock()
+    """Two workers: one finished a 10 s job in 10 s, the other is half way
+    through a job estimated at 20 s after 10 s (k = 1, 10 s left); two queued
+    jobs of 10 s each: the free worker takes one, the busy one the other
+    after its job: 20 s.  Without a pool size (a dask cluster) the jobs seen
+    running at once count as the workers."""
     jobs = some_jobs(4)
     ids = [j.job_id for j in jobs]
     for slots in (2, None):
-        state = CampaignProgress(jobs={j.job_id: j for j in jobs}, cost=dict.fromkeys(ids, 10.0), total=4,
-                                 already_done=0, to_run=ids, slots=slots, clock=clock)
-        state.start(ids[1])
+        clock = FakeClock()
+        state = CampaignProgress(jobs={j.job_id: j for j in jobs}, cost=dict(zip(ids, (20.0, 10.0, 10.0, 10.0))),
+                                 total=4, already_done=0, to_run=ids, slots=slots, clock=clock)
         state.start(ids[0])
-        state.finish(ids[1], True, "ok")  # k = 0 s / 10 s would be nonsense: it ran no time
+        state.start(ids[1])
         state.progress(ids[0], {"strain": 0.0, "strain_target": STRAIN})
         clock.advance(10.0)
+        state.finish(ids[1], True, "ok")
         state.progress(ids[0], {"strain": 0.5 * STRAIN, "strain_target": STRAIN})
+        assert state.calibration() == pytest.approx(1.0)
         assert state.remaining_s(ids[0]) == pytest.approx(10.0)
         assert state.eta_s() == pytest.approx(20.0)
+
+
+def test_the_calibration_counts_the_long_jobs_still_running():
+    """The finished jobs are the short ones: one estimated at 10 s took 10 s,
+    while another, also estimated at 10 s, has run 30 s for half its strain.
+    k = (10 + 30) / (10 + 5), not 1: the queued job is expected to take 26.7 s."""
+    clock = FakeClock()
+    jobs = some_jobs(3)
+    a, b, c = (j.job_id for j in jobs)
+    state = CampaignProgress(jobs={j.job_id: j for j in jobs}, cost=dict.fromkeys((a, b, c), 10.0), total=3,
+                             already_done=0, to_run=[a, b, c], slots=1, clock=clock)
+    state.start(a)
+    clock.advance(10.0)
+    state.finish(a, True, "ok")
+    state.start(b)
+    clock.advance(30.0)
+    state.progress(b, {"strain": 0.5 * STRAIN, "strain_target": STRAIN})
+    assert state.calibration() == pytest.approx(40.0 / 15.0)
+
+
+def test_a_job_that_slows_down_is_expected_at_its_later_rate():
+    """A job (shown alone) covers half its strain in 10 s, then slows to half
+    that rate, as its contact network builds up: after 20 s, at 75 %, 10 s
+    are left, not the 6.7 s its average rate since the start says.  Its
+    reports are thinned past MAX_REPORTS, the latest kept."""
+    clock = FakeClock()
+    (job,) = some_jobs(1)
+    state = CampaignProgress(jobs={job.job_id: job}, cost={job.job_id: 10.0}, total=1, already_done=0,
+                             to_run=[job.job_id], slots=1, clock=clock)
+    state.start(job.job_id)
+    n = 2000  # reports, 100 per second
+    for k in range(n + 1):
+        t = 20.0 * k / n
+        f = 0.05 * t if t <= 10 else 0.5 + 0.025 * (t - 10)
+        clock.t = 1000.0 + t
+        state.progress(job.job_id, {"strain": f * STRAIN, "strain_target": STRAIN})
+    assert len(state.running[job.job_id].reports) <= CampaignProgress.MAX_REPORTS
+    assert state.running[job.job_id].reports[-1] == (clock.t, pytest.approx(0.75))
+    assert state.remaining_s(job.job_id) == pytest.approx(10.0, rel=0.02)
+    assert state.eta_s() == pytest.approx(10.0, rel=0.02)

@@ -58,6 +58,7 @@ class _Running:
     t_first: float | None = None  # clock and fraction done at the first progress report: the job's
     f_first: float | None = None  # own rate is measured from there (start-up, packing excluded)
     t_last: float | None = None   # clock at the latest progress report
+    reports: list = field(default_factory=list)  # (clock, fraction done) of the reports, thinned
 
 
 @dataclass
@@ -70,13 +71,15 @@ class CampaignProgress:
 
     * queued: its estimate (``cost``, from the cost model and the folder's
       finished jobs) times the calibration ``k`` = measured / estimated wall
-      time summed over the jobs finished in this session, jammed ones at the
-      time they really took;
+      time summed over the jobs of this session: the finished ones (jammed
+      ones at the time they really took) and the running ones for the time
+      they have run against the share of their strain done;
     * running: what is left of it at its own measured rate since its first
-      progress report, never less (a job that stalls, as one does while it
-      jams, pushes the ETA out as long as it runs); when that is below the
-      calibrated estimate of what is left, a blend of the two, weighted by the
-      share of the job already seen.
+      progress report, or over the later half of that time where that is
+      slower, never less (a job that stalls, as one does while it jams,
+      pushes the ETA out as long as it runs); when that is below the
+      calibrated estimate of what is left, a blend of the two, weighted by
+      the share of the job already seen.
 
     Times are from ``clock`` [s] (``time.time``; tests pass a fake one).
     """
@@ -100,6 +103,8 @@ class CampaignProgress:
     _estimated_s: float = 0.0         # what the estimate said those jobs (or their parts run here) cost [s]
     _max_running: int = 0
 
+    MAX_REPORTS = 256  # progress reports kept per running job (thinned beyond)
+
     def __post_init__(self) -> None:
         if self.t0 is None:
             self.t0 = self.clock()
@@ -121,6 +126,9 @@ class CampaignProgress:
             r.t_last = self.clock()
             if r.t_first is None:
                 r.t_first, r.f_first = r.t_last, self._frac(r)
+            r.reports.append((r.t_last, self._frac(r)))
+            if len(r.reports) > self.MAX_REPORTS:
+                r.reports = r.reports[::-2][::-1]  # every second one, the latest kept: spans the whole run
         r.eta_r = info.get("eta_r", r.eta_r)
         r.eta_r_mean = info.get("eta_r_mean", r.eta_r_mean)
 
@@ -148,10 +156,19 @@ class CampaignProgress:
         self.running.pop(job_id, None)
 
     def calibration(self) -> float:
-        """k = measured / estimated wall time of the jobs finished in this session (1 before any)."""
-        if self._estimated_s <= 0 or self._measured_s <= 0:
+        """k = measured / estimated wall time of this session's jobs: the finished
+        ones whole, the running ones for the time they have run and the share
+        of their strain done (1 before anything is measured).  Counting the
+        running ones matters: at any moment the finished jobs are the short
+        ones, the long ones are still running."""
+        measured, estimated = self._measured_s, self._estimated_s
+        now = self.clock()
+        for j, r in self.running.items():
+            measured += max(0.0, now - r.started)
+            estimated += self.cost.get(j, 0.0) * max(0.0, self._frac(r) - (r.frac0 or 0.0))
+        if estimated <= 0 or measured <= 0:
             return 1.0
-        return self._measured_s / self._estimated_s
+        return measured / estimated
 
     def remaining_s(self, job_id: str) -> float:
         """Seconds left of running job ``job_id`` (see the class docstring)."""
@@ -160,8 +177,16 @@ class CampaignProgress:
         estimate = self.calibration() * self.cost.get(job_id, 0.0) * (1.0 - f)
         if r.t_first is None or r.f_first is None or r.t_last is None or f <= r.f_first:
             return estimate
-        # the rate between the first and the latest report, both in strain and in time
-        own = (r.t_last - r.t_first) * (1.0 - f) / (f - r.f_first)
+        # seconds per unit fraction done between the first and the latest
+        # report, and over the later half of that time: a job slows down as
+        # its contact network builds up (more steps per strain), so the later
+        # rate, when slower, is the better guess for the rest
+        per_frac = (r.t_last - r.t_first) / (f - r.f_first)
+        t_mid = 0.5 * (r.t_first + r.t_last)
+        t_m, f_m = next(((t, fr) for t, fr in r.reports if t >= t_mid), (r.t_last, f))
+        if f > f_m:
+            per_frac = max(per_frac, (r.t_last - t_m) / (f - f_m))
+        own = per_frac * (1.0 - f)
         if own >= estimate:
             return own
         seen = (f - r.f_first) / (1.0 - r.f_first)  # share of the job's work measured
