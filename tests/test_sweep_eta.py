@@ -184,8 +184,9 @@ def test_eta_deals_queued_jobs_to_the_workers_and_counts_elapsed_time_of_running
 
 def test_the_calibration_counts_the_long_jobs_still_running():
     """The finished jobs are the short ones: one estimated at 10 s took 10 s,
-    while another, also estimated at 10 s, has run 30 s for half its strain.
-    k = (10 + 30) / (10 + 5), not 1: the queued job is expected to take 26.7 s."""
+    while another, also estimated at 10 s, has taken 30 s since its first
+    report for half its strain.  k = (10 + 30) / (10 + 5), not 1 (its 2 s of
+    start-up before the first report do not count)."""
     clock = FakeClock()
     jobs = some_jobs(3)
     a, b, c = (j.job_id for j in jobs)
@@ -195,6 +196,9 @@ def test_the_calibration_counts_the_long_jobs_still_running():
     clock.advance(10.0)
     state.finish(a, True, "ok")
     state.start(b)
+    clock.advance(2.0)  # its start-up: no strain yet
+    state.progress(b, {"strain": 0.0, "strain_target": STRAIN})
+    assert state.calibration() == pytest.approx(1.0)
     clock.advance(30.0)
     state.progress(b, {"strain": 0.5 * STRAIN, "strain_target": STRAIN})
     assert state.calibration() == pytest.approx(40.0 / 15.0)

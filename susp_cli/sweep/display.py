@@ -73,7 +73,8 @@ class CampaignProgress:
       finished jobs) times the calibration ``k`` = measured / estimated wall
       time summed over the jobs of this session: the finished ones (jammed
       ones at the time they really took) and the running ones for the time
-      they have run against the share of their strain done;
+      since their first progress report against the share of their strain
+      done since;
     * running: what is left of it at its own measured rate since its first
       progress report, or over the later half of that time where that is
       slower, never less (a job that stalls, as one does while it jams,
@@ -157,24 +158,29 @@ class CampaignProgress:
 
     def calibration(self) -> float:
         """k = measured / estimated wall time of this session's jobs: the finished
-        ones whole, the running ones for the time they have run and the share
-        of their strain done (1 before anything is measured).  Counting the
-        running ones matters: at any moment the finished jobs are the short
-        ones, the long ones are still running."""
+        ones whole, the running ones for the time and the share of their
+        strain since their first progress report (1 before anything is
+        measured).  Counting the running ones matters: at any moment the
+        finished jobs are the short ones, the long ones are still running."""
         measured, estimated = self._measured_s, self._estimated_s
-        now = self.clock()
         for j, r in self.running.items():
-            measured += max(0.0, now - r.started)
-            estimated += self.cost.get(j, 0.0) * max(0.0, self._frac(r) - (r.frac0 or 0.0))
+            if r.t_first is None or r.t_last is None or r.f_first is None:
+                continue
+            # from its first report on: its start-up (packing, compiling) against
+            # next to no strain would make one fresh job look endlessly slow
+            measured += r.t_last - r.t_first
+            estimated += self.cost.get(j, 0.0) * max(0.0, self._frac(r) - r.f_first)
         if estimated <= 0 or measured <= 0:
             return 1.0
         return measured / estimated
 
-    def remaining_s(self, job_id: str) -> float:
-        """Seconds left of running job ``job_id`` (see the class docstring)."""
+    def remaining_s(self, job_id: str, k: float | None = None) -> float:
+        """Seconds left of running job ``job_id`` (see the class docstring);
+        ``k``: the calibration, if the caller has it already."""
         r = self.running[job_id]
         f = self._frac(r)
-        estimate = self.calibration() * self.cost.get(job_id, 0.0) * (1.0 - f)
+        k = self.calibration() if k is None else k
+        estimate = k * self.cost.get(job_id, 0.0) * (1.0 - f)
         if r.t_first is None or r.f_first is None or r.t_last is None or f <= r.f_first:
             return estimate
         # seconds per unit fraction done between the first and the latest
@@ -195,7 +201,7 @@ class CampaignProgress:
     def eta_s(self) -> float | None:
         """Seconds until the jobs of this session are done (see the class docstring)."""
         k = self.calibration()
-        busy = [self.remaining_s(j) for j in self.running]
+        busy = [self.remaining_s(j, k) for j in self.running]
         slots = max(self.slots or 0, self._max_running, len(busy), 1)
         free = sorted(busy + [0.0] * (slots - len(busy)))
         for j in self.to_run:
