@@ -106,6 +106,7 @@ def test_killed_campaign_resumes_to_the_results_of_an_uninterrupted_one(spec_fil
 
 
 def test_local_cluster_gives_the_results_of_the_local_pool(spec_file, reference, tmp_path, capsys):
+    pytest.importorskip("distributed", reason="dask.distributed is the cluster extra: pip install '.[cluster]'")
     from distributed import LocalCluster
 
     # One worker process with one thread and single-threaded BLAS/OpenMP, as the pool's workers
