@@ -12,13 +12,16 @@ the wheel give a user.
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import json
+import re
 import shutil
 import subprocess
 import sys
 import warnings
 import zipfile
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +38,69 @@ def block(monkeypatch, *modules: str) -> None:
     """Make ``import m`` raise ImportError, as if the package were not installed."""
     for m in modules:
         monkeypatch.setitem(sys.modules, m, None)
+
+
+def _canon(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def _imports(path: Path) -> list[tuple[str, bool]]:
+    """(top-level module, imported when the module is) of every absolute import
+    in ``path``; imports inside functions run only when those are called."""
+    out = []
+
+    def visit(node, at_import: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.Import):
+                out.extend((a.name.split(".")[0], at_import) for a in child.names)
+            elif isinstance(child, ast.ImportFrom) and child.level == 0 and child.module:
+                out.append((child.module.split(".")[0], at_import))
+            visit(child, at_import and not isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)))
+
+    visit(ast.parse(path.read_text()), True)
+    return out
+
+
+def test_every_package_susp_imports_is_a_dependency_or_lazily_imported_from_an_extra():
+    """The default install must import what the code imports (click went
+    missing when dask, which brought it, became an extra); a package of an
+    extra is imported only inside the function that needs it."""
+    tomllib = pytest.importorskip("tomllib")
+    from packaging.requirements import Requirement
+
+    def with_theirs(reqs: list[str]) -> set[str]:
+        """The distributions of ``reqs`` and those they require (as installed here), one level."""
+        out = set()
+        for r in map(Requirement, reqs):
+            if r.marker is not None and not r.marker.evaluate({"extra": ""}):
+                continue
+            out.add(_canon(r.name))
+            try:
+                theirs = [Requirement(q) for q in metadata.requires(r.name) or []]
+            except metadata.PackageNotFoundError:
+                continue
+            wanted = [{"extra": e} for e in r.extras] + [{"extra": ""}]
+            out |= {_canon(q.name) for q in theirs if q.marker is None or any(map(q.marker.evaluate, wanted))}
+        return out
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    brought = with_theirs(project["dependencies"])
+    extras = {k: with_theirs(v) for k, v in project["optional-dependencies"].items()}
+    dist_of = metadata.packages_distributions()
+    checked = set()
+    for path in sorted((REPO / "susp_cli").rglob("*.py")):
+        for module, at_import in _imports(path):
+            if module in sys.stdlib_module_names or module == "susp_cli":
+                continue
+            dist = _canon(dist_of.get(module, [module])[0])
+            checked.add(dist)
+            if dist in brought:
+                continue
+            optional = [k for k, v in extras.items() if dist in v and k != "test"]
+            where = path.relative_to(REPO)
+            assert optional, f"{where} imports {module} ({dist}): neither a dependency nor in an extra"
+            assert not at_import, f"{where} imports {module} of the {optional[0]} extra at import time"
+    assert {"numpy", "click", "distributed", "cvxopt"} <= checked
 
 
 @pytest.mark.parametrize("backend", sorted(S.BACKEND_PACKAGES))
