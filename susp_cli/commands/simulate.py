@@ -165,7 +165,13 @@ def simulate(
         except ValueError as exc:
             # set-up refusals (box too small for the size ratio, packing above jamming): one line, exit 2
             raise InputError(str(exc)) from None
-        except (RuntimeError, OSError) as exc:
+        except OSError as exc:
+            # the disk: full, a file-size limit, read-only; the atomic writers left nothing half-written
+            from susp_cli.errors import RunFailed
+
+            where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+            raise RunFailed(f"cannot write{where}: {exc.strerror or exc}; nothing was written") from None
+        except RuntimeError as exc:
             # a fault during the run (stall, solver failure, disk): one line, exit 1, nothing written
             from susp_cli.errors import RunFailed
 

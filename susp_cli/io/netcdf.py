@@ -21,6 +21,8 @@ Variable and dimension names are never changed.
 
 from __future__ import annotations
 
+import errno
+
 from pathlib import Path
 
 import numpy as np
@@ -77,13 +79,20 @@ def cf_dataset(ds: xr.Dataset) -> tuple[xr.Dataset, dict[str, dict]]:
     return out, encoding
 
 
-def to_netcdf_file(ds: xr.Dataset, path: str | Path) -> None:
-    """Write ``ds`` in the CF form to ``path`` directly (a temporary path of an atomic write)."""
+def to_netcdf_file(ds: xr.Dataset, path: str | Path, target: str | Path | None = None) -> None:
+    """Write ``ds`` in the CF form to ``path`` directly (a temporary path of an atomic write
+    whose final name is ``target``).  A failed write raises OSError naming ``target``."""
     out, encoding = cf_dataset(ds)
-    out.to_netcdf(path, engine="netcdf4", encoding=encoding)
+    try:
+        out.to_netcdf(path, engine="netcdf4", encoding=encoding)
+    except RuntimeError as exc:
+        # netCDF-C / HDF5 report a failed write (full disk, file-size limit, I/O
+        # fault) as RuntimeError("NetCDF: HDF error"): it is a file-system fault
+        raise OSError(errno.EIO, f"{exc} (full disk, file-size limit or I/O fault)",
+                      str(target if target is not None else path)) from exc
 
 
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> None:
     """Write ``ds`` to ``path`` atomically, in the CF form (see the module)."""
     with atomic_path(path) as tmp:
-        to_netcdf_file(ds, tmp)
+        to_netcdf_file(ds, tmp, target=path)

@@ -73,12 +73,12 @@ def write_all_atomic(writers: dict[Path, Callable[[Path], None]]) -> None:
             write(tmp)
 
 
-def netcdf_writer(ds: xr.Dataset) -> Callable[[Path], None]:
+def netcdf_writer(ds: xr.Dataset, target=None) -> Callable[[Path], None]:
     """A writer for :func:`write_all_atomic` that stores ``ds`` as CF-1.8 NetCDF-4 (:mod:`susp_cli.io.netcdf`)."""
     from susp_cli.io.netcdf import to_netcdf_file
 
     def write(tmp: Path) -> None:
-        to_netcdf_file(ds, tmp)
+        to_netcdf_file(ds, tmp, target=target)
 
     return write
 
@@ -102,7 +102,7 @@ def write_outputs(ds, output, fig, plot, console) -> None:
 
         ds = ds.copy()
         add_history(ds.attrs, command_line())
-        writers[Path(output)] = netcdf_writer(ds)
+        writers[Path(output)] = netcdf_writer(ds, target=output)
     if plot is not None:
         writers[Path(plot)] = figure_writer(fig, plot)
     if writers:

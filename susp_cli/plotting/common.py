@@ -28,4 +28,7 @@ def save(fig: Figure, path) -> None:
         raise InputError(f"--output {path}: unknown image format {ext!r} "
                          f"(use one of {', '.join(sorted(supported))})")
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=ext, bbox_inches="tight", pad_inches=0.04, metadata=figure_metadata(ext))
+        try:
+            fig.savefig(tmp, format=ext, bbox_inches="tight", pad_inches=0.04, metadata=figure_metadata(ext))
+        except OSError as exc:  # name the figure, not its temporary file
+            raise OSError(exc.errno, exc.strerror or str(exc), path) from exc
