@@ -88,7 +88,8 @@ def run(
     out = Path(output) if output is not None else runner.default_output(sweep)
     if out.exists() and not out.is_dir():
         raise InputError(f"--output = {out}: exists and is not a folder")
-    if not dry_run and not out.exists():
+    made = not dry_run and not out.exists()
+    if made:
         # the runner's first act; done here so a folder that cannot be made is bad input (exit 2)
         try:
             out.mkdir(parents=True)
@@ -102,13 +103,34 @@ def run(
             raise InputError(f"{flag}: cannot be combined with --dry-run (--dry-run writes nothing)")
         if on and (workers is not None or scheduler is not None):
             raise InputError(f"{flag}: runs no jobs, so --workers and --scheduler do not apply")
-    if dry_run:
-        code = runner.dry_run(sweep, out, workers=workers, scheduler=scheduler, console=console)
-    else:
-        code = runner.run_campaign(sweep, text, out, workers=workers, scheduler=scheduler, console=console,
-                                   run_jobs=not (collect or resummarize), resummarize=resummarize)
+    try:
+        if dry_run:
+            code = runner.dry_run(sweep, out, workers=workers, scheduler=scheduler, console=console)
+        else:
+            code = runner.run_campaign(sweep, text, out, workers=workers, scheduler=scheduler, console=console,
+                                       run_jobs=not (collect or resummarize), resummarize=resummarize)
+    except InputError:
+        # refused before any job ran (e.g. no dask for --scheduler): leave no folder of ours behind
+        if made:
+            _remove_if_only_ours(out)
+        raise
     # SystemExit carries the code through the CLI (0 done, 1 some failed, 130 interrupted).
     raise SystemExit(code)
+
+
+def _remove_if_only_ours(folder: Path) -> None:
+    """Remove a run folder this command created, if it holds nothing but the runner's log and lock."""
+    from susp_cli.sweep.lock import LOCK_NAME
+
+    ours = {"run.log", LOCK_NAME}
+    try:
+        entries = list(folder.iterdir())
+    except OSError:
+        return
+    if all(p.is_file() and p.name in ours for p in entries):
+        for p in entries:
+            p.unlink(missing_ok=True)
+        folder.rmdir()
 
 
 def register(app: typer.Typer) -> None:
