@@ -101,7 +101,8 @@ QUANTITIES = (
     ("N1_over_stress", "N1 / stress"),
     ("frictional_fraction", "frictional fraction"),
     ("contacts_per_particle", "contacts per particle"),
-    ("mean_max_overlap", "mean largest overlap |h|/abar"),
+    ("mean_max_overlap", "mean largest overlap |h|/abar (susp: time mean; LF_DEM: every 0.01 strain)"),
+    ("max_overlap_sampled", "largest overlap |h|/abar sampled every 0.01 strain, both codes alike"),
 )
 
 
@@ -690,11 +691,25 @@ def _upgrade(obj):
     return obj
 
 
+def _with_sampled_overlap(run: dict) -> dict:
+    """Add ``max_overlap_sampled``: the largest overlap read every 0.01 strain of the
+    steady state, averaged; the same estimator for both codes (susp's
+    ``mean_max_overlap`` is a time mean, LF_DEM writes its value at each output)."""
+    ser = run.get("series") or {}
+    if "strain" in ser and "max_overlap" in ser:
+        strain = np.asarray(ser["strain"], float)
+        h = np.asarray(ser["max_overlap"], float)
+        keep = (strain >= run.get("transient", 2.0)) & np.isfinite(h)
+        if keep.any():
+            run["max_overlap_sampled"] = float(h[keep].mean())
+    return run
+
+
 def load_runs(out: Path) -> list[dict]:
     res = []
     for p in sorted((out / "runs").glob("*.json")):
         try:
-            res.append(_upgrade(json.loads(p.read_text())))
+            res.append(_with_sampled_overlap(_upgrade(json.loads(p.read_text()))))
         except Exception:
             pass
     return res
