@@ -14,6 +14,7 @@ from susp_cli.model.packing import (
     YuStandish,
     get_packing,
     linear_mixture_phi_j,
+    linear_mixture_phi_j_n,
     make_packing,
     packing_names,
     register_packing,
@@ -22,6 +23,6 @@ from susp_cli.model.wyart_cates import WCState, WyartCates, eta_r, frictional_fr
 
 __all__ = [
     "DeLarrard", "FittedPacking", "LinearMixturePacking", "PackingModel", "YuStandish", "get_packing",
-    "linear_mixture_phi_j", "make_packing", "packing_names", "register_packing",
+    "linear_mixture_phi_j", "linear_mixture_phi_j_n", "make_packing", "packing_names", "register_packing",
     "WCState", "WyartCates", "eta_r", "frictional_fraction", "phi_m", "sigma0_eff",
 ]

@@ -145,6 +145,38 @@ def linear_mixture_phi_j(phi_l, phi_s, alpha, f, g) -> np.ndarray:
     return 1.0 / np.maximum(v_large, v_small)
 
 
+def linear_mixture_phi_j_n(phi_pure, radius, x, interaction) -> float:
+    """Jamming point [1] of the n-component linear-mixture model (Yu & Standish 1991; de Larrard).
+
+    ``phi_pure``: the monodisperse jamming point of each class (scalar or
+    one per class) [1]; ``radius``: class sizes (any one length unit);
+    ``x``: volume fractions of the solids [1] (sum 1); ``interaction(r)``
+    gives ``(f, g)`` at the size ratio ``r = a_small/a_large`` of each pair.
+    With ``V_j = 1/phi_j`` the specific volume when class ``i`` dominates is::
+
+        V_i^T = sum_{j larger}  [V_j - (V_j - 1) g(a_i/a_j)] X_j
+              + V_i X_i
+              + sum_{j smaller} V_j [1 - f(a_j/a_i)] X_j
+
+    and ``phi_J = 1/max_i V_i^T`` over the classes with ``X_i > 0``.  Two classes give
+    :func:`linear_mixture_phi_j` (the large- and small-dominant branches);
+    classes of equal size interact with ``f = g = 0``, so splitting a class
+    changes nothing.  In de Larrard's notation ``a_ij = 1 - f``, ``b_ij = 1 - g``.
+    """
+    a = np.asarray(radius, dtype=float).ravel()
+    xs = np.asarray(x, dtype=float).ravel()
+    v = 1.0 / np.broadcast_to(np.asarray(phi_pure, dtype=float), a.shape)
+    lo, hi = np.minimum.outer(a, a), np.maximum.outer(a, a)
+    f, g = interaction(lo / hi)  # [i, j]: the pair of dominant class i and class j
+    f, g = np.asarray(f, dtype=float), np.asarray(g, dtype=float)
+    larger = a[None, :] > a[:, None]
+    smaller = a[None, :] < a[:, None]
+    vj = np.broadcast_to(v[None, :], f.shape)
+    term = np.where(larger, vj - (vj - 1.0) * g, np.where(smaller, vj * (1.0 - f), vj))
+    # only a class that is present can dominate (an empty one would add a spurious branch)
+    return float(1.0 / np.max((term @ xs)[xs > 0]))
+
+
 def _check_pure(name: str, value: float) -> float:
     v = float(value)
     if not (0.0 < v < 1.0):
@@ -172,6 +204,16 @@ class LinearMixturePacking(PackingModel):
         r = 1.0 / delta
         f, g = self.interaction(r)
         return linear_mixture_phi_j(self.phi_l, self.phi_s, alpha, f, g)
+
+    def phi_j_classes(self, radius, x) -> float:
+        """Jamming point [1] of ``n`` size classes (radii ``radius``, any unit; volume fractions ``x`` [1]).
+
+        Every class has the monodisperse jamming point of this model
+        (phi_L = phi_S: size-invariant spheres); see :func:`linear_mixture_phi_j_n`.
+        """
+        if self.phi_l != self.phi_s:
+            raise ValueError("n classes need one monodisperse jamming point (phi_L = phi_S)")
+        return linear_mixture_phi_j_n(self.phi_l, radius, x, self.interaction)
 
     def describe(self) -> str:
         return f"{self.name} (phi_L = {self.phi_l:g}, phi_S = {self.phi_s:g})"
