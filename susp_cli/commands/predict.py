@@ -388,7 +388,7 @@ def flow_curve(
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``susp predict fines|coarse|flow-curve`` to the app."""
+    """Add ``susp predict fines|coarse|flow-curve|psd`` to the app."""
     predict_app = typer.Typer(
         help=("Predict eta_r with the bidisperse Wyart-Cates model: phi_m = f phi_J^mu + (1-f) phi_J^0, "
               "f = exp(-sigma0_eff/stress), phi_J from a packing model.  Stresses in " + STRESS_HELP_UNIT + "."),
@@ -397,4 +397,7 @@ def register(app: typer.Typer) -> None:
     predict_app.command("fines")(fines)
     predict_app.command("coarse")(coarse)
     predict_app.command("flow-curve")(flow_curve)
+    from susp_cli.commands.predict_psd import psd
+
+    predict_app.command("psd")(psd)
     app.add_typer(predict_app, name="predict")

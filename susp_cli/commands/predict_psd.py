@@ -1,0 +1,241 @@
+"""``susp predict psd``: the Wyart-Cates model for a particle size distribution.
+
+Flow curves and jamming points of a PSD (a CSV file, ``--lognormal`` or
+``--normal``), or, with ``--add FILE2``, what happens as a second powder is
+mixed in (the table of ``susp predict fines``).  Every option is checked
+before anything is computed; outputs are written atomically at the end.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+
+from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, Eta0Opt, Sigma0Opt
+from susp_cli.commands.predict import (DEFAULT_PHI_INIT, MAX_POINTS, AdditionStressOpt, JammingOpt, OutputOpt,
+                                       PackingOpt, PathOpt, PhiInitOpt, PhiJ0Opt, PhiJmuOpt, PlotOpt, StressOpt,
+                                       YSOpt, _attrs, _console, _fmt_eta, _fmt_stress, _validate_common,
+                                       _write_outputs, build_model)
+from susp_cli.errors import InputError, check_range
+from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
+from susp_cli.units import add_physical_variables
+
+PsdOpt = Annotated[Optional[str], typer.Option(
+    "--psd", metavar=PATH,
+    help="CSV of size classes: a column diameter_UNIT or radius_UNIT (e.g. diameter_um) and one of "
+         "volume_fraction, volume_percent, cumulative_percent (passing); '#' starts a comment")]
+LognormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
+    "--lognormal", metavar="D50 SIGMA_LN",
+    help="log-normal volume distribution of the diameter: median D50 (in --size-unit) and sigma_ln in (0, 3]")]
+NormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
+    "--normal", metavar="MEAN SD",
+    help="normal volume distribution of the diameter (in --size-unit), truncated at 0 and MEAN +- 4 SD")]
+SizeUnitOpt = Annotated[Optional[str], typer.Option(
+    "--size-unit", metavar=TEXT,
+    help="length unit of the sizes: nm, um, mm, cm or m (for a CSV whose size column states none, "
+         "and for --lognormal/--normal, default um)")]
+NClassesOpt = Annotated[int, typer.Option("--n-classes", metavar=INTEGER,
+                                          help="size classes of --lognormal/--normal, in [2, 200]")]
+
+
+def _load(psd, lognormal, normal, size_unit, n_classes, option="--psd"):
+    from susp_cli.model.psd import lognormal_psd, normal_psd, read_psd_csv
+
+    given = [name for name, v in (("--psd", psd), ("--lognormal", lognormal), ("--normal", normal)) if v is not None]
+    if len(given) != 1:
+        raise InputError(("--psd: required, or --lognormal D50 SIGMA_LN or --normal MEAN SD" if not given else
+                          f"{given[1]}: give one of --psd, --lognormal, --normal, not several"))
+    if psd is not None:
+        return read_psd_csv(psd, size_unit, option)
+    if lognormal is not None:
+        return lognormal_psd(*lognormal, n_classes=n_classes, size_unit=size_unit)
+    return normal_psd(*normal, n_classes=n_classes, size_unit=size_unit)
+
+
+def psd(psd: PsdOpt = None, lognormal: LognormalOpt = None, normal: NormalOpt = None,
+        size_unit: SizeUnitOpt = None, n_classes: NClassesOpt = 100,
+        phi: Annotated[Optional[list[float]], typer.Option(
+            "--phi", metavar=FLOAT, help="solids volume fraction, in (0, 1); repeat for several "
+                                         "(required without --add)")] = None,
+        stress: StressOpt = None,
+        stress_range: Annotated[Optional[tuple[float, float]], typer.Option(
+            "--stress-range", metavar="LO HI",
+            help="log-spaced stresses from LO to HI, 0 < LO < HI < inf; with neither this nor --stress: "
+                 "0.01 to 1000 plus the limits 0 and inf (with --add: inf)")] = None,
+        n_stress: Annotated[int, typer.Option("--n-stress", metavar=INTEGER,
+                                              help="number of stresses in --stress-range, in [2, 10000]")] = 50,
+        phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
+        packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
+        add: Annotated[Optional[str], typer.Option(
+            "--add", metavar=PATH, help="CSV of a second powder (fine or coarse) mixed into the first; "
+                                        "same columns as --psd")] = None,
+        phi_init: PhiInitOpt = None, path: PathOpt = "fixed-liquid",
+        n_add: Annotated[int, typer.Option("--n-add", metavar=INTEGER,
+                                           help="points of the added fraction x_add in [0, 1], "
+                                                "in [3, 10001] (with --add)")] = 101,
+        output: OutputOpt = None, plot: PlotOpt = None, sigma0_pa: Sigma0Opt = None,
+        eta0_pa_s: Eta0Opt = None) -> None:
+    """Flow curves and jamming points of a particle size distribution (PSD).
+
+    Jamming points from the n-component packing model (or, with --packing fitted, from the
+    equivalent bidisperse mixture matching the number moments M_0..M_3); onset
+    sigma0_eff = F0/<a>_V^2 with the volume-weighted mean radius; stresses in
+    sigma0 = F0/(6 pi a_S^2), a_S the small radius of the equivalent bidisperse mixture.
+    """
+    from susp_cli.model.scenarios import PATHS
+
+    listed = list(stress) if stress else []
+    default = (math.inf,) if add is not None and stress_range is None else ()
+    stresses, units = _validate_common(1.0, listed, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
+                                       plot, sigma0_pa, eta0_pa_s, default_stress=default)
+    check_range("--n-stress", n_stress, 2, 10000)
+    if stress_range is not None:
+        lo, hi = stress_range
+        check_range("--stress-range LO", lo, 0.0, math.inf, lo_open=True, hi_open=True)
+        check_range("--stress-range HI", hi, lo, math.inf, lo_open=True, hi_open=True)
+        stresses = sorted(set(stresses) | set(np.logspace(math.log10(lo), math.log10(hi), int(n_stress)).tolist()))
+    elif not stresses:
+        stresses = sorted({0.0, math.inf} | set(np.logspace(-2, 3, int(n_stress)).tolist()))
+    if add is None:
+        for name, value in (("--phi-init", phi_init), ("--path", None if path == "fixed-liquid" else path)):
+            if value:
+                raise InputError(f"{name}: only used with --add (without it, give --phi)")
+        if not phi:
+            raise InputError("--phi: required (solids volume fraction, in (0, 1); repeatable)")
+        for p in phi:
+            check_range("--phi", p, 0.0, 1.0, lo_open=True, hi_open=True)
+    else:
+        if phi:
+            raise InputError("--phi: not used with --add (give --phi-init, the initial suspension)")
+        for p in (phi_init or []):
+            check_range("--phi-init", p, 0.0, 1.0, lo_open=True, hi_open=True)
+        if path not in PATHS:
+            raise InputError(f"--path = {path}: must be one of {', '.join(PATHS)}")
+        check_range("--n-add", n_add, 3, 10001)
+    first = _load(psd, lognormal, normal, size_unit, n_classes)
+    model = build_model(packing, phi_j0, phi_jmu, jamming, ys_constants)
+    if add is None:
+        _flow(model, first, sorted(set(float(p) for p in phi)), stresses, units, output, plot,
+              _attrs(packing, phi_j0, phi_jmu, jamming, ys_constants))
+    else:
+        from susp_cli.model.psd import read_psd_csv
+
+        second = read_psd_csv(add, None, "--add")
+        p0s = sorted(set(float(p) for p in (phi_init or DEFAULT_PHI_INIT)))
+        if len(p0s) * len(stresses) * int(n_add) > MAX_POINTS:
+            raise InputError(f"--n-add x --phi-init x --stress = {int(n_add)} x {len(p0s)} x {len(stresses)}: "
+                             f"at most {MAX_POINTS:.0e} points")
+        _addition(model, first, second, p0s, stresses, int(n_add), path, units, output, plot,
+                  _attrs(packing, phi_j0, phi_jmu, jamming, ys_constants))
+
+
+def _psd_caption(ds, prefix="") -> str:
+    u = ds.attrs["length_unit"]
+    return (f"equivalent bidisperse mixture (number moments M_0..M_3 matched): delta = "
+            f"{float(ds[prefix + 'delta_eq']):.4g}, alpha = {float(ds[prefix + 'alpha_eq']):.4g}, "
+            f"a_S = {float(ds[prefix + 'a_s_eq']):.4g} {u}, a_L = {float(ds[prefix + 'a_l_eq']):.4g} {u}; "
+            f"<a>_V = {float(ds[prefix + 'volume_mean_radius']):.4g} {u}")
+
+
+def _outside_line(ds) -> str:
+    return ("; delta_eq outside the jamming file's deltas: the nearest delta's jamming points are used"
+            if ds.attrs.get("delta_outside_jamming_file") else "")
+
+
+def _flow(model, first, phis, stresses, units, output, plot, attrs) -> None:
+    from rich.table import Table
+
+    from susp_cli.model.psd_scenarios import predict_psd
+
+    ds = predict_psd(model, first, phis, stresses)
+    ds.attrs.update(attrs)
+    ds = add_physical_variables(ds, units)
+    fig = None
+    if plot is not None:
+        from susp_cli.plotting.model import flow_curve_figure
+
+        view = ds[["eta_r", "jammed", "phi_m", "f", "sigma0_eff", "phi_j0", "phi_jmu"]].expand_dims(
+            alpha=[float(ds["alpha_eq"])])
+        view["sigma0_eff"] = view["sigma0_eff"].broadcast_like(view["eta_r"])
+        fig = flow_curve_figure(view, units=units)
+    console = _console()
+    info = Table(title=f"susp predict psd: {first.describe()}",
+                 caption=_psd_caption(ds) + _outside_line(ds) + "\n" + model.describe() + "\nstress unit: "
+                 + ds.attrs["stress_unit"], title_justify="left", caption_justify="left")
+    for col in ("phi", "sigma0_eff", "phi_J^0", "phi_J^mu", "eta_r(stress->0)", "eta_r(stress->inf)"):
+        info.add_column(col, justify="right")
+    from susp_cli.model.psd_scenarios import _evaluate
+
+    for p in phis:
+        ends = _evaluate(float(ds["phi_j0"]), float(ds["phi_jmu"]), float(ds["sigma0_eff"]), p,
+                         np.array([0.0, math.inf]))
+        info.add_row(f"{p:g}", f"{float(ds['sigma0_eff']):.4g}", f"{float(ds['phi_j0']):.4f}",
+                     f"{float(ds['phi_jmu']):.4f}", _fmt_eta(float(ends.eta_r[0])), _fmt_eta(float(ends.eta_r[1])))
+    console.print(info)
+    s_all = ds["stress"].values
+    rows = list(range(len(s_all)))
+    if len(rows) > 16:
+        fin = np.nonzero(np.isfinite(s_all) & (s_all > 0))[0]
+        keep = set(np.nonzero(~(np.isfinite(s_all) & (s_all > 0)))[0].tolist())
+        keep |= set(fin[np.unique(np.linspace(0, len(fin) - 1, 12).round().astype(int))].tolist())
+        rows = sorted(keep)
+    t = Table(title="eta_r against stress", title_justify="left")
+    t.add_column("stress", justify="right")
+    for p in phis:
+        t.add_column(f"phi {p:g}", justify="right")
+    for i in rows:
+        t.add_row(_fmt_stress(float(s_all[i])), *[_fmt_eta(float(ds["eta_r"].sel(phi=p).values[i])) for p in phis])
+    console.print(t)
+    _write_outputs(ds, fig, output, plot, console)
+
+
+def _addition(model, first, second, p0s, stresses, n_add, path, units, output, plot, attrs) -> None:
+    from rich.table import Table
+
+    from susp_cli.model.psd_scenarios import addition_summary, predict_psd_addition
+
+    ds = predict_psd_addition(model, first, second, p0s, stresses, n_add=n_add, path=path)
+    ds.attrs.update(attrs)
+    ds = add_physical_variables(ds, units)
+    fig = None
+    if plot is not None:
+        from susp_cli.plotting.model import addition_figure
+
+        view = ds[["phi", "phi_m", "eta_r", "jammed", "phi_j0", "phi_jmu"]].rename(x_add="alpha")
+        view.attrs.update(ds.attrs, scenario="fines", delta=float("nan"))
+        fig = addition_figure(view, units=units)
+    console = _console()
+    summary = Table(title=f"susp predict psd --add: {second.describe()} added to {first.describe()}, path {path}",
+                    caption=("x_add: volume fraction of the solids that is the added powder" + _outside_line(ds)
+                             + "\n" + model.describe() + "\nstress unit: " + ds.attrs["stress_unit"]),
+                    title_justify="left", caption_justify="left")
+    for col in ("phi_init", "stress", "eta_r start", "lowest eta_r", "at x_add", "phi there", "start/lowest",
+                "flows for x_add in"):
+        summary.add_column(col, justify="right")
+    for r in addition_summary(ds):
+        lo, hi = r["x_add_flow"]
+        red = r["reduction"]
+        summary.add_row(f"{r['phi_init']:.3g}", _fmt_stress(r["stress"]), _fmt_eta(r["eta_start"]),
+                        _fmt_eta(r["eta_min"]), f"{r['x_add_min']:.3f}", f"{r['phi_min']:.4f}",
+                        "-" if math.isnan(red) else ("inf" if math.isinf(red) else f"{red:.3g}x"),
+                        "nowhere" if math.isnan(lo) else f"[{lo:.3f}, {hi:.3f}]")
+    console.print(summary)
+    x = ds["x_add"].values
+    picks = sorted(set(int(np.argmin(np.abs(x - a))) for a in np.linspace(0, 1, 11)))
+    for s in stresses:
+        t = Table(title=f"eta_r (phi) along the path, stress = {_fmt_stress(s)}", title_justify="left")
+        for col in ("x_add", "delta_eq", "alpha_eq", "phi_m", *[f"phi_init {p:.3g}" for p in p0s]):
+            t.add_column(col, justify="right")
+        sub = ds.sel(stress=s)
+        for i in picks:
+            cells = [f"{x[i]:.2f}", f"{float(ds['delta_eq'].values[i]):.3g}", f"{float(ds['alpha_eq'].values[i]):.3f}",
+                     f"{float(sub['phi_m'].values[0, i]):.4f}"]
+            for k in range(len(p0s)):
+                ph = float(sub["phi"].values[k, i])
+                cells.append(f"{_fmt_eta(float(sub['eta_r'].values[k, i]))} ({'-' if math.isnan(ph) else f'{ph:.3f}'})")
+            t.add_row(*cells)
+        console.print(t)
+    _write_outputs(ds, fig, output, plot, console)

@@ -1,0 +1,110 @@
+"""`susp predict psd`: an exactly bidisperse PSD gives `susp predict flow-curve`; `--add` follows the paths."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from cli_helpers import run
+
+VALIDATION = Path(__file__).resolve().parent.parent / "docs" / "data" / "validation"
+STRESSES = ["--stress", "0", "--stress", "0.05", "--stress", "1", "--stress", "30", "--stress", "inf"]
+
+
+@pytest.mark.parametrize("packing", ["yu-standish", "de-larrard"])
+@pytest.mark.parametrize("delta, alpha", [(4.0, 0.25), (2.0, 0.6), (1.4, 0.1)])
+def test_an_exactly_bidisperse_psd_is_the_bidisperse_prediction(tmp_path, capsys, packing, delta, alpha):
+    csv = tmp_path / "bi.csv"
+    csv.write_text(f"diameter_um,volume_fraction\n3,{alpha!r}\n{3 * delta!r},{1 - alpha!r}\n")
+    out_psd, out_fc = tmp_path / "psd.nc", tmp_path / "fc.nc"
+    phis = ["--phi", "0.5", "--phi", "0.6"]
+    code, _, err = run(["predict", "psd", "--psd", str(csv), *phis, *STRESSES, "--packing", packing,
+                        "-o", str(out_psd)], capsys)
+    assert code == 0, err
+    code, _, err = run(["predict", "flow-curve", "--delta", str(delta), "--alpha", str(alpha), *phis, *STRESSES,
+                        "--packing", packing, "-o", str(out_fc)], capsys)
+    assert code == 0, err
+    with xr.open_dataset(out_psd) as a, xr.open_dataset(out_fc) as b:
+        b = b.sel(alpha=alpha)
+        for name in ("eta_r", "phi_m", "f"):
+            np.testing.assert_allclose(a[name].values, b[name].values, rtol=1e-12, err_msg=name)
+        for name in ("phi_j0", "phi_jmu", "sigma0_eff"):
+            np.testing.assert_allclose(float(a[name]), b[name].values, rtol=1e-12, err_msg=name)
+        assert float(a["delta_eq"]) == pytest.approx(delta, rel=1e-12)
+        assert float(a["alpha_eq"]) == pytest.approx(alpha, rel=1e-12)
+        assert float(a["a_s_eq"]) == pytest.approx(1.5) and a["a_s_eq"].attrs["units"] == "um"
+        for k in range(4):
+            assert float(a[f"number_moment_{k}_eq"]) == pytest.approx(float(a[f"number_moment_{k}"]), rel=1e-12)
+        assert "a = 1.5 um" in a.attrs["stress_unit"]
+
+
+def test_a_polydisperse_psd_packs_better_than_its_mean_size(tmp_path, capsys):
+    out = tmp_path / "ln.nc"
+    code, text, err = run(["predict", "psd", "--lognormal", "10", "0.6", "--phi", "0.6", "--stress", "inf",
+                           "-o", str(out)], capsys)
+    assert code == 0, err
+    assert "equivalent bidisperse mixture" in text and "stress unit" in text
+    with xr.open_dataset(out) as ds:
+        assert 0.64 < float(ds["phi_j0"]) < 0.75 and 0.58 < float(ds["phi_jmu"]) < float(ds["phi_j0"])
+        assert float(ds["delta_eq"]) > 1.5
+        # the onset in the unit of a_S: (a_S/<a>_V)^2 < 1 since <a>_V > a_S
+        assert float(ds["sigma0_eff"]) == pytest.approx((float(ds["a_s_eq"]) / float(ds["volume_mean_radius"])) ** 2)
+
+
+def test_fitted_packing_interpolates_and_flags_a_delta_outside(tmp_path, capsys):
+    with xr.open_dataset(VALIDATION / "jamming.nc") as jam:
+        deltas = jam["delta"].values
+    out = tmp_path / "f.nc"
+    far = tmp_path / "far.csv"
+    far.write_text(f"radius_um,volume_fraction\n1,0.3\n{deltas.max() * 3},0.7\n")
+    code, text, err = run(["predict", "psd", "--psd", str(far), "--phi", "0.5", "--stress", "inf", "--packing",
+                           "fitted", "--jamming", str(VALIDATION / "jamming.nc"), "-o", str(out)], capsys)
+    assert code == 0, err
+    assert "outside the jamming file's deltas" in " ".join(text.split())
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["delta_outside_jamming_file"] == 1
+
+
+def test_add_the_same_powder_changes_only_phi(tmp_path, capsys):
+    """Adding more of the same powder: jamming points stay, phi follows the fines path formula."""
+    csv = tmp_path / "a.csv"
+    csv.write_text("diameter_um,volume_percent\n2,30\n5,40\n12,30\n")
+    out, ref = tmp_path / "add.nc", tmp_path / "ref.nc"
+    code, text, err = run(["predict", "psd", "--psd", str(csv), "--add", str(csv), "--phi-init", "0.5",
+                           "--stress", "inf", "--n-add", "11", "-o", str(out)], capsys)
+    assert code == 0, err
+    assert "lowest eta_r" in text and "flows for x_add in" in text
+    with xr.open_dataset(out) as ds:
+        np.testing.assert_allclose(ds["phi_j0"].values, ds["phi_j0"].values[0], rtol=1e-13)
+        x = ds["x_add"].values
+        np.testing.assert_allclose(ds["phi"].sel(phi_init=0.5, stress=np.inf).values,
+                                   0.5 / (0.5 + (1 - x) * 0.5), rtol=1e-13)
+        phis = ds["phi"].values.ravel()[:-1]  # x_add = 1 is phi = 1
+        eta = ds["eta_r"].values.ravel()[:-1]
+    code, _, err = run(["predict", "psd", "--psd", str(csv), *sum((["--phi", repr(float(p))] for p in phis), []),
+                        "--stress", "inf", "-o", str(ref)], capsys)
+    assert code == 0, err
+    with xr.open_dataset(ref) as r:
+        np.testing.assert_allclose(r["eta_r"].sel(stress=np.inf).sel(phi=phis).values, eta, rtol=1e-12)
+
+
+def test_adding_fines_to_a_coarse_powder_lowers_eta_r_first(tmp_path, capsys):
+    coarse, fine = tmp_path / "c.csv", tmp_path / "f.csv"
+    coarse.write_text("diameter_um,volume_fraction\n40,0.5\n50,0.5\n")
+    fine.write_text("diameter_um,volume_fraction\n4,0.5\n5,0.5\n")
+    out = tmp_path / "o.nc"
+    code, text, err = run(["predict", "psd", "--psd", str(coarse), "--add", str(fine), "--phi-init", "0.55",
+                           "-o", str(out)], capsys)
+    assert code == 0, err
+    with xr.open_dataset(out) as ds:
+        eta = ds["eta_r"].sel(phi_init=0.55, stress=np.inf).values
+        assert np.nanmin(eta) < eta[0] / 2  # the paper's fines effect, for powders
+        assert ds.attrs["path"] == "fixed-liquid" and ds["delta_eq"].values[25] > 5
+    code, text, err = run(["predict", "psd", "--psd", str(coarse), "--add", str(fine), "--phi-init", "0.55",
+                           "--path", "replace-liquid", "-o", str(out)], capsys)
+    assert code == 0, err
+    with xr.open_dataset(out) as ds:
+        assert np.isinf(ds["eta_r"].values[0, 0, -1]) and np.isnan(ds["phi"].values[0, 0, -1])  # past phi = 1
