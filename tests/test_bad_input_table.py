@@ -39,6 +39,15 @@ SPECS = {
     "unknown.yaml": "name: g\n" + GRID + "run: {strian: 3}\n",
 }
 
+PSDS = {
+    "neg.csv": "diameter_um,volume_fraction\n-2,0.5\n4,0.5\n",
+    "sum.csv": "diameter_um,volume_fraction\n2,0.49\n4,0.5\n",
+    "cum.csv": "diameter_um,cumulative_percent\n1,0\n2,50\n3,40\n4,100\n",
+    "single.csv": "diameter_um,volume_fraction\n2,1\n4,0\n",
+    "many.csv": "diameter_um,volume_fraction\n" + "".join(f"{1 + i},{1 / 201!r}\n" for i in range(201)),
+    "nounit.csv": "diameter,volume_fraction\n2,0.5\n4,0.5\n",
+}
+
 
 @pytest.fixture
 def userdir(tmp_path, monkeypatch):
@@ -52,6 +61,8 @@ def userdir(tmp_path, monkeypatch):
     (d / "sub").mkdir()
     (d / "binary.yaml").write_bytes(bytes(range(128, 256)))
     for name, text in SPECS.items():
+        (d / name).write_text(text)
+    for name, text in PSDS.items():
         (d / name).write_text(text)
     shutil.copy(VALIDATION / "results.nc", d / "results.nc")
     shutil.copy(VALIDATION / "jamming.nc", d / "jamming.nc")
@@ -164,6 +175,37 @@ CASES = [
                                  "--packing", "fitted", "--jamming", "mine.nc"], "mine.nc"),
     ("predict-eta0", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
                       "--eta0-pa-s", "0"], "--eta0-pa-s = 0"),
+    # --- predict psd -----------------------------------------------------------------------------
+    ("psd-missing", ["predict", "psd", "--psd", "nope.csv", "--phi", "0.5"], "--psd = nope.csv: file not found"),
+    ("psd-binary", ["predict", "psd", "--psd", "binary.yaml", "--phi", "0.5"], "--psd = binary.yaml: not a readable"),
+    ("psd-not-csv", ["predict", "psd", "--psd", "notes.txt", "--phi", "0.5"], "--psd = notes.txt"),
+    ("psd-negative", ["predict", "psd", "--psd", "neg.csv", "--phi", "0.5"], "--psd = neg.csv: diameter -2 um: sizes"),
+    ("psd-sum", ["predict", "psd", "--psd", "sum.csv", "--phi", "0.5"],
+     "--psd = sum.csv: volume fractions sum to 0.99; must sum to 1 within 1e-06"),
+    ("psd-cumulative", ["predict", "psd", "--psd", "cum.csv", "--phi", "0.5"], "must not decrease"),
+    ("psd-single", ["predict", "psd", "--psd", "single.csv", "--phi", "0.5"], "--psd = single.csv: a single size"),
+    ("psd-too-many", ["predict", "psd", "--psd", "many.csv", "--phi", "0.5"], "201 size classes; at most 200"),
+    ("psd-no-unit", ["predict", "psd", "--psd", "nounit.csv", "--phi", "0.5"], "states no unit"),
+    ("psd-size-unit", ["predict", "psd", "--psd", "nounit.csv", "--size-unit", "inch", "--phi", "0.5"],
+     "--size-unit = inch: unknown length unit"),
+    ("psd-none", ["predict", "psd", "--phi", "0.5"], "--psd: required"),
+    ("psd-two", ["predict", "psd", "--psd", "neg.csv", "--lognormal", "10", "0.3", "--phi", "0.5"],
+     "--lognormal: give one of"),
+    ("psd-lognormal", ["predict", "psd", "--lognormal", "10", "0", "--phi", "0.5"], "--lognormal SIGMA_LN = 0.0"),
+    ("psd-normal", ["predict", "psd", "--normal", "-1", "1", "--phi", "0.5"], "--normal MEAN = -1.0"),
+    ("psd-n-classes", ["predict", "psd", "--lognormal", "10", "0.3", "--n-classes", "500", "--phi", "0.5"],
+     "--n-classes = 500"),
+    ("psd-phi", ["predict", "psd", "--lognormal", "10", "0.3", "--phi", "1"], "--phi = 1.0"),
+    ("psd-no-phi", ["predict", "psd", "--lognormal", "10", "0.3"], "--phi: required"),
+    ("psd-output-foreign", ["predict", "psd", "--lognormal", "10", "0.3", "--phi", "0.5", "-o", "mine.nc"],
+     "--output = mine.nc: exists and was not written by susp"),
+    ("psd-add-missing", ["predict", "psd", "--lognormal", "10", "0.3", "--add", "nope.csv"], "--add = nope.csv"),
+    ("psd-add-phi", ["predict", "psd", "--lognormal", "10", "0.3", "--add", "neg.csv", "--phi", "0.5"],
+     "--phi: not used with --add"),
+    ("psd-add-path", ["predict", "psd", "--lognormal", "10", "0.3", "--add", "neg.csv", "--path", "uphill"],
+     "--path = uphill"),
+    ("psd-phi-init-alone", ["predict", "psd", "--lognormal", "10", "0.3", "--phi-init", "0.5"],
+     "--phi-init: only used with --add"),
     ("predict-oversized", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress-range", "1", "100",
                            "--n-stress", "100000000"], "--n-stress"),
 ]

@@ -104,7 +104,8 @@ def model_files(tmp_path_factory) -> dict[str, Path]:
     results = d / "results.nc"
     write_netcdf(synthetic(3, noise=0.02), results)
     files = {"jamming": d / "jamming.nc", "fines": d / "fines.nc", "coarse": d / "coarse.nc",
-             "flow_curve": d / "flow.nc"}
+             "flow_curve": d / "flow.nc", "psd": d / "psd.nc", "psd_add": d / "psd_add.nc"}
+    psd_dir = Path(__file__).resolve().parents[1] / "configs" / "psd"
     argvs = [
         ["fit", results, "--output", files["jamming"]],
         ["predict", "fines", "--delta", 4, "--phi-init", 0.5, "--stress", 1, "--stress", "inf",
@@ -112,6 +113,9 @@ def model_files(tmp_path_factory) -> dict[str, Path]:
         ["predict", "coarse", "--delta", 2, "--packing", "fitted", "--jamming", files["jamming"],
          "--output", files["coarse"]],
         ["predict", "flow-curve", "--delta", 4, "--alpha", 0.25, "--phi", 0.55, "--output", files["flow_curve"]],
+        ["predict", "psd", "--psd", psd_dir / "limestone.csv", "--phi", 0.55, "--output", files["psd"]],
+        ["predict", "psd", "--psd", psd_dir / "limestone.csv", "--add", psd_dir / "fine_filler.csv",
+         "--packing", "fitted", "--jamming", files["jamming"], "--n-add", 11, "--output", files["psd_add"]],
     ]
     for argv in argvs:
         with pytest.raises(SystemExit) as exc:
@@ -129,7 +133,7 @@ def test_results_file_is_cf(campaign):
     assert_cf(campaign.results)
 
 
-@pytest.mark.parametrize("kind", ["jamming", "fines", "coarse", "flow_curve"])
+@pytest.mark.parametrize("kind", ["jamming", "fines", "coarse", "flow_curve", "psd", "psd_add"])
 def test_fit_and_predict_outputs_are_cf(model_files, kind):
     assert_cf(model_files[kind])
 
