@@ -28,11 +28,11 @@ PsdOpt = Annotated[Optional[str], typer.Option(
     help="CSV of size classes: a column diameter_UNIT or radius_UNIT (e.g. diameter_um) and one of "
          "volume_fraction, volume_percent, cumulative_percent (passing); '#' starts a comment")]
 LognormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
-    "--lognormal", metavar="D50 SIGMA_LN",
-    help="log-normal volume distribution of the diameter: median D50 (in --size-unit) and sigma_ln in (0, 3]")]
+    "--lognormal", metavar=FLOAT,
+    help="D50 SIGMA_LN: log-normal volume distribution of the diameter, median D50 (in --size-unit) and sigma_ln in (0, 3]")]
 NormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
-    "--normal", metavar="MEAN SD",
-    help="normal volume distribution of the diameter (in --size-unit), truncated at 0 and MEAN +- 4 SD")]
+    "--normal", metavar=FLOAT,
+    help="MEAN SD: normal volume distribution of the diameter (in --size-unit), truncated at 0 and MEAN +- 4 SD")]
 SizeUnitOpt = Annotated[Optional[str], typer.Option(
     "--size-unit", metavar=TEXT,
     help="length unit of the sizes: nm, um, mm, cm or m (for a CSV whose size column states none, "
