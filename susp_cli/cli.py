@@ -55,6 +55,7 @@ def _root(
 
 # Sub-commands register themselves; the order here is the order in --help.
 from susp_cli.commands import fit as _fit, plot as _plot, predict as _predict, run as _run, show as _show, simulate as _simulate  # noqa: E402,E501
+from susp_cli.commands import predict_psd as _predict_psd  # noqa: E402,F401 (adds `susp predict psd`)
 
 for _mod in (_simulate, _run, _show, _predict, _fit, _plot):
     _mod.register(app)

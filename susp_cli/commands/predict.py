@@ -387,6 +387,11 @@ def flow_curve(
     _write_outputs(ds, fig, output, plot, console)
 
 
+#: further ``susp predict`` sub-commands, added by the modules that define them (imported by cli.py
+#: before the commands register), so that those modules import this one and not the other way round
+EXTRA_COMMANDS: dict = {}
+
+
 def register(app: typer.Typer) -> None:
     """Add ``susp predict fines|coarse|flow-curve|psd`` to the app."""
     predict_app = typer.Typer(
@@ -397,7 +402,6 @@ def register(app: typer.Typer) -> None:
     predict_app.command("fines")(fines)
     predict_app.command("coarse")(coarse)
     predict_app.command("flow-curve")(flow_curve)
-    from susp_cli.commands.predict_psd import psd
-
-    predict_app.command("psd")(psd)
+    for name, command in EXTRA_COMMANDS.items():  # e.g. `psd` (commands/predict_psd.py adds itself)
+        predict_app.command(name)(command)
     app.add_typer(predict_app, name="predict")
