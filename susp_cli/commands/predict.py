@@ -387,8 +387,13 @@ def flow_curve(
     _write_outputs(ds, fig, output, plot, console)
 
 
+#: further ``susp predict`` sub-commands, added by the modules that define them (imported by cli.py
+#: before the commands register), so that those modules import this one and not the other way round
+EXTRA_COMMANDS: dict = {}
+
+
 def register(app: typer.Typer) -> None:
-    """Add ``susp predict fines|coarse|flow-curve`` to the app."""
+    """Add ``susp predict fines|coarse|flow-curve|psd`` to the app."""
     predict_app = typer.Typer(
         help=("Predict eta_r with the bidisperse Wyart-Cates model: phi_m = f phi_J^mu + (1-f) phi_J^0, "
               "f = exp(-sigma0_eff/stress), phi_J from a packing model.  Stresses in " + STRESS_HELP_UNIT + "."),
@@ -397,4 +402,6 @@ def register(app: typer.Typer) -> None:
     predict_app.command("fines")(fines)
     predict_app.command("coarse")(coarse)
     predict_app.command("flow-curve")(flow_curve)
+    for name, command in EXTRA_COMMANDS.items():  # e.g. `psd` (commands/predict_psd.py adds itself)
+        predict_app.command(name)(command)
     app.add_typer(predict_app, name="predict")
