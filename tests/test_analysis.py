@@ -133,7 +133,8 @@ def test_ratio_statistics_propagate_both_relative_errors(data, n_real):
     mean, sem, _ = brute_force(eta.tolist(), [["ok"] * n_real], own.tolist(), ratio.tolist())
     got = realization_stats(ds, "c", over="eta_r")
     np.testing.assert_allclose(got["mean"].values, mean, rtol=1e-10)
-    np.testing.assert_allclose(got["sem"].values, sem, rtol=1e-10, atol=1e-300)
+    # equal ratios give a spread of round-off (1e-18 of a ratio 0.01): compare to the ratio's round-off
+    np.testing.assert_allclose(got["sem"].values, sem, rtol=1e-10, atol=1e-13 * float(np.max(np.abs(mean))))
 
 
 def test_statistics_without_status_infer_it_from_eta_r():
