@@ -69,6 +69,20 @@ NAlphaOpt = Annotated[int, typer.Option("--n-alpha", metavar=INTEGER,
                                         help="number of alpha points in [0, 1], in [3, 100001]")]
 
 
+def stress_grid(stresses: list[float], stress_range, n_stress: int) -> list[float]:
+    """The stresses of a flow curve [sigma/sigma0]: the listed ones plus ``--n-stress``
+    log-spaced in ``--stress-range``; with neither, 0, inf and 1e-2 to 1e3."""
+    check_range("--n-stress", n_stress, 2, 10000)
+    if stress_range is not None:
+        lo, hi = stress_range
+        check_range("--stress-range LO", lo, 0.0, math.inf, lo_open=True, hi_open=True)
+        check_range("--stress-range HI", hi, lo, math.inf, lo_open=True, hi_open=True)
+        return sorted(set(stresses) | set(np.logspace(math.log10(lo), math.log10(hi), int(n_stress)).tolist()))
+    if not stresses:
+        return sorted({0.0, math.inf} | set(np.logspace(-2, 3, int(n_stress)).tolist()))
+    return list(stresses)
+
+
 def _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot,
                      sigma0_pa=None, eta0_pa_s=None, default_stress=(math.inf,)):
     """Check every common option; returns (sorted stresses, PhysicalUnits)."""
@@ -312,14 +326,7 @@ def flow_curve(
         check_range("--alpha", a, 0.0, 1.0)
     for p in phi:
         check_range("--phi", p, 0.0, 1.0, lo_open=True, hi_open=True)
-    check_range("--n-stress", n_stress, 2, 10000)
-    if stress_range is not None:
-        lo, hi = stress_range
-        check_range("--stress-range LO", lo, 0.0, math.inf, lo_open=True, hi_open=True)
-        check_range("--stress-range HI", hi, lo, math.inf, lo_open=True, hi_open=True)
-        stresses = sorted(set(stresses) | set(np.logspace(math.log10(lo), math.log10(hi), int(n_stress)).tolist()))
-    elif not listed:
-        stresses = sorted({0.0, math.inf} | set(np.logspace(-2, 3, int(n_stress)).tolist()))
+    stresses = stress_grid(stresses, stress_range, n_stress)
     alphas = sorted(set(float(a) for a in alpha))
     phis = sorted(set(float(p) for p in phi))
     model = build_model(packing, phi_j0, phi_jmu, jamming, ys_constants)

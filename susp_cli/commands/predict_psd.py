@@ -18,7 +18,7 @@ from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, Eta0Opt, Sigma
 from susp_cli.commands.predict import (DEFAULT_PHI_INIT, EXTRA_COMMANDS, MAX_POINTS, AdditionStressOpt, JammingOpt, OutputOpt,
                                        PackingOpt, PathOpt, PhiInitOpt, PhiJ0Opt, PhiJmuOpt, PlotOpt, StressOpt,
                                        YSOpt, _attrs, _console, _fmt_eta, _fmt_stress, _validate_common,
-                                       _write_outputs, build_model)
+                                       _write_outputs, build_model, stress_grid)
 from susp_cli.errors import InputError, check_range
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 from susp_cli.units import add_physical_variables
@@ -91,14 +91,7 @@ def psd(psd: PsdOpt = None, lognormal: LognormalOpt = None, normal: NormalOpt = 
     default = (math.inf,) if add is not None and stress_range is None else ()
     stresses, units = _validate_common(1.0, listed, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
                                        plot, sigma0_pa, eta0_pa_s, default_stress=default)
-    check_range("--n-stress", n_stress, 2, 10000)
-    if stress_range is not None:
-        lo, hi = stress_range
-        check_range("--stress-range LO", lo, 0.0, math.inf, lo_open=True, hi_open=True)
-        check_range("--stress-range HI", hi, lo, math.inf, lo_open=True, hi_open=True)
-        stresses = sorted(set(stresses) | set(np.logspace(math.log10(lo), math.log10(hi), int(n_stress)).tolist()))
-    elif not stresses:
-        stresses = sorted({0.0, math.inf} | set(np.logspace(-2, 3, int(n_stress)).tolist()))
+    stresses = stress_grid(stresses, stress_range, n_stress)
     if add is None:
         for name, value in (("--phi-init", phi_init), ("--path", None if path == "fixed-liquid" else path)):
             if value:
