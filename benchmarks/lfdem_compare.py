@@ -102,7 +102,8 @@ QUANTITIES = (
     ("frictional_fraction", "frictional fraction"),
     ("contacts_per_particle", "contacts per particle"),
     ("mean_max_overlap", "mean largest overlap |h|/abar (susp: time mean; LF_DEM: every 0.01 strain)"),
-    ("max_overlap_sampled", "largest overlap |h|/abar sampled every 0.01 strain, both codes alike"),
+    ("max_overlap_sampled", "largest overlap |h|/abar per 0.01 strain (susp: max over the sample, >= LF_DEM's "
+                            "instantaneous value)"),
 )
 
 
@@ -692,9 +693,12 @@ def _upgrade(obj):
 
 
 def _with_sampled_overlap(run: dict) -> dict:
-    """Add ``max_overlap_sampled``: the largest overlap read every 0.01 strain of the
-    steady state, averaged; the same estimator for both codes (susp's
-    ``mean_max_overlap`` is a time mean, LF_DEM writes its value at each output)."""
+    """Add ``max_overlap_sampled``: the largest overlap of each 0.01-strain sample of the
+    steady state, averaged over samples.  For LF_DEM that is the instantaneous value
+    it writes at each output; for susp the largest over the sample's steps, which is
+    at least the instantaneous one: susp's value is biased high against LF_DEM's,
+    so a lower susp value is, if anything, understated.  (susp's own
+    ``mean_max_overlap`` is a time mean, a third estimator.)"""
     ser = run.get("series") or {}
     if "strain" in ser and "max_overlap" in ser:
         strain = np.asarray(ser["strain"], float)
