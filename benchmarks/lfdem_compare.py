@@ -403,6 +403,18 @@ def _booked_simulation_class():
                 sim._contact_rate_xy = float(rh[:, XY].sum())
 
         eng.hydro_stresslets = hydro_stresslets_booked
+        orig_contacts = eng.contact_forces
+
+        def contact_forces_recorded(*args):
+            # the step's largest overlap |h|/a_bar, kept so that a sample can report the
+            # instantaneous value at its end, as LF_DEM writes it (not the sample's maximum)
+            max_ov = orig_contacts(*args)
+            sim = _CURRENT[0]
+            if sim is not None:
+                sim._last_max_ov = float(max_ov)
+            return max_ov
+
+        eng.contact_forces = contact_forces_recorded
         eng._lfdem_compare_patched = True
 
     class BookedSimulation(eng.Simulation):
@@ -411,6 +423,8 @@ def _booked_simulation_class():
             self._contact_rate_xy = 0.0
             self._lf_extra = 0.0
             self.lf_extra_samples = []
+            self._last_max_ov = float("nan")
+            self.overlap_now_samples = []
 
         def step(self):
             _CURRENT[0] = self
@@ -424,6 +438,7 @@ def _booked_simulation_class():
         def _close_sample(self):
             g = self._acc[eng.A_STRAIN]
             self.lf_extra_samples.append(self._lf_extra / g if g > 0 else float("nan"))
+            self.overlap_now_samples.append(self._last_max_ov)
             self._lf_extra = 0.0
             super()._close_sample()
 
@@ -444,6 +459,9 @@ def run_susp(n: int, stress: float, seed: int, strain: float, transient: float) 
     extra = np.asarray(sim.lf_extra_samples, float)
     if len(extra) == len(ser["eta_r"]):
         ser["eta_r_contact_lfbook"] = ser["eta_r_contact_driven"] + extra
+    now = np.asarray(sim.overlap_now_samples, float)
+    if len(now) == len(ser["eta_r"]):
+        ser["max_overlap_now"] = now  # the instantaneous value at each sample's end, LF_DEM's estimator
     res = {"code": "susp", "n": n, "stress": stress, "seed": seed, "strain": strain, "transient": transient,
            "kn": kn_for(stress), "wall_time": wall, "n_steps": float(st.step), "status": st.status,
            "susp_summary": {k: (float(v) if isinstance(v, (int, float, np.floating)) else v)
@@ -460,7 +478,8 @@ def run_susp(n: int, stress: float, seed: int, strain: float, transient: float) 
 # ---------------------------------------------------------------------------
 SERIES_KEYS = ("strain", "shear_rate", "eta_r", "eta_r_contact", "eta_r_hydro", "eta_r_contact_driven",
                "eta_r_contact_lfbook", "eta_r_dashpot_group",
-               "N1_over_stress", "contacts_per_particle", "frictional_fraction", "max_overlap")
+               "N1_over_stress", "contacts_per_particle", "frictional_fraction", "max_overlap",
+               "max_overlap_now")
 
 
 def pack_series(ser: dict) -> dict:
@@ -695,14 +714,17 @@ def _upgrade(obj):
 def _with_sampled_overlap(run: dict) -> dict:
     """Add ``max_overlap_sampled``: the largest overlap of each 0.01-strain sample of the
     steady state, averaged over samples.  For LF_DEM that is the instantaneous value
-    it writes at each output; for susp the largest over the sample's steps, which is
-    at least the instantaneous one: susp's value is biased high against LF_DEM's,
-    so a lower susp value is, if anything, understated.  (susp's own
+    it writes at each output; for susp runs made since the harness records it,
+    the same (``max_overlap_now``, the last step of each sample); for older susp
+    runs the largest over the sample's steps, which is at least the instantaneous
+    one, so a lower susp value is, if anything, understated.  (susp's own
     ``mean_max_overlap`` is a time mean, a third estimator.)"""
     ser = run.get("series") or {}
-    if "strain" in ser and "max_overlap" in ser:
+    key = "max_overlap_now" if "max_overlap_now" in ser else "max_overlap"
+    if "strain" in ser and key in ser:
+        run["max_overlap_sampled_estimator"] = key
         strain = np.asarray(ser["strain"], float)
-        h = np.asarray(ser["max_overlap"], float)
+        h = np.asarray(ser[key], float)
         keep = (strain >= run.get("transient", 2.0)) & np.isfinite(h)
         if keep.any():
             run["max_overlap_sampled"] = float(h[keep].mean())
