@@ -37,25 +37,16 @@ def test_success_replaces_the_file_with_the_usual_mode(tmp_path):
     assert leftovers(tmp_path) == []
 
 
-def test_a_failure_mid_write_leaves_the_old_file_and_no_temporary(tmp_path):
+@pytest.mark.parametrize("fault", [Boom, KeyboardInterrupt], ids=["error", "interrupt"])
+def test_a_failure_mid_write_leaves_the_old_file_and_no_temporary(tmp_path, fault):
+    """An error or an interrupt (Ctrl-C) while the new content is half written."""
     target = tmp_path / "a.txt"
     target.write_text("old")
-    with pytest.raises(Boom):
+    with pytest.raises(fault):
         with atomic_path(target) as tmp:
             assert tmp.parent == tmp_path and tmp.name.startswith(TMP_PREFIX)
             tmp.write_text("half of the new")
-            raise Boom
-    assert target.read_text() == "old"
-    assert leftovers(tmp_path) == []
-
-
-def test_an_interrupt_mid_write_also_cleans_up(tmp_path):
-    target = tmp_path / "a.txt"
-    target.write_text("old")
-    with pytest.raises(KeyboardInterrupt):
-        with atomic_path(target) as tmp:
-            tmp.write_text("half")
-            raise KeyboardInterrupt
+            raise fault
     assert target.read_text() == "old"
     assert leftovers(tmp_path) == []
 

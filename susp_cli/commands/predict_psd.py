@@ -15,7 +15,7 @@ import numpy as np
 import typer
 
 from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, Eta0Opt, Sigma0Opt
-from susp_cli.commands.predict import (DEFAULT_PHI_INIT, EXTRA_COMMANDS, MAX_POINTS, AdditionStressOpt, JammingOpt, OutputOpt,
+from susp_cli.commands.predict import (DEFAULT_PHI_INIT, EXTRA_COMMANDS, MAX_POINTS, JammingOpt, OutputOpt,
                                        PackingOpt, PathOpt, PhiInitOpt, PhiJ0Opt, PhiJmuOpt, PlotOpt, StressOpt,
                                        YSOpt, _attrs, _console, _fmt_eta, _fmt_stress, _validate_common,
                                        _write_outputs, build_model, stress_grid)
