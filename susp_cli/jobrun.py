@@ -20,7 +20,7 @@ from susp_cli.provenance import code_version, library_versions
 from susp_cli.schema import SUMMARY_VARS, add_history, cf_header, upgrade_names, var_attrs
 from susp_cli.sim.box import le_offset
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, SimState, summarize
-from susp_cli.sim.observables import series_vars
+from susp_cli.sim.observables import PSD_ONLY_FIELDS, series_vars
 from susp_cli.sim.params import SimParams, params_from_json
 
 CHECKPOINT_FORMAT = "susp-checkpoint-1"
@@ -39,6 +39,42 @@ FORCE_SCALE = {
 SERIES_VARS: dict[str, tuple[str, str]] = series_vars()
 #: the time-series variable that is the coordinate of the others (dimension ``sample``)
 SERIES_COORD = "ts_strain"
+
+
+# the sample columns of the checkpoints written before the polydisperse split was added
+_BEFORE_PSD_FIELDS = tuple(f for f in SAMPLE_FIELDS if f not in PSD_ONLY_FIELDS)
+# the per-step observables (AB2's ab_obs) of then: sigma (6), hydro and contact per SS LS LL, contact_driven
+_BEFORE_PSD_N_OBS = 13
+
+
+def _upgrade_bidisperse(d: dict, fields, params: SimParams) -> bool:
+    """Bring a bidisperse checkpoint of before the polydisperse split up to date, in place:
+    the PSD-only sample columns are NaN (as a bidisperse run writes them) and AB2's
+    last per-step observables move SS, LS, LL to the FF, FC, CC entries.  False if
+    the columns differ otherwise (or the run is polydisperse): refuse it."""
+    if params.psd is not None or fields is None:
+        return False
+    missing = [f for f in SAMPLE_FIELDS if f not in fields]
+    if any(f not in SAMPLE_FIELDS for f in fields) or any(f not in PSD_ONLY_FIELDS for f in missing):
+        return False
+    old = np.asarray(d["samples"], float).reshape(-1, len(fields))
+    new = np.full((old.shape[0], len(SAMPLE_FIELDS)), np.nan)
+    for k, f in enumerate(fields):
+        new[:, SAMPLE_FIELDS.index(f)] = old[:, k]
+    d["samples"] = new
+    ab_obs = np.asarray(d.get("ab_obs", np.zeros(0)), float)
+    if ab_obs.size == _BEFORE_PSD_N_OBS:
+        from susp_cli.sim.engine import N_OBS, O_CON, O_HYD, O_LFDEM, O_SIG
+        from susp_cli.sim.observables import BIDISPERSE_PAIR_INDEX
+
+        obs = np.zeros(N_OBS)
+        obs[O_SIG] = ab_obs[0:6]
+        for k, idx in enumerate(BIDISPERSE_PAIR_INDEX.values()):
+            obs[O_HYD.start + idx] = ab_obs[6 + k]
+            obs[O_CON.start + idx] = ab_obs[9 + k]
+        obs[O_LFDEM] = ab_obs[12]
+        d["ab_obs"] = obs
+    return True
 
 
 def save_checkpoint(path: Path, params: SimParams, state: SimState) -> None:
@@ -72,9 +108,15 @@ def inspect_checkpoint(path: Path, params: SimParams) -> tuple[SimState | None, 
                 return None, "another run's checkpoint (other parameters)"
             # the samples' columns (checkpoints before they were stored: the layout of then, 31 columns)
             fields = tuple(str(f) for f in z["sample_fields"]) if "sample_fields" in z.files else None
-            if fields != SAMPLE_FIELDS and not (fields is None and z["samples"].shape[-1] == len(SAMPLE_FIELDS)):
-                return None, "another version's checkpoint (other time-series columns)"
-            return SimState.from_dict({k: z[k] for k in z.files}), ""
+            d = {k: z[k] for k in z.files}
+            if fields is None:  # a checkpoint from before the columns were stored: known widths only
+                width = z["samples"].shape[-1]
+                fields = {len(SAMPLE_FIELDS): SAMPLE_FIELDS, len(_BEFORE_PSD_FIELDS): _BEFORE_PSD_FIELDS}.get(width)
+            if fields != SAMPLE_FIELDS:
+                # a bidisperse run of before the size-class split of polydisperse runs: those columns are NaN
+                if not _upgrade_bidisperse(d, fields, params):
+                    return None, "another version's checkpoint (other time-series columns)"
+            return SimState.from_dict(d), ""
     except (KeyError, EOFError):
         return None, "unreadable checkpoint"  # one of ours, cut short: safe to start again
     except (OSError, ValueError):
@@ -119,9 +161,19 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
     data["final_pos"] = (("particle", "xyz"), state.pos.copy(),
                          var_attrs("a_S", "final particle positions in [0, L)^3"))
     data["radius"] = (("particle",), state.radius.copy(), var_attrs("a_S", "particle radius"))
-    data["species"] = (("particle",), state.species.astype(np.int8),
-                       {"units": "1", "long_name": "species: 0 small, 1 large",
-                        "flag_values": np.array([0, 1], np.int8), "flag_meanings": "small large"})
+    if params.psd is None:
+        data["species"] = (("particle",), state.species.astype(np.int8),
+                           {"units": "1", "long_name": "species: 0 small, 1 large",
+                            "flag_values": np.array([0, 1], np.int8), "flag_meanings": "small large"})
+    else:
+        data["species"] = (("particle",), state.species.astype(np.int16),
+                           {"units": "1", "long_name": "species: index of the particle's radius among the "
+                                                      "distinct radii drawn, from the finest"})
+        data["size_class"] = (("particle",), state.size_class.astype(np.int8),
+                              {"units": "1", "long_name": "size class of the stress split: thirds of the solids "
+                                                          "volume, fine to coarse",
+                               "flag_values": np.array([0, 1, 2], np.int8),
+                               "flag_meanings": "fine_third medium_third coarse_third"})
     ds = xr.Dataset(data, coords={"sample": np.arange(len(S), dtype=np.int32)})
     ds["sample"].attrs.update({"units": "1", "long_name": "index of the strain interval (output_interval)"})
     ds = ds.set_coords(SERIES_COORD)  # the strain of each sample labels the time series
@@ -129,9 +181,21 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
     ds.attrs.update(cf_header("susp simulation job: stress-controlled LF-DEM of a bidisperse suspension",
                               "particle simulation: lubrication + critical-load-model frictional contacts under "
                               "imposed shear stress in a Lees-Edwards box"))
-    add_history(ds.attrs, f"simulated delta {params.delta:g}, alpha {params.alpha:g}, phi {params.phi:g}, "
+    what = (f"PSD {params.psd.name}" if params.psd is not None
+            else f"delta {params.delta:g}, alpha {params.alpha:g}")
+    add_history(ds.attrs, f"simulated {what}, phi {params.phi:g}, "
                           f"stress {params.stress:g}, seed {params.seed} to strain {state.strain:.4g} "
                           f"({state.status})")
+    if params.psd is not None:
+        ds.attrs.update({
+            "psd_name": params.psd.name,
+            "psd_a_s": params.psd.a_s,
+            "psd_length_unit": params.psd.length_unit,
+            "psd_note": "polydisperse: radii drawn from the PSD in params_json (class radii in a_S, the small "
+                        "radius of its equivalent bidisperse mixture, psd_a_s psd_length_unit); realised moments "
+                        "in radius_moment_1..3 and volume_mean_radius; delta and alpha are those of the "
+                        "equivalent bidisperse mixture; the per-class split is over size_class",
+        })
     ds.attrs.update({
         "status": state.status,
         "params_json": params.model_dump_json(),
@@ -174,7 +238,10 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
     samples = (np.column_stack([ds[f"ts_{name}"].values if f"ts_{name}" in ds.variables else np.full(n, np.nan)
                                 for name in SAMPLE_FIELDS]) if n
                else np.zeros((0, len(SAMPLE_FIELDS))))
+    psd_kw = ({"size_class": ds["size_class"].values.astype(np.int64), "size_classes": "FMC"}
+              if params.psd is not None else {})
     state = SimState(pos=ds["final_pos"].values, radius=ds["radius"].values, species=ds["species"].values,
+                     **psd_kw,
                      L=float(ds.attrs["box_length"]), strain=float(ds["strain_reached"]), step=int(ds["n_steps"]),
                      kn=float(ds["kn"]), samples=samples, max_overlap=float(ds["max_overlap"]),
                      status=str(np.asarray(ds["status"].values).item()),

@@ -46,6 +46,8 @@ UNIT_DEFINITIONS: dict[str, str] = {
     "F0/(6 pi eta0 a_S^2)": "F0/(6 pi eta0 a_S^2)",
     "6 pi eta0 a_S^2/F0": "6 pi eta0 a_S^2/F0",
     "a_S": "a_S (small-particle radius)",
+    "a_S^2": "a_S^2 (a_S: small-particle radius)",
+    "a_S^3": "a_S^3 (a_S: small-particle radius)",
     "a_bar = (a_i+a_j)/2": "a_bar = (a_i+a_j)/2",
     "F0/a_S^2": "F0/a_S^2",
 }

@@ -48,7 +48,8 @@ GRID_FIELDS = ("delta", "alpha", "phi", "stress")
 # the spec by itself, with its default, unit and range.
 SYSTEM_FIELDS = tuple(f for f in ("n_particles", "mu", "kn", "kt_ratio", "target_overlap", "lub_max_gap",
                                   "lub_regularization", "contact_lever") if f in SimParams.model_fields)
-RUN_FIELDS = tuple(f for f in SimParams.model_fields if f not in GRID_FIELDS + SYSTEM_FIELDS)
+# psd: a campaign over size distributions has its own keys (issue 13), not a copy of the field
+RUN_FIELDS = tuple(f for f in SimParams.model_fields if f not in GRID_FIELDS + SYSTEM_FIELDS + ("psd",))
 
 SCHEDULER_RE = re.compile(r"^(tcp|tls|ucx|inproc|ws|wss)://[^\s/:]+(:\d+)?/?$")
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")

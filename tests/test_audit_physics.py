@@ -107,7 +107,7 @@ def pair_setup(ai, aj, h):
     a_s, a_l = min(ai, aj), max(ai, aj)
     consts = constants_table(a_s, a_l)
     species = np.array([int(ai > a_s), int(aj > a_s)], np.int64)
-    c = consts[species[0] * 2 + species[1]]
+    c = consts[species[0], species[1]]
     lub, loglub = lub_coefficients(h, ai, aj, DELTA_LUB)
     return consts, species, c, lub, loglub
 

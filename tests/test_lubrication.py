@@ -259,7 +259,7 @@ def test_fast_stresslet_loop_equals_pair_functions():
     for p in range(m):
         if not active[p]:
             continue
-        c = consts[species[pi[p]] * 2 + species[pj[p]]]
+        c = consts[species[pi[p]], species[pj[p]]]
         i, j = pi[p], pj[p]
         s = np.zeros(6)
         pair_velocity_stresslet(nvec[p], lub[p], loglub[p], c, v1[6 * i:6 * i + 3], v1[6 * i + 3:6 * i + 6],

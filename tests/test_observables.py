@@ -49,8 +49,14 @@ LEGACY_SAMPLE_FIELDS = (
 )
 
 
+# added with polydisperse runs, after the legacy columns: bidisperse checkpoints of before continue
+PSD_SAMPLE_FIELDS = tuple(f"{pre}_{k}" for pre in ("eta_r_hydro", "eta_r_contact", "contacts")
+                          for k in ("FF", "FM", "FC", "MM", "MC", "CC"))
+
+
 def test_the_derived_lists_are_the_tables():
-    assert engine.SAMPLE_FIELDS == sample_fields() == LEGACY_SAMPLE_FIELDS
+    assert engine.SAMPLE_FIELDS == sample_fields() == LEGACY_SAMPLE_FIELDS + PSD_SAMPLE_FIELDS
+    assert observables.PSD_ONLY_FIELDS == PSD_SAMPLE_FIELDS
     assert schema.SUMMARY_VARS == summary_vars()
     names = [o.name for o in OBSERVABLES]
     assert len(names) == len(set(names))
@@ -63,7 +69,7 @@ def test_the_derived_lists_are_the_tables():
             assert o.sample is not None, o.name  # a mean of its samples
     # the accumulator layout of the engine, as checkpoints of runs in flight hold it
     assert (engine.A_TIME, engine.A_STRAIN, engine.A_NCON, engine.A_NFRIC, engine.A_OVSUM, engine.A_OVMAX,
-            engine.A_STEPS, engine.N_ACC, engine.N_OBS) == (0, 1, 15, 18, 21, 22, 23, 24, 13)
+            engine.A_STEPS, engine.N_ACC, engine.N_OBS) == (0, 1, 21, 27, 33, 34, 35, 36, 19)
 
 
 def test_every_entry_is_in_the_job_file_and_results_nc_with_its_units(tmp_path):
@@ -159,7 +165,8 @@ def test_adding_or_removing_a_table_entry_changes_every_place(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     got = json.loads(r.stdout.strip().splitlines()[-1])
     # added: a column of the samples, a time series, a summary value with its error, a results variable
-    assert got["sample_fields"] == [f for f in LEGACY_SAMPLE_FIELDS if f != "N2"] + ["sigma_xy_particles"]
+    assert got["sample_fields"] == ([f for f in LEGACY_SAMPLE_FIELDS if f != "N2"] + list(PSD_SAMPLE_FIELDS)
+                                    + ["sigma_xy_particles"])
     assert "sigma_xy_particles" in got["summary_vars"] and "sigma_xy_particles_sem" in got["summary_vars"]
     for name in ("sigma_xy_particles", "sigma_xy_particles_sem", "ts_sigma_xy_particles"):
         assert name in got["job_vars"], name
@@ -198,12 +205,70 @@ def test_a_checkpoint_of_another_sample_layout_is_not_continued(tmp_path):
     assert state is None and "other time-series columns" in why
 
 
+def test_a_bidisperse_checkpoint_of_before_the_psd_columns_continues(tmp_path):
+    """A bidisperse checkpoint with the columns of before polydisperse runs gets
+    the PSD-only columns as NaN (what a bidisperse run writes there) and keeps its
+    samples; a polydisperse run's checkpoint must have them."""
+    from susp_cli import jobrun
+    from susp_cli.sim.params import SimParams
+
+    p = SimParams(delta=1.5, alpha=0.5, phi=0.3, stress=1.0, n_particles=48, strain=0.2, transient_strain=0.05, seed=1)
+    st = engine.initial_state(p)
+    rng = np.random.default_rng(0)
+    st.samples = rng.random((3, len(engine.SAMPLE_FIELDS)))
+    old_cols = [engine.SAMPLE_FIELDS.index(f) for f in LEGACY_SAMPLE_FIELDS]
+    ck = tmp_path / "a.ckpt"
+    jobrun.save_checkpoint(ck, p, st)
+    with np.load(ck) as z:
+        d = {k: z[k] for k in z.files}
+    d["samples"] = st.samples[:, old_cols]
+    d["sample_fields"] = np.array(LEGACY_SAMPLE_FIELDS)
+    np.savez(tmp_path / "old.npz", **d)
+    got, why = jobrun.inspect_checkpoint(tmp_path / "old.npz", p)
+    assert got is not None, why
+    np.testing.assert_array_equal(got.samples[:, old_cols], st.samples[:, old_cols])
+    new_cols = [engine.SAMPLE_FIELDS.index(f) for f in PSD_SAMPLE_FIELDS]
+    assert np.isnan(got.samples[:, new_cols]).all()
+    del d["sample_fields"]  # and before the columns were stored at all
+    np.savez(tmp_path / "older.npz", **d)
+    assert jobrun.inspect_checkpoint(tmp_path / "older.npz", p)[0] is not None
+
+
+def test_an_ab2_checkpoint_of_before_keeps_its_last_step(tmp_path):
+    """AB2 keeps the last step's observables in the checkpoint: one of before
+    (SS, LS, LL in three entries per block) continues with them at FF, FC, CC,
+    so that its next step extrapolates from the same values."""
+    from susp_cli import jobrun
+    from susp_cli.sim.engine import O_CON, O_HYD, O_LFDEM, O_SIG, Simulation
+    from susp_cli.sim.params import SimParams
+
+    p = SimParams(delta=1.5, alpha=0.5, phi=0.3, stress=1.0, n_particles=48, strain=0.03, transient_strain=0.0,
+                  seed=1, integrator="ab2", output_interval=0.01)
+    st = Simulation(p).run()
+    assert st.ab_obs.size == engine.N_OBS and np.any(st.ab_obs[O_HYD] != 0)
+    ck = tmp_path / "a.ckpt"
+    jobrun.save_checkpoint(ck, p, st)
+    with np.load(ck) as z:
+        d = {k: z[k] for k in z.files}
+    keep = [engine.SAMPLE_FIELDS.index(f) for f in LEGACY_SAMPLE_FIELDS]
+    d["samples"] = st.samples[:, keep]
+    d["sample_fields"] = np.array(LEGACY_SAMPLE_FIELDS)
+    idx = [0, 2, 5]
+    d["ab_obs"] = np.concatenate([st.ab_obs[O_SIG], st.ab_obs[O_HYD][idx], st.ab_obs[O_CON][idx],
+                                  np.atleast_1d(st.ab_obs[O_LFDEM])])
+    np.savez(tmp_path / "old.npz", **d)
+    got, why = jobrun.inspect_checkpoint(tmp_path / "old.npz", p)
+    assert got is not None, why
+    np.testing.assert_array_equal(got.ab_obs, st.ab_obs)
+    np.testing.assert_array_equal(got.samples[:, keep], st.samples[:, keep])
+
+
 def test_sample_integrals_divide_like_the_engine():
     acc = np.zeros(engine.N_ACC)
     layout = observables.accumulator_layout()
     acc[layout["time"]] = 2.0
     acc[layout["strain"]] = 0.0  # a sample without strain: per-strain values are NaN, eta_r inf
-    acc[layout["hydro"]] = [1.0, 2.0, 3.0]
+    acc[layout["hydro"]] = [1.0, 0.0, 2.0, 0.0, 0.0, 3.0]  # SS, LS, LL at FF, FC, CC
 
     class S:
         strain, time, kn = 1.0, 2.0, 10.0

@@ -41,7 +41,8 @@ def without(path: str):
 
 
 def test_every_simulation_parameter_has_exactly_one_place_in_the_spec():
-    places = list(GRID_FIELDS) + list(SYSTEM_FIELDS) + list(RUN_FIELDS)
+    # psd (a polydisperse suspension) is not a copy of the field: it comes from the spec's own PSD keys
+    places = list(GRID_FIELDS) + list(SYSTEM_FIELDS) + list(RUN_FIELDS) + ["psd"]
     assert sorted(places) == sorted(SimParams.model_fields)
     assert len(places) == len(set(places))
 

@@ -61,6 +61,10 @@ def test_ids_are_the_same_in_another_process():
 def _other_value(name: str, value):
     """A different valid value of a SimParams field."""
     base = SimParams().model_dump()
+    if name == "psd":  # a polydisperse suspension in place of the bidisperse one
+        from susp_cli.sim.params import PsdParams
+
+        return PsdParams(name="three sizes", radius=(1.0, 2.0, 3.0), volume_fraction=(0.2, 0.3, 0.5), a_s=1.0)
     candidates = [1, 2, 0.5, 0.3, 1e-4, 0.01, 0.9]
     if isinstance(value, str):  # a Literal field: its other allowed values
         import typing

@@ -32,16 +32,20 @@ from susp_cli.sim.lubrication import (
 )
 
 
-def constants_table(a_small: float, a_large: float) -> np.ndarray:
-    """Lubrication constants for the four ordered species pairs (s_i*2 + s_j).
+def constants_table(*radii: float) -> np.ndarray:
+    """Lubrication constants of every ordered pair of species, ``tab[s_i, s_j]``.
 
-    Species 0 = small (radius a_small), 1 = large.  Shape (4, N_CONST).
+    Species k has radius ``radii[k]`` [a_S]: ``constants_table(1, delta)`` for a
+    bidisperse suspension (0 small, 1 large), one radius per size class of a
+    polydisperse one.  Shape (K, K, N_CONST) for K radii.
     """
-    radii = (a_small, a_large)
-    tab = np.empty((4, N_CONST))
-    for si in range(2):
-        for sj in range(2):
-            tab[si * 2 + sj] = pair_constants(radii[si], radii[sj])
+    k = len(radii)
+    if k < 1:
+        raise ValueError("constants_table needs at least one radius")
+    tab = np.empty((k, k, N_CONST))
+    for si in range(k):
+        for sj in range(k):
+            tab[si, sj] = pair_constants(float(radii[si]), float(radii[sj]))
     return tab
 
 
@@ -150,7 +154,7 @@ def assemble(radius, species, pi, pj, nvec, gap, consts, lub_max_gap, delta_lub,
         lc, llc = lub_coefficients(h, ai, aj, delta_lub)
         lub[p] = lc
         loglub[p] = llc
-        c = consts[species[i] * 2 + species[j]]
+        c = consts[species[i], species[j]]
         n_p = nvec[p]
         _scatter_pair(n_p, lc, llc, c, diag_ptr[i], diag_ptr[j], pair_ptr[p], data)
         pair_strain_forcing(n_p, lc, llc, c, frc)
@@ -211,10 +215,9 @@ def lubricated_pairs_dense(pos, radius, L, offset, lub_max_gap, delta_lub):
     from susp_cli.sim.neighbors import neighbor_pairs
 
     pi, pj = neighbor_pairs(pos, radius, L, offset, lub_max_gap, 0.0)
-    a_s = float(radius.min())
-    a_l = float(radius.max())
-    species = (radius > 0.5 * (a_s + a_l)).astype(np.int64) if a_l > a_s else np.zeros(len(radius), np.int64)
-    tab = constants_table(a_s, a_l)
+    sizes, species = np.unique(radius, return_inverse=True)
+    species = species.astype(np.int64)
+    tab = constants_table(*sizes)
     m = len(pi)
     nvec = np.empty((m, 3))
     dist = np.empty(m)
@@ -229,7 +232,7 @@ def lubricated_pairs_dense(pos, radius, L, offset, lub_max_gap, delta_lub):
         if gap[p] >= lub_max_gap * lub_length(ai, aj):
             continue
         lc, llc = lub_coefficients(gap[p], ai, aj, delta_lub)
-        pair_blocks(nvec[p], lc, llc, tab[species[pi[p]] * 2 + species[pj[p]]], blk)
+        pair_blocks(nvec[p], lc, llc, tab[species[pi[p]], species[pj[p]]], blk)
         keep.append(p)
         blocks.append(blk.copy())
     keep = np.asarray(keep, dtype=np.int64)

@@ -88,3 +88,40 @@ def species_counts(n_particles: int, alpha: float, delta: float) -> tuple[int, i
     n_large = n - n_small
     alpha_realized = n_small / (n_small + n_large * delta ** 3)
     return n_small, n_large, float(alpha_realized)
+
+
+# ----------------------------------------------------------------------------- a PSD (polydisperse)
+
+def psd_box_side(n_particles: int, radius, volume_fraction, phi: float) -> float:
+    """Expected side L [a_S] of the cube holding N particles drawn from a PSD at phi
+    (the number-mean particle volume times N over phi)."""
+    nf = [x / r ** 3 for r, x in zip(radius, volume_fraction)]
+    tot = sum(nf)
+    m3 = sum(f / tot * r ** 3 for f, r in zip(nf, radius))
+    return (n_particles * 4.0 / 3.0 * math.pi * m3 / phi) ** (1.0 / 3.0)
+
+
+def psd_box_too_small(n_particles: int, radius, volume_fraction, phi: float, seed: int) -> str | None:
+    """Why the N particles drawn from this PSD with this seed make a box too small
+    for the engine, or None (the rule of :func:`box_too_small`, for the largest
+    radius the draw holds: a class too rare to be drawn at this N does not count)."""
+    import numpy as np
+
+    from susp_cli.sim.polydisperse import draw_radii
+
+    def side_and_max(n):
+        radii, _ = draw_radii(radius, volume_fraction, n, seed)
+        return (float(np.sum(4.0 / 3.0 * np.pi * radii ** 3)) / phi) ** (1.0 / 3.0), float(radii.max())
+
+    L, a_max = side_and_max(n_particles)
+    if 2.0 * a_max < 0.5 * L:
+        return None
+    n_min = n_particles
+    while True:  # L grows like N^(1/3); the draw's largest radius slowly with N
+        n_min = int(n_min * 1.05) + 1
+        Ln, an = side_and_max(n_min)
+        if 2.0 * an < 0.5 * Ln:
+            break
+    return (f"box too small: L = {L:.3g} a_S but contacts of the largest particles drawn (radius {a_max:.3g} a_S) "
+            f"reach {2 * a_max:.3g} a_S (must be < L/2): n_particles = {n_particles} is too few for this PSD at "
+            f"phi = {phi:g}; use n_particles >= {n_min}, or a PSD without its coarsest classes")

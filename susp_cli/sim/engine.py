@@ -44,7 +44,7 @@ from susp_cli.sim.neighbors import needs_rebuild_sheared, neighbor_pairs, pair_c
 from susp_cli.sim.packing import min_particles_for_box, random_packing, species_counts
 from susp_cli.sim.params import SimParams
 from susp_cli.sim.solver import SPDSolver
-from susp_cli.sim.stress import CLASS_NAMES, hydro_stresslets, pair_classes
+from susp_cli.sim.stress import PAIR_CLASS_NAMES, hydro_stresslets, pair_classes
 
 SIX_PI = 6.0 * math.pi
 
@@ -53,15 +53,16 @@ SIX_PI = 6.0 * math.pi
 _ACC = observables.accumulator_layout()
 _OBS = observables.observable_layout()
 A_TIME, A_STRAIN = _ACC["time"].start, _ACC["strain"].start
-A_NCON = _ACC["contacts"].start        # 3 classes, number of contacts (time-integrated)
-A_NFRIC = _ACC["frictional"].start     # 3 classes, frictional contacts (time-integrated)
+A_NCON = _ACC["contacts"].start        # per pair class, number of contacts (time-integrated)
+A_NFRIC = _ACC["frictional"].start     # per pair class, frictional contacts (time-integrated)
 A_OVSUM = _ACC["overlap_sum"].start    # time integral of the per-step largest overlap
 A_OVMAX = _ACC["overlap_max"].start    # largest overlap in the sample
 A_STEPS = _ACC["steps"].start          # steps in the sample
 N_ACC = max(sl.stop for sl in _ACC.values())
 N_OBS = max(sl.stop for sl in _OBS.values())  # per-step observables that the integrator weights
 O_SIG, O_HYD, O_CON, O_LFDEM = (_OBS[k] for k in ("sigma", "hydro", "contact", "contact_driven"))
-assert observables.CLASSES == CLASS_NAMES
+assert observables.PAIR_CLASSES == PAIR_CLASS_NAMES
+N_PAIR = len(PAIR_CLASS_NAMES)
 assert all(observables.SIGMA_COMPONENTS.index(c) == k for c, k in (("xx", XX), ("xy", XY), ("yy", YY), ("zz", ZZ)))
 
 SAMPLE_FIELDS = observables.sample_fields()
@@ -166,11 +167,42 @@ class SimState:
     ab_obs: np.ndarray = field(default_factory=lambda: np.zeros(0))
     ab_rate: float = 0.0
     ab_dt: float = 0.0
+    # the stress split's size class of each particle (0, 1, 2) and the scheme:
+    # "SL" bidisperse (small 0, large 2: pairs SS, LS, LL), "FMC" three
+    # volume-equal classes of a polydisperse suspension (observables.SCHEMES)
+    size_class: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    size_classes: str = "SL"
 
-    ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples", "na_disp", "ab_vel", "ab_vt", "ab_obs")
+    ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples", "na_disp", "ab_vel", "ab_vt", "ab_obs",
+              "size_class")
     SCALARS = ("L", "strain", "time", "step", "kn", "jam_tau_mark", "jam_strain_mark",
                "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time", "strain_at_build",
-               "ab_rate", "ab_dt")
+               "ab_rate", "ab_dt", "size_classes")
+    # what a state saved before polydispersity lacks: a bidisperse split
+    _LATER = {"size_classes": "SL"}
+
+    def __post_init__(self):
+        self.species = np.asarray(self.species, np.int64)
+        if self.size_class.shape[0] != self.species.shape[0]:
+            if self.size_classes != "SL":
+                raise ValueError("a polydisperse state needs the size class of every particle")
+            self.size_class = 2 * self.species  # small 0, large 2
+        self.size_class = np.asarray(self.size_class, np.int64)
+
+    def species_radii(self) -> np.ndarray:
+        """Radius of each species [a_S] (species k: ``species == k``); 1 for a species absent.
+
+        Every particle of a species has its radius: the lubrication constants are tabulated per species pair.
+        """
+        k = int(self.species.max()) + 1 if self.species.size else 1
+        radii = np.ones(k)
+        for sp in range(k):
+            r = self.radius[self.species == sp]
+            if r.size:
+                if np.any(r != r[0]):
+                    raise ValueError(f"species {sp} holds particles of different radii")
+                radii[sp] = r[0]
+        return radii
 
     def to_dict(self) -> dict:
         d = {k: np.array(getattr(self, k)) for k in self.ARRAYS}
@@ -179,11 +211,14 @@ class SimState:
 
     @classmethod
     def from_dict(cls, d: dict) -> "SimState":
-        kw = {k: np.array(d[k]) for k in cls.ARRAYS}
+        kw = {k: np.array(d[k]) for k in cls.ARRAYS if k in d}
         for k in cls.SCALARS:
+            if k not in d and k in cls._LATER:
+                kw[k] = cls._LATER[k]
+                continue
             v = d[k]
             v = v.item() if hasattr(v, "item") else v
-            kw[k] = str(v) if k == "status" else (int(v) if k == "step" else float(v))
+            kw[k] = str(v) if k in ("status", "size_classes") else (int(v) if k == "step" else float(v))
         return cls(**kw)
 
 
@@ -198,6 +233,8 @@ def initial_kn(params: SimParams) -> float:
 
 def initial_state(params: SimParams) -> SimState:
     """Random non-overlapping packing for the job's state point and seed."""
+    if params.psd is not None:
+        return _initial_state_psd(params)
     pk = random_packing(params.n_particles, params.phi, params.delta, params.alpha, params.seed)
     radius = np.asarray(pk["radius"], dtype=np.float64)
     # random_packing lists the small particles first; labels also hold at delta = 1
@@ -207,6 +244,23 @@ def initial_state(params: SimParams) -> SimState:
     return SimState(pos=np.ascontiguousarray(pk["pos"], dtype=np.float64), radius=radius,
                     species=species, L=float(pk["L"]), kn=float(kn),
                     alpha_realized=float(pk["alpha_realized"]), phi_realized=float(pk["phi_realized"]))
+
+
+def _initial_state_psd(params: SimParams) -> SimState:
+    """A polydisperse sample: N radii drawn from the PSD (reproducible from the seed), packed at phi."""
+    from susp_cli.sim.composition import psd_box_too_small
+    from susp_cli.sim.packing import random_packing_radii
+    from susp_cli.sim.polydisperse import draw_radii, size_classes
+
+    psd = params.psd
+    why = psd_box_too_small(params.n_particles, psd.radius, psd.volume_fraction, params.phi, params.seed)
+    if why:
+        raise ValueError(why)
+    radius, species = draw_radii(psd.radius, psd.volume_fraction, params.n_particles, params.seed)
+    pk = random_packing_radii(radius, params.phi, params.seed)
+    return SimState(pos=np.ascontiguousarray(pk["pos"], dtype=np.float64), radius=radius, species=species,
+                    L=float(pk["L"]), kn=float(initial_kn(params)), size_class=size_classes(radius),
+                    size_classes="FMC", alpha_realized=math.nan, phi_realized=float(pk["phi_realized"]))
 
 
 class Simulation:
@@ -223,6 +277,9 @@ class Simulation:
         # particle, or forces would be missed: refuse.  The lubrication tail
         # (up to 2 a_max + lub_max_gap * a_max) may in small boxes reach a second
         # image at gaps near the cut-off; LF_DEM accepts the same; say so.
+        if 2.0 * a_max >= 0.5 * s.L and params.psd is not None:
+            raise ValueError(f"box too small: L = {s.L:.3g} a_S but contacts of the largest particles reach "
+                             f"{2 * a_max:.3g} a_S (must be < L/2): use more particles")
         if 2.0 * a_max >= 0.5 * s.L:
             raise ValueError(
                 f"box too small: L = {s.L:.3g} a_S but contacts of the largest particles reach {2 * a_max:.3g} a_S "
@@ -241,8 +298,8 @@ class Simulation:
         self._a_min = float(s.radius.min())
         self.volume = s.L ** 3
         self.stress_factor = SIX_PI / self.volume
-        # species 0 has radius 1 (a_S), species 1 radius delta
-        self.consts = constants_table(1.0, float(params.delta))
+        # lubrication constants per species pair (bidisperse: 0 has radius 1 = a_S, 1 radius delta)
+        self.consts = constants_table(*s.species_radii())
         self.solver = SPDSolver(solver, threads=solver_threads)
         self.kn_fixed = params.kn is not None
         # the imposed stress and the critical load in the engine's force unit:
@@ -305,7 +362,7 @@ class Simulation:
         self._fric = np.zeros(m, np.int64)
         self._vt = np.zeros((m, 3))
         self._class = np.zeros(m, np.int64)
-        pair_classes(s.species, s.pi, s.pj, self._class)
+        pair_classes(s.size_class, s.pi, s.pj, self._class)
         indptr, indices, self._diag_ptr, self._pair_ptr = build_pattern(self.n, s.pi, s.pj)
         self._data = np.zeros(len(indices))
         self.solver.set_pattern(indptr, indices, 6 * self.n)
@@ -347,9 +404,9 @@ class Simulation:
         prof["solves"] += t4 - t3
         u1 = np.ascontiguousarray(x[:, 0])
         uc = np.ascontiguousarray(x[:, 1])
-        rate_h = np.zeros((3, 6))
-        con_h = np.zeros((3, 6))
-        vir = np.zeros((3, 6))
+        rate_h = np.zeros((N_PAIR, 6))
+        con_h = np.zeros((N_PAIR, 6))
+        vir = np.zeros((N_PAIR, 6))
         hydro_stresslets(s.pi, s.pj, self._nvec, self._lub, self._loglub, self._active, s.species,
                          self.consts, self._class, u1, uc, rate_h, con_h)
         contact_virial(s.pi, s.pj, self._nvec, self._dist, self._gap, self._fn, self._ft, self._class, vir)
@@ -407,11 +464,11 @@ class Simulation:
         acc[A_STRAIN] += rate_eff * dt
         for name, sl in _OBS.items():  # the weighted observables, each into its accumulator block
             acc[_ACC[name]] += obs_eff[sl] * dt
-        ncon = np.zeros(3)
-        nfric = np.zeros(3)
+        ncon = np.zeros(N_PAIR)
+        nfric = np.zeros(N_PAIR)
         _count_contacts(self._gap, self._fric, self._class, ncon, nfric)
-        acc[A_NCON:A_NCON + 3] += ncon * dt
-        acc[A_NFRIC:A_NFRIC + 3] += nfric * dt
+        acc[A_NCON:A_NCON + N_PAIR] += ncon * dt
+        acc[A_NFRIC:A_NFRIC + N_PAIR] += nfric * dt
         acc[A_OVSUM] += max_ov * dt
         acc[A_OVMAX] = max(acc[A_OVMAX], max_ov)
         acc[A_STEPS] += 1

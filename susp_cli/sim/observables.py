@@ -43,8 +43,22 @@ from typing import Any
 
 import numpy as np
 
-#: pair classes of the per-class quantities (``stress.CLASS_NAMES``)
+#: Size classes of the stress split.  The per-pair-class accumulators hold the
+#: pairs of three size classes in the order PAIR_CLASSES (``stress.pair_classes``).
+#: A polydisperse suspension (a PSD) books three volume-equal classes, F (fine),
+#: M (medium) and C (coarse) (``sim.polydisperse.size_classes``); a bidisperse
+#: one books its small spheres as class 0 and its large ones as class 2, so its
+#: SS, LS, LL pairs are the FF, FC, CC entries and the split stays exactly
+#: small-small, large-small, large-large.  ``state.size_classes`` says which.
+SIZE_CLASSES = ("F", "M", "C")
+PAIR_CLASSES = ("FF", "FM", "FC", "MM", "MC", "CC")
+#: the pair classes of a bidisperse suspension, and where they are booked
 CLASSES = ("SS", "LS", "LL")
+BIDISPERSE_PAIR_INDEX = {"SS": 0, "LS": 2, "LL": 5}
+#: the class scheme of a run (``SimState.size_classes``) -> its pair classes and their accumulator index
+SCHEMES = {"SL": tuple(BIDISPERSE_PAIR_INDEX.items()),
+           "FMC": tuple((k, i) for i, k in enumerate(PAIR_CLASSES))}
+N_PAIR_CLASSES = len(PAIR_CLASSES)
 #: components of the particle stress in the order the kernels store them (``lubrication.XX`` ...)
 SIGMA_COMPONENTS = ("xx", "xy", "xz", "yy", "yz", "zz")
 _XX, _YY, _ZZ = (SIGMA_COMPONENTS.index(c) for c in ("xx", "yy", "zz"))
@@ -67,13 +81,14 @@ ACCUMULATORS: tuple[Accumulator, ...] = (
     Accumulator("time", 1, "time: sum of dt"),
     Accumulator("strain", 1, "strain: sum of shear_rate dt"),
     Accumulator("sigma", 6, "particle stress (xx xy xz yy yz zz) [sigma0], time integral", weighted=True),
-    Accumulator("hydro", 3, "xy lubrication stress per pair class (SS LS LL) [sigma0], time integral",
+    Accumulator("hydro", N_PAIR_CLASSES, "xy lubrication stress per pair class (PAIR_CLASSES) [sigma0], "
+                                         "time integral", weighted=True),
+    Accumulator("contact", N_PAIR_CLASSES, "xy contact stress per pair class [sigma0], time integral",
                 weighted=True),
-    Accumulator("contact", 3, "xy contact stress per pair class [sigma0], time integral", weighted=True),
     Accumulator("contact_driven", 1, "xy contact + lubrication stress of the contact-driven velocities "
                                      "[sigma0], time integral", weighted=True),
-    Accumulator("contacts", 3, "number of contacts per pair class, time integral"),
-    Accumulator("frictional", 3, "number of frictional contacts per pair class, time integral"),
+    Accumulator("contacts", N_PAIR_CLASSES, "number of contacts per pair class, time integral"),
+    Accumulator("frictional", N_PAIR_CLASSES, "number of frictional contacts per pair class, time integral"),
     Accumulator("overlap_sum", 1, "per-step largest overlap |h|/a_bar, time integral"),
     Accumulator("overlap_max", 1, "largest overlap |h|/a_bar in the sample (a maximum)"),
     Accumulator("steps", 1, "number of steps"),
@@ -174,8 +189,9 @@ class SteadyState:
 
 def _frictional_fraction(c: SteadyState) -> float:
     # per sample nfric/ncon; weighted by contacts x time
-    ncon = sum(np.sum(c.series(f"contacts_{k}") * c.dt[c.sel]) for k in CLASSES)
-    w = sum(c.series(f"contacts_{k}") for k in CLASSES) * c.dt[c.sel]
+    classes = [k for k, _ in SCHEMES[scheme_of(c.state)]]
+    ncon = sum(np.sum(c.series(f"contacts_{k}") * c.dt[c.sel]) for k in classes)
+    w = sum(c.series(f"contacts_{k}") for k in classes) * c.dt[c.sel]
     ff = c.series("frictional_fraction")
     ok = np.isfinite(ff)
     return float(np.sum(ff[ok] * w[ok]) / np.sum(w[ok])) if ncon > 0 and ok.any() else 0.0
@@ -213,13 +229,35 @@ SIGMA0 = "sigma0"
 RATE = "F0/(6 pi eta0 a_S^2)"
 
 
-CLASS_LONG = dict(zip(CLASSES, ("small-small", "large-small", "large-large")))
+_SIZE_LONG = {"S": "small", "L": "large", "F": "fine-third", "M": "medium-third", "C": "coarse-third"}
+CLASS_LONG = {k: f"{_SIZE_LONG[k[0]]}-{_SIZE_LONG[k[1]]}" for k in CLASSES + PAIR_CLASSES}
 
 
-def _class_entries(kind: str, what: str, sem: bool) -> list[Observable]:
-    return [Observable(f"eta_r_{kind}_{k}", ETA, f"{what} contribution to eta_r from {CLASS_LONG[k]} pairs",
-                       sample=lambda v, i=i: v.per_strain(kind)[i], steady="strain", sem="strain" if sem else None)
-            for i, k in enumerate(CLASSES)]
+def scheme_of(state) -> str:
+    """The class scheme of a run's state: "SL" (bidisperse; states from before polydispersity) or "FMC"."""
+    return getattr(state, "size_classes", "SL")
+
+
+def _class_entries(kind: str, what: str, sem: bool, schemes=("SL",)) -> list[Observable]:
+    out = []
+    for scheme in schemes:
+        pairs = SCHEMES[scheme]
+        for k, i in pairs:
+            out.append(Observable(
+                f"eta_r_{kind}_{k}", ETA, f"{what} contribution to eta_r from {CLASS_LONG[k]} pairs"
+                + ("" if scheme == "SL" else " (polydisperse runs; NaN in bidisperse ones)"),
+                sample=lambda v, i=i, scheme=scheme: (v.per_strain(kind)[i] if scheme_of(v.state) == scheme
+                                                      else math.nan),
+                steady="strain", sem="strain" if sem else None))
+    return out
+
+
+def _contact_count_entries(schemes=("SL",)) -> list[Observable]:
+    return [Observable(f"contacts_{k}", "1", f"mean number of {CLASS_LONG[k]} contacts"
+                       + ("" if scheme == "SL" else " (polydisperse runs; NaN in bidisperse ones)"),
+                       sample=lambda v, i=i, scheme=scheme: (v.per_time("contacts")[i]
+                                                             if scheme_of(v.state) == scheme else math.nan))
+            for scheme in schemes for k, i in SCHEMES[scheme]]
 
 
 def _sigma_entries() -> list[Observable]:
@@ -268,8 +306,7 @@ def _default_table() -> list[Observable]:
                    "fraction of contacts that are frictional (F_n >= F0), steady-state mean",
                    sample=lambda v: v.per_time("frictional").sum() / ncon(v) if ncon(v) > 0 else np.nan,
                    steady=_frictional_fraction),
-        *[Observable(f"contacts_{k}", "1", f"mean number of {CLASS_LONG[k]} contacts",
-                     sample=lambda v, i=i: v.per_time("contacts")[i]) for i, k in enumerate(CLASSES)],
+        *_contact_count_entries(),
         Observable("max_overlap", "a_bar = (a_i+a_j)/2", "largest overlap |h|/a_bar over the run",
                    sample=lambda v: v.raw("overlap_max"), final=lambda p, s: s.max_overlap,
                    ts_long_name="largest overlap |h|/a_bar in the sample"),
@@ -286,8 +323,20 @@ def _default_table() -> list[Observable]:
         Observable("alpha_realized", "1", "realised small-particle volume fraction of the solids",
                    final=lambda p, s: s.alpha_realized),
         Observable("phi_realized", "1", "realised solids volume fraction", final=lambda p, s: s.phi_realized),
+        *[Observable(f"radius_moment_{k}", "a_S" if k == 1 else f"a_S^{k}",
+                     f"realised number moment M_{k} = mean(a^{k}) of the particle radii",
+                     final=lambda p, s, k=k: float(np.mean(s.radius ** k))) for k in (1, 2, 3)],
+        Observable("volume_mean_radius", "a_S", "realised volume-weighted mean radius sum a^4 / sum a^3 "
+                                                "(half the D[4,3] of laser diffraction)",
+                   final=lambda p, s: float(np.sum(s.radius ** 4) / np.sum(s.radius ** 3))),
         Observable("strain_reached", "1", "total strain reached", final=lambda p, s: s.strain),
         Observable("wall_time", "s", "wall-clock time of the job", final=lambda p, s: s.wall_time),
+        # the split of a polydisperse run between its three size classes: after
+        # every older column, so that a bidisperse checkpoint of before (where
+        # these are NaN) continues (PSD_ONLY_FIELDS, jobrun.inspect_checkpoint)
+        *_class_entries("hydro", "lubrication", sem=False, schemes=("FMC",)),
+        *_class_entries("contact", "contact", sem=True, schemes=("FMC",)),
+        *_contact_count_entries(schemes=("FMC",)),
     ]
 
 
@@ -297,6 +346,10 @@ OBSERVABLES: list[Observable] = _default_table()
 
 def _table(table=None) -> list[Observable]:
     return list(OBSERVABLES if table is None else table)
+
+
+#: sample columns that only a polydisperse run fills (NaN in a bidisperse one)
+PSD_ONLY_FIELDS = tuple(f"{pre}_{k}" for pre in ("eta_r_hydro", "eta_r_contact", "contacts") for k in PAIR_CLASSES)
 
 
 # ----------------------------------------------------------------------------- what is built from it

@@ -246,13 +246,56 @@ def random_packing(n_particles: int, phi: float, delta: float, alpha: float, see
             f"N = {radius.size}): box side L = {L:.3g} is not larger than a large sphere's diameter; use "
             f"n_particles >= {min_particles_for_box(alpha, delta, phi)}")
     rng = np.random.default_rng(seed)
-    pos = _place(rng, radius, n_small, n_large, L)
+    # if the quench jams or stalls, the packing is grown by slow compression instead
+    pos, status, worst = _relax_or_grow(lambda side: _place(rng, radius, n_small, n_large, side),
+                                        radius, L, vol, phi)
+    if status != 0:
+        reason = "the quench jammed" if status == 1 else "the relaxation stalled"
+        raise ValueError(
+            f"could not relax a random packing at phi = {phi} (delta = {delta}, alpha = {alpha}, "
+            f"N = {radius.size}): {reason} with overlaps up to {worst:.1e} of a_i + a_j; "
+            f"phi is probably above the jamming density of this mixture")
+    return dict(pos=pos, radius=radius, L=float(L), alpha_realized=alpha_realized,
+                phi_realized=volume_fraction(radius, L), max_overlap=float(max_overlap(pos, radius, L, 0.0)))
+
+
+def random_packing_radii(radius: np.ndarray, phi: float, seed: int) -> dict:
+    """Random non-overlapping configuration of spheres of the given radii [a_S]
+    (a polydisperse sample, e.g. ``polydisperse.draw_radii``) in a periodic cube at phi.
+
+    Placement uniform at random, then the relaxation of :func:`random_packing`
+    (and its slow compression if the quench jams).  Returns the dict of
+    :func:`random_packing` without ``alpha_realized``.
+    """
+    if not (0.0 < phi < 1.0):
+        raise ValueError(f"phi = {phi}: must be in (0, 1)")
+    radius = np.ascontiguousarray(radius, dtype=np.float64)
+    vol = float(np.sum(4.0 / 3.0 * np.pi * radius ** 3))
+    L = (vol / phi) ** (1.0 / 3.0)
+    if L <= 4.0 * radius.max():
+        raise ValueError(f"could not relax a random packing at phi = {phi} (N = {radius.size}): box side "
+                         f"L = {L:.3g} is not larger than twice the largest sphere's diameter")
+    rng = np.random.default_rng(seed)
+    place = lambda side: rng.uniform(0.0, side, size=(radius.size, 3))  # noqa: E731
+    pos, status, worst = _relax_or_grow(place, radius, L, vol, phi)
+    if status != 0:
+        reason = "the quench jammed" if status == 1 else "the relaxation stalled"
+        raise ValueError(f"could not relax a random packing at phi = {phi} (N = {radius.size}, radii "
+                         f"{radius.min():.3g} to {radius.max():.3g} a_S): {reason} with overlaps up to {worst:.1e} "
+                         f"of a_i + a_j; phi is probably above the jamming density of this mixture")
+    return dict(pos=pos, radius=radius, L=float(L), phi_realized=volume_fraction(radius, L),
+                max_overlap=float(max_overlap(pos, radius, L, 0.0)))
+
+
+def _relax_or_grow(place, radius, L, vol, phi):
+    """Relax a random start at phi; if that quench jams or stalls, grow the packing
+    by slow compression from below phi.  Returns ``(pos, status, worst)``."""
+    pos = place(L)
     status, steps, worst = _relax(pos, radius, L)
     if status != 0:
-        # the quench jammed or stalled: grow the packing by slow compression instead
         phi_now = max(0.5 * phi, phi - 0.05)
         Lc = (vol / phi_now) ** (1.0 / 3.0)
-        pos = _place(rng, radius, n_small, n_large, Lc)
+        pos = place(Lc)
         status, steps, worst = _relax(pos, radius, Lc)
         while status == 0 and phi_now < phi:
             phi_now = min(phi, phi_now + 0.005)
@@ -262,14 +305,7 @@ def random_packing(n_particles: int, phi: float, delta: float, alpha: float, see
             status, steps, worst = _relax(pos, radius, Lc)
         if status == 0 and phi_now < phi:
             status = 2
-    if status != 0:
-        reason = "the quench jammed" if status == 1 else "the relaxation stalled"
-        raise ValueError(
-            f"could not relax a random packing at phi = {phi} (delta = {delta}, alpha = {alpha}, "
-            f"N = {radius.size}): {reason} with overlaps up to {worst:.1e} of a_i + a_j; "
-            f"phi is probably above the jamming density of this mixture")
-    return dict(pos=pos, radius=radius, L=float(L), alpha_realized=alpha_realized,
-                phi_realized=volume_fraction(radius, L), max_overlap=float(max_overlap(pos, radius, L, 0.0)))
+    return pos, status, worst
 
 
 def _place(rng, radius, n_small, n_large, L):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Optional
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_serializer, model_validator
 
 
 # In the stress 0 and stress inf limits the imposed stress is the force unit
@@ -35,6 +35,37 @@ def check_stress(v: float) -> float:
     return v
 
 
+class PsdParams(BaseModel):
+    """A polydisperse suspension's particle size distribution, as the engine draws it.
+
+    Size classes (3 to 200; two classes are a bidisperse suspension: delta and
+    alpha) with radii in units of a_S, the small radius of the PSD's equivalent
+    bidisperse mixture (matched number moments M0..M3), and the volume
+    fraction of the solids in each class.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    name: str = Field(description="label of the PSD (file name or the distribution) [-]")
+    radius: tuple[float, ...] = Field(description="class radii [a_S], ascending, > 0")
+    volume_fraction: tuple[float, ...] = Field(description="volume fraction of the solids per class [1], sum 1")
+    a_s: float = Field(gt=0.0, description="the unit a_S in length_unit: the equivalent bidisperse small radius")
+    length_unit: str = Field("um", description="length unit of a_s [-]")
+
+    @model_validator(mode="after")
+    def _check(self) -> "PsdParams":
+        r, x = self.radius, self.volume_fraction
+        if len(r) != len(x):
+            raise ValueError(f"psd: {len(r)} radii but {len(x)} volume fractions")
+        if not (3 <= len(r) <= 200):
+            raise ValueError(f"psd: {len(r)} size classes; must be 3 to 200 (two sizes: give delta and alpha)")
+        if any(not (a > 0.0) for a in r) or any(b <= a for a, b in zip(r, r[1:])):
+            raise ValueError("psd: the class radii must be > 0 and ascending")
+        if any(v < 0.0 for v in x) or abs(sum(x) - 1.0) > 1e-6:
+            raise ValueError("psd: the volume fractions must be >= 0 and sum to 1 within 1e-6")
+        return self
+
+
 class SimParams(BaseModel):
     """One state point and realization, plus the numerics to simulate it."""
 
@@ -51,6 +82,9 @@ class SimParams(BaseModel):
         100.0, allow_inf_nan=True,
         description=f"imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)]: 0 (the frictionless limit), "
                     f"inf (the fully frictional limit) or in [{STRESS_FINITE_MIN:g}, {STRESS_FINITE_MAX:g}]")
+    psd: Optional[PsdParams] = Field(
+        None, description="polydisperse suspension: the size distribution the radii are drawn from; delta and "
+                          "alpha are then those of its equivalent bidisperse mixture (for reference) [-]")
     n_particles: int = Field(500, ge=2, le=200_000, description="number of particles N [1], in [2, 200000]")
     seed: int = Field(1, ge=0, description="seed of the initial configuration (and any randomness) [1], >= 0")
 
@@ -130,6 +164,22 @@ class SimParams(BaseModel):
         contact ever frictional); 0 in the frictional limit (every contact
         obeys Coulomb with mu from the moment it forms)."""
         return {"frictionless": math.inf, "frictional": 0.0}.get(self.limit, 1.0)
+
+    @model_serializer(mode="wrap")
+    def _serialize(self, handler):
+        # a bidisperse run's parameters serialise as before PSDs existed, so that
+        # its job id, job files and checkpoints are unchanged
+        data = handler(self)
+        if isinstance(data, dict) and data.get("psd", 0) is None:
+            del data["psd"]
+        return data
+
+    @property
+    def a_max(self) -> float:
+        """Radius of the largest particles the state point can hold [a_S]."""
+        if self.psd is not None:
+            return max(r for r, x in zip(self.psd.radius, self.psd.volume_fraction) if x > 0)
+        return 1.0 if self.alpha == 1.0 else float(self.delta)
 
     @model_validator(mode="after")
     def _check(self) -> "SimParams":

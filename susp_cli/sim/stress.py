@@ -1,4 +1,5 @@
-"""Particle stress of the pair interactions, split by pair class (SS, LS, LL).
+"""Particle stress of the pair interactions, split by pair class (SS, LS, LL; or
+the pairs of three size classes of a polydisperse suspension).
 
 All sums here are in reduced units (forces F/(6 pi eta0) x lengths); the
 stress in sigma0 is ``6 pi / V`` times them (docs/physics.md, "Units": sigma0 =
@@ -15,14 +16,25 @@ from susp_cli.sim.lubrication import (
     K_YH11, K_YH12, K_YH21, K_YH22, K_YM11, K_YM12, K_YM22, XX, XY, XZ, YY, YZ, ZZ,
 )
 
-CLASS_NAMES = ("SS", "LS", "LL")
+#: the pair classes of the accumulators: unordered pairs of three size classes
+#: (observables.PAIR_CLASSES); a bidisperse run books small as 0, large as 2
+PAIR_CLASS_NAMES = ("FF", "FM", "FC", "MM", "MC", "CC")
+N_SIZE_CLASSES = 3
 
 
 @njit(cache=True)
-def pair_classes(species, pi, pj, out):
-    """0 for small-small, 1 for large-small, 2 for large-large pairs."""
+def pair_class_index(a, b):
+    """Index of the unordered pair of size classes (a, b) in PAIR_CLASS_NAMES."""
+    if a > b:
+        a, b = b, a
+    return a * N_SIZE_CLASSES - (a * (a - 1)) // 2 + (b - a)
+
+
+@njit(cache=True)
+def pair_classes(size_class, pi, pj, out):
+    """Pair class of every listed pair from the size classes (0, 1, 2) of its particles."""
     for p in range(pi.shape[0]):
-        out[p] = species[pi[p]] + species[pj[p]]
+        out[p] = pair_class_index(size_class[pi[p]], size_class[pj[p]])
 
 
 @njit(cache=True)
@@ -42,7 +54,7 @@ def hydro_stresslets(pi, pj, nvec, lub, loglub, active, species, consts, pair_cl
             continue
         i = pi[p]
         j = pj[p]
-        c = consts[species[i] * 2 + species[j]]
+        c = consts[species[i], species[j]]
         lb = lub[p]
         llb = loglub[p]
         n0 = nvec[p, 0]
