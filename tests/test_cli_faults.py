@@ -200,7 +200,13 @@ def test_simulate_takes_every_parameter_a_spec_takes():
     missing = sorted(set(SimParams.model_fields) - set(sig))
     assert not missing, missing
     for name, field in SimParams.model_fields.items():
-        if field.default is not None:
+        if name in ("delta", "alpha"):
+            # left out with --psd (the size distribution sets them): None, showing the field's default
+            import typing
+
+            opt = typing.get_type_hints(simulate, include_extras=True)[name].__metadata__[0]
+            assert sig[name].default is None and opt.show_default == f"{field.default:g}", name
+        elif field.default is not None:
             assert sig[name].default == field.default, name
 
 

@@ -46,3 +46,22 @@ def alias(value, option: str, old_value, old_option: str):
     if value is not None:
         raise InputError(f"{old_option} = {old_value}: the old spelling of {option}; give one of them, not both")
     return old_value, old_option
+
+
+# --- a particle size distribution (susp predict psd, susp simulate) ---------------------------------
+PsdOpt = Annotated[Optional[str], typer.Option(
+    "--psd", metavar=PATH,
+    help="CSV of size classes: a column diameter_UNIT or radius_UNIT (e.g. diameter_um) and one of "
+         "volume_fraction, volume_percent, cumulative_percent (passing); '#' starts a comment")]
+LognormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
+    "--lognormal", metavar=FLOAT,
+    help="D50 SIGMA_LN: log-normal volume distribution of the diameter, median D50 (in --size-unit) and sigma_ln in (0, 3]")]
+NormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
+    "--normal", metavar=FLOAT,
+    help="MEAN SD: normal volume distribution of the diameter (in --size-unit), truncated at 0 and MEAN +- 4 SD")]
+SizeUnitOpt = Annotated[Optional[str], typer.Option(
+    "--size-unit", metavar=TEXT,
+    help="length unit of the sizes: nm, um, mm, cm or m (for a CSV whose size column states none, "
+         "and for --lognormal/--normal, default um)")]
+NClassesOpt = Annotated[int, typer.Option("--n-classes", metavar=INTEGER,
+                                          help="size classes of --lognormal/--normal, in [2, 200]")]

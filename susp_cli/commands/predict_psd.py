@@ -14,7 +14,8 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
-from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, Eta0Opt, Sigma0Opt
+from susp_cli.commands.options import (FLOAT, INTEGER, PATH, Eta0Opt, LognormalOpt, NClassesOpt, NormalOpt, PsdOpt, Sigma0Opt,
+                                      SizeUnitOpt)
 from susp_cli.commands.predict import (DEFAULT_PHI_INIT, EXTRA_COMMANDS, MAX_POINTS, JammingOpt, OutputOpt,
                                        PackingOpt, PathOpt, PhiInitOpt, PhiJ0Opt, PhiJmuOpt, PlotOpt, StressOpt,
                                        YSOpt, _attrs, _console, _fmt_eta, _fmt_stress, _validate_common,
@@ -22,24 +23,6 @@ from susp_cli.commands.predict import (DEFAULT_PHI_INIT, EXTRA_COMMANDS, MAX_POI
 from susp_cli.errors import InputError, check_range
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 from susp_cli.units import add_physical_variables
-
-PsdOpt = Annotated[Optional[str], typer.Option(
-    "--psd", metavar=PATH,
-    help="CSV of size classes: a column diameter_UNIT or radius_UNIT (e.g. diameter_um) and one of "
-         "volume_fraction, volume_percent, cumulative_percent (passing); '#' starts a comment")]
-LognormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
-    "--lognormal", metavar=FLOAT,
-    help="D50 SIGMA_LN: log-normal volume distribution of the diameter, median D50 (in --size-unit) and sigma_ln in (0, 3]")]
-NormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
-    "--normal", metavar=FLOAT,
-    help="MEAN SD: normal volume distribution of the diameter (in --size-unit), truncated at 0 and MEAN +- 4 SD")]
-SizeUnitOpt = Annotated[Optional[str], typer.Option(
-    "--size-unit", metavar=TEXT,
-    help="length unit of the sizes: nm, um, mm, cm or m (for a CSV whose size column states none, "
-         "and for --lognormal/--normal, default um)")]
-NClassesOpt = Annotated[int, typer.Option("--n-classes", metavar=INTEGER,
-                                          help="size classes of --lognormal/--normal, in [2, 200]")]
-
 
 def _load(psd, lognormal, normal, size_unit, n_classes, option="--psd"):
     from susp_cli.model.psd import lognormal_psd, normal_psd, read_psd_csv

@@ -14,7 +14,8 @@ from typing import Annotated, Literal, Optional, get_args, get_origin
 import typer
 from pydantic import ValidationError
 
-from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, alias, choices
+from susp_cli.commands.options import (FLOAT, INTEGER, PATH, TEXT, LognormalOpt, NClassesOpt, NormalOpt, PsdOpt,
+                                      SizeUnitOpt, alias, choices)
 from susp_cli.errors import InputError
 from susp_cli.sim.params import SimParams
 
@@ -56,9 +57,20 @@ def params_from_options(**kw) -> SimParams:
         raise InputError(f"{opt} = {value}: {msg} [{F[loc].description if loc in F else ''}]") from None
 
 
+def _opt_default(name: str):
+    """As :func:`_opt` for an option that may be left out (None), showing SimParams's default."""
+    return typer.Option(f"--{name.replace('_', '-')}", help=_help(name), metavar=_metavar(name),
+                        show_default=f"{F[name].default:g}")
+
+
 def simulate(
-    delta: Annotated[float, _opt("delta")] = F["delta"].default,
-    alpha: Annotated[float, _opt("alpha")] = F["alpha"].default,
+    delta: Annotated[Optional[float], _opt_default("delta")] = None,
+    alpha: Annotated[Optional[float], _opt_default("alpha")] = None,
+    psd: PsdOpt = None,
+    lognormal: LognormalOpt = None,
+    normal: NormalOpt = None,
+    size_unit: SizeUnitOpt = None,
+    n_classes: NClassesOpt = 100,
     phi: Annotated[float, _opt("phi")] = F["phi"].default,
     stress: Annotated[float, _opt("stress")] = F["stress"].default,
     n_particles: Annotated[int, _opt("n_particles")] = F["n_particles"].default,
@@ -100,6 +112,11 @@ def simulate(
 ) -> None:
     """Simulate one state point (delta, alpha, phi, stress) and one realization (seed).
 
+    Or a polydisperse suspension: --psd FILE (or --lognormal, --normal) draws
+    the N radii from that size distribution (lengths in a_S, the small radius
+    of its equivalent bidisperse mixture, so that the stress unit is the
+    bidisperse twin's).
+
     Stress-controlled lubrication + critical-load-model contacts in a
     Lees-Edwards box.  Stress in sigma0 = F0/(6 pi a_S^2).  Prints a progress
     bar and a one-line summary; writes OUTPUT (NetCDF, atomically).
@@ -108,7 +125,30 @@ def simulate(
 
     from susp_cli.jobrun import run_job
 
-    params = params_from_options(delta=delta, alpha=alpha, phi=phi, stress=stress, n_particles=n_particles,
+    if psd is not None or lognormal is not None or normal is not None:
+        # a polydisperse suspension: delta and alpha are its equivalent bidisperse mixture's
+        from susp_cli.commands.predict_psd import _load
+        from susp_cli.errors import check_range
+        from susp_cli.sim.polydisperse import psd_state_point
+
+        given = "--delta" if delta is not None else "--alpha" if alpha is not None else None
+        if given:
+            raise InputError(f"{given}: not with a size distribution (--psd, --lognormal, --normal), which "
+                             "sets the sizes")
+        check_range("--n-classes", n_classes, 2, 200)
+        point = psd_state_point(_load(psd, lognormal, normal, size_unit, n_classes))
+        delta, alpha, psd_params = point["delta"], point["alpha"], point.get("psd")
+        if psd_params is not None:
+            from susp_cli.sim.composition import psd_box_too_small
+
+            why = psd_box_too_small(n_particles, psd_params.radius, psd_params.volume_fraction, phi, seed)
+            if why:
+                raise InputError(f"--n-particles = {n_particles}: {why}")
+    else:
+        psd_params = None
+        if size_unit is not None:
+            raise InputError("--size-unit: only with --psd, --lognormal or --normal")
+    params = params_from_options(psd=psd_params, delta=delta, alpha=alpha, phi=phi, stress=stress, n_particles=n_particles,
                                  strain=strain, transient_strain=transient_strain, seed=seed, mu=mu, kn=kn,
                                  target_overlap=target_overlap, output_interval=output_interval,
                                  disp_max=disp_max, integrator=integrator, kt_ratio=kt_ratio,
@@ -185,9 +225,12 @@ def simulate(
         species = ds["species"].values
         L = float(ds.attrs["box_length"])
         off = float(ds.attrs["final_le_offset"])
-        plot_snapshot(pos, radius, L, plot, le_offset=off, species=species,
-                      title=f"delta {params.delta:g}, alpha {params.alpha:g}, phi {params.phi:g}, "
-                            f"stress {params.stress:g}")
+        size_class = ds["size_class"].values if "size_class" in ds else None
+        plot_snapshot(pos, radius, L, plot, le_offset=off, species=None if size_class is not None else species,
+                      size_class=size_class,
+                      title=(f"PSD {params.psd.name}" if params.psd is not None else
+                             f"delta {params.delta:g}, alpha {params.alpha:g}") +
+                            f", phi {params.phi:g}, stress {params.stress:g}")
     eta = float(ds["eta_r"])
     sem = float(ds["eta_r_sem"])
     status = str(ds["status"].values)

@@ -26,6 +26,10 @@ from susp_cli.plotting.common import save  # noqa: E402
 #: Face and edge colours (Okabe-Ito, colour-blind safe): small, large.
 SMALL_COLOR, LARGE_COLOR = "#E69F00", "#0072B2"
 SMALL_EDGE, LARGE_EDGE = "#8a5f00", "#00426b"
+#: the three size classes of a polydisperse suspension (fine, medium, coarse thirds of the volume)
+CLASS_COLORS = ("#E69F00", "#009E73", "#0072B2")
+CLASS_EDGES = ("#8a5f00", "#005c43", "#00426b")
+CLASS_LABELS = ("fine", "medium", "coarse")
 
 
 def classify_large(radius: np.ndarray, species=None) -> np.ndarray:
@@ -86,11 +90,8 @@ def _visible_discs(pos, radius, L, slab, z0, le_offset):
             np.concatenate(ids), np.concatenate(ds))
 
 
-def _depth_shaded(is_large: np.ndarray, depth: np.ndarray) -> np.ndarray:
-    """RGBA face colours: the species colour, blended toward white with distance from the viewer."""
-    from matplotlib.colors import to_rgba_array
-
-    base = np.where(is_large[:, None], to_rgba_array(LARGE_COLOR), to_rgba_array(SMALL_COLOR))
+def _depth_shaded(base: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """RGBA face colours: each disc's colour ``base`` (N, 4), blended toward white with distance from the viewer."""
     span = float(depth.max() - depth.min()) if len(depth) else 0.0
     far = (depth.max() - depth) / span if span > 0 else np.zeros(len(depth))
     out = base.copy()
@@ -99,7 +100,7 @@ def _depth_shaded(is_large: np.ndarray, depth: np.ndarray) -> np.ndarray:
 
 
 def plot_snapshot(pos, radius, L: float, path_png=None, *, slab: float | None = None,
-                  z0: float | None = None, le_offset: float = 0.0, species=None,
+                  z0: float | None = None, le_offset: float = 0.0, species=None, size_class=None,
                   title: str | None = None, shade: bool = True, dpi: int = 200) -> Figure:
     """Draw the x-y (flow-gradient) plane of a configuration; save it to
     ``path_png`` if given, and return the Figure.
@@ -112,7 +113,9 @@ def plot_snapshot(pos, radius, L: float, path_png=None, *, slab: float | None = 
     centre to the slab (0 if inside); ``slab=0`` is the plane section.
     ``le_offset`` (a_S) places the Lees-Edwards images of particles cut by the
     y boundaries.  ``species`` (codes 0 small / 1 large) overrides the
-    classification from the radii (:func:`classify_large`).  ``shade``
+    classification from the radii (:func:`classify_large`); ``size_class``
+    (0 fine, 1 medium, 2 coarse thirds of a polydisperse suspension's volume)
+    colours those three classes instead.  ``shade``
     lightens the farther discs (up to 40 % toward white) so that overlapping
     discs at different depths stay apart.
     """
@@ -128,13 +131,27 @@ def plot_snapshot(pos, radius, L: float, path_png=None, *, slab: float | None = 
         raise InputError("pos, radius: must be finite, radius > 0")
     if slab is not None and not (math.isfinite(slab) and slab >= 0):
         raise InputError(f"slab = {slab}: must be >= 0 and finite")
-    large = classify_large(radius, species)
+    if size_class is not None:
+        group = np.asarray(size_class, dtype=int)
+        if group.shape != radius.shape or group.min() < 0 or group.max() > 2:
+            raise InputError(f"size_class: must be 0, 1 or 2 for each of the {radius.size} particles")
+        colors, edges = CLASS_COLORS, CLASS_EDGES
+        labels = list(CLASS_LABELS)
+        symbols = ["F", "M", "C"]
+    else:
+        group = classify_large(radius, species).astype(int)
+        colors, edges = (SMALL_COLOR, LARGE_COLOR), (SMALL_EDGE, LARGE_EDGE)
+        labels, symbols = ["small", "large"], ["S", "L"]
     z0 = 0.5 * L if z0 is None else float(z0)
 
     cx, cy, r, ids, depth = _visible_discs(pos, radius, float(L), slab, z0, float(le_offset))
     order = np.argsort(depth, kind="stable")  # far (low z) first, near on top
     cx, cy, r, ids = cx[order], cy[order], r[order], ids[order]
-    is_large = large[ids]
+    from matplotlib.colors import to_rgba_array
+
+    g = group[ids]
+    face = to_rgba_array(colors)[g]
+    edge = np.asarray(edges)[g]
 
     fig = Figure(figsize=(4.2, 4.6), dpi=dpi)
     ax = fig.add_axes((0.06, 0.05, 0.88, 0.80))
@@ -142,9 +159,8 @@ def plot_snapshot(pos, radius, L: float, path_png=None, *, slab: float | None = 
     # circles in data units (true size) through one collection: fast for 1e4+
     coll = EllipseCollection(2 * r, 2 * r, np.zeros_like(r), units="xy", offsets=np.column_stack([cx, cy]),
                              offset_transform=ax.transData,
-                             facecolors=_depth_shaded(is_large, depth[order]) if shade
-                             else np.where(is_large, LARGE_COLOR, SMALL_COLOR),
-                             edgecolors=np.where(is_large, LARGE_EDGE, SMALL_EDGE), linewidths=0.4, zorder=2)
+                             facecolors=_depth_shaded(face, depth[order]) if shade else face,
+                             edgecolors=edge, linewidths=0.4, zorder=2)
     coll.set_gid("particles")
     ax.add_collection(coll)
     clip = Rectangle((0, 0), L, L, transform=ax.transData)
@@ -156,19 +172,19 @@ def plot_snapshot(pos, radius, L: float, path_png=None, *, slab: float | None = 
     ax.set_aspect("equal")
     ax.set_axis_off()
 
-    n_large = int(large.sum())
-    n_small = len(large) - n_large
     handles = []
-    if n_small:
-        a_s = float(np.median(radius[~large]))
-        handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc=SMALL_COLOR, mec=SMALL_EDGE,
-                              label=f"small, $a={a_s:.3g}$ ($N_S={n_small}$)"))
-    if n_large:
-        a_l = float(np.median(radius[large]))
-        handles.append(Line2D([], [], ls="", marker="o", ms=10, mfc=LARGE_COLOR, mec=LARGE_EDGE,
-                              label=f"large, $a={a_l:.3g}$ ($N_L={n_large}$)"))
-    ax.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False,
-              fontsize=8, handletextpad=0.2, columnspacing=1.2)
+    for k in range(len(colors)):
+        members = radius[group == k]
+        if not members.size:
+            continue
+        lo, hi = float(members.min()), float(members.max())
+        a_txt = f"$a={np.median(members):.3g}$" if hi <= lo * (1 + 1e-9) else f"$a={lo:.2g}$-${hi:.2g}$"
+        label = (f"{labels[k]}, {a_txt} ($N_{symbols[k]}={members.size}$)" if size_class is None
+                 else f"{labels[k]} {a_txt} ({members.size})")
+        handles.append(Line2D([], [], ls="", marker="o", ms=7 + 3 * k / max(1, len(colors) - 1), mfc=colors[k],
+                              mec=edges[k], label=label))
+    ax.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=len(handles), frameon=False,
+              fontsize=8 if len(handles) < 3 else 6.5, handletextpad=0.2, columnspacing=1.2)
     where = ("projection of the whole box" if slab is None
              else f"slab $|z-z_0| \\leq {0.5 * slab:.3g}$, $z_0={z0:.3g}$")
     ax.text(0.5, -0.012, f"x (flow) $\\rightarrow$    lengths in $a_S$, $L={L:.4g}$;  {where}",
