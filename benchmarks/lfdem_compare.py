@@ -391,15 +391,17 @@ def _booked_simulation_class():
         orig = eng.hydro_stresslets
 
         def hydro_stresslets_booked(pi, pj, nvec, lub, loglub, active, species, consts, pair_class,
-                                    vel_rate, vel_contact, out_rate, out_contact):
+                                    vel_rate, vel_contact, out_rate, out_contact, *rest):
+            # rest: the arguments engines after these gained (the contact strain scale)
             orig(pi, pj, nvec, lub, loglub, active, species, consts, pair_class,
-                 vel_rate, vel_contact, out_rate, out_contact)
+                 vel_rate, vel_contact, out_rate, out_contact, *rest)
             sim = _CURRENT[0]
             if sim is not None and sim._gap.shape[0] == pi.shape[0]:
                 act = active & (sim._gap < 0.0)
-                rh = np.zeros((3, 6))
-                ch = np.zeros((3, 6))
-                orig(pi, pj, nvec, lub, loglub, act, species, consts, pair_class, vel_rate, vel_contact, rh, ch)
+                rh = np.zeros_like(out_rate)  # one row per pair class, as many as the engine books
+                ch = np.zeros_like(out_contact)
+                orig(pi, pj, nvec, lub, loglub, act, species, consts, pair_class, vel_rate, vel_contact, rh, ch,
+                     *rest)
                 sim._contact_rate_xy = float(rh[:, XY].sum())
 
         eng.hydro_stresslets = hydro_stresslets_booked
@@ -664,6 +666,77 @@ def do_pairs(args) -> None:
 
 
 # ---------------------------------------------------------------------------
+# two-sphere dynamics: a sheared pair, approaching or overlapping, both codes
+# ---------------------------------------------------------------------------
+# (radius i, radius j, start, stress, strain): start > 0 is the y offset b of two
+# spheres 6 a_S apart in x that the shear brings together (lubrication only);
+# start < 0 is an initial overlap h/abar on the compressional axis (spring, dashpot, CLM)
+COLLISIONS = ((1.0, 1.0, 1.0, 10.0, 8.0), (1.0, 1.0, -0.02, 0.1, 2.0), (1.0, 1.0, -0.02, 10.0, 2.0),
+              (1.0, 4.0, -0.03, 10.0, 2.0), (4.0, 4.0, -0.03, 100.0, 1.0))
+COLLISION_EVERY = 0.002
+
+
+def _collision_start(a0: float, a1: float, start: float, L: float = 17.0):
+    if start < 0:
+        r = (a0 + a1) * (1 + 0.5 * start)
+        d = r / 2 / math.sqrt(2)
+        pos = np.array([[L / 2 + d, L / 2 - d, L / 2], [L / 2 - d, L / 2 + d, L / 2]])
+    else:
+        pos = np.array([[L / 2 + 3.0, L / 2 - start / 2, L / 2], [L / 2 - 3.0, L / 2 + start / 2, L / 2]])
+    return pos, np.array([a0, a1]), L
+
+
+def do_collisions(args) -> None:
+    """The reduced gap h/abar and eta_r of one sheared pair every 0.002 strain in both codes
+    (check/collision.json). Deterministic: the two must follow each other."""
+    from susp_cli.sim.engine import Simulation, SimState
+    from susp_cli.sim.params import SimParams
+    rows = []
+    for a0, a1, start, stress, strain in COLLISIONS:
+        pos, rad, L = _collision_start(a0, a1, start)
+        wd = Path(tempfile.mkdtemp(prefix="lfdem_coll_", dir=args.workdir))
+        write_lfdem_conf(wd / "conf.dat", pos, rad, L)
+        (wd / "params.txt").write_text(lfdem_parameters(stress, strain, "lfdem").replace(
+            "time_interval_output_data = 0.01h", f"time_interval_output_data = {COLLISION_EVERY:g}h"))
+        subprocess.call([os.path.abspath(args.lfdem), "-s", f"{stress:g}cl", "conf.dat", "params.txt"], cwd=wd,
+                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        d = read_lfdem_data(sorted(wd.glob("data_*.dat"))[0])
+        lf = {"strain": _col(d, "cumulated shear strain"), "gap": _col(d, "min gap"), "eta_r": _col(d, "viscosity")}
+        shutil.rmtree(wd, ignore_errors=True)
+        sizes, sp = np.unique(rad, return_inverse=True)
+        p = SimParams(delta=max(1.0, float(sizes[-1] / sizes[0])), alpha=0.5, phi=0.01, stress=stress,
+                      n_particles=2, seed=1, kn=kn_for(stress), kt_ratio=0.5, mu=1.0, disp_max=1e-3,
+                      lub_max_gap=0.5, lub_regularization=1e-3, strain=strain, transient_strain=0.0,
+                      checkpoint_interval=1e9, **_EULER)
+        st = SimState(pos=pos.copy(), radius=rad.copy(), species=sp.astype(np.int64), L=L, kn=kn_for(stress))
+        sim = Simulation(p, st, solver_threads=1, **_double_solver())
+        su = {"strain": [], "gap": [], "eta_r": []}
+        nxt = 0.0
+        while st.strain < strain:
+            g0 = st.strain
+            sim.step()  # the values of the step that starts at each output strain, as LF_DEM writes them
+            if g0 >= nxt - 1e-12:
+                gap = sim._gap / (0.5 * (rad[0] + rad[1]))
+                su["strain"].append(g0)
+                su["gap"].append(float(gap.min()) if gap.size else float("inf"))
+                su["eta_r"].append(sim.last_eta_r)
+                while nxt <= st.strain + 1e-12:
+                    nxt += COLLISION_EVERY
+        g_s = np.interp(lf["strain"], su["strain"], np.minimum(su["gap"], 1e3))
+        near = lf["gap"] < 0.5  # where the pair interacts
+        dev = float(np.max(np.abs(g_s[near] - lf["gap"][near]))) if near.any() else float("nan")
+        scale = float(np.max(np.abs(lf["gap"][near]))) if near.any() else float("nan")
+        row = {"a_i": a0, "a_j": a1, "start": start, "stress": stress, "strain": strain,
+               "max_abs_gap_difference": dev, "max_abs_gap_lfdem": scale,
+               "susp": {k: list(map(float, v)) for k, v in su.items()},
+               "lfdem": {k: list(map(float, v)) for k, v in lf.items()}, "susp_commit": _susp_commit()}
+        rows.append(row)
+        print(f"a {a0:g},{a1:g} start {start:+g} stress {stress:g}: largest |h_susp - h_LF| {dev:.2e} "
+              f"(|h| up to {scale:.3g}); end gap susp {g_s[-1]:+.5f}, LF_DEM {lf['gap'][-1]:+.5f}", flush=True)
+    atomic_write_json(Path(args.out) / "check" / "collision.json", rows)
+
+
+# ---------------------------------------------------------------------------
 # production
 # ---------------------------------------------------------------------------
 def do_runs(args) -> None:
@@ -889,6 +962,8 @@ def main(argv=None) -> int:
     ap.add_argument("--check-strain", type=float, default=0.2)
     ap.add_argument("--pairs", action="store_true",
                     help="static two-sphere test of the hydrodynamics (eta_r - 1 of one pair, both codes)")
+    ap.add_argument("--collision", action="store_true",
+                    help="two-sphere dynamics: one sheared pair, approaching or overlapping, in both codes")
     ap.add_argument("--force", action="store_true", help="rerun even if a result exists")
     args = ap.parse_args(argv)
     # OMP_THREAD_LIMIT: Debian's CHOLMOD (libgomp) starts 3 helper threads in LF_DEM even with
@@ -903,6 +978,9 @@ def main(argv=None) -> int:
         return 0
     if args.pairs:
         do_pairs(args)
+        return 0
+    if args.collision:
+        do_collisions(args)
         return 0
     do_runs(args)
     do_report(args)

@@ -47,7 +47,8 @@ GRID_FIELDS = ("delta", "alpha", "phi", "stress")
 # length, seed, numerics) goes to `run`, so a new engine parameter appears in
 # the spec by itself, with its default, unit and range.
 SYSTEM_FIELDS = tuple(f for f in ("n_particles", "mu", "kn", "kt_ratio", "target_overlap", "lub_max_gap",
-                                  "lub_regularization", "contact_lever") if f in SimParams.model_fields)
+                                  "lub_regularization", "contact_lever", "contact_strain_forcing")
+                      if f in SimParams.model_fields)
 # psd: a campaign over size distributions has its own keys (issue 13), not a copy of the field
 RUN_FIELDS = tuple(f for f in SimParams.model_fields if f not in GRID_FIELDS + SYSTEM_FIELDS + ("psd",))
 

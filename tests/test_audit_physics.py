@@ -118,7 +118,7 @@ def engine_stresslets(n, lub, loglub, consts, species, vel_rate, vel_contact):
     cls = np.array([species[0] + species[1]], np.int64)
     hydro_stresslets(np.array([0], np.int64), np.array([1], np.int64), n.reshape(1, 3).copy(),
                      np.array([lub]), np.array([loglub]), np.array([True]), species, consts, cls,
-                     np.asarray(vel_rate, float), np.asarray(vel_contact, float), out_r, out_c)
+                     np.asarray(vel_rate, float), np.asarray(vel_contact, float), out_r, out_c, np.ones(1))
     return out_r[cls[0]], out_c[cls[0]]
 
 

@@ -67,7 +67,10 @@ def test_size_ratio_one_rheology_independent_of_alpha():
         res[alpha] = summarize(p, st)
     ref = res[0.0]["eta_r"]
     for alpha, s in res.items():
-        assert s["eta_r"] == pytest.approx(ref, rel=1e-9), alpha
+        # the labels only change the order in which the per-class stresses are
+        # summed: round-off, which the chaotic dynamics amplify to ~1e-8 over
+        # the run; a label that changed the physics would move eta_r by percents
+        assert s["eta_r"] == pytest.approx(ref, rel=1e-6), alpha
     # the class split does follow the labels
     assert res[0.0]["eta_r_hydro_SS"] == pytest.approx(0.0, abs=1e-12)
     assert res[1.0]["eta_r_hydro_LL"] == pytest.approx(0.0, abs=1e-12)

@@ -254,7 +254,7 @@ def test_fast_stresslet_loop_equals_pair_functions():
     cls = species[pi] + species[pj]
     v1, vc = rng.normal(size=6 * n), rng.normal(size=6 * n)
     out_r, out_c = np.zeros((3, 6)), np.zeros((3, 6))
-    hydro_stresslets(pi, pj, nvec, lub, loglub, active, species, consts, cls, v1, vc, out_r, out_c)
+    hydro_stresslets(pi, pj, nvec, lub, loglub, active, species, consts, cls, v1, vc, out_r, out_c, np.ones(m))
     ref_r, ref_c = np.zeros((3, 6)), np.zeros((3, 6))
     for p in range(m):
         if not active[p]:
@@ -296,7 +296,7 @@ def test_engine_assembly_equals_dense_pair_blocks():
     b = np.zeros(6 * len(radius))
     lub, loglub, active = np.zeros(m), np.zeros(m), np.zeros(m, np.bool_)
     assemble(radius, species, pi, pj, nvec, gap, constants_table(1.0, 2.0), 0.5, DELTA_LUB,
-             dptr, pptr, data, b, lub, loglub, active)
+             dptr, pptr, data, b, lub, loglub, active, np.ones(m))
     upper = sp.csr_matrix((data, indices, indptr), shape=(6 * len(radius),) * 2).toarray()
     full = upper + np.triu(upper, 1).T
     ref = resistance_matrix_csr(pos, radius, L, offset, 0.5, DELTA_LUB).toarray()

@@ -86,7 +86,8 @@ def test_assembly_with_many_sizes_matches_per_pair_constants():
     """The per-species table (K sizes) gives each pair the constants of its two radii
     (brute force: pair_constants(a_i, a_j) per pair)."""
     from susp_cli.sim.assembly import assemble, build_pattern, constants_table, pair_geometry
-    from susp_cli.sim.lubrication import lub_coefficients, lub_length, pair_constants, pair_strain_forcing
+    from susp_cli.sim.lubrication import (contact_strain_scale, lub_coefficients, lub_length, pair_constants,
+                                          pair_strain_forcing)
     from susp_cli.sim.neighbors import neighbor_pairs
     from susp_cli.sim.packing import random_packing_radii
 
@@ -104,7 +105,7 @@ def test_assembly_with_many_sizes_matches_per_pair_constants():
     data, b = np.zeros(len(indices)), np.zeros(6 * len(radius))
     lub, loglub, active = np.zeros(m), np.zeros(m), np.zeros(m, np.bool_)
     assemble(radius, species, pi, pj, nvec, gap, constants_table(*sizes), 0.5, 1e-3, diag_ptr, pair_ptr,
-             data, b, lub, loglub, active)
+             data, b, lub, loglub, active, np.ones(m))
     ref = np.zeros(6 * len(radius))
     frc = np.empty(12)
     n_lub = 0
@@ -115,6 +116,7 @@ def test_assembly_with_many_sizes_matches_per_pair_constants():
         n_lub += 1
         lc, llc = lub_coefficients(gap[p], ai, aj, 1e-3)
         pair_strain_forcing(nvec[p], lc, llc, pair_constants(ai, aj), frc)
+        frc *= contact_strain_scale(gap[p], ai, aj)
         ref[6 * pi[p]:6 * pi[p] + 6] += frc[:6]
         ref[6 * pj[p]:6 * pj[p] + 6] += frc[6:]
     assert n_lub > 20 and len(set(zip(species[pi], species[pj]))) >= 6

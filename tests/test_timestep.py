@@ -62,12 +62,14 @@ def test_default_step_keeps_the_dynamics_of_lfdem_euler(sheared_state):
 
 
 def test_ab2_is_more_accurate_than_euler_at_equal_step(sheared_state):
-    """Adams-Bashforth 2 against a fine Euler reference (disp_max 2.5e-4): its
+    """Adams-Bashforth 2 against a fine Euler reference (disp_max 1.25e-4): its
     eta_r error at disp_max 1e-3 is below Euler's at the same step (measured
-    1.7e-4 against 2.5e-4; a wrong weight would make it first order with a
-    larger constant)."""
+    3.2e-4 against 4.2e-4; a wrong weight would make it first order with a
+    larger constant). The reference is 8 times finer than the step tested:
+    with a 4 times finer one (2.5e-4, Euler's own error 6e-5) the margin was
+    within the reference's error."""
     p, state = sheared_state
-    eta_fine, *_ = _window(p, state, disp_max=2.5e-4)
+    eta_fine, *_ = _window(p, state, disp_max=1.25e-4)
     eta_e, *_ = _window(p, state, disp_max=1e-3)
     eta_a, *_ = _window(p, state, disp_max=1e-3, integrator="ab2")
     err_e, err_a = abs(eta_e / eta_fine - 1), abs(eta_a / eta_fine - 1)

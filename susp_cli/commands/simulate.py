@@ -86,6 +86,7 @@ def simulate(
     integrator: Annotated[str, _opt("integrator")] = F["integrator"].default,
     kt_ratio: Annotated[float, _opt("kt_ratio")] = F["kt_ratio"].default,
     contact_lever: Annotated[str, _opt("contact_lever")] = F["contact_lever"].default,
+    contact_strain_forcing: Annotated[str, _opt("contact_strain_forcing")] = F["contact_strain_forcing"].default,
     lub_max_gap: Annotated[float, _opt("lub_max_gap")] = F["lub_max_gap"].default,
     lub_regularization: Annotated[float, _opt("lub_regularization")] = F["lub_regularization"].default,
     neighbor_skin: Annotated[float, _opt("neighbor_skin")] = F["neighbor_skin"].default,
@@ -152,7 +153,8 @@ def simulate(
                                  strain=strain, transient_strain=transient_strain, seed=seed, mu=mu, kn=kn,
                                  target_overlap=target_overlap, output_interval=output_interval,
                                  disp_max=disp_max, integrator=integrator, kt_ratio=kt_ratio,
-                                 contact_lever=contact_lever, lub_max_gap=lub_max_gap,
+                                 contact_lever=contact_lever, contact_strain_forcing=contact_strain_forcing,
+                                 lub_max_gap=lub_max_gap,
                                  lub_regularization=lub_regularization, neighbor_skin=neighbor_skin,
                                  max_steps=max_steps, jam_eta_r=jam_eta_r, jam_strain_window=jam_strain_window,
                                  snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval)

@@ -23,6 +23,7 @@ from susp_cli.sim.box import pair_displacement
 from susp_cli.sim.lubrication import (
     N_CONST,
     _eps_n,
+    contact_strain_scale,
     resistance_scalars,
     lub_coefficients,
     lub_length,
@@ -122,13 +123,16 @@ def pair_geometry(pos, radius, L, offset, pi, pj, nvec, dist, gap, img):
 
 @njit(cache=True)
 def assemble(radius, species, pi, pj, nvec, gap, consts, lub_max_gap, delta_lub,
-             diag_ptr, pair_ptr, data, b_strain, lub, loglub, active):
+             diag_ptr, pair_ptr, data, b_strain, lub, loglub, active, strain_scale, at_separation=True):
     """Fill the matrix values and the strain forcing for the current geometry.
 
     ``data`` (nnz) is overwritten with drag + lubrication; ``b_strain`` (6N) with
     R_FE:E_hat (forces/torques per unit shear rate).  Per pair, ``lub``,
-    ``loglub`` and ``active`` (inside the lubrication range or in contact) are
-    stored for the stress computation.
+    ``loglub``, ``active`` (inside the lubrication range or in contact) and
+    ``strain_scale`` (:func:`~susp_cli.sim.lubrication.contact_strain_scale`,
+    the overlapping pair's strain forcing follows its actual separation; 1
+    everywhere with ``at_separation=False``, SimParams.contact_strain_forcing
+    "contact") are stored for the stress computation.
     """
     n = radius.shape[0]
     data[:] = 0.0
@@ -149,6 +153,7 @@ def assemble(radius, species, pi, pj, nvec, gap, consts, lub_max_gap, delta_lub,
             active[p] = False
             lub[p] = 0.0
             loglub[p] = 0.0
+            strain_scale[p] = 1.0
             continue
         active[p] = True
         lc, llc = lub_coefficients(h, ai, aj, delta_lub)
@@ -158,6 +163,11 @@ def assemble(radius, species, pi, pj, nvec, gap, consts, lub_max_gap, delta_lub,
         n_p = nvec[p]
         _scatter_pair(n_p, lc, llc, c, diag_ptr[i], diag_ptr[j], pair_ptr[p], data)
         pair_strain_forcing(n_p, lc, llc, c, frc)
+        sc = contact_strain_scale(h, ai, aj) if at_separation else 1.0
+        strain_scale[p] = sc
+        if sc != 1.0:
+            for k in range(12):
+                frc[k] *= sc
         for k in range(6):
             b_strain[6 * i + k] += frc[k]
             b_strain[6 * j + k] += frc[6 + k]

@@ -357,6 +357,7 @@ class Simulation:
         self._lub = np.zeros(m)
         self._loglub = np.zeros(m)
         self._active = np.zeros(m, np.bool_)
+        self._strain_scale = np.ones(m)
         self._fn = np.zeros(m)
         self._ft = np.zeros((m, 3))
         self._fric = np.zeros(m, np.int64)
@@ -385,7 +386,8 @@ class Simulation:
         b_strain = np.zeros(6 * n)
         assemble(s.radius, s.species, s.pi, s.pj, self._nvec, self._gap, self.consts,
                  p.lub_max_gap, p.lub_regularization, self._diag_ptr, self._pair_ptr,
-                 self._data, b_strain, self._lub, self._loglub, self._active)
+                 self._data, b_strain, self._lub, self._loglub, self._active, self._strain_scale,
+                 p.contact_strain_forcing == "separation")
         b_con = np.zeros(6 * n)
         t_c = clock()
         prof["assembly"] += t_c - t1
@@ -408,7 +410,7 @@ class Simulation:
         con_h = np.zeros((N_PAIR, 6))
         vir = np.zeros((N_PAIR, 6))
         hydro_stresslets(s.pi, s.pj, self._nvec, self._lub, self._loglub, self._active, s.species,
-                         self.consts, self._class, u1, uc, rate_h, con_h)
+                         self.consts, self._class, u1, uc, rate_h, con_h, self._strain_scale)
         contact_virial(s.pi, s.pj, self._nvec, self._dist, self._gap, self._fn, self._ft, self._class, vir)
         t5 = clock()
         prof["stress"] += t5 - t4

@@ -191,6 +191,27 @@ def lub_length(a0, a1):
 
 
 @njit(cache=True)
+def contact_strain_scale(h, a0, a1):
+    """Factor on a pair's strain forcing and G stresslets (M: its square) [1]:
+    ``r/(a0 + a1) = 1 + h/(a0 + a1)`` in contact (h < 0), else 1.
+
+    The Jeffrey-Onishi strain functions give the force of the imposed strain on
+    a pair at contact distance ``a0 + a1``, where the strain moves the two
+    surfaces apart at ``E.(a0 + a1) n``. An overlapping pair is closer
+    (r < a0 + a1), so the strain moves it at ``E.r n``. With the resistance
+    held at its xi = 0 value (the contact's dashpot), the forcing must follow
+    that actual affine motion, or a pair moving affinely would feel a net
+    force ``(|h|/(a0 + a1)) R E.(a0 + a1) n``: a spurious repulsion that grows
+    with the overlap, 1/delta_lub times more than the spring's O(h) force
+    would make it matter. LF_DEM's contact dashpot acts on the actual affine
+    velocities (``R_FU^dashpot . U_inf``), which this reproduces.
+    """
+    if h < 0.0:
+        return 1.0 + h / (a0 + a1)
+    return 1.0
+
+
+@njit(cache=True)
 def lub_coefficients(h, a0, a1, delta_lub):
     """Regularised (1/xi, log(1/xi)) of a pair at surface gap h [a_S].
 

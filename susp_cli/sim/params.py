@@ -100,6 +100,12 @@ class SimParams(BaseModel):
                     "contact_point (a_i + h/2 and a_j + h/2, which sum to the centre distance: a rigidly "
                     "rotating pair keeps its spring) or radius (a_i and a_j, as LF_DEM; a rigid rotation of "
                     "an overlapping pair then stretches its spring at h W x n)")
+    contact_strain_forcing: Literal["separation", "contact"] = Field(
+        "separation",
+        description="strain forcing and G/H/M stresslets of an overlapping pair [-]: separation (taken at the "
+                    "pair's actual separation r < a_i + a_j, so that its lubrication at contact is a dashpot on "
+                    "the motion relative to the strain, as LF_DEM's contact dashpot) or contact (at the contact "
+                    "distance a_i + a_j, as susp before 2026-12-21: a spurious repulsion ~ rate |h| / delta_lub)")
     target_overlap: float = Field(0.03, gt=0.0, lt=0.5,
                                   description="target mean-of-largest overlap |h|/abar for automatic k_n [1]")
 
@@ -193,7 +199,7 @@ class SimParams(BaseModel):
 # that lacks one of them was run with that value (params_from_json), and job
 # ids leave them out while they hold it (susp_cli.sweep.grid.job_id), so the
 # shipped jobs keep their ids.
-LATER_FIELDS_NEUTRAL = {"integrator": "euler", "contact_lever": "radius"}
+LATER_FIELDS_NEUTRAL = {"integrator": "euler", "contact_lever": "radius", "contact_strain_forcing": "contact"}
 
 
 def params_from_json(text: str) -> SimParams:

@@ -39,7 +39,7 @@ def pair_classes(size_class, pi, pj, out):
 
 @njit(cache=True)
 def hydro_stresslets(pi, pj, nvec, lub, loglub, active, species, consts, pair_class,
-                     vel_rate, vel_contact, out_rate, out_contact):
+                     vel_rate, vel_contact, out_rate, out_contact, strain_scale):
     """Lubrication stresslets per pair class.
 
     ``out_rate[c]`` += sum of -(G U1 + H W1) + M:E_hat (per unit shear rate, U1
@@ -48,6 +48,9 @@ def hydro_stresslets(pi, pj, nvec, lub, loglub, active, species, consts, pair_cl
     expressions as :func:`~susp_cli.sim.lubrication.pair_velocity_stresslet`
     and ``pair_strain_stresslet`` (which the tests check), evaluated for both
     velocity sets at once: this loop is on every step's critical path.
+    ``strain_scale`` (per pair, from ``assemble``) scales the G and H terms of an
+    overlapping pair as its strain forcing, and M by its square, so that the
+    stresslets stay the transposes of the forcing (power balance).
     """
     for p in range(pi.shape[0]):
         if not active[p]:
@@ -66,6 +69,14 @@ def hydro_stresslets(pi, pj, nvec, lub, loglub, active, species, consts, pair_cl
         ygj = (c[K_YG12] + c[K_YG22]) * llb
         yhi = (c[K_YH11] + c[K_YH21]) * llb
         yhj = (c[K_YH12] + c[K_YH22]) * llb
+        sc = strain_scale[p]
+        if sc != 1.0:
+            xgi *= sc
+            xgj *= sc
+            ygi *= sc
+            ygj *= sc
+            yhi *= sc
+            yhj *= sc
         k = pair_class[p]
         for which in range(2):
             vel = vel_rate if which == 0 else vel_contact
@@ -99,8 +110,8 @@ def hydro_stresslets(pi, pj, nvec, lub, loglub, active, species, consts, pair_cl
             out[k, YZ] += cx * n1 * n2 + n1 * q2 + n2 * q1
             out[k, ZZ] += cx * n2 * n2 + 2.0 * n2 * q2
         # M : E_hat, per unit shear rate: (3/2) XM nn (nEn) + YM (n En + En n - 2 nn nEn)
-        xm = (c[K_XM11] + 2.0 * c[K_XM12] + c[K_XM22]) * lb
-        ym = (c[K_YM11] + 2.0 * c[K_YM12] + c[K_YM22]) * llb
+        xm = (c[K_XM11] + 2.0 * c[K_XM12] + c[K_XM22]) * lb * sc * sc
+        ym = (c[K_YM11] + 2.0 * c[K_YM12] + c[K_YM22]) * llb * sc * sc
         nEn = n0 * n1
         a = 1.5 * xm * nEn - 2.0 * ym * nEn
         e0 = 0.5 * n1
