@@ -25,6 +25,10 @@ system:                       # the suspension and its interaction model (all gr
   lub_max_gap: 0.5            # lubrication cut-off gap, in units of the pair's lubrication length [1], in (0, 2]
   lub_regularization: 0.001   # delta_lub, regularisation of the dimensionless gap [1], in (0, 0.1)
   contact_lever: contact_point  # lever arm of tangential contact forces: contact_point (a + h/2) or radius (LF_DEM's)
+  psd: null                   # polydisperse: a list of size distributions instead of grid.delta/alpha, each
+                              # {name, one of file: CSV / lognormal: [D50, SIGMA_LN] / normal: [MEAN, SD],
+                              # size_unit (um), n_classes (100)}; jobs run over (psd, phi, stress,
+                              # realization) (see configs/psd_check.yaml and README, "PSD campaigns")
 
 grid:                         # lists (a single value is a one-element list); every combination is run
   delta: [4]                  # size ratio a_L/a_S [1], each in [1, 20]

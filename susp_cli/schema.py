@@ -1,12 +1,16 @@
 """The datasets every layer agrees on: one module, one source of truth.
 
 * the **results** dataset of a campaign (``results.nc``), dimensions
-  ``(delta, alpha, phi, stress, realization)``; written by the sweep runner
-  (``susp run``) and read by ``susp fit``, ``susp show`` and ``susp plot``;
+  ``(delta, alpha, phi, stress, realization)``, or ``(psd, phi, stress,
+  realization)`` for a campaign over particle size distributions (a string
+  coordinate ``psd``, each PSD's equivalent bidisperse delta, alpha and its
+  moments as variables over psd: :data:`PSD_VARS`); written by the sweep
+  runner (``susp run``) and read by ``susp fit``, ``susp show`` and ``susp
+  plot``, which learn the layout from :func:`results_dims`;
 * the **job summary**: the steady-state scalars one simulation job produces
   (the same names, without the grid dimensions);
-* the **jamming** dataset (``jamming.nc``) over ``(delta, alpha)``, written by
-  ``susp fit`` and read by ``susp predict --packing fitted``.
+* the **jamming** dataset (``jamming.nc``) over ``(delta, alpha)`` (or ``psd``),
+  written by ``susp fit`` and read by ``susp predict --packing fitted``.
 
 Units: stresses in sigma0 = F0/(6 pi a_S^2), rates in F0/(6 pi eta0 a_S^2),
 lengths in a_S, viscosities relative to the solvent (eta0).
@@ -22,6 +26,21 @@ import xarray as xr
 from susp_cli.sim.observables import summary_vars
 
 DIMS = ("delta", "alpha", "phi", "stress", "realization")
+# a campaign over particle size distributions: one named PSD in place of (delta, alpha)
+PSD_DIMS = ("psd", "phi", "stress", "realization")
+
+
+def composition_dims(ds: xr.Dataset) -> tuple[str, ...]:
+    """The dimensions that say what the suspension is made of: ``("psd",)`` in a
+    results (or jamming) dataset of a campaign over PSDs, else ``("delta", "alpha")``.
+
+    The one place that knows the two layouts: every reader of results files asks here."""
+    return ("psd",) if "psd" in ds.dims else ("delta", "alpha")
+
+
+def results_dims(ds: xr.Dataset) -> tuple[str, ...]:
+    """The dimensions of a results dataset: :data:`PSD_DIMS` or :data:`DIMS`."""
+    return PSD_DIMS if "psd" in ds.dims else DIMS
 
 # ----------------------------------------------------------------------------- CF conventions
 # Files are written in the CF-1.8 conventions (susp_cli.io.netcdf applies the
@@ -127,6 +146,22 @@ COORD_ATTRS = {
     "realization": var_attrs("1", "index of the independent initial configuration"),
 }
 
+COORD_ATTRS["psd"] = {"long_name": "name of the particle size distribution (system.psd[i].name of the spec)"}
+
+# Variables over ``psd`` of a campaign over PSDs: name -> (units, long_name).
+# The moments are the PSD's own (of its classes), in a_S: the small radius of
+# its equivalent bidisperse mixture; the jobs' realised ones are radius_moment_k.
+PSD_VARS: dict[str, tuple[str, str]] = {
+    "delta": ("1", "size ratio a_L/a_S of the PSD's equivalent bidisperse mixture (matched number moments M0..M3)"),
+    "alpha": ("1", "volume fraction of the solids that is small particles in the PSD's equivalent bidisperse "
+                   "mixture"),
+    **{f"psd_radius_moment_{k}": ("a_S" if k == 1 else f"a_S^{k}", f"number moment M{k} = sum n_i a_i^{k} of the "
+                                  "PSD's radius, in units of a_S") for k in (1, 2, 3)},
+    "psd_volume_mean_radius": ("a_S", "volume-weighted mean radius sum x_i a_i of the PSD (D[4,3]/2)"),
+    "psd_a_s": ("(length unit)", "a_S, the small radius of the PSD's equivalent bidisperse mixture: the unit of "
+                                 "length of the campaign's jobs"),
+}
+
 STATUS_VALUES = ("ok", "jammed", "failed", "missing")
 
 # Steady-state summary of one job: name -> (units, long_name), built from the
@@ -208,10 +243,42 @@ def empty_results(delta, alpha, phi, stress, realizations, attrs: dict | None = 
     return ds
 
 
+def empty_psd_results(psds: Sequence[dict], phi, stress, realizations, attrs: dict | None = None) -> xr.Dataset:
+    """A results dataset of a campaign over PSDs, every point ``missing`` and NaN.
+
+    ``psds``: one mapping per PSD in spec order, with ``name`` and the values of
+    :data:`PSD_VARS` (``psd_a_s`` in ``length_unit``, a key of each mapping too:
+    where the PSDs differ in it, ``psd_a_s`` is stored in metres).
+    """
+    from susp_cli.model.psd import LENGTH_UNITS
+
+    base = empty_results([1.0], [0.0], phi, stress, realizations, attrs)
+    names = [str(p["name"]) for p in psds]
+    ds = base.isel(delta=0, alpha=0, drop=True).expand_dims(psd=len(names)).assign_coords(
+        psd=np.asarray(names, dtype=object))
+    ds = ds.transpose(*PSD_DIMS)
+    # expand_dims shares the one point's buffer: fresh arrays, so that filling one PSD does not fill all
+    for name in ds.data_vars:
+        ds[name] = (PSD_DIMS, np.array(ds[name].values, copy=True), ds[name].attrs)
+    ds["psd"].attrs.update(COORD_ATTRS["psd"])
+    units = {p["length_unit"] for p in psds}
+    unit = units.pop() if len(units) == 1 else "m"
+    for name, (u, long_name) in PSD_VARS.items():
+        if name == "psd_a_s":
+            values = [p[name] * LENGTH_UNITS[p["length_unit"]] / LENGTH_UNITS[unit] for p in psds]
+            ds[name] = ("psd", np.asarray(values, float), {"units": unit, "long_name": long_name})
+        else:
+            ds[name] = ("psd", np.asarray([p[name] for p in psds], float), var_attrs(u, long_name))
+    ds.attrs["title"] = "susp results: steady-state rheology of polydisperse suspensions (one PSD per psd)"
+    ds.attrs["length_unit"] = "a_S (small radius of each PSD's equivalent bidisperse mixture: psd_a_s)"
+    return ds
+
+
 def check_results(ds: xr.Dataset, source: str = "results file", required: Sequence[str] = FIT_REQUIRED) -> None:
-    """Raise InputError naming what a results dataset lacks."""
+    """Raise InputError naming what a results dataset lacks (either layout: :func:`results_dims`)."""
     from susp_cli.errors import InputError
 
+    DIMS = results_dims(ds)  # noqa: N806 (the layout of this file)
     missing_dims = [d for d in DIMS if d not in ds.dims]
     missing_vars = [v for v in required if v not in ds.data_vars]
     if missing_dims or missing_vars:
@@ -234,6 +301,23 @@ JAMMING_VARS: dict[str, tuple[str, str]] = {
     "phi_jmu_npoints": ("1", "number of flowing state points used in the phi_jmu fit"),
     "phi_jmu_stress": ("sigma0", "stress of the branch used for phi_jmu"),
 }
+
+
+def jamming_for(results: xr.Dataset, attrs: dict | None = None) -> xr.Dataset:
+    """An empty jamming dataset over the composition dims of ``results`` (:func:`composition_dims`):
+    (delta, alpha), or psd with the PSD variables (:data:`PSD_VARS`) copied from ``results``."""
+    if composition_dims(results) == ("delta", "alpha"):
+        return empty_jamming(results["delta"].values, results["alpha"].values, attrs)
+    base = empty_jamming([1.0], [0.0], attrs)
+    names = np.asarray(results["psd"].values, dtype=object)
+    ds = base.isel(delta=0, alpha=0, drop=True).expand_dims(psd=len(names)).assign_coords(psd=names)
+    for name in ds.data_vars:
+        ds[name] = ("psd", np.array(ds[name].values, copy=True), ds[name].attrs)
+    ds["psd"].attrs.update(COORD_ATTRS["psd"])
+    for name in PSD_VARS:
+        if name in results:
+            ds[name] = results[name].copy()
+    return ds
 
 
 def empty_jamming(delta: Sequence[float], alpha: Sequence[float], attrs: dict | None = None) -> xr.Dataset:

@@ -13,6 +13,17 @@ A spec has five sections::
     run:      {strain: 6, transient_strain: 2, seed: 1}   # run length [strain units] and seed
     execution: {workers: 2}                  # or {scheduler: "tcp://127.0.0.1:8786"}
 
+A campaign over particle size distributions (polydisperse suspensions) lists
+them under ``system.psd`` instead of giving ``grid.delta`` and ``grid.alpha``;
+its jobs run over (psd, phi, stress, realization)::
+
+    system:
+      n_particles: 1000
+      psd:
+        - {name: ln03, lognormal: [10, 0.3], size_unit: um, n_classes: 100}   # D50 [size_unit], sigma_ln [1]
+        - {name: lab, file: psd/limestone.csv}      # CSV, relative to the spec file's folder
+    grid: {phi: [0.55], stress: [0, .inf]}
+
 Defaults, units, descriptions and allowed ranges of every simulation field are
 taken from :class:`susp_cli.sim.params.SimParams` (the single source of truth),
 so a spec, ``susp simulate`` and the engine never disagree.  Unknown keys are
@@ -29,16 +40,18 @@ import copy
 import difflib
 import math
 import re
+import typing
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import annotated_types as at
 import yaml
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, ValidationInfo,
+                      create_model, field_validator, model_serializer, model_validator)
 from pydantic.fields import FieldInfo
 
 from susp_cli.errors import InputError
-from susp_cli.sim.composition import box_too_small
+from susp_cli.sim.composition import box_too_small, psd_box_too_small
 from susp_cli.sim.params import STRESS_ALLOWED, SimParams, check_stress
 
 # Which SimParams fields go where in the spec (each in exactly one place).
@@ -76,8 +89,11 @@ def _item_type(name: str):
     return Annotated[(float, *meta, Field(allow_inf_nan=False))]
 
 
-def _grid_list(name: str) -> FieldInfo:
+def _grid_list(name: str, optional: bool = False) -> FieldInfo:
     desc = SimParams.model_fields[name].description
+    if optional:
+        return Field(None, min_length=1, description=f"list of values of {desc}; every combination of the grid is "
+                                                      "run; required, except with system.psd (not allowed then)")
     return Field(..., min_length=1, description=f"list of values of {desc}; every combination of the grid is run")
 
 
@@ -98,8 +114,66 @@ def _sim_section(name: str, doc: str, fields: tuple[str, ...], **extra) -> type[
     return create_model(name, __base__=_Section, __doc__=doc, __module__=__name__, **defs)
 
 
-SystemSpec = _sim_section(
-    "SystemSpec", "The suspension and its interaction model (the same for every grid point).", SYSTEM_FIELDS,
+PSD_SOURCES = ("file", "lognormal", "normal")
+MAX_PSD_CLASSES = 200  # as model.psd.MAX_CLASSES (not imported: that module pulls in numpy at import)
+
+
+class PsdSpec(_Section):
+    """One particle size distribution of a campaign over PSDs (``system.psd``):
+    a name and exactly one of ``file``, ``lognormal``, ``normal``."""
+
+    name: str = Field(..., min_length=1, max_length=64,
+                      description="label of the PSD [-]: the value of the psd coordinate of results.nc; letters, "
+                                  "digits, '.', '_', '-'; part of each job's identity (renaming reruns its jobs)")
+    file: Optional[str] = Field(None, min_length=1,
+                                description="CSV of size classes [-] (columns as `susp predict psd --psd`); a "
+                                            "relative path is relative to the spec file's folder")
+    lognormal: Optional[list[Annotated[float, Field(allow_inf_nan=False)]]] = Field(
+        None, min_length=2, max_length=2,
+        description="[D50, SIGMA_LN]: log-normal volume distribution of the diameter, median D50 [size_unit] > 0 "
+                    "and sigma_ln [1] in (0, 3]")
+    normal: Optional[list[Annotated[float, Field(allow_inf_nan=False)]]] = Field(
+        None, min_length=2, max_length=2,
+        description="[MEAN, SD]: truncated normal volume distribution of the diameter [size_unit], "
+                    "MEAN > 0, SD in (0, MEAN]")
+    size_unit: Optional[str] = Field(None, min_length=1,
+                                     description="length unit of the sizes [-]: nm, um, mm, cm or m (a CSV's "
+                                                 "column may state it); None: the file's, or um")
+    n_classes: int = Field(100, ge=2, le=MAX_PSD_CLASSES,
+                           description="size classes of lognormal / normal [1], in [2, 200]")
+
+    @field_validator("name")
+    @classmethod
+    def _check_name(cls, v: str) -> str:
+        if not NAME_RE.match(v):
+            raise ValueError("must start with a letter or digit and hold only letters, digits, '.', '_', '-'")
+        return v
+
+
+class _SystemBase(_Section):
+    @field_validator("psd", mode="before", check_fields=False)
+    @classmethod
+    def _wrap_mapping(cls, v: Any) -> Any:
+        return [v] if isinstance(v, dict) else v  # one PSD may be given without the list
+
+    @model_serializer(mode="wrap")
+    def _serialize(self, handler):
+        # a bidisperse spec serialises as before PSDs existed (its results.nc's spec_json is unchanged)
+        data = handler(self)
+        if isinstance(data, dict) and data.get("psd", 0) is None:
+            del data["psd"]
+        return data
+
+
+SystemSpec = create_model(
+    "SystemSpec", __base__=_SystemBase, __module__=__name__,
+    __doc__="The suspension and its interaction model (the same for every grid point).",
+    **{f: (SimParams.model_fields[f].annotation, _sim_field(f)) for f in SYSTEM_FIELDS},
+    psd=(Optional[list[PsdSpec]], Field(
+        None, min_length=1,
+        description="particle size distributions [-]: a list of {name, one of file / lognormal / normal, "
+                    "size_unit, n_classes}; the campaign then runs over (psd, phi, stress, realization) "
+                    "and grid.delta, grid.alpha are not given (each PSD's equivalent bidisperse mixture has its own)")),
     n_particles_by_delta=(dict[float, Annotated[(int, *SimParams.model_fields["n_particles"].metadata)]], Field(
         default_factory=dict,
         description="number of particles N [1] for particular size ratios, overriding n_particles, "
@@ -110,10 +184,12 @@ RunSpec = _sim_section("RunSpec", "Run length, seed and numerics of every job.",
 
 
 class GridSpec(_Section):
-    """The state points: the campaign runs every (delta, alpha, phi, stress, realization)."""
+    """The state points: the campaign runs every (delta, alpha, phi, stress, realization), or
+    every (psd, phi, stress, realization) when ``system.psd`` lists size distributions."""
 
-    delta: list[_item_type("delta")] = _grid_list("delta")
-    alpha: list[_item_type("alpha")] = _grid_list("alpha")
+    # required without system.psd, refused with it (SweepSpec._check): a PSD has its own delta, alpha
+    delta: Optional[list[_item_type("delta")]] = _grid_list("delta", optional=True)
+    alpha: Optional[list[_item_type("alpha")]] = _grid_list("alpha", optional=True)
     phi: list[_item_type("phi")] = _grid_list("phi")
     stress: list[_item_type("stress")] = _grid_list("stress")
     realizations: int = Field(1, ge=1, le=1000,
@@ -124,6 +200,16 @@ class GridSpec(_Section):
     @classmethod
     def _wrap_scalar(cls, v: Any) -> Any:
         return _scalar_to_list(v)
+
+    @model_serializer(mode="wrap")
+    def _serialize(self, handler):
+        # a PSD campaign's grid has no delta, alpha: leave them out rather than write null
+        data = handler(self)
+        if isinstance(data, dict):
+            for k in ("delta", "alpha"):
+                if data.get(k, 0) is None:
+                    del data[k]
+        return data
 
 
 class ExecutionSpec(_Section):
@@ -165,17 +251,35 @@ class SweepSpec(_Section):
             raise ValueError("must start with a letter or digit and hold only letters, digits, '.', '_', '-'")
         return v
 
+    # the size distributions of system.psd, read and resolved once at load time (see psd_points)
+    _psd_points: list = PrivateAttr(default_factory=list)
+
     @model_validator(mode="after")
-    def _check(self) -> "SweepSpec":
+    def _check(self, info: ValidationInfo) -> "SweepSpec":
         errors = []
-        sizes = [len(getattr(self.grid, k)) for k in GRID_FIELDS] + [self.grid.realizations]
+        psd = self.system.psd
+        if psd is None:
+            for key in ("delta", "alpha"):
+                if getattr(self.grid, key) is None:
+                    errors.append(f"grid.{key}: missing ({GridSpec.model_fields[key].description})")
+        else:
+            for key in ("delta", "alpha"):
+                if getattr(self.grid, key) is not None:
+                    errors.append(f"grid.{key}: not with system.psd (each PSD's equivalent bidisperse {key} is "
+                                  f"computed from it); remove grid.{key} or system.psd")
+            if self.system.n_particles_by_delta:
+                errors.append("system.n_particles_by_delta: not with system.psd (a campaign over PSDs uses "
+                              "system.n_particles for every PSD)")
+        if errors:
+            raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
+        names, sizes = self.grid_shape()
         n_jobs = math.prod(sizes)
         if n_jobs > MAX_JOBS:
-            errors.append(f"grid: {n_jobs:.3g} jobs ({' x '.join(f'{n} {k}' for n, k in zip(sizes, GRID_FIELDS + ('realizations',)))}): "
+            errors.append(f"grid: {n_jobs:.3g} jobs ({' x '.join(f'{n} {k}' for n, k in zip(sizes, names))}): "
                           f"at most {MAX_JOBS} in one spec; split the campaign into several specs")
             raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
         for key in GRID_FIELDS:
-            values = getattr(self.grid, key)
+            values = getattr(self.grid, key) or []
             seen = set()
             for i, v in enumerate(values):
                 if v in seen:
@@ -188,6 +292,9 @@ class SweepSpec(_Section):
             if d not in self.grid.delta:
                 errors.append(f"system.n_particles_by_delta.{_fmt(d)}: not in grid.delta "
                               f"({', '.join(map(_fmt, self.grid.delta))})")
+        if psd is not None and not errors:
+            base = Path((info.context or {}).get("base", "."))
+            errors += self._read_psds(base)
         if not errors:
             errors += self._box_errors()
         if errors:
@@ -195,10 +302,85 @@ class SweepSpec(_Section):
             raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
         return self
 
+    def _read_psds(self, base: Path) -> list[str]:
+        """Read every PSD of system.psd (files relative to ``base``, the spec's folder) into
+        its SimParams fields (``sim.polydisperse.psd_state_point``); the errors, path-named."""
+        from susp_cli.model.psd import lognormal_psd, normal_psd, read_psd_csv
+        from susp_cli.sim.polydisperse import psd_state_point
+
+        errors, points, seen = [], [], {}
+        for i, entry in enumerate(self.system.psd):
+            where = f"system.psd[{i}]"
+            if entry.name in seen:
+                errors.append(f"{where}.name = {entry.name!r}: duplicate name (also system.psd[{seen[entry.name]}]); "
+                              "each PSD needs its own name")
+                continue
+            seen[entry.name] = i
+            given = [k for k in PSD_SOURCES if getattr(entry, k) is not None]
+            if len(given) != 1:
+                errors.append(f"{where}: give exactly one of {', '.join(PSD_SOURCES)} "
+                              f"(got {', '.join(given) if given else 'none'})")
+                continue
+            unit_option = f"{where}.size_unit"
+            try:
+                if entry.file is not None:
+                    path = Path(entry.file)
+                    path = path if path.is_absolute() else base / path
+                    try:
+                        dist = read_psd_csv(str(path), entry.size_unit, option=f"{where}.file", unit_option=unit_option)
+                    except InputError as exc:
+                        # the reader names the path it opened; say it as the spec wrote it
+                        raise InputError(str(exc).replace(f"= {path}", f"= {entry.file}")) from None
+                elif entry.lognormal is not None:
+                    dist = lognormal_psd(*entry.lognormal, n_classes=entry.n_classes, size_unit=entry.size_unit,
+                                         option=f"{where}.lognormal", unit_option=unit_option)
+                else:
+                    dist = normal_psd(*entry.normal, n_classes=entry.n_classes, size_unit=entry.size_unit,
+                                      option=f"{where}.normal", unit_option=unit_option)
+                fields = psd_state_point(dist)
+            except (InputError, ValueError) as exc:
+                errors.append(str(exc).splitlines()[0])
+                continue
+            if "psd" in fields:  # the label of the coordinate is the PSD's name in the job files too
+                fields["psd"] = fields["psd"].model_copy(update={"name": entry.name})
+            try:  # the equivalent mixture must be a state point the engine takes (delta <= 20, ...)
+                SimParams(**self._fixed_fields(), **fields, phi=self.grid.phi[0], stress=self.grid.stress[0])
+            except ValidationError as exc:
+                why = "; ".join(f"{e['loc'][0]} = {_fmt(e['input'])}: "
+                                + (_bounds_text(SimParams.model_fields[e['loc'][0]].metadata, False)
+                                   if e["loc"] and e["loc"][0] in SimParams.model_fields else e["msg"])
+                                for e in exc.errors())
+                errors.append(f"{where} ({entry.name}): its equivalent bidisperse mixture (delta "
+                              f"{fields['delta']:.4g}, alpha {fields['alpha']:.4g}) is not a state point the "
+                              f"engine takes: {why}")
+                continue
+            points.append(PsdPoint(name=entry.name, index=i, fields=fields, distribution=dist))
+        self._psd_points = points
+        return errors
+
     def _box_errors(self) -> list[str]:
         """The engine refuses a box too small for its largest spheres: say so for the
-        first grid point of each size ratio where that happens, before any job runs."""
+        first grid point of each size ratio (or PSD) where that happens, before any job runs."""
         errors = []
+        if self.system.psd is not None:
+            from susp_cli.sweep.grid import realization_seed
+
+            n = self.system.n_particles
+            # the box side falls with phi and the radii drawn do not depend on it: the largest phi is the test
+            phi = max(self.grid.phi)
+            for pt in self._psd_points:
+                pp = pt.fields.get("psd")
+                for r in range(self.grid.realizations):
+                    seed = realization_seed(self.run.seed, r)
+                    if pp is None:  # a two-class PSD is a bidisperse suspension
+                        why = box_too_small(n, pt.fields["alpha"], pt.fields["delta"], phi)
+                    else:
+                        why = psd_box_too_small(n, pp.radius, pp.volume_fraction, phi, seed)
+                    if why:
+                        errors.append(f"system.n_particles = {n}: {why.removeprefix('box too small: ')} "
+                                      f"(system.psd[{pt.index}] {pt.name}, phi {_fmt(phi)}, realization {r})")
+                        break
+            return errors
         for d in self.grid.delta:
             n = self.n_particles_for(d)
             for a in self.grid.alpha:
@@ -212,17 +394,56 @@ class SweepSpec(_Section):
         return errors
 
     # ------------------------------------------------------------------ helpers
+    @property
+    def is_psd(self) -> bool:
+        """Whether the campaign runs over particle size distributions (system.psd)."""
+        return self.system.psd is not None
+
+    @property
+    def psd_points(self) -> list["PsdPoint"]:
+        """The PSDs of system.psd in spec order, resolved (empty for a bidisperse campaign)."""
+        return list(self._psd_points)
+
+    def grid_shape(self) -> tuple[tuple[str, ...], list[int]]:
+        """Names and lengths of the campaign's job dimensions (realizations last)."""
+        names = (("psd",) if self.is_psd else ("delta", "alpha")) + ("phi", "stress", "realizations")
+        comp = [len(self.system.psd)] if self.is_psd else [len(self.grid.delta), len(self.grid.alpha)]
+        return names, comp + [len(self.grid.phi), len(self.grid.stress), self.grid.realizations]
+
     def n_particles_for(self, delta: float) -> int:
         """Number of particles N [1] used at size ratio ``delta``."""
         return int(self.system.n_particles_by_delta.get(delta, self.system.n_particles))
 
-    def sim_params(self, delta: float, alpha: float, phi: float, stress: float, seed: int) -> SimParams:
-        """The resolved parameters of one job (the seed already derived for its realization)."""
+    def _fixed_fields(self) -> dict:
         fields = {k: getattr(self.system, k) for k in SYSTEM_FIELDS}
         fields.update({k: getattr(self.run, k) for k in RUN_FIELDS})
+        return fields
+
+    def sim_params(self, delta: float, alpha: float, phi: float, stress: float, seed: int,
+                   psd: Any = None) -> SimParams:
+        """The resolved parameters of one job (the seed already derived for its realization).
+
+        ``psd``: a ``sim.params.PsdParams`` (a PSD campaign; ``delta``, ``alpha`` [1] are then its
+        equivalent bidisperse mixture's, and N is system.n_particles)."""
+        fields = self._fixed_fields()
         fields.update(delta=delta, alpha=alpha, phi=phi, stress=stress, seed=seed,
-                      n_particles=self.n_particles_for(delta))
+                      n_particles=self.system.n_particles if self.is_psd else self.n_particles_for(delta))
+        if psd is not None:
+            fields["psd"] = psd
         return SimParams(**fields)
+
+
+class PsdPoint(BaseModel):
+    """One PSD of a campaign, resolved: its name, its index in system.psd, its SimParams
+    fields (``psd``, ``delta``, ``alpha``: ``sim.polydisperse.psd_state_point``) and the distribution
+    (``model.psd.PSD``, lengths in its own unit)."""
+
+    model_config = ConfigDict(frozen=True, arbitrary_types_allowed=True)
+
+    name: str
+    index: int
+    fields: dict
+    distribution: Any
 
 
 _MODEL_ERROR_MARK = "\x00spec:"
@@ -287,9 +508,19 @@ def _field_at(loc: tuple) -> tuple[type[BaseModel] | None, FieldInfo | None]:
         if model is None or part not in model.model_fields:
             return model, None
         info = model.model_fields[part]
-        ann = info.annotation
-        model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+        model = _model_in(info.annotation)
     return model, info
+
+
+def _model_in(ann: Any) -> type[BaseModel] | None:
+    """The spec model an annotation holds (``PsdSpec`` of ``Optional[list[PsdSpec]]``), or None."""
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann
+    for arg in typing.get_args(ann):
+        model = _model_in(arg)
+        if model is not None:
+            return model
+    return None
 
 
 def _allowed(loc: tuple) -> str | None:
@@ -309,6 +540,11 @@ def _allowed(loc: tuple) -> str | None:
         if in_list:  # a value (pydantic gives the dict key as the last location part)
             return _bounds_text(SimParams.model_fields["n_particles"].metadata, True)
         return "must be a mapping {size ratio in grid.delta: number of particles}"
+    if leaf == "psd" and not in_list:
+        return ("must be a list of mappings {name, one of file / lognormal / normal, size_unit, n_classes} "
+                "(at least one)")
+    if leaf in ("lognormal", "normal"):
+        return "must be a list of two finite numbers " + info.description.split(":")[0]
     ann = info.annotation
     is_int = ann in (int, Optional[int])
     if ann in (int, float, Optional[float], Optional[int]):
@@ -350,7 +586,7 @@ def _message(err: dict) -> str:
         model, _ = _field_at(loc)
         keys = f" with keys {', '.join(model.model_fields)}" if model is not None else ""
         return f"{path} = {_fmt(value)}: must be a mapping{keys}"
-    if typ == "too_short" and allowed:
+    if typ == "too_short" and allowed and not value:
         return f"{path}: must not be empty; {allowed}"
     if typ == "finite_number" and allowed:
         return f"{path} = {_fmt(value)}: {allowed}"
@@ -376,14 +612,17 @@ def format_validation_error(exc: ValidationError, source: str | None = None) -> 
 # ----------------------------------------------------------------------------- loading
 
 
-def parse_spec(data: Any, source: str | None = None) -> SweepSpec:
-    """Validate a spec given as a (YAML-loaded) mapping; raise InputError on any problem."""
+def parse_spec(data: Any, source: str | None = None, base: str | Path | None = None) -> SweepSpec:
+    """Validate a spec given as a (YAML-loaded) mapping; raise InputError on any problem.
+
+    ``base``: the folder relative PSD file paths (system.psd[i].file) are read from
+    (load_spec: the spec file's folder; default the current folder)."""
     prefix = f"{source}: " if source else ""
     if not isinstance(data, dict):
         raise InputError(f"{prefix}a run spec must be a YAML mapping with keys "
                          f"{', '.join(SweepSpec.model_fields)} (see configs/example.yaml)")
     try:
-        return SweepSpec.model_validate(data)
+        return SweepSpec.model_validate(data, context={"base": str(base) if base is not None else "."})
     except ValidationError as exc:
         raise InputError(format_validation_error(exc, source)) from None
 
@@ -448,7 +687,7 @@ def load_spec(path: str | Path) -> tuple[SweepSpec, str]:
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise InputError(f"{path}: not valid YAML{where}: {problem}") from None
-    return parse_spec(data, str(path)), text
+    return parse_spec(data, str(path), base=p.parent), text
 
 
 def describe_spec() -> str:

@@ -238,7 +238,8 @@ def _read_table(path: str, option: str):
     return df
 
 
-def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd") -> PSD:
+def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
+                 unit_option: str = "--size-unit") -> PSD:
     """A PSD from a CSV file (see the module docstring for the columns).
 
     ``size_unit``: the length unit when the size column does not state one
@@ -246,6 +247,8 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd")
     class k spans sizes ``[d_{k-1}, d_k]`` with the representative size
     ``sqrt(d_{k-1} d_k)`` and the fraction passing ``d_k`` minus that passing
     ``d_{k-1}``; what passes the smallest size is a class at that size.
+    ``option``/``unit_option``: how messages name the file and the unit
+    (the CLI options, or a spec's YAML paths).
     """
     where = f"{option} = {path}"
     df = _read_table(path, option)
@@ -269,12 +272,12 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd")
     if header_unit:
         unit = normalise_unit(header_unit, f"{where}: column {col}")
     if size_unit is not None:
-        given = normalise_unit(size_unit, "--size-unit")
+        given = normalise_unit(size_unit, unit_option)
         if unit is not None and given != unit:
-            raise InputError(f"--size-unit = {size_unit}: the file's column {col!r} says {unit}")
+            raise InputError(f"{unit_option} = {size_unit}: the file's column {col!r} says {unit}")
         unit = given
     if unit is None:
-        raise InputError(f"{where}: column {col!r} states no unit; name it like {kind}_um or give --size-unit")
+        raise InputError(f"{where}: column {col!r} states no unit; name it like {kind}_um or give {unit_option}")
     try:
         size = np.asarray(df[col].to_numpy(), dtype=float)
         value = np.asarray(df[frac_cols[0][0]].to_numpy(), dtype=float)
@@ -316,12 +319,12 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd")
     return PSD.from_classes(radius, x, unit, source=Path(path).name, notes=tuple(notes), where=where)
 
 
-def _check_unit(size_unit: str | None) -> str:
-    return "um" if size_unit is None else normalise_unit(size_unit, "--size-unit")
+def _check_unit(size_unit: str | None, unit_option: str = "--size-unit") -> str:
+    return "um" if size_unit is None else normalise_unit(size_unit, unit_option)
 
 
 def lognormal_psd(d50: float, sigma_ln: float, n_classes: int = 100, size_unit: str | None = None,
-                  option: str = "--lognormal") -> PSD:
+                  option: str = "--lognormal", unit_option: str = "--size-unit") -> PSD:
     """Log-normal volume distribution of the diameter: median ``d50`` [size_unit], ``sigma_ln`` [1].
 
     ln(d) is normal (mean ln d50, standard deviation sigma_ln) in volume,
@@ -331,7 +334,7 @@ def lognormal_psd(d50: float, sigma_ln: float, n_classes: int = 100, size_unit: 
     """
     from scipy.stats import norm
 
-    unit = _check_unit(size_unit)
+    unit = _check_unit(size_unit, unit_option)
     if not (math.isfinite(d50) and d50 > 0):
         raise InputError(f"{option} D50 = {d50}: must be a positive finite diameter")
     if not (math.isfinite(sigma_ln) and 0 < sigma_ln <= 3):
@@ -345,7 +348,7 @@ def lognormal_psd(d50: float, sigma_ln: float, n_classes: int = 100, size_unit: 
 
 
 def normal_psd(mean: float, sd: float, n_classes: int = 100, size_unit: str | None = None,
-               option: str = "--normal") -> PSD:
+               option: str = "--normal", unit_option: str = "--size-unit") -> PSD:
     """Truncated normal volume distribution of the diameter [size_unit].
 
     Normal in volume with ``mean`` and standard deviation ``sd`` before
@@ -355,7 +358,7 @@ def normal_psd(mean: float, sd: float, n_classes: int = 100, size_unit: str | No
     """
     from scipy.stats import truncnorm
 
-    unit = _check_unit(size_unit)
+    unit = _check_unit(size_unit, unit_option)
     if not (math.isfinite(mean) and mean > 0):
         raise InputError(f"{option} MEAN = {mean}: must be a positive finite diameter")
     if not (math.isfinite(sd) and 0 < sd <= mean):

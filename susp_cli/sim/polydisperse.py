@@ -102,3 +102,17 @@ def psd_state_point(psd) -> dict:
                    volume_fraction=tuple(float(x) for x in psd.x / psd.x.sum()), a_s=float(eb.a_s),
                    length_unit=psd.length_unit)
     return {"psd": pp, "delta": float(eb.delta), "alpha": float(eb.alpha)}
+
+
+def psd_summary(psd) -> dict:
+    """What a results file records of the size distribution ``psd`` (a ``model.psd.PSD``)
+    (``schema.PSD_VARS``): the equivalent bidisperse ``delta``, ``alpha`` [1], the number
+    moments ``psd_radius_moment_k`` [a_S^k] of its classes, ``psd_volume_mean_radius``
+    [a_S], ``psd_a_s`` [length_unit] and ``length_unit``.  a_S is the unit of lengths of
+    the PSD's jobs (:func:`psd_state_point`): for two classes, the small radius."""
+    point = psd_state_point(psd)
+    a_s = float(point["psd"].a_s) if "psd" in point else float(psd.radius[0])
+    out = {"delta": point["delta"], "alpha": point["alpha"], "psd_a_s": a_s, "length_unit": psd.length_unit,
+           "psd_volume_mean_radius": psd.volume_mean_radius / a_s}
+    out.update({f"psd_radius_moment_{k}": psd.number_moment(k) / a_s ** k for k in (1, 2, 3)})
+    return out

@@ -1,7 +1,9 @@
 """Grid expansion: a spec becomes a list of jobs, each with a stable id.
 
-One job is one state point (delta, alpha, phi, stress) and one realization.
-Its id is a hash of its resolved :class:`SimParams` (the derived seed
+One job is one state point (delta, alpha, phi, stress) and one realization;
+in a campaign over particle size distributions (``system.psd``), one
+(psd, phi, stress) and one realization, its delta and alpha those of the
+PSD's equivalent bidisperse mixture.  Its id is a hash of its resolved :class:`SimParams` (the derived seed
 included), so the same physics always has the same id: rerunning a spec, or a
 spec that shares points with another, finds the finished jobs by name.
 """
@@ -58,23 +60,33 @@ class Job:
     stress: float
     realization: int
     params: SimParams
+    psd: str | None = None  # name of the PSD (system.psd[i].name) in a campaign over PSDs
 
     @property
     def point(self) -> dict:
-        """Grid coordinates (delta, alpha, phi, stress, realization) of the job."""
-        return {"delta": self.delta, "alpha": self.alpha, "phi": self.phi, "stress": self.stress,
-                "realization": self.realization}
+        """Grid coordinates of the job in results.nc: (delta, alpha, phi, stress, realization),
+        or (psd, phi, stress, realization) in a campaign over PSDs."""
+        comp = {"psd": self.psd} if self.psd is not None else {"delta": self.delta, "alpha": self.alpha}
+        return {**comp, "phi": self.phi, "stress": self.stress, "realization": self.realization}
 
     def label(self) -> str:
         """Short human-readable description of the state point."""
-        return (f"delta={self.delta:g} alpha={self.alpha:g} phi={self.phi:g} stress={self.stress:g} "
-                f"r={self.realization}")
+        comp = f"psd={self.psd}" if self.psd is not None else f"delta={self.delta:g} alpha={self.alpha:g}"
+        return f"{comp} phi={self.phi:g} stress={self.stress:g} r={self.realization}"
 
 
 def expand(spec: SweepSpec) -> list[Job]:
-    """Every job of the spec, in grid order (delta, alpha, phi, stress, realization)."""
+    """Every job of the spec, in grid order (delta, alpha, phi, stress, realization), or
+    (psd, phi, stress, realization) with the PSDs in spec order."""
     g = spec.grid
     jobs = []
+    if spec.is_psd:
+        for pt, phi, stress, r in itertools.product(spec.psd_points, g.phi, g.stress, range(g.realizations)):
+            f = pt.fields
+            params = spec.sim_params(f["delta"], f["alpha"], phi, stress, realization_seed(spec.run.seed, r),
+                                     psd=f.get("psd"))
+            jobs.append(Job(job_id(params), f["delta"], f["alpha"], phi, stress, r, params, psd=pt.name))
+        return jobs
     for delta, alpha, phi, stress, r in itertools.product(g.delta, g.alpha, g.phi, g.stress,
                                                           range(g.realizations)):
         params = spec.sim_params(delta, alpha, phi, stress, realization_seed(spec.run.seed, r))

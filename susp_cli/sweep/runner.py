@@ -72,7 +72,7 @@ def _logger(campdir: CampaignDir) -> tuple[logging.Logger, logging.Handler]:
 
 def _point_key(job: Job) -> tuple:
     """A job's state point and run size: realizations of one key cost about the same."""
-    return (job.delta, job.alpha, job.phi, job.stress, job.params.n_particles, job.params.strain)
+    return (job.psd, job.delta, job.alpha, job.phi, job.stress, job.params.n_particles, job.params.strain)
 
 
 @dataclass
@@ -213,8 +213,10 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     workers, scheduler = resolve_execution(spec, workers, scheduler)
     p = plan(spec, output, cost_csv)
     table = Table(title=f"{spec.name}: {len(p.jobs)} jobs -> {output}", title_justify="left")
-    for col in ("job id", "delta", "alpha", "phi", "stress", "r", "seed", "N", "state", "estimate"):
-        table.add_column(col, justify="right" if col not in ("job id", "state") else "left")
+    # a campaign over PSDs: the PSD's name, then its equivalent bidisperse delta and alpha
+    comp = ("psd", "delta_eq", "alpha_eq") if spec.is_psd else ("delta", "alpha")
+    for col in ("job id", *comp, "phi", "stress", "r", "seed", "N", "state", "estimate"):
+        table.add_column(col, justify="right" if col not in ("job id", "state", "psd") else "left")
     shown = p.jobs if len(p.jobs) <= DRY_RUN_ROWS else p.jobs[:DRY_RUN_ROWS]
     if len(shown) < len(p.jobs):
         table.caption = (f"the first {len(shown)} of {len(p.jobs)} jobs; the counts and the estimate below "
@@ -224,7 +226,8 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
         label = {"done": "done", "checkpoint": "resume (checkpoint)", "failed": "retry (failed before)",
                  "todo": "to run"}[state]
         est = "-" if state == "done" else fmt_duration(p.seconds(j))
-        table.add_row(j.job_id, f"{j.delta:g}", f"{j.alpha:g}", f"{j.phi:g}", f"{j.stress:g}", str(j.realization),
+        cells = ((j.psd, f"{j.delta:.4g}", f"{j.alpha:.4g}") if spec.is_psd else (f"{j.delta:g}", f"{j.alpha:g}"))
+        table.add_row(j.job_id, *cells, f"{j.phi:g}", f"{j.stress:g}", str(j.realization),
                       str(j.params.seed), str(j.params.n_particles), label, est)
     console.print(table)
     todo = p.to_run()

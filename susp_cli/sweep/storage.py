@@ -209,13 +209,23 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
     be read is moved aside to ``<id>.nc.corrupt`` (so the next run redoes the
     job) and its point is ``missing``.
     """
-    from susp_cli.schema import RESULT_STRINGS, SUMMARY_VARS, add_history, empty_results
+    from susp_cli.schema import RESULT_STRINGS, SUMMARY_VARS, add_history, empty_psd_results, empty_results, results_dims
 
     cache = cache or SummaryCache()
     g = spec.grid
-    ds = empty_results(g.delta, g.alpha, g.phi, g.stress, g.realizations)
-    dims = ("delta", "alpha", "phi", "stress", "realization")
-    index = {d: {float(v) if d != "realization" else int(v): i for i, v in enumerate(ds[d].values)} for d in dims}
+    if spec.is_psd:
+        from susp_cli.sim.polydisperse import psd_summary
+
+        ds = empty_psd_results([{"name": pt.name, **psd_summary(pt.distribution)} for pt in spec.psd_points],
+                               g.phi, g.stress, g.realizations)
+    else:
+        ds = empty_results(g.delta, g.alpha, g.phi, g.stress, g.realizations)
+    dims = results_dims(ds)
+
+    def key(d, v):
+        return str(v) if d == "psd" else int(v) if d == "realization" else float(v)
+
+    index = {d: {key(d, v): i for i, v in enumerate(ds[d].values)} for d in dims}
     arrays = {name: ds[name].values for name in list(SUMMARY_VARS) + list(RESULT_STRINGS)}
     counts = {"ok": 0, "jammed": 0, "failed": 0, "missing": 0}
     failed: dict[str, str] = {}
