@@ -1,4 +1,4 @@
-"""``susp fit RESULTS.nc``: jamming points phi_J^0 and phi_J^mu per (delta, alpha).
+"""``susp fit RESULTS.nc``: jamming points phi_J^0 and phi_J^mu per (delta, alpha), or per psd.
 
 Reads a results dataset (``susp_cli.schema``), fits eta_r = (1 - phi/phi_J)^-2
 on its low- and high-stress branches (``susp_cli.model.fit``), prints a
@@ -8,6 +8,7 @@ reads.  Outputs are written only after everything succeeded, atomically.
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 from typing import Annotated, Optional
@@ -21,7 +22,7 @@ from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 
 def fit(
     results: Annotated[str, typer.Argument(help="results.nc of a campaign (dims delta, alpha, phi, stress, "
-                                                "realization; variable eta_r)", show_default=False,
+                                                "realization, or psd, phi, stress, realization; variable eta_r)", show_default=False,
                                            metavar="RESULTS")],
     output: Annotated[Optional[str], typer.Option("--output", "-o", metavar=PATH,
                                                   help="write the jamming points to this NetCDF file "
@@ -38,7 +39,8 @@ def fit(
         help="stress of the frictional branch (sigma/sigma0, one of the file's stresses; "
              "default the highest: inf, the exact frictional limit, when the file has it)")] = None,
 ) -> None:
-    """Fit the jamming points phi_J^0 (low stress) and phi_J^mu (high stress) per (delta, alpha).
+    """Fit the jamming points phi_J^0 (low stress) and phi_J^mu (high stress) per (delta, alpha)
+    (per psd for a campaign over size distributions).
 
     On each branch eta_r is averaged over realizations and eta_r^-1/2 = a + b phi is fitted by
     weighted least squares; phi_J = -a/b, with its standard error and the number of flowing
@@ -48,6 +50,7 @@ def fit(
     from rich.table import Table
 
     from susp_cli.model.fit import fit_jamming
+    from susp_cli.schema import composition_dims
     from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path, open_dataset, write_outputs
 
     if output is not None:
@@ -60,6 +63,10 @@ def fit(
     if results is not None and output is not None and Path(results).resolve() == Path(output).resolve():
         raise InputError(f"--output = {output}: same file as RESULTS")
     ds = open_dataset(results, "RESULTS", "a results.nc of a campaign (see `susp run`)")
+    comp = composition_dims(ds)
+    if plot is not None and comp == ("psd",):
+        raise InputError(f"--plot: not for {results}, a campaign over PSDs (the figure is phi_J against alpha per "
+                         "delta); the table and --output give phi_J per psd, `susp plot --kind eta-phi` the data")
     jam, fits = fit_jamming(ds, low_stress=low_stress, high_stress=high_stress, source=str(results))
     fig = None
     if plot is not None:
@@ -72,26 +79,29 @@ def fit(
     console = Console()
     if not console.is_terminal:
         console = Console(width=140)
-    t = Table(title=f"susp fit {results}: eta_r = (1 - phi/phi_J)^-2 per (delta, alpha)",
+    t = Table(title=f"susp fit {results}: eta_r = (1 - phi/phi_J)^-2 per ({', '.join(comp)})",
               caption=(f"phi_J^0 from the {jam.attrs['low_branch']}, phi_J^mu from the {jam.attrs['high_branch']} "
                        "(stress sigma/sigma0); n = flowing phi values used"),
               title_justify="left", caption_justify="left")
-    for col in ("delta", "alpha", "phi_J^0", "n", "phi_J^mu", "n", "notes"):
-        t.add_column(col, justify="left" if col == "notes" else "right")
+    # a PSD: its name, then its equivalent bidisperse mixture's delta and alpha (for reference)
+    heads = ("psd", "delta_eq", "alpha_eq") if comp == ("psd",) else ("delta", "alpha")
+    for col in (*heads, "phi_J^0", "n", "phi_J^mu", "n", "notes"):
+        t.add_column(col, justify="left" if col in ("notes", "psd") else "right")
 
     def cell(v, e):
         if not math.isfinite(v):
             return "-"
         return f"{v:.4f} ± {e:.2g}" if math.isfinite(e) else f"{v:.4f}"
 
-    for d in jam["delta"].values:
-        for a in jam["alpha"].values:
-            p = jam.sel(delta=d, alpha=a)
-            notes = [f"{lab}: {str(p[v + '_note'].values)}" for lab, v in (("0", "phi_j0"), ("mu", "phi_jmu"))
-                     if str(p[v + "_note"].values) != "ok"]
-            t.add_row(f"{d:g}", f"{a:g}", cell(float(p["phi_j0"]), float(p["phi_j0_err"])),
-                      f"{int(p['phi_j0_npoints'])}", cell(float(p["phi_jmu"]), float(p["phi_jmu_err"])),
-                      f"{int(p['phi_jmu_npoints'])}", "; ".join(notes))
+    for where in itertools.product(*(jam[c].values for c in comp)):
+        p = jam.sel(dict(zip(comp, where)))
+        notes = [f"{lab}: {str(p[v + '_note'].values)}" for lab, v in (("0", "phi_j0"), ("mu", "phi_jmu"))
+                 if str(p[v + "_note"].values) != "ok"]
+        first = ((str(where[0]), f"{float(p['delta']):.4g}", f"{float(p['alpha']):.4g}") if comp == ("psd",)
+                 else tuple(f"{v:g}" for v in where))
+        t.add_row(*first, cell(float(p["phi_j0"]), float(p["phi_j0_err"])),
+                  f"{int(p['phi_j0_npoints'])}", cell(float(p["phi_jmu"]), float(p["phi_jmu_err"])),
+                  f"{int(p['phi_jmu_npoints'])}", "; ".join(notes))
     console.print(t)
     write_outputs(jam, output, fig, plot, console)
 

@@ -2,13 +2,16 @@
 
 The grid, the status counts, and a table of eta_r (or another summary
 variable) averaged over realizations with its standard error, one row per
-(delta, alpha, phi) and one column per stress.  The statistic is
+(delta, alpha, phi) (per (psd, phi) for a campaign over size distributions,
+with a table of each PSD's equivalent bidisperse mixture and moments) and one
+column per stress.  The statistic is
 :func:`susp_cli.analysis.realization_stats`, the one ``susp plot`` draws and
 ``susp fit`` fits.
 """
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from typing import Annotated
@@ -19,7 +22,7 @@ import typer
 from susp_cli.commands.options import TEXT
 from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
-from susp_cli.schema import DIMS, STATUS_VALUES, SUMMARY_VARS, display_units
+from susp_cli.schema import PSD_VARS, STATUS_VALUES, SUMMARY_VARS, composition_dims, display_units, results_dims
 
 
 def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total: int) -> str:
@@ -43,7 +46,7 @@ def show(
                                                                  "frictional_fraction")] = "eta_r",
 ) -> None:
     """Summarise a campaign's results.nc: grid, status counts, and --var (eta_r) with its standard error
-    over realizations, per (delta, alpha, phi) and stress."""
+    over realizations, per (delta, alpha, phi) or (psd, phi) and stress."""
     from rich.console import Console
     from rich.table import Table
 
@@ -52,7 +55,8 @@ def show(
 
     ds = open_dataset(results, "RESULTS", "a results.nc written by `susp run`")
     check_results(ds, f"RESULTS = {results}", required=("eta_r", "status"))
-    if var not in ds.data_vars or var in ("status", "job_id", "code_version") or set(ds[var].dims) != set(DIMS):
+    dims = results_dims(ds)
+    if var not in ds.data_vars or var in ("status", "job_id", "code_version") or set(ds[var].dims) != set(dims):
         allowed = [v for v in SUMMARY_VARS if v in ds.data_vars]
         raise InputError(f"--var = {var}: not a summary variable of {results}; allowed: {', '.join(allowed)}")
 
@@ -67,11 +71,23 @@ def show(
     grid.add_column("n", justify="right")
     grid.add_column("values")
     grid.add_column("units")
-    for d in DIMS:
+    for d in dims:
         vals = ds[d].values
-        text = ", ".join(f"{v:g}" if d != "realization" else str(int(v)) for v in vals)
+        text = ", ".join(str(v) if d == "psd" else f"{v:g}" if d != "realization" else str(int(v)) for v in vals)
         grid.add_row(d, str(len(vals)), text, display_units(ds[d].attrs))
     console.print(grid)
+    comp = composition_dims(ds)
+    if comp == ("psd",):
+        psds = Table(title="size distributions (lengths in a_S, the small radius of each one's equivalent "
+                           "bidisperse mixture)", title_justify="left")
+        names = [v for v in PSD_VARS if v in ds]
+        psds.add_column("psd")
+        for v in names:
+            unit = ds[v].attrs.get("units", "") if v == "psd_a_s" else ""
+            psds.add_column(f"{v} [{unit}]" if unit else v, justify="right")
+        for k, name in enumerate(ds["psd"].values):
+            psds.add_row(str(name), *[f"{float(ds[v].values[k]):.4g}" for v in names])
+        console.print(psds, markup=False)
 
     status = ds["status"].astype(str).values.ravel()
     counts = Table(title="jobs", title_justify="left")
@@ -94,22 +110,20 @@ def show(
     units = escape(f"[{display_units(ds[var].attrs)}]")  # not a markup tag
     table = Table(title=f"{var} {units}: mean ± standard error over realizations; columns: stress sigma/sigma0",
                   title_justify="left")
-    for col in ("delta", "alpha", "phi"):
-        table.add_column(col, justify="right")
+    for col in comp + ("phi",):
+        table.add_column(col, justify="right" if col != "psd" else "left")
     stresses = ds["stress"].values
     for s in stresses:
         # the exact limits say what they are
         name = {0.0: "0 (frictionless)", float("inf"): "inf (frictional)"}.get(float(s), f"{s:g}")
         table.add_column(name, justify="right")
-    for d in ds["delta"].values:
-        for a in ds["alpha"].values:
-            for p in ds["phi"].values:
-                pt = st.sel(delta=d, alpha=a, phi=p)
-                cells = [_cell(float(pt["mean"].sel(stress=s)), float(pt["sem"].sel(stress=s)),
-                               int(pt["n"].sel(stress=s)), int(pt["n_jammed"].sel(stress=s)),
-                               int(pt["n_failed"].sel(stress=s)), int(pt["n_total"].sel(stress=s)))
-                         for s in stresses]
-                table.add_row(f"{d:g}", f"{a:g}", f"{p:g}", *cells)
+    for where in itertools.product(*(ds[c].values for c in comp + ("phi",))):
+        pt = st.sel(dict(zip(comp + ("phi",), where)))
+        cells = [_cell(float(pt["mean"].sel(stress=s)), float(pt["sem"].sel(stress=s)),
+                       int(pt["n"].sel(stress=s)), int(pt["n_jammed"].sel(stress=s)),
+                       int(pt["n_failed"].sel(stress=s)), int(pt["n_total"].sel(stress=s)))
+                 for s in stresses]
+        table.add_row(*(str(v) if isinstance(v, str) else f"{v:g}" for v in where), *cells)
     console.print(table)
     console.print("±: the larger of the spread over realizations and the jobs' own (blocking) errors pooled; one "
                   "realization: its own error.  A point where any realization jammed is jammed (as `susp plot` "

@@ -1,6 +1,8 @@
 """Jamming points phi_J^0 and phi_J^mu fitted to simulation results.
 
-For each (delta, alpha) of a results dataset (``schema.empty_results``):
+For each (delta, alpha) of a results dataset (``schema.empty_results``), or
+each psd of a campaign over size distributions (``schema.empty_psd_results``;
+the layout from ``schema.composition_dims``):
 
 1. take eta_r(phi) on the low-stress branch (default: the lowest stress in
    the data; the frictionless limit) and on the high-stress branch (default:
@@ -36,7 +38,7 @@ import xarray as xr
 from susp_cli import __version__
 from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
-from susp_cli.schema import check_results, empty_jamming
+from susp_cli.schema import check_results, composition_dims, jamming_for
 
 
 @dataclass(frozen=True)
@@ -155,7 +157,8 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
 
     Returns the jamming dataset (``schema.empty_jamming`` plus
     ``phi_j0_note``, ``phi_jmu_note`` and the jammed bounds) and a dict of
-    per-(delta, alpha) :class:`BranchFit` under keys ``("0"|"mu", delta, alpha)``.
+    per-(delta, alpha) :class:`BranchFit` under keys ``("0"|"mu", delta, alpha)`` (``("0"|"mu", psd)``
+    for a campaign over PSDs, whose jamming dataset is over psd).
     ``low_stress``/``high_stress`` [sigma0]: branches to use (default the
     lowest/highest stress in the data: the exact limits 0 and inf when the
     file has them; the attributes ``low_branch``/``high_branch`` say which).
@@ -167,9 +170,10 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
     s_lo = _pick_stress(stresses, low_stress, "--low-stress", lowest=True)
     s_hi = _pick_stress(stresses, high_stress, "--high-stress", lowest=False)
     mean, sem = realization_mean(ds)
-    out = empty_jamming(ds["delta"].values, ds["alpha"].values, attrs={
+    comp = composition_dims(ds)
+    out = jamming_for(ds, attrs={
         "results_file": str(source),  # (CF "source" says how the data were made)
-        "method": ("per (delta, alpha): realization mean of eta_r on a stress branch, weighted least-squares line "
+        "method": (f"per ({', '.join(comp)}): realization mean of eta_r on a stress branch, weighted least-squares line "
                    "eta_r^-1/2 = a + b phi through the flowing points, phi_J = -a/b, error from the fit covariance; "
                    "jammed points bound phi_J from above (fits above the bound are clipped and flagged)"),
         "low_stress": s_lo,
@@ -179,7 +183,7 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
         "stress_unit": "sigma0 = F0/(6 pi a_S^2)",
         "susp_version": __version__,
     })
-    shape = (out.sizes["delta"], out.sizes["alpha"])
+    shape = tuple(out.sizes[c] for c in comp)
     # how frictional each branch really is: the low-stress branch stands for
     # stress -> 0 only if few contacts are frictional there (at alpha -> 0 the
     # large spheres feel delta^2 times the stress in their own units)
@@ -192,40 +196,41 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
     fits: dict = {}
     phi = np.asarray(ds["phi"].values, dtype=float)
     for branch, s in (("0", s_lo), ("mu", s_hi)):
-        m = mean.sel(stress=s).transpose("delta", "alpha", "phi").values
-        e = sem.sel(stress=s).transpose("delta", "alpha", "phi").values
+        m = mean.sel(stress=s).transpose(*comp, "phi").values
+        e = sem.sel(stress=s).transpose(*comp, "phi").values
+        fv_all = fric.sel(stress=s).transpose(*comp, "phi").values if fric is not None else None
         key = f"phi_j{branch}"
-        for i, d in enumerate(out["delta"].values):
-            for j, a in enumerate(out["alpha"].values):
-                bf = fit_branch(phi, m[i, j], e[i, j])
-                fits[(branch, float(d), float(a))] = bf
-                out[key].values[i, j] = bf.phi_j
-                out[key + "_err"].values[i, j] = bf.err
-                out[key + "_npoints"].values[i, j] = bf.npoints
-                out[key + "_stress"].values[i, j] = s
-                notes[branch][i, j] = bf.note
-                bounds[branch][i, j] = bf.jammed_bound
-                if fric is not None:
-                    fv = fric.sel(stress=s).transpose("delta", "alpha", "phi").values[i, j]
-                    used = np.isfinite(m[i, j]) & np.isfinite(fv)
-                    if used.any():
-                        fric_used[branch][i, j] = float(np.mean(fv[used]))
-                    if branch == "0" and np.isfinite(bf.phi_j) and fric_used[branch][i, j] > LOW_BRANCH_MAX_FRICTIONAL:
-                        notes[branch][i, j] = (
-                            ("" if bf.note == "ok" else bf.note + "; ") +
-                            f"{100 * fric_used[branch][i, j]:.0f} % of contacts frictional at stress {s:g}: "
-                            "not the frictionless limit, phi_J^0 biased low (use a lower --low-stress)")
+        for ij in np.ndindex(*shape):
+            bf = fit_branch(phi, m[ij], e[ij])
+            where = tuple(out[c].values[k] for c, k in zip(comp, ij))
+            fits[(branch, *(v if isinstance(v, str) else float(v) for v in where))] = bf
+            out[key].values[ij] = bf.phi_j
+            out[key + "_err"].values[ij] = bf.err
+            out[key + "_npoints"].values[ij] = bf.npoints
+            out[key + "_stress"].values[ij] = s
+            notes[branch][ij] = bf.note
+            bounds[branch][ij] = bf.jammed_bound
+            if fv_all is not None:
+                fv = fv_all[ij]
+                used = np.isfinite(m[ij]) & np.isfinite(fv)
+                if used.any():
+                    fric_used[branch][ij] = float(np.mean(fv[used]))
+                if branch == "0" and np.isfinite(bf.phi_j) and fric_used[branch][ij] > LOW_BRANCH_MAX_FRICTIONAL:
+                    notes[branch][ij] = (
+                        ("" if bf.note == "ok" else bf.note + "; ") +
+                        f"{100 * fric_used[branch][ij]:.0f} % of contacts frictional at stress {s:g}: "
+                        "not the frictionless limit, phi_J^0 biased low (use a lower --low-stress)")
     for branch, label in (("0", "phi_j0"), ("mu", "phi_jmu")):
-        out[label + "_note"] = (("delta", "alpha"), notes[branch].astype(str),
+        out[label + "_note"] = (comp, notes[branch].astype(str),
                                 {"units": "1", "long_name": f"fit status of {label}: ok, or why it is NaN or flagged"})
         out[label + "_frictional_fraction"] = (
-            ("delta", "alpha"), fric_used[branch],
+            comp, fric_used[branch],
             {"units": "1", "long_name": f"mean frictional fraction of contacts over the flowing points of the {label} fit"})
-        out[label + "_bound"] = (("delta", "alpha"), bounds[branch],
+        out[label + "_bound"] = (comp, bounds[branch],
                                  {"units": "1", "long_name": f"smallest jammed phi on the {label} branch "
                                                              "(upper bound on it; inf if none jammed)"})
     if not (np.isfinite(out["phi_j0"].values).any() or np.isfinite(out["phi_jmu"].values).any()):
         reasons = sorted({bf.note for bf in fits.values()})
-        raise InputError(f"{source}: nothing to fit: no (delta, alpha) has two flowing points on either "
+        raise InputError(f"{source}: nothing to fit: no ({', '.join(comp)}) has two flowing points on either "
                          f"stress branch ({'; '.join(reasons)})")
     return out, fits

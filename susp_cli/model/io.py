@@ -38,8 +38,12 @@ def open_dataset(path, option: str, what: str) -> xr.Dataset:
 
 
 def open_jamming(path) -> xr.Dataset:
-    """The jamming dataset written by ``susp fit`` (``--jamming FILE``)."""
-    return open_dataset(path, "--jamming", "a jamming.nc written by `susp fit`")
+    """The jamming dataset written by ``susp fit`` (``--jamming FILE``), over (delta, alpha)."""
+    ds = open_dataset(path, "--jamming", "a jamming.nc written by `susp fit`")
+    if "psd" in ds.dims:
+        raise InputError(f"--jamming = {path}: holds jamming points per psd (a campaign over size distributions); "
+                         "--packing fitted needs them per (delta, alpha) of a bidisperse campaign")
+    return ds
 
 
 def check_output_path(path, option: str, suffixes: tuple[str, ...] | None = None) -> Path:

@@ -1,8 +1,11 @@
 """The paper's rheology figures, drawn from a results dataset (``results.nc``,
-dims ``delta, alpha, phi, stress, realization``; :mod:`susp_cli.schema`) or a
-jamming dataset (``jamming.nc``, dims ``delta, alpha``).
+dims ``delta, alpha, phi, stress, realization``, or ``psd, phi, stress,
+realization`` for a campaign over size distributions; :mod:`susp_cli.schema`)
+or a jamming dataset (``jamming.nc``, dims ``delta, alpha``).
 
-* :func:`flow_curves`: eta_r against stress, one line per alpha or per phi (Fig. 1b-c);
+* :func:`flow_curves`: eta_r against stress, one line per alpha or per phi (Fig. 1b-c),
+  or per psd;
+* :func:`eta_phi`: eta_r against phi, one line per alpha or per psd;
 * :func:`eta_alpha`: eta_r against alpha, one line per phi or per stress (Fig. 1d-e);
 * :func:`jamming_points`: phi_J^0 and phi_J^mu against alpha per delta, with
   the Yu-Standish curves (Fig. 2a-b);
@@ -44,7 +47,7 @@ from susp_cli.plotting.common import save  # noqa: E402
 from susp_cli.plotting.style import LABELS, SYMBOLS, fmt, log_axes, series_colors, styled, value_label  # noqa: E402
 from susp_cli.units import NONE, PhysicalUnits  # noqa: E402
 
-__all__ = ["flow_curves", "eta_alpha", "jamming_points", "contact_contributions", "curve_stats",
+__all__ = ["flow_curves", "eta_phi", "eta_alpha", "jamming_points", "contact_contributions", "curve_stats",
            "yu_standish_from_endpoints", "save", "JAMMED_GID", "STRESS_LABEL"]
 
 STRESS_LABEL, ETA_LABEL, ALPHA_LABEL = LABELS["stress"], LABELS["eta_r"], LABELS["alpha"]
@@ -77,6 +80,27 @@ def pick(ds: xr.Dataset, dim: str, value: float | None, why: str = "") -> float:
     if len(hit) == 0:
         raise InputError(f"--{dim} = {fmt(value)}: not in the dataset (available: {avail})")
     return float(coord[hit[0]])
+
+
+def pick_psd(ds: xr.Dataset, value: str | None, why: str = "") -> str:
+    """The PSD name of ``--psd`` (the only one when ``None`` and there is one), else InputError."""
+    names = [str(v) for v in ds["psd"].values]
+    if value is None:
+        if len(names) == 1:
+            return names[0]
+        raise InputError(f"--psd: required{why}, the dataset has several (available: {', '.join(names)})")
+    if value not in names:
+        raise InputError(f"--psd = {value}: not in the dataset (available: {', '.join(names)})")
+    return value
+
+
+def _series_label(dim: str, v) -> str:
+    # a PSD is named, not a number with a symbol
+    return f"PSD {v}" if dim == "psd" else value_label(dim, v)
+
+
+def _fixed_text(fixed: dict) -> str:
+    return ", ".join(f"{k} = {v if isinstance(v, str) else fmt(v)}" for k, v in fixed.items())
 
 
 def curve_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = None) -> dict[str, np.ndarray]:
@@ -246,7 +270,7 @@ def _label_limits(ax: Axes, stress: np.ndarray) -> None:
 
 
 def _title(**fixed: float) -> str:
-    return ",  ".join(value_label(k, v) for k, v in fixed.items())
+    return ",  ".join(_series_label(k, v) for k, v in fixed.items())
 
 
 def _check_results(ds: xr.Dataset, needs: tuple[str, ...] = ("eta_r",)) -> None:
@@ -272,32 +296,43 @@ def _in_units(stats: dict, scale: float) -> dict:
 
 @styled
 def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None = None,
-                alpha: float | None = None, per: str = "alpha", units: PhysicalUnits = NONE) -> Figure:
+                alpha: float | None = None, per: str | None = None, psd: str | None = None,
+                units: PhysicalUnits = NONE) -> Figure:
     """eta_r against stress (log-log), one line per alpha at fixed (delta, phi)
-    (Fig. 1c) or per phi at fixed (delta, alpha) (Fig. 1b).  With ``units`` the stress
-    axis is sigma [Pa] (given sigma0) and the viscosity axis eta [Pa s] (given eta0)."""
+    (Fig. 1c) or per phi at fixed (delta, alpha) (Fig. 1b); for a campaign over
+    PSDs one line per psd at fixed phi or per phi at fixed ``psd`` (a name).
+    ``per`` defaults to alpha (psd).  With ``units`` the stress axis is sigma [Pa]
+    (given sigma0) and the viscosity axis eta [Pa s] (given eta0)."""
     _check_results(ds)
-    if per not in ("alpha", "phi"):
-        raise InputError(f"--per = {per}: must be alpha or phi for a flow curve")
-    fixed_dim = "phi" if per == "alpha" else "alpha"
-    d = pick(ds, "delta", delta)
-    f = pick(ds, fixed_dim, phi if fixed_dim == "phi" else alpha, f" for a flow curve per {per}")
-    sub = ds.sel(delta=d, **{fixed_dim: f})
+    is_psd = "psd" in ds.dims
+    per = per or ("psd" if is_psd else "alpha")
+    allowed = ("psd", "phi") if is_psd else ("alpha", "phi")
+    if per not in allowed:
+        raise InputError(f"--per = {per}: must be {' or '.join(allowed)} for a flow curve"
+                         + (" of a campaign over PSDs" if is_psd else ""))
+    why = f" for a flow curve per {per}"
+    if is_psd:
+        fixed = {"phi": pick(ds, "phi", phi, why)} if per == "psd" else {"psd": pick_psd(ds, psd, why)}
+    else:
+        fixed_dim = "phi" if per == "alpha" else "alpha"
+        fixed = {"delta": pick(ds, "delta", delta),
+                 fixed_dim: pick(ds, fixed_dim, phi if fixed_dim == "phi" else alpha, why)}
+    sub = ds.sel(fixed)
     stress = np.asarray(ds["stress"].values, dtype=float)
     fig, (ax,) = _new_figure()
-    values = np.asarray(ds[per].values, dtype=float)
+    values = [str(v) for v in ds["psd"].values] if per == "psd" else np.asarray(ds[per].values, dtype=float)
     stats = [curve_stats(sub.sel({per: v}).transpose("stress", "realization")) for v in values]
-    _need_values(stats, f"at delta = {fmt(d)}, {fixed_dim} = {fmt(f)}")
+    _need_values(stats, f"at {_fixed_text(fixed)}")
     stats = [_in_units(st, units.viscosity_scale) for st in stats]
     stress = stress * units.stress_scale  # sigma/sigma0, or sigma [Pa]: 0 and inf stay the limits
     any_jam = False
     # the finite stresses as curves; the exact limits 0 and inf as plateaus at the axis ends
     finite = (stress > 0) & np.isfinite(stress)
     for v, st, c in zip(values, stats, series_colors(len(values))):
-        _plot_series(ax, stress[finite], {k: a[finite] for k, a in st.items()}, c, value_label(per, v))
+        _plot_series(ax, stress[finite], {k: a[finite] for k, a in st.items()}, c, _series_label(per, v))
         if not finite.all():
             if not finite.any():
-                ax.plot([], [], color=c, lw=2.2, label=value_label(per, v))
+                ax.plot([], [], color=c, lw=2.2, label=_series_label(per, v))
             _plot_limits(ax, stress, st, c)
         any_jam |= bool(st["jammed"].any())
     log_axes(ax, "xy")
@@ -305,7 +340,41 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
         _label_limits(ax, stress)
     ax.set_xlabel(units.stress_label(STRESS_LABEL))
     ax.set_ylabel(units.viscosity_label(ETA_LABEL))
-    ax.set_title(_title(delta=d, **{fixed_dim: f}))
+    ax.set_title(_title(**fixed))
+    _finish(ax, any_jammed=any_jam, n_real=_runs_used(stats))
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# eta_r(phi): per alpha, or per PSD
+# ---------------------------------------------------------------------------
+
+
+@styled
+def eta_phi(ds: xr.Dataset, *, delta: float | None = None, stress: float | None = None,
+            units: PhysicalUnits = NONE) -> Figure:
+    """eta_r against phi (log y) at fixed stress, one line per alpha at fixed delta,
+    or one line per psd for a campaign over PSDs.  With ``units`` the viscosity
+    axis is eta [Pa s] (given eta0) and the stress is also given in Pa."""
+    _check_results(ds)
+    per = "psd" if "psd" in ds.dims else "alpha"
+    fixed = {} if per == "psd" else {"delta": pick(ds, "delta", delta)}
+    fixed["stress"] = pick(ds, "stress", stress, " for eta_r against phi")
+    sub = ds.sel(fixed)
+    phi = np.asarray(ds["phi"].values, dtype=float)
+    values = [str(v) for v in ds["psd"].values] if per == "psd" else np.asarray(ds[per].values, dtype=float)
+    stats = [curve_stats(sub.sel({per: v}).transpose("phi", "realization")) for v in values]
+    _need_values(stats, f"at {_fixed_text(fixed)}")
+    stats = [_in_units(st, units.viscosity_scale) for st in stats]
+    fig, (ax,) = _new_figure()
+    any_jam = False
+    for v, st, c in zip(values, stats, series_colors(len(values))):
+        _plot_series(ax, phi, st, c, _series_label(per, v))
+        any_jam |= bool(st["jammed"].any())
+    log_axes(ax, "y")
+    ax.set_xlabel(LABELS["phi"])
+    ax.set_ylabel(units.viscosity_label(ETA_LABEL))
+    ax.set_title(_title(**fixed) + units.stress_text(fixed["stress"]))
     _finish(ax, any_jammed=any_jam, n_real=_runs_used(stats))
     return fig
 
