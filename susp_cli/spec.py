@@ -363,7 +363,7 @@ class SweepSpec(_Section):
         first grid point of each size ratio (or PSD) where that happens, before any job runs."""
         errors = []
         if self.system.psd is not None:
-            from susp_cli.sweep.grid import realization_seed
+            from susp_cli.sweep.seeds import realization_seed
 
             n = self.system.n_particles
             # the box side falls with phi and the radii drawn do not depend on it: the largest phi is the test

@@ -25,6 +25,8 @@ VALIDATION = REPO / "docs" / "data" / "validation"
 SIM = ["simulate", "--delta", "1", "--alpha", "0.5", "--phi", "0.4", "--stress", "10", "--n-particles", "60",
        "--strain", "0.1", "--transient-strain", "0"]
 GRID = "grid: {delta: [2], alpha: [0.5], phi: [0.4], stress: [10]}\n"
+PSD_SYSTEM = "system: {n_particles: 300, psd: [{name: a, lognormal: [10, 0.2], n_classes: 20}]}\n"
+PSD_GRID = "grid: {phi: [0.4], stress: [10]}\n"
 SPECS = {
     "good.yaml": "name: g\n" + GRID + "run: {strain: 0.05, transient_strain: 0}\n",
     "dupkey.yaml": "name: g\n" + GRID + "name: h\n",
@@ -37,6 +39,15 @@ SPECS = {
     "list.yaml": "- 1\n- 2\n",
     "badyaml.yaml": "name: g\ngrid: {delta: [2\n",
     "unknown.yaml": "name: g\n" + GRID + "run: {strian: 3}\n",
+    # campaigns over PSDs (system.psd)
+    "psd_delta.yaml": "name: g\n" + PSD_SYSTEM + "grid: {delta: [2], phi: [0.4], stress: [10]}\n",
+    "psd_file.yaml": "name: g\nsystem: {n_particles: 300, psd: [{name: a, file: nope.csv}]}\n" + PSD_GRID,
+    "psd_neg.yaml": "name: g\nsystem: {n_particles: 300, psd: [{name: a, file: neg.csv}]}\n" + PSD_GRID,
+    "psd_sigma.yaml": "name: g\nsystem: {psd: [{name: a, lognormal: [10, 0]}]}\n" + PSD_GRID,
+    "psd_two.yaml": "name: g\nsystem: {psd: [{name: a, lognormal: [10, 0.2], normal: [10, 1]}]}\n" + PSD_GRID,
+    "psd_dup.yaml": "name: g\nsystem: {psd: [{name: a, lognormal: [10, 0.2]}, {name: a, lognormal: [10, 0.3]}]}\n"
+                    + PSD_GRID,
+    "psd_box.yaml": "name: g\nsystem: {n_particles: 20, psd: [{name: a, lognormal: [10, 0.3]}]}\n" + PSD_GRID,
 }
 
 PSDS = {
@@ -69,6 +80,16 @@ def userdir(tmp_path, monkeypatch):
     # another campaign's results in a run folder
     (d / "other").mkdir()
     shutil.copy(VALIDATION / "results.nc", d / "other" / "results.nc")
+    # a campaign over PSDs whose jobs have not run yet: its results.nc, every point missing
+    from susp_cli.spec import load_spec
+    from susp_cli.sweep.grid import expand
+    from susp_cli.sweep.storage import CampaignDir, combine
+
+    (d / "psdcamp").mkdir()
+    (d / "psdcamp" / "psd.yaml").write_text("name: g\n" + PSD_SYSTEM + "grid: {phi: [0.4, 0.45], stress: [0, .inf]}\n")
+    spec, text = load_spec(d / "psdcamp" / "psd.yaml")
+    combine(spec, text, expand(spec), CampaignDir(d / "psdcamp"))
+    shutil.copy(d / "psdcamp" / "results.nc", d / "psd_results.nc")
     monkeypatch.chdir(d)
     return d
 
@@ -132,6 +153,13 @@ CASES = [
     ("run-string-int", ["run", "strn.yaml"], "system.n_particles = '500': must be an integer"),
     ("run-small-box", ["run", "smallbox.yaml"], "system.n_particles = 50:"),
     ("run-unknown-key", ["run", "unknown.yaml"], "run.strian: unknown key (did you mean strain?)"),
+    ("run-psd-delta", ["run", "psd_delta.yaml"], "grid.delta: not with system.psd"),
+    ("run-psd-file", ["run", "psd_file.yaml"], "system.psd[0].file = nope.csv: file not found"),
+    ("run-psd-negative", ["run", "psd_neg.yaml"], "system.psd[0].file = neg.csv: diameter -2 um: sizes must be"),
+    ("run-psd-sigma", ["run", "psd_sigma.yaml"], "system.psd[0].lognormal SIGMA_LN = 0.0: must be in (0, 3]"),
+    ("run-psd-two-sources", ["run", "psd_two.yaml"], "system.psd[0]: give exactly one of file, lognormal, normal"),
+    ("run-psd-duplicate", ["run", "psd_dup.yaml"], "system.psd[1].name = 'a': duplicate name"),
+    ("run-psd-small-box", ["run", "psd_box.yaml"], "system.n_particles = 20: "),
     ("run-output-file", ["run", "good.yaml", "-o", "notes.txt"], "--output = notes.txt: exists and is not a folder"),
     ("run-output-uncreatable", ["run", "good.yaml", "-o", "notes.txt/x"], "--output = notes.txt/x: cannot create"),
     ("run-foreign-results", ["run", "good.yaml", "-o", "other"], "other"),
@@ -142,6 +170,7 @@ CASES = [
     ("show-missing", ["show", "nope.nc"], "nope.nc"),
     ("show-foreign", ["show", "mine.nc"], "mine.nc"),
     ("show-var", ["show", "results.nc", "--var", "bogus"], "--var = bogus"),
+    ("show-psd-var", ["show", "psd_results.nc", "--var", "delta"], "--var = delta: not a summary variable"),
     # --- fit -------------------------------------------------------------------------------------
     ("fit-missing", ["fit", "nope.nc"], "nope.nc"),
     ("fit-foreign", ["fit", "mine.nc"], "mine.nc"),
@@ -150,6 +179,8 @@ CASES = [
     ("fit-plot-foreign", ["fit", "results.nc", "--plot", "mine.png"], "--plot = mine.png: exists and was not"),
     ("fit-output-suffix", ["fit", "results.nc", "--output", "j.txt"], "--output = j.txt"),
     ("fit-low-stress", ["fit", "results.nc", "--low-stress", "7"], "--low-stress"),
+    ("fit-psd-plot", ["fit", "psd_results.nc", "--plot", "f.png"], "--plot: not for psd_results.nc, a campaign over"),
+    ("fit-psd-nothing", ["fit", "psd_results.nc"], "psd_results.nc: nothing to fit: no (psd) has two flowing"),
     # --- plot ------------------------------------------------------------------------------------
     ("plot-kind", ["plot", "results.nc", "--kind", "bogus", "--plot", "f.png"], "--kind"),
     ("plot-foreign-figure", ["plot", "results.nc", "--kind", "flow-curve", "--phi", "0.55", "--plot", "mine.png"],
@@ -159,6 +190,14 @@ CASES = [
     ("plot-suffix", ["plot", "results.nc", "--kind", "flow-curve", "--phi", "0.55", "--plot", "f.bmp"], "f.bmp"),
     ("plot-phi-absent", ["plot", "results.nc", "--kind", "flow-curve", "--phi", "0.9", "--plot", "f.png"], "--phi"),
     ("plot-foreign-input", ["plot", "mine.nc", "--kind", "flow-curve", "--plot", "f.png"], "mine.nc"),
+    ("plot-psd-kind", ["plot", "psd_results.nc", "--kind", "eta-alpha", "--plot", "f.png"],
+     "--kind eta-alpha: not for psd_results.nc, a campaign over PSDs"),
+    ("plot-psd-per", ["plot", "psd_results.nc", "--kind", "flow-curve", "--per", "alpha", "--plot", "f.png"],
+     "--per = alpha: must be psd or phi"),
+    ("plot-psd-name", ["plot", "psd_results.nc", "--kind", "flow-curve", "--per", "phi", "--psd", "b", "--plot",
+                       "f.png"], "--psd = b: not in the dataset (available: a)"),
+    ("plot-psd-missing", ["plot", "psd_results.nc", "--kind", "eta-phi", "--stress", "0", "--plot", "f.png"],
+     "no finished state points at stress = 0"),
     ("plot-sigma0", ["plot", "results.nc", "--kind", "flow-curve", "--phi", "0.55", "--plot", "f.png",
                      "--sigma0-pa", "-1"], "--sigma0-pa = -1"),
     # --- predict ---------------------------------------------------------------------------------

@@ -15,9 +15,9 @@ import itertools
 import json
 from dataclasses import dataclass
 
-import numpy as np
 
 from susp_cli.sim.params import LATER_FIELDS_NEUTRAL, SimParams
+from susp_cli.sweep.seeds import realization_seed  # noqa: F401  (the jobs' seeds; re-exported)
 from susp_cli.spec import SweepSpec
 
 # Parameters that change what a job writes besides its result, not the
@@ -26,17 +26,6 @@ from susp_cli.spec import SweepSpec
 NON_IDENTITY_FIELDS = frozenset({"checkpoint_interval", "snapshot_interval"})
 
 JOB_ID_LENGTH = 16  # hex digits of sha256: 64 bits, no collision in any feasible campaign
-
-
-def realization_seed(seed: int, realization: int) -> int:
-    """Seed [1] of realization ``realization`` of a campaign with ``run.seed = seed``.
-
-    Derived with numpy's SeedSequence from (seed, realization), so different
-    realizations (and campaigns with different seeds) get independent initial
-    configurations; a job can be rerun alone with ``susp simulate --seed`` and
-    this value (``susp run --dry-run`` lists it).
-    """
-    return int(np.random.SeedSequence([int(seed), int(realization)]).generate_state(1, dtype=np.uint32)[0])
 
 
 def job_id(params: SimParams) -> str:
