@@ -29,13 +29,14 @@ from susp_cli.units import ETA0_OPTION, SIGMA0_OPTION, PhysicalUnits
 
 KINDS = {
     "flow-curve": "eta_r against stress per alpha or per phi (Fig. 1b-c), or per psd",
-    "eta-phi": "eta_r against phi per alpha, or per psd",
     "eta-alpha": "eta_r against alpha per phi or per stress (Fig. 1d-e)",
     "jamming": "phi_J^0 and phi_J^mu against alpha per delta with Yu-Standish (Fig. 2a-b)",
     "contacts": "contact contributions eta_r^LL, LS, SS over eta_r against alpha (Fig. 4a)",
+    "eta-phi": "eta_r against phi per alpha, or per psd",
 }
 # which selection options each kind (and --per) uses
-PER_CHOICES = {"flow-curve": ("alpha", "phi", "psd"), "eta-alpha": ("phi", "stress")}
+PER_CHOICES = {"flow-curve": ("alpha", "phi"), "eta-alpha": ("phi", "stress")}
+PSD_PER_CHOICES = {"flow-curve": ("psd", "phi")}  # a campaign over PSDs
 PER_DEFAULT = {"flow-curve": "alpha", "eta-alpha": "phi"}
 # the kinds a campaign over PSDs can draw (the others are figures over alpha, or of the L/S pairs)
 PSD_KINDS = ("flow-curve", "eta-phi")
@@ -86,8 +87,6 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
 
     if kind not in KINDS:
         raise InputError(f"--kind = {kind}: must be one of {', '.join(KINDS)}")
-    if per is not None and kind in PER_CHOICES and per not in PER_CHOICES[kind]:
-        raise InputError(f"--per = {per}: must be {' or '.join(PER_CHOICES[kind])} for --kind {kind}")
     units = PhysicalUnits.from_options(sigma0_pa, eta0_pa_s)
     if ys_constants is not None:
         if ys_constants not in YS_CONSTANTS:
@@ -100,14 +99,12 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
     if is_psd and kind not in PSD_KINDS:
         raise InputError(f"--kind {kind}: not for {file}, a campaign over PSDs (dimension psd, no delta or alpha); "
                          f"it draws --kind {' or '.join(PSD_KINDS)}")
-    if kind in PER_CHOICES:
-        if per is None:
-            per = "psd" if is_psd and kind == "flow-curve" else PER_DEFAULT[kind]
-        bad = (per == "alpha") if is_psd else (per == "psd")
-        if bad:
-            allowed = ("psd", "phi") if is_psd else ("alpha", "phi")
-            raise InputError(f"--per = {per}: must be {' or '.join(allowed)} for --kind {kind} of {file}"
-                             + (" (a campaign over PSDs)" if is_psd else ""))
+    per_choices = PSD_PER_CHOICES if is_psd else PER_CHOICES
+    if per is not None and kind in per_choices and per not in per_choices[kind]:
+        raise InputError(f"--per = {per}: must be {' or '.join(per_choices[kind])} for --kind {kind}"
+                         + (f" of {file}, a campaign over PSDs" if is_psd else ""))
+    if kind in per_choices and per is None:
+        per = per_choices[kind][0] if is_psd else PER_DEFAULT[kind]
     given = {"--delta": delta, "--phi": phi, "--alpha": alpha, "--stress": stress, "--per": per, "--psd": psd,
              "--results": results, "--ys-constants": ys_constants, SIGMA0_OPTION: sigma0_pa,
              ETA0_OPTION: eta0_pa_s}

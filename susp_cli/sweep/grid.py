@@ -3,8 +3,8 @@
 One job is one state point (delta, alpha, phi, stress) and one realization;
 in a campaign over particle size distributions (``system.psd``), one
 (psd, phi, stress) and one realization, its delta and alpha those of the
-PSD's equivalent bidisperse mixture.  Its id is a hash of its resolved :class:`SimParams` (the derived seed
-included), so the same physics always has the same id: rerunning a spec, or a
+PSD's equivalent bidisperse mixture.  Its id is a hash of its resolved
+:class:`SimParams` (the derived seed and the PSD included), so the same physics always has the same id: rerunning a spec, or a
 spec that shares points with another, finds the finished jobs by name.
 """
 
@@ -14,7 +14,6 @@ import hashlib
 import itertools
 import json
 from dataclasses import dataclass
-
 
 from susp_cli.sim.params import LATER_FIELDS_NEUTRAL, SimParams
 from susp_cli.sweep.seeds import realization_seed  # noqa: F401  (the jobs' seeds; re-exported)
