@@ -33,6 +33,12 @@ a laptop-sized one: configs/quick.yaml):
     run: {strain: 6, transient_strain: 2, seed: 1}
     execution: {workers: 2}             # or {scheduler: "tcp://HOST:8786"}
 \b
+Polydisperse: system.psd lists size distributions in place of grid.delta and
+grid.alpha (jobs over psd, phi, stress, realization; configs/psd_check.yaml):
+\b
+    system: {n_particles: 1000, psd: [{name: ln03, lognormal: [10, 0.3]}]}
+    grid: {phi: [0.55], stress: [0, .inf]}
+\b
 Unknown keys are errors; every error names the YAML path and what is allowed.
 \b
 The output folder (-o PATH, default runs/<name>/) holds jobs/ (one NetCDF
