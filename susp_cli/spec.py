@@ -52,7 +52,7 @@ from pydantic.fields import FieldInfo
 
 from susp_cli.errors import InputError
 from susp_cli.sim.composition import box_too_small, psd_box_too_small
-from susp_cli.sim.params import STRESS_ALLOWED, SimParams, check_stress
+from susp_cli.sim.params import STRESS_ALLOWED, SimParams, check_stress, drop_unset_psd
 
 # Which SimParams fields go where in the spec (each in exactly one place).
 GRID_FIELDS = ("delta", "alpha", "phi", "stress")
@@ -67,6 +67,13 @@ RUN_FIELDS = tuple(f for f in SimParams.model_fields if f not in GRID_FIELDS + S
 
 SCHEDULER_RE = re.compile(r"^(tcp|tls|ucx|inproc|ws|wss)://[^\s/:]+(:\d+)?/?$")
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+
+
+def _valid_name(v: str) -> str:
+    """A campaign's or a PSD's name: it names folders and coordinate labels."""
+    if not NAME_RE.match(v):
+        raise ValueError("must start with a letter or digit and hold only letters, digits, '.', '_', '-'")
+    return v
 
 
 def _sim_field(name: str) -> FieldInfo:
@@ -146,9 +153,7 @@ class PsdSpec(_Section):
     @field_validator("name")
     @classmethod
     def _check_name(cls, v: str) -> str:
-        if not NAME_RE.match(v):
-            raise ValueError("must start with a letter or digit and hold only letters, digits, '.', '_', '-'")
-        return v
+        return _valid_name(v)
 
 
 class _SystemBase(_Section):
@@ -160,10 +165,7 @@ class _SystemBase(_Section):
     @model_serializer(mode="wrap")
     def _serialize(self, handler):
         # a bidisperse spec serialises as before PSDs existed (its results.nc's spec_json is unchanged)
-        data = handler(self)
-        if isinstance(data, dict) and data.get("psd", 0) is None:
-            del data["psd"]
-        return data
+        return drop_unset_psd(handler(self))
 
 
 SystemSpec = create_model(
@@ -248,9 +250,7 @@ class SweepSpec(_Section):
     @field_validator("name")
     @classmethod
     def _check_name(cls, v: str) -> str:
-        if not NAME_RE.match(v):
-            raise ValueError("must start with a letter or digit and hold only letters, digits, '.', '_', '-'")
-        return v
+        return _valid_name(v)
 
     # the size distributions of system.psd, read and resolved once at load time (see psd_points)
     _psd_points: list = PrivateAttr(default_factory=list)

@@ -87,8 +87,21 @@ def test_killed_campaign_resumes_to_the_results_of_an_uninterrupted_one(spec_fil
         time.sleep(0.02)
     os.kill(proc.pid, signal.SIGKILL)  # the runner only: its workers must die with it
     proc.wait()
-    done = sorted(p.stem for p in (out / "jobs").glob("*.nc"))
-    checkpointed = sorted(p.stem for p in (out / "jobs").glob("*.ckpt"))
+
+    def files():
+        jobs = out / "jobs"
+        return (sorted(p.stem for p in jobs.glob("*.nc")),
+                sorted(p.stem for p in jobs.glob("*.ckpt") if not (jobs / f"{p.stem}.nc").exists()))
+
+    # a worker may take a moment to notice that its runner is gone (on a loaded
+    # machine it has finished a job in that moment): read the folder once it is still
+    done, checkpointed = files()
+    for _ in range(40):
+        time.sleep(0.25)
+        now = files()
+        if now == (done, checkpointed):
+            break
+        done, checkpointed = now
     assert 1 <= len(done) < 4, "the kill should land mid-campaign"
     for p in (out / "jobs").glob("*.nc"):  # every job file there is complete
         with xr.open_dataset(p) as ds:

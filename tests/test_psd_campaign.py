@@ -173,14 +173,17 @@ def test_a_psd_spec_gives_psd_x_phi_x_stress_x_realization_jobs_with_distinct_id
     assert {j.job_id for j in jobs if j.phi == 0.45} == {j.job_id for j in other if j.phi == 0.45}
 
 
-BIDISPERSE = {"name": "b", "system": {"n_particles": 700},
+# contact_strain_forcing: contact is the physics of e9d4889 (the parameter's neutral value, left out of ids)
+BIDISPERSE = {"name": "b", "system": {"n_particles": 700, "contact_strain_forcing": "contact"},
               "grid": {"delta": [2, 4], "alpha": [0, 0.5], "phi": [0.55], "stress": [0, 10, math.inf],
                        "realizations": 2}}
-# computed by the code before campaigns over PSDs (commit e9d4889): the ids, and the spec_json of results.nc
+# computed by the code before campaigns over PSDs (commit e9d4889): the ids; the spec_json of results.nc
+# (with the key contact_strain_forcing added since)
 BIDISPERSE_IDS_SHA256 = "7a391090b666077271c4283c4bfe01cecad340189cdf526e854a35c19e175400"
 BIDISPERSE_JSON_START = ('{"name":"b","system":{"n_particles":700,"mu":1.0,"kn":null,"kt_ratio":0.5,'
                          '"target_overlap":0.03,"lub_max_gap":0.5,"lub_regularization":0.001,'
-                         '"contact_lever":"contact_point","n_particles_by_delta":{}},"grid":{"delta":[2.0,4.0],'
+                         '"contact_lever":"contact_point","contact_strain_forcing":"contact","n_particles_by_delta":{}},'
+                         '"grid":{"delta":[2.0,4.0],'
                          '"alpha":[0.0,0.5],"phi":[0.55],"stress":[0.0,10.0,Infinity],"realizations":2},')
 
 

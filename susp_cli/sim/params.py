@@ -35,6 +35,14 @@ def check_stress(v: float) -> float:
     return v
 
 
+def drop_unset_psd(data):
+    """A serialised model without its ``psd`` key where that is None (bidisperse):
+    the form written before PSDs existed (SimParams, the spec's system section)."""
+    if isinstance(data, dict) and data.get("psd", 0) is None:
+        del data["psd"]
+    return data
+
+
 class PsdParams(BaseModel):
     """A polydisperse suspension's particle size distribution, as the engine draws it.
 
@@ -175,10 +183,7 @@ class SimParams(BaseModel):
     def _serialize(self, handler):
         # a bidisperse run's parameters serialise as before PSDs existed, so that
         # its job id, job files and checkpoints are unchanged
-        data = handler(self)
-        if isinstance(data, dict) and data.get("psd", 0) is None:
-            del data["psd"]
-        return data
+        return drop_unset_psd(handler(self))
 
     @property
     def a_max(self) -> float:

@@ -1,0 +1,24 @@
+# The bidisperse twin of configs/psd_check.yaml (issue 13 part 4): the two-size
+# mixture with the number moments M0..M3 of the log-normal D50 10 um, sigma_ln 0.3
+# (100 classes), as `susp predict psd --lognormal 10 0.3` and
+# `susp run configs/psd_check.yaml --dry-run` give it: delta 1.8414, alpha 0.2877.
+# Same N, phi, stresses (in the same unit: a_S is the twin's small radius), seeds.
+#
+#     susp run configs/psd_check_twin.yaml      # output in runs/psd-check-twin/
+
+name: psd-check-twin
+
+system:
+  n_particles: 1000
+
+grid:
+  delta: [1.8414]
+  alpha: [0.2877]
+  phi: [0.55, 0.58]
+  stress: [0, 100, .inf]
+  realizations: 2
+
+run:
+  strain: 6
+  transient_strain: 2
+  seed: 1
