@@ -108,3 +108,35 @@ def test_adding_fines_to_a_coarse_powder_lowers_eta_r_first(tmp_path, capsys):
     assert code == 0, err
     with xr.open_dataset(out) as ds:
         assert np.isinf(ds["eta_r"].values[0, 0, -1]) and np.isnan(ds["phi"].values[0, 0, -1])  # past phi = 1
+
+
+@pytest.mark.parametrize("add", [False, True])
+def test_figures_and_physical_units_of_predict_psd(tmp_path, capsys, add):
+    """--plot and --sigma0-pa/--eta0-pa-s work for a PSD's flow curves and for adding a
+    powder (the addition once failed on its packing variables, which have no phi_init);
+    the addition's figure is drawn over x_add, not over a species' alpha."""
+    from PIL import Image
+
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text("diameter_um,volume_percent\n8,30\n20,40\n50,30\n")
+    b.write_text("diameter_um,volume_percent\n1,50\n3,50\n")
+    out, png = tmp_path / "p.nc", tmp_path / "p.png"
+    argv = ["predict", "psd", "--psd", str(a), "--stress", "1", "--stress", "inf", "--sigma0-pa", "5",
+            "--eta0-pa-s", "0.001", "-o", str(out), "--plot", str(png)]
+    argv += ["--add", str(b), "--phi-init", "0.5"] if add else ["--phi", "0.5"]
+    code, _, err = run(argv, capsys)
+    assert code == 0, err
+    assert Image.open(png).info.get("Software", "").startswith("susp")
+    with xr.open_dataset(out) as ds:
+        assert ds["eta_pa_s"].attrs["units"] == "Pa s"
+        np.testing.assert_allclose(ds["eta_pa_s"].values, ds["eta_r"].values * 0.001, rtol=1e-12)
+        np.testing.assert_allclose(ds["stress_pa"].values, ds["stress"].values * 5.0, rtol=1e-12)
+        if add:
+            from susp_cli.plotting.model import addition_figure
+
+            view = ds[["phi", "phi_m", "eta_r", "jammed", "phi_j0", "phi_jmu"]].rename(x_add="alpha").load()
+            view.attrs.update(ds.attrs, scenario="psd", initial_powder="a", added_powder="b")
+            fig = addition_figure(view)
+            labels = {ax.get_xlabel() for ax in fig.axes if ax.get_xlabel()}
+            assert any("x_" in t for t in labels) and not any("small-particle" in t for t in labels)
+            assert fig._suptitle.get_text().startswith("Adding b to a")

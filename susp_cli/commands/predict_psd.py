@@ -181,7 +181,7 @@ def _addition(model, first, second, p0s, stresses, n_add, path, units, output, p
         from susp_cli.plotting.model import addition_figure
 
         view = ds[["phi", "phi_m", "eta_r", "jammed", "phi_j0", "phi_jmu"]].rename(x_add="alpha")
-        view.attrs.update(ds.attrs, scenario="fines", delta=float("nan"))
+        view.attrs.update(ds.attrs, scenario="psd", initial_powder=first.source, added_powder=second.source)
         fig = addition_figure(view, units=units)
     console = _console()
     summary = Table(title=f"susp predict psd --add: {second.describe()} added to {first.describe()}, path {path}",

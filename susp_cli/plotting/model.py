@@ -77,6 +77,11 @@ def _eta_ylim(eta: np.ndarray) -> tuple[float, float]:
     return 1.0, min(top, 1e6)
 
 
+def _first_phi_init(var) -> np.ndarray:
+    """A variable of the path at the first phi_init, or as it is where it has no such dimension."""
+    return (var.isel(phi_init=0) if "phi_init" in var.dims else var).values
+
+
 @styled
 def addition_figure(ds, units: PhysicalUnits = NONE) -> Figure:
     """Fig. 3-style panels per stress: (a) phi and phi_m vs alpha, (b) eta_r vs alpha, (c) eta_r vs phi.
@@ -91,8 +96,12 @@ def addition_figure(ds, units: PhysicalUnits = NONE) -> Figure:
     nrow = len(stresses)
     fig = Figure(figsize=(11.0, 3.6 * nrow), layout="constrained")
     outer = fig.add_gridspec(nrow, 3)
-    arrow = (r"adding small particles $\rightarrow$" if scenario == "fines"
-             else r"$\leftarrow$ adding large particles")
+    arrow = {"fines": r"adding small particles $\rightarrow$", "coarse": r"$\leftarrow$ adding large particles",
+             "psd": r"adding the second powder $\rightarrow$"}.get(scenario, "")
+    # the path's coordinate: alpha for two species; for two powders (susp predict psd --add) the
+    # fraction of the solids that is the added powder
+    x_label, x_sym = ((r"$x_\mathrm{add}$ (fraction of the solids that is the added powder)", r"$x_\mathrm{add}$")
+                      if scenario == "psd" else (ALPHA_LABEL, r"$\alpha$"))
     letters = iter("abcdefghijklmnopqrstuvwxyz" * 4)
     for row, s in enumerate(stresses):
         sub = ds.sel(stress=s)
@@ -100,9 +109,9 @@ def addition_figure(ds, units: PhysicalUnits = NONE) -> Figure:
         eta_r = sub["eta_r"].values
         eta = eta_r * units.viscosity_scale  # what the viscosity axes show: eta_r, or eta in Pa s
         jam = sub["jammed"].values.astype(bool)
-        pm = sub["phi_m"].isel(phi_init=0).values
-        j0 = sub["phi_j0"].isel(phi_init=0).values
-        jmu = sub["phi_jmu"].isel(phi_init=0).values
+        # the packing of the mixture along the path: the same for every phi_init (a PSD
+        # addition stores it once, without that dimension)
+        pm, j0, jmu = (_first_phi_init(sub[v]) for v in ("phi_m", "phi_j0", "phi_jmu"))
 
         # (a) phi and phi_m against alpha
         ax = fig.add_subplot(outer[row, 0])
@@ -117,7 +126,7 @@ def addition_figure(ds, units: PhysicalUnits = NONE) -> Figure:
         finite_phi = phi[np.isfinite(phi)]
         ax.set_ylim(max(0.0, finite_phi.min() - 0.03), min(1.0, max(np.nanmax(pm), np.nanmax(j0)) + 0.08))
         ax.set_xlim(0, 1)
-        ax.set_xlabel(ALPHA_LABEL)
+        ax.set_xlabel(x_label)
         ax.set_ylabel(LABELS["phi_and_phi_m"])
         ax.set_title(f"({next(letters)}) {value_label('stress', s)}{units.stress_text(s)}: " + r"$\phi$ and $\phi_m$",
                      loc="left")
@@ -128,7 +137,7 @@ def addition_figure(ds, units: PhysicalUnits = NONE) -> Figure:
 
         ylim = tuple(v * units.viscosity_scale for v in _eta_ylim(eta_r))
         # (b) eta_r against alpha and (c) eta_r against phi, each with its jammed strip
-        for col, (xs, xlabel, what) in enumerate(((np.broadcast_to(alpha, phi.shape), ALPHA_LABEL, r"$\alpha$"),
+        for col, (xs, xlabel, what) in enumerate(((np.broadcast_to(alpha, phi.shape), x_label, x_sym),
                                                   (phi, PHI_LABEL, r"$\phi$")), start=1):
             cell = outer[row, col].subgridspec(2, 1, height_ratios=[0.04 + 0.035 * len(p0s), 1],
                                                hspace=0.03)
@@ -171,11 +180,14 @@ def addition_figure(ds, units: PhysicalUnits = NONE) -> Figure:
                 _strip_style(strip)
             strip.set_title(f"({next(letters)}) {value_label('stress', s)}{units.stress_text(s)}: "
                             + (r"$\eta$" if units.eta0_pa_s else r"$\eta_r$") + " against " + what, loc="left")
-    title = ("Adding small particles to a suspension of large ones" if scenario == "fines"
-             else "Adding large particles to a suspension of small ones")
+    title = {"fines": "Adding small particles to a suspension of large ones",
+             "coarse": "Adding large particles to a suspension of small ones",
+             "psd": f"Adding {ds.attrs.get('added_powder', 'a second powder')} to "
+                    f"{ds.attrs.get('initial_powder', 'a powder')}"}[scenario]
+    what_mix = "" if scenario == "psd" else f"{value_label('delta', ds.attrs.get('delta', float('nan')))}, "
     path = {"fixed-liquid": "liquid volume fixed", "replace-liquid": "total volume fixed (added particles replace liquid)",
             "constant-phi": r"$\phi$ fixed (added particles replace the initial species)"}.get(ds.attrs.get("path"), "")
-    fig.suptitle(f"{title}: {value_label('delta', ds.attrs.get('delta', float('nan')))}, {path}\n"
+    fig.suptitle(f"{title}: {what_mix}{path}\n"
                  f"{_short_packing(ds.attrs.get('packing_summary', ds.attrs.get('packing_model', '')))}")
     return fig
 
