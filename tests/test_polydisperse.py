@@ -243,13 +243,19 @@ def test_two_class_psd_is_a_bidisperse_suspension():
 # ----------------------------------------------------------------------------- the command
 
 
-def test_simulate_lognormal_cli(tmp_path, capsys):
+REPO = __import__("pathlib").Path(__file__).resolve().parent.parent
+
+
+@pytest.mark.parametrize("source", [["--lognormal", "10", "0.3", "--n-classes", "30"],
+                                    ["--psd", str(REPO / "configs" / "psd" / "glass_beads.csv")]])
+def test_simulate_psd_cli(tmp_path, capsys, source):
+    """A log-normal and the shipped powder file, as a user runs them."""
     import xarray as xr
 
     from cli_helpers import run
 
     out = tmp_path / "psd.nc"
-    rc, stdout, err = run(["simulate", "--lognormal", "10", "0.3", "--n-classes", "30", "--phi", "0.45",
+    rc, stdout, err = run(["simulate", *source, "--phi", "0.45",
                                  "--stress", "10", "--n-particles", "200", "--strain", "0.04",
                                  "--transient-strain", "0.01", "-o", str(out), "--plot", str(tmp_path / "s.png")],
                           capsys)
