@@ -92,15 +92,6 @@ def species_counts(n_particles: int, alpha: float, delta: float) -> tuple[int, i
 
 # ----------------------------------------------------------------------------- a PSD (polydisperse)
 
-def psd_box_side(n_particles: int, radius, volume_fraction, phi: float) -> float:
-    """Expected side L [a_S] of the cube holding N particles drawn from a PSD at phi
-    (the number-mean particle volume times N over phi)."""
-    nf = [x / r ** 3 for r, x in zip(radius, volume_fraction)]
-    tot = sum(nf)
-    m3 = sum(f / tot * r ** 3 for f, r in zip(nf, radius))
-    return (n_particles * 4.0 / 3.0 * math.pi * m3 / phi) ** (1.0 / 3.0)
-
-
 def psd_box_too_small(n_particles: int, radius, volume_fraction, phi: float, seed: int) -> str | None:
     """Why the N particles drawn from this PSD with this seed make a box too small
     for the engine, or None (the rule of :func:`box_too_small`, for the largest

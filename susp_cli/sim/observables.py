@@ -43,6 +43,8 @@ from typing import Any
 
 import numpy as np
 
+from susp_cli.sim import polydisperse  # numpy only: the moments of a sample's radii
+
 #: Size classes of the stress split.  The per-pair-class accumulators hold the
 #: pairs of three size classes in the order PAIR_CLASSES (``stress.pair_classes``).
 #: A polydisperse suspension (a PSD) books three volume-equal classes, F (fine),
@@ -325,10 +327,10 @@ def _default_table() -> list[Observable]:
         Observable("phi_realized", "1", "realised solids volume fraction", final=lambda p, s: s.phi_realized),
         *[Observable(f"radius_moment_{k}", "a_S" if k == 1 else f"a_S^{k}",
                      f"realised number moment M_{k} = mean(a^{k}) of the particle radii",
-                     final=lambda p, s, k=k: float(np.mean(s.radius ** k))) for k in (1, 2, 3)],
+                     final=lambda p, s, k=k: polydisperse.number_moments(s.radius)[k - 1]) for k in (1, 2, 3)],
         Observable("volume_mean_radius", "a_S", "realised volume-weighted mean radius sum a^4 / sum a^3 "
                                                 "(half the D[4,3] of laser diffraction)",
-                   final=lambda p, s: float(np.sum(s.radius ** 4) / np.sum(s.radius ** 3))),
+                   final=lambda p, s: polydisperse.volume_mean_radius(s.radius)),
         Observable("strain_reached", "1", "total strain reached", final=lambda p, s: s.strain),
         Observable("wall_time", "s", "wall-clock time of the job", final=lambda p, s: s.wall_time),
         # the split of a polydisperse run between its three size classes: after

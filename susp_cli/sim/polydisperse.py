@@ -17,7 +17,6 @@ sigma0 = F0/(6 pi a_S^2) and can be compared at the same ``stress``.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -78,12 +77,6 @@ def volume_mean_radius(radii: np.ndarray) -> float:
     """Volume-weighted mean radius sum a^4 / sum a^3 [a_S] (half the D[4,3])."""
     radii = np.asarray(radii, float)
     return float(np.sum(radii ** 4) / np.sum(radii ** 3))
-
-
-def mean_particle_volume(radius, volume_fraction) -> float:
-    """Number-mean particle volume (4/3 pi M_3) of a PSD [a_S^3]."""
-    nf = number_fractions(np.asarray(radius, float), volume_fraction)
-    return 4.0 / 3.0 * math.pi * float(np.sum(nf * np.asarray(radius, float) ** 3))
 
 
 def psd_state_point(psd) -> dict:
