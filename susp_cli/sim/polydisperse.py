@@ -17,7 +17,6 @@ sigma0 = F0/(6 pi a_S^2) and can be compared at the same ``stress``.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 # the PSD draw has its own random stream (the packing's is default_rng(seed))
