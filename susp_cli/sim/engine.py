@@ -43,10 +43,13 @@ from susp_cli.sim.lubrication import XX, XY, YY, ZZ
 from susp_cli.sim.neighbors import needs_rebuild_sheared, neighbor_pairs, pair_cutoff
 from susp_cli.sim.packing import min_particles_for_box, random_packing, species_counts
 from susp_cli.sim.params import SimParams
-from susp_cli.sim.solver import SPDSolver
+from susp_cli.sim.solver import FactorReuseSolver, SPDSolver
 from susp_cli.sim.stress import PAIR_CLASS_NAMES, hydro_stresslets, pair_classes
 
 SIX_PI = 6.0 * math.pi
+# Keep the factor of the resistance matrix over steps and solve by PCG with it
+# (FactorReuseSolver); False: factorize every step.
+FACTOR_REUSE = True
 
 # Per-sample accumulator layout and the sample columns: from the tables of
 # susp_cli.sim.observables (time integrals unless said otherwise there).
@@ -267,7 +270,7 @@ class Simulation:
     """One stress-controlled simulation.  ``run()`` advances to ``params.strain``."""
 
     def __init__(self, params: SimParams, state: SimState | None = None, solver: str = "auto",
-                 solver_threads: int | None = None):
+                 solver_threads: int | None = None, factor_reuse: bool = FACTOR_REUSE):
         self.p = params
         self.s = state if state is not None else initial_state(params)
         s = self.s
@@ -300,7 +303,10 @@ class Simulation:
         self.stress_factor = SIX_PI / self.volume
         # lubrication constants per species pair (bidisperse: 0 has radius 1 = a_S, 1 radius delta)
         self.consts = constants_table(*s.species_radii())
-        self.solver = SPDSolver(solver, threads=solver_threads)
+        # the factor of a step preconditions the next ones (FactorReuseSolver):
+        # the same solutions to the same residual, a fraction of the factorizations
+        self.solver = (FactorReuseSolver(solver, threads=solver_threads) if factor_reuse
+                       else SPDSolver(solver, threads=solver_threads))
         self.kn_fixed = params.kn is not None
         # the imposed stress and the critical load in the engine's force unit:
         # (stress, F0 = 1) at a finite stress, (1, inf) at stress 0, (1, 0) at

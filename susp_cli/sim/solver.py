@@ -52,6 +52,7 @@ is not the default); a backend named explicitly but not installed raises
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 
 import numpy as np
@@ -144,6 +145,12 @@ class _Backend:
     def forget_ordering(self) -> None:
         """The next set_pattern computes its ordering afresh (backends that reuse one)."""
 
+    def factor_cost(self) -> float | None:
+        """Cost of a factorization in units of one solve with it (two right-hand
+        sides), from the symbolic analysis of the current pattern; None where the
+        backend does not report it."""
+        return None
+
 
 # --------------------------------------------------------------------------- MKL PARDISO
 
@@ -221,6 +228,12 @@ class _PardisoBackend(_Backend):
             self._active = False
             self._factored = False
 
+    def threads_in_use(self) -> int:
+        """Threads PARDISO runs on (MKL's setting for its domain)."""
+        with contextlib.suppress(Exception):
+            return max(1, int(self._lib.MKL_Domain_Get_Max_Threads(ctypes.c_int(_MKL_DOMAIN_PARDISO))))
+        return 1
+
     def set_pattern(self, indptr, indices, n):
         self._release()
         n = int(n)
@@ -238,11 +251,13 @@ class _PardisoBackend(_Backend):
             self._perm = np.zeros(n, dtype=np.int32)
         self._iparm[4] = 1 if reuse else 2  # 1: use perm; 2: compute the ordering and return it in perm
         self._iparm[17] = -1  # ask for nnz(L) again (a reported value switches the report off)
+        self._iparm[18] = -1  # and for the factorization's flop count
         # Phase 11 (ordering + symbolic) does not read the values for SPD
         # matrices without scaling/matching; the identity-like ones keep it safe.
         self._call(11, np.ones(self._ja.size, dtype=self._dtype))
         self._active = True
         nnz_l = int(self._iparm[17])
+        self.nnz_l, self.factor_mflops = nnz_l, float(self._iparm[18])
         if reuse:
             self._perm_uses += 1
             if nnz_l > self.ORDERING_FILL_GROWTH * self._nnz_l_fresh:
@@ -302,6 +317,10 @@ def upper_residual(indptr, indices, data, x, b, r):
 RTOL_SINGLE = 1e-5
 
 
+# Solve flops per second over factorization flops per second (see factor_cost)
+FACTOR_FLOP_EFFICIENCY = 0.2
+
+
 class _Pardiso32Backend(_Backend):
     """MKL PARDISO in single precision, refined in double to a relative residual.
 
@@ -358,6 +377,33 @@ class _Pardiso32Backend(_Backend):
             # not positive definite in single precision: this step in double
             # (which raises if the matrix really is not SPD)
             self._factor_double()
+
+    def factor_cost(self) -> float | None:
+        # Flops of the factorization over those of a two-column solve
+        # (4 nnz(L) per column), times the solve's lower efficiency per flop:
+        # dense supernodal BLAS-3 runs ~5x faster per flop than a PCG
+        # iteration (triangular solves, memory-bound, plus the matrix product
+        # and the Python around them).  Measured on the engine's matrices with
+        # benchmarks/factor_reuse.py, AMD EPYC, one thread: a factorization
+        # took 17 PCG iterations' time at flops ratio 84 (delta 1.84, N 1000),
+        # 9 at 31 (delta 4, N 1000), 3 at 24 (delta 4, N 500).  Only this backend
+        # reports it: it already solves to rtol, so PCG to the same rtol keeps
+        # its accuracy; the double-precision backends are asked for exact
+        # solves and factorize every step.
+        # With several threads the factorization speeds up and the PCG
+        # iterations hardly do: count it as that many times cheaper.
+        single = self._single
+        if not getattr(single, "nnz_l", 0) or single.factor_mflops <= 0:
+            return None
+        return (FACTOR_FLOP_EFFICIENCY * 1e6 * single.factor_mflops / (8.0 * single.nnz_l)
+                / single.threads_in_use())
+
+    def precondition(self, b):
+        """The factor's solution without refinement (PCG corrects it): the
+        single-precision one, or the double one on a step that fell back."""
+        if self._use_double:
+            return self._double.solve(b)
+        return self._single.solve(b)
 
     def _factor_double(self) -> None:
         if self._double is None:
@@ -749,3 +795,200 @@ class SPDSolver:
         if not np.all(np.isfinite(x)):
             raise SolverError(f"{self.name}: non-finite solution, the matrix is not positive definite")
         return x
+
+
+# --------------------------------------------------------------------------- factor reuse
+
+@njit(cache=True)
+def upper_matvec(indptr, indices, data, x, y):
+    """y = A x for a symmetric A stored as its upper triangle (CSR); x, y of
+    shape (n, k)."""
+    nrow = indptr.shape[0] - 1
+    k = x.shape[1]
+    y[:, :] = 0.0
+    for row in range(nrow):
+        for p in range(indptr[row], indptr[row + 1]):
+            col = indices[p]
+            v = data[p]
+            for c in range(k):
+                y[row, c] += v * x[col, c]
+            if col != row:
+                for c in range(k):
+                    y[col, c] += v * x[row, c]
+
+
+# A PCG step costs at least 2 solves, a matrix product and, in practice, two
+# to four iterations: below this factorization cost (in solves) it does not
+# pay (benchmarks/factor_reuse.py: at F = 4.7, delta 4 and N 500, the reuse
+# ran 0.7 x as fast as factorizing every step).
+REUSE_MIN_FACTOR_COST = 7.0
+
+
+class FactorReuseSolver:
+    """An :class:`SPDSolver` that keeps its factor over several steps.
+
+    Between two steps the particles move by ~``disp_max`` (1e-3 a_S), so the
+    resistance matrix changes little and the factor of an earlier one is an
+    excellent preconditioner: the system is solved by preconditioned
+    conjugate gradients (the flexible variant, since a single-precision factor
+    is not exactly the inverse of anything symmetric) to the relative residual
+    ``rtol`` per column, the accuracy :class:`_Pardiso32Backend` refines to.
+
+    When to factorize again is decided on cost, counted in solves: a
+    factorization costs ``F`` (the backend's :meth:`_Backend.factor_cost`,
+    from the symbolic analysis), a PCG step 2 + its iterations (plus its
+    matrix products).  The factor is renewed at the next step once the last
+    step cost more than the average per step since the last factorization
+    (the optimal renewal rule for costs that grow with the factor's age); a
+    solve that would cost more than a fresh factorization is abandoned and
+    redone with one at once.  A backend that does not report ``F``, or an
+    ``F`` below ``REUSE_MIN_FACTOR_COST`` (a PCG step cannot pay), factorizes every step as
+    :class:`SPDSolver` does.  A factor stays usable across a neighbour-list
+    rebuild (the same 6N unknowns); the new pattern goes to the backend at the
+    next factorization.
+
+    The schedule depends only on the iteration counts and the symbolic
+    analysis, so runs are reproducible; :meth:`forget_ordering` (called at
+    every checkpoint) also forces a fresh factor, so that a run resumed from a
+    checkpoint continues bit for bit.  Non-SPD matrices are still refused: by
+    the backend when it factorizes, and by a breakdown of the iteration
+    (p.Ap <= 0), which forces a factorization.
+    """
+
+    def __init__(self, backend: str = "auto", threads: int | None = None, *, rtol: float = RTOL_SINGLE,
+                 max_iterations: int = 50):
+        self._inner = SPDSolver(backend, threads=threads)
+        self.name: str = self._inner.name
+        self.rtol = rtol
+        self.max_iterations = max_iterations
+        self._pattern = None        # the current pattern (indptr, indices, n), int64
+        self._inner_has_pattern = False
+        self._data = None
+        self._have_factor = False   # a factor (of this or an earlier matrix) exists
+        self._fresh = False         # the factor is of the current matrix
+        self._refactor = True       # factorize at the next factorize() call
+        self._cost_f = None         # a factorization, in solves
+        self._cost_mv = 0.0         # a product with the matrix, in solves
+        self._cost_since = 0.0      # solves spent since the last factorization
+        self._steps_since = 0
+        self.factorizations = 0
+        self.iterations = 0         # PCG iterations over all solves
+        self.last_iterations = 0
+        self.abandoned = 0          # PCG solves given up for a fresh factorization
+
+    def set_pattern(self, indptr: np.ndarray, indices: np.ndarray, n: int) -> None:
+        """As :meth:`SPDSolver.set_pattern`; the backend gets it at the next factorization."""
+        n = int(n)
+        if self._pattern is not None and n != self._pattern[2]:
+            self._refactor = True  # another size: the old factor is of no use
+        self._pattern = (np.ascontiguousarray(indptr, dtype=np.int64),
+                         np.ascontiguousarray(indices, dtype=np.int64), n)
+        self._inner_has_pattern = False
+        if not self._have_factor or self._refactor:
+            self._give_pattern()
+
+    def _give_pattern(self) -> None:
+        self._have_factor = self._fresh = False
+        self._inner.set_pattern(*self._pattern)  # validates the pattern
+        self._inner_has_pattern = True
+
+    def forget_ordering(self) -> None:
+        self._inner.forget_ordering()
+        self._refactor = True
+
+    def _reuse_pays(self) -> bool:
+        return self._cost_f is not None and self._cost_f >= REUSE_MIN_FACTOR_COST
+
+    def _factorize_now(self) -> None:
+        if not self._inner_has_pattern:
+            self._give_pattern()
+        self._have_factor = self._fresh = False
+        self._inner.factorize(self._data)
+        self._have_factor = self._fresh = True
+        b = self._inner._b
+        self._cost_f = b.factor_cost()
+        nnz_l = getattr(b, "nnz_l", 0) or getattr(getattr(b, "_single", None), "nnz_l", 0)
+        self._cost_mv = self._pattern[1].size / (2.0 * nnz_l) if nnz_l else 0.0
+        self._refactor = not self._reuse_pays()
+        self._cost_since = (self._cost_f or 0.0) + 1.0
+        self._steps_since = 1
+        self.factorizations += 1
+
+    def factorize(self, data: np.ndarray) -> None:
+        """Take the matrix values (pattern order, float64); factorize them
+        only when the schedule says so."""
+        if self._pattern is None:
+            raise SolverError("factorize() called before set_pattern()")
+        data = np.ascontiguousarray(data, dtype=np.float64)
+        if data.shape != self._pattern[1].shape:
+            raise ValueError(f"data must have shape ({self._pattern[1].size},), got {data.shape}")
+        self._data = data
+        self._fresh = False
+        if self._refactor or not self._have_factor:
+            self._factorize_now()
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """b of shape (n,) or (n, k); returns x with the same shape."""
+        if self._data is None or not self._have_factor:
+            raise SolverError("solve() called before a successful factorize()")
+        b = np.ascontiguousarray(b, dtype=np.float64)
+        n = self._pattern[2]
+        if b.ndim not in (1, 2) or b.shape[0] != n:
+            raise ValueError(f"b must have shape ({n},) or ({n}, k), got {b.shape}")
+        self.last_iterations = 0
+        if not self._fresh:
+            x = self._pcg(b.reshape(n, -1))
+            if x is not None:
+                return x.reshape(b.shape)
+            self.abandoned += 1
+            self._factorize_now()  # too dear or broke down: this step with its own factor
+        return self._inner.solve(b)
+
+    def _pcg(self, B: np.ndarray) -> np.ndarray | None:
+        ip, ix, _ = self._pattern
+        A = self._data
+        per_iteration = 1.0 + self._cost_mv
+        # beyond this many iterations a fresh factorization is cheaper for this step
+        cap = min(self.max_iterations, int((self._cost_f + 1.0 - 2.0 - self._cost_mv) / per_iteration))
+        M = getattr(self._inner._b, "precondition", self._inner._b.solve)
+        tol = self.rtol * np.sqrt((B * B).sum(axis=0))
+        X = M(B)          # the stale factor's solution
+        R = np.empty_like(B)
+        upper_residual(ip, ix, A, X, B, R)
+        Z = M(R)
+        P = Z.copy()
+        AP = np.empty_like(B)
+        rz = (R * Z).sum(axis=0)
+        it = 0
+        while True:
+            active = np.sqrt((R * R).sum(axis=0)) > tol   # columns still short of rtol
+            if not active.any():
+                break
+            if it >= cap:
+                self.iterations += it
+                return None
+            it += 1
+            upper_matvec(ip, ix, A, P, AP)
+            pap = (P * AP).sum(axis=0)
+            if not np.all(pap[active] > 0.0):
+                self.iterations += it
+                return None  # breakdown: the matrix is not SPD (or the iteration lost it)
+            alpha = np.where(active, rz / np.where(active, pap, 1.0), 0.0)
+            X += alpha * P
+            R -= alpha * AP
+            Z_new = M(R)
+            # flexible (Polak-Ribiere) beta: robust to a slightly nonlinear preconditioner
+            beta = np.where(active, (R * (Z_new - Z)).sum(axis=0) / np.where(active, rz, 1.0), 0.0)
+            Z = Z_new
+            rz = (R * Z).sum(axis=0)
+            P = Z + beta * P
+        if not np.all(np.isfinite(X)):
+            return None
+        self.last_iterations = it
+        self.iterations += it
+        cost = 2.0 + self._cost_mv + it * per_iteration
+        self._steps_since += 1
+        self._cost_since += cost
+        if cost * self._steps_since > self._cost_since:
+            self._refactor = True  # dearer than the average since the factorization: renew it
+        return X
