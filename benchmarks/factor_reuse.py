@@ -17,11 +17,11 @@ from __future__ import annotations
 import argparse
 import copy
 import os
-import platform
 import time
 from pathlib import Path
 
 from _results import append_rows
+from engine import cpu_model
 
 OUT = Path(__file__).resolve().parent / "results" / "factor_reuse.csv"
 
@@ -31,16 +31,6 @@ STATES = {
     # the bidisperse twin of the Pednekar check (configs/psd_check_twin.yaml)
     "delta1.84_a0.29_s100": dict(delta=1.8414, alpha=0.2877, phi=0.55, stress=100.0),
 }
-
-
-def cpu_model() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def one(state: str, n: int, steps: int) -> dict:

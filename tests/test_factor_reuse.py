@@ -53,6 +53,26 @@ def upper_parts(A):
     return U.indptr.astype(np.int64), U.indices.astype(np.int64), U.data.copy()
 
 
+def started(seed, n=N, backend="pardiso32"):
+    """A random SPD matrix and a solver with its pattern set."""
+    rng = np.random.default_rng(seed)
+    A = spd(rng, n=n)
+    solver = FactorReuseSolver(backend, threads=1)
+    ip, ix, _ = upper_parts(A)
+    solver.set_pattern(ip, ix, n)
+    return rng, A, solver
+
+
+def drift_and_solve(solver, A, rng, drift):
+    """The next step: A drifted, factorized (or not) and solved for one
+    right-hand side.  Returns (A, relative residual)."""
+    A = drifted(A, rng, drift)
+    solver.factorize(upper_parts(A)[2])
+    b = rng.standard_normal(A.shape[0])
+    x = solver.solve(b)
+    return A, relres(A, x[:, None], b[:, None])[0]
+
+
 def relres(A, x, b):
     return np.linalg.norm(A @ x - b, axis=0) / np.linalg.norm(b, axis=0)
 
@@ -60,11 +80,7 @@ def relres(A, x, b):
 @settings(max_examples=8, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), drift=st.sampled_from([1e-4, 1e-3, 1e-2]))
 def test_stale_factor_solves_every_step_to_rtol(seed, drift):
-    rng = np.random.default_rng(seed)
-    A = spd(rng)
-    solver = FactorReuseSolver("pardiso32", threads=1)
-    ip, ix, data = upper_parts(A)
-    solver.set_pattern(ip, ix, N)
+    rng, A, solver = started(seed)
     for step in range(12):
         if step == 6:  # a neighbour-list rebuild: a new pattern, the factor kept
             A = A + sp.diags(np.full(N - 1, 1e-3), 1) + sp.diags(np.full(N - 1, 1e-3), -1)
@@ -87,20 +103,10 @@ def test_stale_factor_solves_every_step_to_rtol(seed, drift):
 
 
 def test_the_factor_is_renewed_as_it_ages_and_a_large_change_forces_it():
-    rng = np.random.default_rng(7)
-    A = spd(rng)
-    solver = FactorReuseSolver("pardiso32", threads=1)
-    ip, ix, data = upper_parts(A)
-    solver.set_pattern(ip, ix, N)
-    counts = []
+    rng, A, solver = started(7)
     for _ in range(40):
-        A = drifted(A, rng, 2e-2)
-        ip, ix, data = upper_parts(A)
-        solver.factorize(data)
-        b = rng.standard_normal(N)
-        x = solver.solve(b)
-        assert relres(A, x[:, None], b[:, None])[0] <= S.RTOL_SINGLE
-        counts.append(solver.factorizations)
+        A, res = drift_and_solve(solver, A, rng, 2e-2)
+        assert res <= S.RTOL_SINGLE
     # renewed several times, but not every step, and always in time: no
     # solve had to be given up for a fresh factor
     assert 2 < solver.factorizations < 30
@@ -122,32 +128,18 @@ def test_the_factor_is_renewed_as_it_ages_and_a_large_change_forces_it():
 def test_without_a_reported_cost_every_step_is_factorized():
     if "superlu" not in S.available_backends():
         pytest.skip("needs scipy's superlu")
-    rng = np.random.default_rng(3)
-    A = spd(rng, n=120)
-    solver = FactorReuseSolver("superlu")
-    ip, ix, data = upper_parts(A)
-    solver.set_pattern(ip, ix, 120)
+    rng, A, solver = started(3, n=120, backend="superlu")
     for _ in range(5):
-        A = drifted(A, rng, 1e-3)
-        ip, ix, data = upper_parts(A)
-        solver.factorize(data)
-        b = rng.standard_normal(120)
-        x = solver.solve(b)
-        assert relres(A, x[:, None], b[:, None])[0] < 1e-10
+        A, res = drift_and_solve(solver, A, rng, 1e-3)
+        assert res < 1e-10
     assert solver.factorizations == 5 and solver.iterations == 0
 
 
 def test_a_matrix_that_is_not_positive_definite_is_refused_with_a_stale_factor():
-    rng = np.random.default_rng(11)
-    A = spd(rng)
-    solver = FactorReuseSolver("pardiso32", threads=1)
-    ip, ix, data = upper_parts(A)
-    solver.set_pattern(ip, ix, N)
+    rng, A, solver = started(11)
     for _ in range(3):
-        A = drifted(A, rng, 1e-3)
-        ip, ix, data = upper_parts(A)
-        solver.factorize(data)
-        solver.solve(rng.standard_normal(N))
+        A, res = drift_and_solve(solver, A, rng, 1e-3)
+        assert res <= S.RTOL_SINGLE
     assert solver.factorizations == 1  # the factor is stale from here on
     bad = A - sp.diags(np.where(np.arange(N) == 5, 2.0 * A.diagonal().max() * N, 0.0))
     ip, ix, data = upper_parts(bad.tocsr())
