@@ -167,7 +167,8 @@ def test_engine_with_reuse_follows_the_direct_trajectory():
         direct.step()
         reuse.step()
         assert reuse.last_shear_rate == pytest.approx(direct.last_shear_rate, rel=1e-3)
-    assert reuse.solver.factorizations < 40  # it did reuse
+    assert reuse.solver.factorizations < 40  # it did reuse, and says so
+    assert "factor reused" in reuse.solver.provenance and reuse.solver.provenance.startswith("pardiso32")
     # both are the same trajectory to the solver's tolerance
     assert np.abs(reuse.s.pos - direct.s.pos).max() < 1e-4
 

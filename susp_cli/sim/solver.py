@@ -876,6 +876,14 @@ class FactorReuseSolver:
         self.last_iterations = 0
         self.abandoned = 0          # PCG solves given up for a fresh factorization
 
+    @property
+    def provenance(self) -> str:
+        """How the solves were done, for the job file's ``solver`` attribute."""
+        if not self._reuse_pays():
+            return self.name
+        return (f"{self.name}, factor reused across steps (flexible PCG to relative residual "
+                f"{self.rtol:g}, renewed on cost)")
+
     def set_pattern(self, indptr: np.ndarray, indices: np.ndarray, n: int) -> None:
         """As :meth:`SPDSolver.set_pattern`; the backend gets it at the next factorization."""
         n = int(n)
