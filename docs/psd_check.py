@@ -27,6 +27,8 @@ import xarray as xr
 from susp_cli.analysis import realization_stats
 from susp_cli.plotting.common import save
 from susp_cli.plotting.style import LABELS, STYLE
+from susp_cli.plotting.style import fmt as stress_text  # 0, 100, inf
+from validation_numbers import fmt as value_text  # docs/ is on the path when run as a script
 
 DATA = Path(os.environ.get("SUSP_PSD_CHECK_DATA", Path(__file__).resolve().parent / "data"))
 
@@ -52,17 +54,10 @@ def relative_difference(a: dict, b: dict) -> tuple[float, float]:
 
 
 def fmt(st: dict) -> str:
-    if st["jammed"]:
-        return "jammed"
-    if not st["n"]:
+    """A point as in docs/validation_numbers.py, with its run count always shown."""
+    if not st["n"] and not st["jammed"]:
         return "-"
-    m, e = st["mean"], st["sem"]
-    digits = 2 if m < 10 else (1 if m < 100 else 0)
-    return f"{m:.{digits}f} +- {e:.{digits}f} ({st['n']} r)"
-
-
-def label(stress: float) -> str:
-    return "0" if stress == 0 else ("inf" if math.isinf(stress) else f"{stress:g}")
+    return value_text(st["mean"], st["sem"], st["jammed"]) + ("" if st["jammed"] else f" ({st['n']} r)")
 
 
 def table(psd: xr.Dataset, twin: xr.Dataset, pred: xr.Dataset | None) -> list[dict]:
@@ -87,7 +82,7 @@ def print_table(rows: list[dict]) -> None:
         diff = "-" if not np.isfinite(d) else f"{100 * d:+.1f} % +- {100 * e:.1f} %"
         nse = "-" if not (np.isfinite(d) and e > 0) else f"{abs(d) / e:.1f}"
         model = "-" if not np.isfinite(r["model"]) else f"{r['model']:.3g}"
-        print(f"| {r['phi']:g} | {label(r['stress'])} | {fmt(r['psd'])} | {fmt(r['twin'])} | {diff} | {nse} "
+        print(f"| {r['phi']:g} | {stress_text(r['stress'])} | {fmt(r['psd'])} | {fmt(r['twin'])} | {diff} | {nse} "
               f"| {model} |")
 
 
@@ -108,7 +103,7 @@ def figure(rows: list[dict], path: str, name: str = "PSD") -> None:
         model = np.array([r["model"] for r in rows])
         ax.plot(x, model, ls="none", marker="_", markersize=14, color="k", label="susp predict psd (model)")
         ax.set_yscale("log")
-        ax.set_xticks(x, [f"$\\phi$ {r['phi']:g}\n{label(r['stress'])}" for r in rows])
+        ax.set_xticks(x, [f"$\\phi$ {r['phi']:g}\n{stress_text(r['stress'])}" for r in rows])
         ax.set_xlabel(LABELS["stress"])
         ax.set_ylabel(LABELS["eta_r"])
         ax.legend(loc="upper left", frameon=False)

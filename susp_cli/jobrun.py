@@ -323,7 +323,7 @@ def run_job(params: SimParams, output: str | Path, *, checkpoint: str | Path | N
 
     final = sim.run(progress=progress, checkpoint=on_checkpoint if ck is not None else None,
                     snapshot=on_snapshot if snap is not None else None)
-    ds = job_dataset(params, final, getattr(sim.solver, "provenance", sim.solver.name))
+    ds = job_dataset(params, final, sim.solver.provenance)
     if sim.jam_reason:
         ds.attrs["jam_reason"] = sim.jam_reason
     if sim.image_note:

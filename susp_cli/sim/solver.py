@@ -151,6 +151,11 @@ class _Backend:
         backend does not report it."""
         return None
 
+    def precondition(self, b):
+        """The factor applied as a preconditioner (FactorReuseSolver): its solve,
+        without what a backend adds to make it exact."""
+        return self.solve(b)
+
 
 # --------------------------------------------------------------------------- MKL PARDISO
 
@@ -393,10 +398,13 @@ class _Pardiso32Backend(_Backend):
         # With several threads the factorization speeds up and the PCG
         # iterations hardly do: count it as that many times cheaper.
         single = self._single
-        if not getattr(single, "nnz_l", 0) or single.factor_mflops <= 0:
+        if not self.nnz_l or single.factor_mflops <= 0:
             return None
-        return (FACTOR_FLOP_EFFICIENCY * 1e6 * single.factor_mflops / (8.0 * single.nnz_l)
-                / single.threads_in_use())
+        return FACTOR_FLOP_EFFICIENCY * 1e6 * single.factor_mflops / (8.0 * self.nnz_l) / single.threads_in_use()
+
+    @property
+    def nnz_l(self) -> int:
+        return getattr(self._single, "nnz_l", 0)
 
     def precondition(self, b):
         """The factor's solution without refinement (PCG corrects it): the
@@ -782,6 +790,11 @@ class SPDSolver:
         self._b.factorize(data)
         self._factored = True
 
+    @property
+    def provenance(self) -> str:
+        """How the solves were done, for the job file's ``solver`` attribute."""
+        return self.name
+
     def solve(self, b: np.ndarray) -> np.ndarray:
         """b of shape (n,) or (n, k); returns x with the same shape."""
         if not self._factored:
@@ -798,24 +811,6 @@ class SPDSolver:
 
 
 # --------------------------------------------------------------------------- factor reuse
-
-@njit(cache=True)
-def upper_matvec(indptr, indices, data, x, y):
-    """y = A x for a symmetric A stored as its upper triangle (CSR); x, y of
-    shape (n, k)."""
-    nrow = indptr.shape[0] - 1
-    k = x.shape[1]
-    y[:, :] = 0.0
-    for row in range(nrow):
-        for p in range(indptr[row], indptr[row + 1]):
-            col = indices[p]
-            v = data[p]
-            for c in range(k):
-                y[row, c] += v * x[col, c]
-            if col != row:
-                for c in range(k):
-                    y[col, c] += v * x[row, c]
-
 
 # A PCG step costs at least 2 solves, a matrix product and, in practice, two
 # to four iterations: below this factorization cost (in solves) it does not
@@ -873,7 +868,6 @@ class FactorReuseSolver:
         self._steps_since = 0
         self.factorizations = 0
         self.iterations = 0         # PCG iterations over all solves
-        self.last_iterations = 0
         self.abandoned = 0          # PCG solves given up for a fresh factorization
 
     @property
@@ -913,9 +907,9 @@ class FactorReuseSolver:
         self._have_factor = self._fresh = False
         self._inner.factorize(self._data)
         self._have_factor = self._fresh = True
-        b = self._inner._b
-        self._cost_f = b.factor_cost()
-        nnz_l = getattr(b, "nnz_l", 0) or getattr(getattr(b, "_single", None), "nnz_l", 0)
+        self._cost_f = self._inner._b.factor_cost()
+        # a product with the matrix against a two-column solve: nnz(A_upper) / (2 nnz(L))
+        nnz_l = getattr(self._inner._b, "nnz_l", 0)
         self._cost_mv = self._pattern[1].size / (2.0 * nnz_l) if nnz_l else 0.0
         self._refactor = not self._reuse_pays()
         self._cost_since = (self._cost_f or 0.0) + 1.0
@@ -943,7 +937,6 @@ class FactorReuseSolver:
         n = self._pattern[2]
         if b.ndim not in (1, 2) or b.shape[0] != n:
             raise ValueError(f"b must have shape ({n},) or ({n}, k), got {b.shape}")
-        self.last_iterations = 0
         if not self._fresh:
             x = self._pcg(b.reshape(n, -1))
             if x is not None:
@@ -958,14 +951,15 @@ class FactorReuseSolver:
         per_iteration = 1.0 + self._cost_mv
         # beyond this many iterations a fresh factorization is cheaper for this step
         cap = min(self.max_iterations, int((self._cost_f + 1.0 - 2.0 - self._cost_mv) / per_iteration))
-        M = getattr(self._inner._b, "precondition", self._inner._b.solve)
+        M = self._inner._b.precondition
         tol = self.rtol * np.sqrt((B * B).sum(axis=0))
         X = M(B)          # the stale factor's solution
         R = np.empty_like(B)
         upper_residual(ip, ix, A, X, B, R)
         Z = M(R)
         P = Z.copy()
-        AP = np.empty_like(B)
+        zero = np.zeros_like(B)
+        NAP = np.empty_like(B)            # -A P, by the residual kernel with b = 0
         rz = (R * Z).sum(axis=0)
         it = 0
         while True:
@@ -976,14 +970,14 @@ class FactorReuseSolver:
                 self.iterations += it
                 return None
             it += 1
-            upper_matvec(ip, ix, A, P, AP)
-            pap = (P * AP).sum(axis=0)
+            upper_residual(ip, ix, A, P, zero, NAP)
+            pap = -(P * NAP).sum(axis=0)
             if not np.all(pap[active] > 0.0):
                 self.iterations += it
                 return None  # breakdown: the matrix is not SPD (or the iteration lost it)
             alpha = np.where(active, rz / np.where(active, pap, 1.0), 0.0)
             X += alpha * P
-            R -= alpha * AP
+            R += alpha * NAP
             Z_new = M(R)
             # flexible (Polak-Ribiere) beta: robust to a slightly nonlinear preconditioner
             beta = np.where(active, (R * (Z_new - Z)).sum(axis=0) / np.where(active, rz, 1.0), 0.0)
@@ -992,7 +986,6 @@ class FactorReuseSolver:
             P = Z + beta * P
         if not np.all(np.isfinite(X)):
             return None
-        self.last_iterations = it
         self.iterations += it
         cost = 2.0 + self._cost_mv + it * per_iteration
         self._steps_since += 1
