@@ -87,8 +87,11 @@ DEFAULT_OUT = HERE / "results" / "lfdem_compare"
 
 DELTA, ALPHA, PHI = 4.0, 0.25, 0.55
 KN_PER_STRESS = 100.0
-CODES = ("susp", "lfdem", "lfdem_rt")
-LFDEM_CODES = ("lfdem", "lfdem_rt")
+CODES = ("susp", "lfdem", "lfdem_rt", "lfdem_keep")
+LFDEM_CODES = ("lfdem", "lfdem_rt", "lfdem_keep")
+# lfdem_keep: LF_DEM built with its contact-history repair (benchmarks/README.md,
+# "LF_DEM loses tangential springs"), run with the lfdem parameters
+LFDEM_PARAMS = {"lfdem": "lfdem", "lfdem_rt": "lfdem_rt", "lfdem_keep": "lfdem"}
 
 # quantities compared (name in the per-run summary, label)
 QUANTITIES = (
@@ -193,10 +196,12 @@ def susp_to_lfdem_positions(pos: np.ndarray, L: float) -> np.ndarray:
     return out
 
 
-def write_lfdem_conf(path: Path, pos: np.ndarray, radius: np.ndarray, L: float) -> None:
+def write_lfdem_conf(path: Path, pos: np.ndarray, radius: np.ndarray, L: float, dispx: float = 0.0) -> None:
     """LF_DEM text configuration (Configuration.h readTxtBaseConfiguration):
-    two header lines (names, values; lx ly lz vf read, dispx/dispy default 0),
-    then ``x y z radius`` per particle."""
+    two header lines (names, values; lx ly lz vf and dispx read by name, dispy
+    default 0), then ``x y z radius`` per particle.  ``dispx`` is the
+    Lees-Edwards x shift of the image box above (susp's ``le_offset``: the
+    rotation about x keeps x and maps susp's +y image onto LF_DEM's +z one)."""
     p = susp_to_lfdem_positions(pos, L)
     small = radius < radius.max() - 1e-12 if radius.max() > radius.min() else np.ones(len(radius), bool)
     vol = 4.0 / 3.0 * np.pi * radius ** 3
@@ -204,14 +209,14 @@ def write_lfdem_conf(path: Path, pos: np.ndarray, radius: np.ndarray, L: float) 
     vf1 = vol[small].sum() / V
     vf2 = vol[~small].sum() / V
     with open(path, "w") as f:
-        f.write("# np1 np2 vf lx ly lz vf1 vf2 disp\n")
+        f.write("# np1 np2 vf lx ly lz vf1 vf2 dispx\n")
         f.write(f"# {int(small.sum())} {int((~small).sum())} {vf1 + vf2:.15g} {L:.15g} {L:.15g} {L:.15g} "
-                f"{vf1:.15g} {vf2:.15g} 0\n")
+                f"{vf1:.15g} {vf2:.15g} {dispx:.15g}\n")
         for (x, y, z), a in zip(p, radius):
             f.write(f"{x:.15g} {y:.15g} {z:.15g} {a:.15g}\n")
 
 
-def lfdem_parameters(stress: float, strain: float, code: str) -> str:
+def lfdem_parameters(stress: float, strain: float, code: str, every: float = 0.01) -> str:
     """LF_DEM parameter file (``key = value;``, comments ``/* */``)."""
     kn = kn_for(stress)
     lines = [
@@ -227,11 +232,12 @@ def lfdem_parameters(stress: float, strain: float, code: str) -> str:
         "integration_method = 0;",        # Euler
         "disp_max = 1e-3;",
         f"time_end = {strain:g}h;",       # h suffix under stress control = strain
-        "time_interval_output_data = 0.01h;",
+        f"time_interval_output_data = {every:g}h;",
         f"time_interval_output_config = {max(strain, 1.0):g}h;",
         "out_data_particle = false;",
         "out_data_interaction = false;",
     ]
+    code = LFDEM_PARAMS.get(code, code)
     if code == "lfdem":
         # dashpot = lubrication at contact (normal 1/delta_lub, tangential log(1/delta_lub))
         lines += ["contact_relaxation_time = -1cl;", "contact_relaxation_time_tan = -1cl;"]
@@ -305,14 +311,14 @@ def lfdem_series(d: dict, stress: float) -> dict:
     }
 
 
-def run_lfdem(binary: str, code: str, n: int, stress: float, seed: int, strain: float,
-              transient: float, workdir: str | None, keep: bool = False) -> dict:
-    from susp_cli.sim.engine import initial_state
-    p = sim_params(n, stress, seed, strain, transient)
-    st = initial_state(p)
-    wd = Path(tempfile.mkdtemp(prefix=f"lfdem_{code}_N{n}_S{stress:g}_s{seed}_", dir=workdir))
-    write_lfdem_conf(wd / "conf.dat", st.pos, st.radius, st.L)
-    (wd / "params.txt").write_text(lfdem_parameters(stress, strain, code))
+def run_lfdem_conf(binary: str, code: str, stress: float, strain: float, pos: np.ndarray, radius: np.ndarray,
+                   L: float, workdir: str | None, prefix: str, dispx: float = 0.0,
+                   every: float = 0.01) -> tuple[dict, dict, float, Path]:
+    """LF_DEM from one configuration (susp's axes) for ``strain``, data every
+    ``every`` strain: (data columns, series, wall time [s], run folder)."""
+    wd = Path(tempfile.mkdtemp(prefix=prefix, dir=workdir))
+    write_lfdem_conf(wd / "conf.dat", pos, radius, L, dispx)
+    (wd / "params.txt").write_text(lfdem_parameters(stress, strain, code, every))
     cmd = [os.path.abspath(binary), "-s", f"{stress:g}cl", "conf.dat", "params.txt"]
     t0 = time.perf_counter()
     with open(wd / "stdout.log", "w") as fo, open(wd / "stderr.log", "w") as fe:
@@ -322,7 +328,17 @@ def run_lfdem(binary: str, code: str, n: int, stress: float, seed: int, strain: 
     if rc != 0 or not datas:
         raise RuntimeError(f"LF_DEM failed (rc {rc}) in {wd}: {(wd / 'stderr.log').read_text()[-2000:]}")
     d = read_lfdem_data(datas[0])
-    ser = lfdem_series(d, stress)
+    return d, lfdem_series(d, stress), wall, wd
+
+
+def run_lfdem(binary: str, code: str, n: int, stress: float, seed: int, strain: float,
+              transient: float, workdir: str | None, keep: bool = False) -> dict:
+    from susp_cli.sim.engine import initial_state
+    p = sim_params(n, stress, seed, strain, transient)
+    st = initial_state(p)
+    d, ser, wall, wd = run_lfdem_conf(binary, code, stress, strain, st.pos, st.radius, st.L, workdir,
+                                      f"lfdem_{code}_N{n}_S{stress:g}_s{seed}_")
+    cmd = [os.path.abspath(binary), "-s", f"{stress:g}cl", "conf.dat", "params.txt"]
     t_file = sorted(wd.glob("t_*.dat"))
     n_steps = float("nan")
     if t_file:
@@ -529,18 +545,26 @@ def check_susp_instantaneous(n: int, stress: float, seed: int, strain: float = 0
     """Step susp by hand and record instantaneous values at the first step that
     crosses each multiple of ``every`` (LF_DEM writes the values of the step
     that lands on the output strain)."""
-    from susp_cli.sim.engine import Simulation, initial_state
-    import susp_cli.sim.engine as eng
+    from susp_cli.sim.engine import initial_state
     p = sim_params(n, stress, seed, max(strain, 0.3), 0.1)
-    st = initial_state(p)
+    return _step_and_record(p, initial_state(p), strain, every)
+
+
+def _step_and_record(p, st, strain: float, every: float) -> dict:
+    """Steps susp from ``st`` for ``strain`` and records the instantaneous
+    values at the first step that crosses each multiple of ``every`` past the
+    start (``every`` 0: at every step), each at the strain before the step
+    (the configuration its stress is computed on), relative to the start."""
+    from susp_cli.sim.engine import Simulation
     sim = Simulation(p, st, solver_threads=1, **_double_solver())
     out = {"strain": [], "eta_r": [], "shear_rate": [], "contacts_per_particle": [], "frictional_fraction": []}
+    g0 = st.strain
     nxt = every
     t0 = time.perf_counter()
-    while st.strain < strain + 1e-9:
-        g_before = st.strain
+    while st.strain - g0 < strain + 1e-9:
+        g_before = st.strain - g0
         sim.step()
-        if st.strain >= nxt - 1e-12:
+        if every <= 0 or st.strain - g0 >= nxt - 1e-12:
             ncon = int((sim._gap < 0).sum())
             nf = int(((sim._gap < 0) & (sim._fric > 0)).sum())
             out["strain"].append(g_before)
@@ -548,71 +572,106 @@ def check_susp_instantaneous(n: int, stress: float, seed: int, strain: float = 0
             out["shear_rate"].append(sim.last_shear_rate)
             out["contacts_per_particle"].append(2.0 * ncon / sim.n)
             out["frictional_fraction"].append(nf / ncon if ncon else float("nan"))
-            while nxt <= st.strain + 1e-12:
+            while every > 0 and nxt <= st.strain - g0 + 1e-12:
                 nxt += every
     out["wall_time"] = time.perf_counter() - t0
     out["n_steps"] = st.step
-    del eng
     return out
 
 
-def do_check(args) -> None:
+def sheared_configuration(n: int, stress: float, seed: int, strain: float, cache: Path) -> dict:
+    """susp's configuration after ``strain`` from the seed's packing (kept in
+    ``cache``, an .npz, so that a rerun compares from the same state)."""
+    if cache.exists():
+        with np.load(cache) as z:
+            return {k: z[k] for k in z.files}
+    from susp_cli.sim.engine import Simulation, initial_state
+    p = sim_params(n, stress, seed, strain, 0.5 * strain)
+    st = initial_state(p)
+    sim = Simulation(p, st, solver_threads=1, **_double_solver())
+    t0 = time.perf_counter()
+    sim.run()
+    conf = {"pos": st.pos.copy(), "radius": st.radius.copy(), "species": st.species.copy(),
+            "L": np.float64(st.L), "strain": np.float64(st.strain), "wall_time": np.float64(time.perf_counter() - t0)}
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    tmp = cache.with_suffix(".tmp.npz")
+    np.savez(tmp, **conf)
+    os.replace(tmp, cache)
+    return conf
+
+
+def do_dense_check(args) -> None:
+    """Step by step from a sheared state, where nearly every particle touches
+    another: susp shears the seed's packing for ``--from-strain``, then susp
+    and LF_DEM (and any ``--lfdem-variant``) continue from that configuration
+    for ``--check-strain`` with outputs every ``--check-every``.  Both start
+    with no tangential spring (LF_DEM's text configuration carries none) and
+    the same Lees-Edwards offset.  The first outputs, before the trajectories
+    part, compare the instantaneous stress of the same dense configuration."""
+    from susp_cli.sim.box import le_offset
+    from susp_cli.sim.engine import SimState
     out = Path(args.out)
+    variants = dict(v.split("=", 1) for v in (args.lfdem_variant or []))
     for n in args.n:
         for stress in args.stress:
             for seed in args.seeds:
-                key = f"check_N{n}_S{stress:g}_seed{seed}"
-                path = out / "check" / f"{key}.json"
-                if path.exists() and not args.force:
-                    res = json.loads(path.read_text())
-                else:
-                    res = {"n": n, "stress": stress, "seed": seed}
-                    res["susp"] = check_susp_instantaneous(n, stress, seed, args.check_strain)
-                    for code in args.codes:
-                        if code == "susp":
-                            continue
-                        r = run_lfdem(args.lfdem, code, n, stress, seed, args.check_strain, 0.1, args.workdir)
-                        res[code] = {k: r["series"][k] for k in ("strain", "eta_r", "shear_rate",
-                                                                 "contacts_per_particle", "frictional_fraction")}
-                        res[code]["wall_time"] = r["wall_time"]
-                        res[code]["n_steps"] = r["n_steps"]
-                    atomic_write_json(path, res)
-                print_check(res)
+                tag = f"N{n}_S{stress:g}_seed{seed}_from{args.from_strain:g}"
+                path = out / "check" / f"dense_{tag}.json"
+                conf = sheared_configuration(n, stress, seed, args.from_strain,
+                                             out / "check" / f"dense_{tag}_conf.npz")
+                res = json.loads(path.read_text()) if path.exists() and not args.force else {}
+                res.update({"n": n, "stress": stress, "seed": seed, "from_strain": args.from_strain,
+                            "every": args.check_every, "check_strain": args.check_strain})
+                L, g0 = float(conf["L"]), float(conf["strain"])
+                p = sim_params(n, stress, seed, g0 + args.check_strain + 0.1, 0.1)
+                if "susp" not in res:
+                    st = SimState(pos=conf["pos"].copy(), radius=conf["radius"].copy(),
+                                  species=conf["species"].copy(), L=L, strain=g0, kn=kn_for(stress))
+                    # every step: compared at LF_DEM's output strains by interpolation
+                    res["susp"] = _step_and_record(p, st, args.check_strain, 0.0)
+                runs = [(c, args.lfdem, c) for c in args.codes if c != "susp"]
+                runs += [(name, path_, "lfdem") for name, path_ in variants.items()]
+                for name, binary, code in runs:
+                    if name in res:
+                        continue
+                    if not binary:
+                        raise SystemExit("--lfdem PATH is needed to run LF_DEM")
+                    _, ser, wall, wd = run_lfdem_conf(binary, code, stress, args.check_strain, conf["pos"],
+                                                      conf["radius"], L, args.workdir, f"dense_{name}_{tag}_",
+                                                      dispx=le_offset(g0, L), every=args.check_every)
+                    shutil.rmtree(wd, ignore_errors=True)
+                    res[name] = {k: [float(v) for v in ser[k]] for k in
+                                 ("strain", "eta_r", "shear_rate", "contacts_per_particle", "frictional_fraction")}
+                    res[name].update({"wall_time": wall, "binary": os.path.abspath(binary), "params": code})
+                atomic_write_json(path, res)
+                print_dense_check(res)
 
 
-def print_check(res: dict) -> None:
-    codes = [c for c in ("susp",) + LFDEM_CODES if c in res]
-    print(f"\nstep-by-step check N={res['n']} stress={res['stress']:g} seed={res['seed']}"
-          f"  (instantaneous eta_r / contacts per particle at each 0.01 strain)")
-    hdr = f"{'strain':>7}" + "".join(f" {c + ' eta':>12} {c + ' Z':>9}" for c in codes)
-    if "lfdem" in codes:
-        hdr += f" {'rel.diff':>9}"
-    print(hdr)
+def print_dense_check(res: dict) -> None:
+    """The table of a dense check: each LF_DEM variant at its output strains,
+    susp's every-step series interpolated there (linear in strain)."""
+    lf = [c for c in res if isinstance(res[c], dict) and c != "susp"]
+    print(f"\ndense check N={res['n']} stress={res['stress']:g} seed={res['seed']} from strain "
+          f"{res['from_strain']:g}: instantaneous eta_r (contacts per particle, frictional fraction) at "
+          f"the strain since the common start")
+    print(f"{'strain':>8} {'susp':>10} {'Z':>6} {'ff':>6}" + "".join(f" {c:>10} {c + '/susp':>14}" for c in lf))
     s = res["susp"]
-    lf = {c: res[c] for c in codes if c != "susp"}
-    for k in range(len(s["strain"])):
-        g = 0.01 * (k + 1)
-        line = f"{g:7.2f}"
-        for c in codes:
+    gs = np.asarray(s["strain"], float)
+    ref = lf[0] if lf else None
+    if ref is None:
+        return
+    for k, g in enumerate(res[ref]["strain"]):
+        if g > gs[-1] + 1e-12:
+            break
+        eta_s = float(np.interp(g, gs, s["eta_r"]))
+        z = float(np.interp(g, gs, s["contacts_per_particle"]))
+        ff = float(np.interp(g, gs, s["frictional_fraction"]))
+        line = f"{g:8.4f} {eta_s:10.5g} {z:6.3f} {ff:6.3f}"
+        for c in lf:
             d = res[c]
-            gs = np.asarray(d["strain"], float)
-            # the row of each code for this output strain
-            if c == "susp":
-                i = k
-            else:
-                i = int(np.argmin(np.abs(gs - g)))
-                if abs(gs[i] - g) > 0.004:
-                    line += f" {'':>12} {'':>9}"
-                    continue
-            line += f" {d['eta_r'][i]:12.5g} {d['contacts_per_particle'][i]:9.4g}"
-        if "lfdem" in lf:
-            gs = np.asarray(lf["lfdem"]["strain"], float)
-            i = int(np.argmin(np.abs(gs - g)))
-            if abs(gs[i] - g) <= 0.004:
-                line += f" {s['eta_r'][k] / lf['lfdem']['eta_r'][i] - 1:9.2%}"
+            i = int(np.argmin(np.abs(np.asarray(d["strain"], float) - g)))
+            line += f" {d['eta_r'][i]:10.5g} {d['eta_r'][i] / eta_s - 1:14.2%}"
         print(line)
-    for c in codes:
-        print(f"  {c}: wall {res[c].get('wall_time', float('nan')):.1f} s, steps {res[c].get('n_steps')}")
 
 
 # ---------------------------------------------------------------------------
@@ -757,10 +816,13 @@ def do_runs(args) -> None:
                         if code == "susp":
                             res = run_susp(n, stress, seed, args.strain, args.transient)
                         else:
-                            if not args.lfdem:
-                                raise SystemExit("--lfdem PATH is needed to run LF_DEM")
-                            res = run_lfdem(args.lfdem, code, n, stress, seed, args.strain,
+                            binary = args.lfdem_keep if code == "lfdem_keep" else args.lfdem
+                            if not binary:
+                                raise SystemExit(f"{'--lfdem-keep' if code == 'lfdem_keep' else '--lfdem'} PATH "
+                                                 f"is needed to run {code}")
+                            res = run_lfdem(binary, code, n, stress, seed, args.strain,
                                             args.transient, args.workdir)
+                            res["binary"] = os.path.abspath(binary)
                     except Exception as e:  # keep going with the other runs
                         print(f"[fail] {key}: {e}", flush=True)
                         continue
@@ -953,6 +1015,8 @@ def main(argv=None) -> int:
     ap.add_argument("--transient", type=float, default=2.0)
     ap.add_argument("--out", default=str(DEFAULT_OUT))
     ap.add_argument("--workdir", default=None, help="where LF_DEM's temporary run folders go (default: system tmp)")
+    ap.add_argument("--lfdem-keep", help="path to an LF_DEM binary with the contact-history repair "
+                                         "(benchmarks/README.md), for --codes lfdem_keep")
     ap.add_argument("--only", choices=("susp", "lfdem"), default=None)
     ap.add_argument("--codes", nargs="+", choices=CODES, default=["susp", "lfdem"],
                     help="lfdem: dashpot = lubrication at contact (susp's model); lfdem_rt: LF_DEM's default "
@@ -960,6 +1024,12 @@ def main(argv=None) -> int:
     ap.add_argument("--report", action="store_true", help="only tabulate the finished runs")
     ap.add_argument("--check", action="store_true", help="step-by-step comparison of the first --check-strain")
     ap.add_argument("--check-strain", type=float, default=0.2)
+    ap.add_argument("--dense-check", action="store_true",
+                    help="step-by-step comparison from a state susp sheared for --from-strain (springs reset)")
+    ap.add_argument("--from-strain", type=float, default=2.0)
+    ap.add_argument("--check-every", type=float, default=0.001)
+    ap.add_argument("--lfdem-variant", action="append", metavar="NAME=PATH",
+                    help="--dense-check: also run this LF_DEM binary with the 'lfdem' parameters")
     ap.add_argument("--pairs", action="store_true",
                     help="static two-sphere test of the hydrodynamics (eta_r - 1 of one pair, both codes)")
     ap.add_argument("--collision", action="store_true",
@@ -975,6 +1045,9 @@ def main(argv=None) -> int:
         return 0
     if args.check:
         do_check(args)
+        return 0
+    if args.dense_check:
+        do_dense_check(args)
         return 0
     if args.pairs:
         do_pairs(args)
