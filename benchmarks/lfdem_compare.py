@@ -961,19 +961,21 @@ def plot(rows: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
     mk = {500: "o", 1000: "s"}
-    for lc, col in (("lfdem", "C1"), ("lfdem_rt", "C2")):
+    names = {"lfdem": "lub dashpot", "lfdem_rt": "t_r 1e-3", "lfdem_keep": "springs kept"}
+    shift = {"lfdem": 1.0, "lfdem_rt": 1.03, "lfdem_keep": 1.06}
+    for lc, col in (("lfdem", "C1"), ("lfdem_rt", "C2"), ("lfdem_keep", "C3")):
         for n in sorted({r["n"] for r in rows}):
             sel = sorted([r for r in rows if r["quantity"] == "eta_r" and r["lfdem_variant"] == lc
                           and r["n"] == n and "diff" in r], key=lambda r: r["stress"])
             if not sel:
                 continue
             s = np.array([r["stress"] for r in sel])
-            ax1.errorbar(s * (1.03 if lc == "lfdem_rt" else 1.0), [r["lfdem_mean"] for r in sel],
+            ax1.errorbar(s * shift[lc], [r["lfdem_mean"] for r in sel],
                          [r["lfdem_se"] for r in sel], fmt=mk.get(n, "^") + "--", color=col, capsize=3,
-                         label=f"LF_DEM ({'t_r 1e-3' if lc == 'lfdem_rt' else 'lub dashpot'}) N={n}")
-            ax2.errorbar(s * (1.03 if lc == "lfdem_rt" else 1.0), [100 * r["rel_diff"] for r in sel],
+                         label=f"LF_DEM ({names[lc]}) N={n}")
+            ax2.errorbar(s * shift[lc], [100 * r["rel_diff"] for r in sel],
                          [100 * r["rel_diff_se"] for r in sel], fmt=mk.get(n, "^") + "-", color=col, capsize=3,
-                         label=f"vs LF_DEM {'t_r 1e-3' if lc == 'lfdem_rt' else 'lub dashpot'} N={n}")
+                         label=f"vs LF_DEM {names[lc]} N={n}")
     for n in sorted({r["n"] for r in rows}):
         seen = {}
         for r in rows:
