@@ -678,7 +678,7 @@ def print_dense_check(res: dict) -> None:
 # two-sphere hydrodynamics (static: the stress of one configuration)
 # ---------------------------------------------------------------------------
 def do_pairs(args) -> None:
-    """eta_r - 1 of two spheres (no contact) in a periodic box, both codes.
+    """eta_r - 1 of two spheres (apart, or overlapping with --pair-gaps < 0) in a periodic box, both codes.
 
     Separates hydrodynamic differences from the contact model: for each pair
     (small-small, small-large, large-large), gap and orientation n (in susp's
@@ -692,7 +692,7 @@ def do_pairs(args) -> None:
     rows = []
     print(f"{'a_i':>4} {'a_j':>4} {'gap':>5} {'n':>10} {'LF_DEM eta-1':>13} {'susp eta-1':>13} {'susp/LF_DEM':>11}")
     for a0, a1 in ((1.0, 1.0), (1.0, 4.0), (4.0, 4.0)):
-        for h in (0.05, 0.3):
+        for h in args.pair_gaps:
             for nv in ((1, 1, 0), (1, 0, 0), (1, 0, 1)):
                 n = np.array(nv, float) / np.linalg.norm(nv)
                 c = np.full(3, L / 2)
@@ -721,7 +721,10 @@ def do_pairs(args) -> None:
                              "ratio": ratio})
                 print(f"{a0:4g} {a1:4g} {h:5g} {str(nv):>10} {e_l - 1:13.5e} {e_s - 1:13.5e} {ratio:11.4f}",
                       flush=True)
-    atomic_write_json(Path(args.out) / "check" / "pairs.json", rows)
+    name = "pairs.json" if list(args.pair_gaps) == [0.05, 0.3] else \
+        "pairs_" + "_".join(f"{h:g}" for h in args.pair_gaps) + ".json"
+    atomic_write_json(Path(args.out) / "check" / name, {"lfdem": os.path.abspath(args.lfdem), "rows": rows}
+                      if name != "pairs.json" else rows)
 
 
 # ---------------------------------------------------------------------------
@@ -1034,6 +1037,8 @@ def main(argv=None) -> int:
                     help="--dense-check: also run this LF_DEM binary with the 'lfdem' parameters")
     ap.add_argument("--pairs", action="store_true",
                     help="static two-sphere test of the hydrodynamics (eta_r - 1 of one pair, both codes)")
+    ap.add_argument("--pair-gaps", type=float, nargs="+", default=[0.05, 0.3],
+                    help="--pairs: the surface gaps h [a_S]; negative: overlapping pairs (spring, dashpot)")
     ap.add_argument("--collision", action="store_true",
                     help="two-sphere dynamics: one sheared pair, approaching or overlapping, in both codes")
     ap.add_argument("--force", action="store_true", help="rerun even if a result exists")
