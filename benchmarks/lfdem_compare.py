@@ -593,10 +593,10 @@ def sheared_configuration(n: int, stress: float, seed: int, strain: float, cache
     sim.run()
     conf = {"pos": st.pos.copy(), "radius": st.radius.copy(), "species": st.species.copy(),
             "L": np.float64(st.L), "strain": np.float64(st.strain), "wall_time": np.float64(time.perf_counter() - t0)}
+    from susp_cli.atomic import atomic_path
     cache.parent.mkdir(parents=True, exist_ok=True)
-    tmp = cache.with_suffix(".tmp.npz")
-    np.savez(tmp, **conf)
-    os.replace(tmp, cache)
+    with atomic_path(cache) as tmp, open(tmp, "wb") as f:  # a file object: savez adds no suffix
+        np.savez(f, **conf)
     return conf
 
 
