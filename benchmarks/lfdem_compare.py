@@ -31,7 +31,10 @@ the frictional fraction and the mean largest overlap; writes
 
 ``--check`` is the step-by-step test of the mapping: both codes from the same
 packing to strain 0.2, the instantaneous eta_r (and shear rate, contact
-number) at every 0.01 strain side by side.
+number) at every 0.01 strain side by side.  ``--dense-check`` does the same
+from a configuration susp has sheared for ``--from-strain`` (many contacts,
+springs reset in both), with ``--lfdem-variant NAME=PATH`` for repaired
+copies of LF_DEM.
 
 LF_DEM variants (``--codes``):
 
@@ -39,6 +42,10 @@ LF_DEM variants (``--codes``):
   dashpot is then the lubrication resistance at h = 0 (normal 1/delta_lub,
   tangential log(1/delta_lub)), which is susp's model (docs/physics.md, "Resistance":
   the lubrication at contact is the contact's dashpot);
+* ``lfdem_keep``: the ``lfdem`` parameters run by ``--lfdem-keep PATH``, a
+  copy of LF_DEM repaired to keep a contact's tangential spring when its
+  interaction is moved in LF_DEM's vector (benchmarks/README.md, "LF_DEM
+  loses tangential springs");
 * ``lfdem_rt``: LF_DEM's default ``contact_relaxation_time = 1e-3`` (in the
   critical-load time unit): a normal dashpot ``4 k_n t_r`` in place of
   ``1/delta_lub`` (40 instead of 1000 at k_n = 1e4), the tangential one
