@@ -223,6 +223,28 @@ def write_lfdem_conf(path: Path, pos: np.ndarray, radius: np.ndarray, L: float, 
             f.write(f"{x:.15g} {y:.15g} {z:.15g} {a:.15g}\n")
 
 
+def write_lfdem_binary_conf(path: Path, pos: np.ndarray, radius: np.ndarray, L: float, dispx: float,
+                            pi: np.ndarray, pj: np.ndarray, ut: np.ndarray) -> None:
+    """LF_DEM binary configuration (Configuration.h readBinaryBaseConfiguration,
+    format 2): the positions of :func:`write_lfdem_conf` and, per contact, its
+    tangential stretch (LF_DEM's ``disp_tan``, displacement of p1 relative to
+    p0, as susp's ``ut`` for i < j), rotated into LF_DEM's axes.  Read with
+    LF_DEM's ``-n`` option.  Pairs with no stretch are left out."""
+    import struct
+    p = susp_to_lfdem_positions(pos, L)
+    keep = np.flatnonzero(np.abs(ut).sum(axis=1) > 0)
+    vol = (4.0 / 3.0 * np.pi * radius ** 3).sum() / L ** 3
+    with open(path, "wb") as f:
+        f.write(struct.pack("<iiidddddd", -1, 2, len(radius), vol, L, L, L, dispx, 0.0))
+        for (x, y, z), a in zip(p, radius):
+            f.write(struct.pack("<dddd", x, y, z, a))
+        f.write(struct.pack("<I", len(keep)))
+        for k in keep:
+            u = ut[k]
+            # the rotation about x of susp_to_lfdem_positions, for a vector: (x, -z, y)
+            f.write(struct.pack("<IIdddddd", int(pi[k]), int(pj[k]), u[0], -u[2], u[1], 0.0, 0.0, 0.0))
+
+
 def lfdem_parameters(stress: float, strain: float, code: str, every: float = 0.01) -> str:
     """LF_DEM parameter file (``key = value;``, comments ``/* */``)."""
     kn = kn_for(stress)
@@ -320,13 +342,19 @@ def lfdem_series(d: dict, stress: float) -> dict:
 
 def run_lfdem_conf(binary: str, code: str, stress: float, strain: float, pos: np.ndarray, radius: np.ndarray,
                    L: float, workdir: str | None, prefix: str, dispx: float = 0.0,
-                   every: float = 0.01) -> tuple[dict, dict, float, Path]:
+                   every: float = 0.01, springs=None) -> tuple[dict, dict, float, Path]:
     """LF_DEM from one configuration (susp's axes) for ``strain``, data every
-    ``every`` strain: (data columns, series, wall time [s], run folder)."""
+    ``every`` strain: (data columns, series, wall time [s], run folder).
+    ``springs`` = (pi, pj, ut): start with these tangential stretches (binary
+    configuration)."""
     wd = Path(tempfile.mkdtemp(prefix=prefix, dir=workdir))
-    write_lfdem_conf(wd / "conf.dat", pos, radius, L, dispx)
+    if springs is None:
+        write_lfdem_conf(wd / "conf.dat", pos, radius, L, dispx)
+        cmd = [os.path.abspath(binary), "-s", f"{stress:g}cl", "conf.dat", "params.txt"]
+    else:
+        write_lfdem_binary_conf(wd / "conf.bin", pos, radius, L, dispx, *springs)
+        cmd = [os.path.abspath(binary), "-n", "-s", f"{stress:g}cl", "conf.bin", "params.txt"]
     (wd / "params.txt").write_text(lfdem_parameters(stress, strain, code, every))
-    cmd = [os.path.abspath(binary), "-s", f"{stress:g}cl", "conf.dat", "params.txt"]
     t0 = time.perf_counter()
     with open(wd / "stdout.log", "w") as fo, open(wd / "stderr.log", "w") as fe:
         rc = subprocess.call(cmd, cwd=wd, stdout=fo, stderr=fe)
@@ -599,7 +627,9 @@ def sheared_configuration(n: int, stress: float, seed: int, strain: float, cache
     t0 = time.perf_counter()
     sim.run()
     conf = {"pos": st.pos.copy(), "radius": st.radius.copy(), "species": st.species.copy(),
-            "L": np.float64(st.L), "strain": np.float64(st.strain), "wall_time": np.float64(time.perf_counter() - t0)}
+            "L": np.float64(st.L), "strain": np.float64(st.strain), "wall_time": np.float64(time.perf_counter() - t0),
+            # the pair list and its tangential stretches (for --with-springs)
+            "pi": st.pi.copy(), "pj": st.pj.copy(), "ut": st.ut.copy()}
     from susp_cli.atomic import atomic_path
     cache.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(cache) as tmp, open(tmp, "wb") as f:  # a file object: savez adds no suffix
@@ -623,17 +653,25 @@ def do_dense_check(args) -> None:
         for stress in args.stress:
             for seed in args.seeds:
                 tag = f"N{n}_S{stress:g}_seed{seed}_from{args.from_strain:g}"
+                conf_path = out / "check" / f"dense_{tag}_conf.npz"
+                if args.with_springs:
+                    tag += "_springs"
+                    if conf_path.exists() and "ut" not in np.load(conf_path).files:
+                        conf_path = out / "check" / f"dense_{tag}_conf.npz"  # an older cache without them
                 path = out / "check" / f"dense_{tag}.json"
-                conf = sheared_configuration(n, stress, seed, args.from_strain,
-                                             out / "check" / f"dense_{tag}_conf.npz")
+                conf = sheared_configuration(n, stress, seed, args.from_strain, conf_path)
+                springs = (conf["pi"], conf["pj"], conf["ut"]) if args.with_springs else None
                 res = json.loads(path.read_text()) if path.exists() and not args.force else {}
                 res.update({"n": n, "stress": stress, "seed": seed, "from_strain": args.from_strain,
-                            "every": args.check_every, "check_strain": args.check_strain})
+                            "every": args.check_every, "check_strain": args.check_strain,
+                            "with_springs": bool(args.with_springs)})
                 L, g0 = float(conf["L"]), float(conf["strain"])
                 p = sim_params(n, stress, seed, g0 + args.check_strain + 0.1, 0.1)
                 if "susp" not in res:
                     st = SimState(pos=conf["pos"].copy(), radius=conf["radius"].copy(),
                                   species=conf["species"].copy(), L=L, strain=g0, kn=kn_for(stress))
+                    if springs is not None:  # the stretches follow their pairs into the first list
+                        st.pi, st.pj, st.ut = (a.copy() for a in springs)
                     # every step: compared at LF_DEM's output strains by interpolation
                     res["susp"] = _step_and_record(p, st, args.check_strain, 0.0)
                 runs = [(c, args.lfdem, c) for c in args.codes if c != "susp"]
@@ -645,7 +683,8 @@ def do_dense_check(args) -> None:
                         raise SystemExit("--lfdem PATH is needed to run LF_DEM")
                     _, ser, wall, wd = run_lfdem_conf(binary, code, stress, args.check_strain, conf["pos"],
                                                       conf["radius"], L, args.workdir, f"dense_{name}_{tag}_",
-                                                      dispx=le_offset(g0, L), every=args.check_every)
+                                                      dispx=le_offset(g0, L), every=args.check_every,
+                                                      springs=springs)
                     shutil.rmtree(wd, ignore_errors=True)
                     res[name] = {k: [float(v) for v in ser[k]] for k in
                                  ("strain", "eta_r", "shear_rate", "contacts_per_particle", "frictional_fraction")}
@@ -1040,6 +1079,9 @@ def main(argv=None) -> int:
                     help="step-by-step comparison from a state susp sheared for --from-strain (springs reset)")
     ap.add_argument("--from-strain", type=float, default=2.0)
     ap.add_argument("--check-every", type=float, default=0.001)
+    ap.add_argument("--with-springs", action="store_true",
+                    help="--dense-check: both codes start with susp's tangential springs (LF_DEM from a binary "
+                         "configuration) instead of none")
     ap.add_argument("--lfdem-variant", action="append", metavar="NAME=PATH",
                     help="--dense-check: also run this LF_DEM binary with the 'lfdem' parameters")
     ap.add_argument("--pairs", action="store_true",
