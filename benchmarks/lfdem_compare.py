@@ -342,9 +342,9 @@ def lfdem_series(d: dict, stress: float) -> dict:
 
 def run_lfdem_conf(binary: str, code: str, stress: float, strain: float, pos: np.ndarray, radius: np.ndarray,
                    L: float, workdir: str | None, prefix: str, dispx: float = 0.0,
-                   every: float = 0.01, springs=None) -> tuple[dict, dict, float, Path]:
+                   every: float = 0.01, springs=None) -> tuple[dict, dict, float, Path, list]:
     """LF_DEM from one configuration (susp's axes) for ``strain``, data every
-    ``every`` strain: (data columns, series, wall time [s], run folder).
+    ``every`` strain: (data columns, series, wall time [s], run folder, command).
     ``springs`` = (pi, pj, ut): start with these tangential stretches (binary
     configuration)."""
     wd = Path(tempfile.mkdtemp(prefix=prefix, dir=workdir))
@@ -363,7 +363,15 @@ def run_lfdem_conf(binary: str, code: str, stress: float, strain: float, pos: np
     if rc != 0 or not datas:
         raise RuntimeError(f"LF_DEM failed (rc {rc}) in {wd}: {(wd / 'stderr.log').read_text()[-2000:]}")
     d = read_lfdem_data(datas[0])
-    return d, lfdem_series(d, stress), wall, wd
+    return d, lfdem_series(d, stress), wall, wd, cmd
+
+
+def lfdem_binary(args, code: str) -> str:
+    """The LF_DEM binary that runs ``code``: --lfdem-keep for lfdem_keep, else --lfdem."""
+    binary = args.lfdem_keep if code == "lfdem_keep" else args.lfdem
+    if not binary:
+        raise SystemExit(f"{'--lfdem-keep' if code == 'lfdem_keep' else '--lfdem'} PATH is needed to run {code}")
+    return binary
 
 
 def run_lfdem(binary: str, code: str, n: int, stress: float, seed: int, strain: float,
@@ -371,9 +379,8 @@ def run_lfdem(binary: str, code: str, n: int, stress: float, seed: int, strain: 
     from susp_cli.sim.engine import initial_state
     p = sim_params(n, stress, seed, strain, transient)
     st = initial_state(p)
-    d, ser, wall, wd = run_lfdem_conf(binary, code, stress, strain, st.pos, st.radius, st.L, workdir,
+    d, ser, wall, wd, cmd = run_lfdem_conf(binary, code, stress, strain, st.pos, st.radius, st.L, workdir,
                                       f"lfdem_{code}_N{n}_S{stress:g}_s{seed}_")
-    cmd = [os.path.abspath(binary), "-s", f"{stress:g}cl", "conf.dat", "params.txt"]
     t_file = sorted(wd.glob("t_*.dat"))
     n_steps = float("nan")
     if t_file:
@@ -674,14 +681,12 @@ def do_dense_check(args) -> None:
                         st.pi, st.pj, st.ut = (a.copy() for a in springs)
                     # every step: compared at LF_DEM's output strains by interpolation
                     res["susp"] = _step_and_record(p, st, args.check_strain, 0.0)
-                runs = [(c, args.lfdem, c) for c in args.codes if c != "susp"]
+                runs = [(c, lfdem_binary(args, c), c) for c in args.codes if c != "susp"]
                 runs += [(name, path_, "lfdem") for name, path_ in variants.items()]
                 for name, binary, code in runs:
                     if name in res:
                         continue
-                    if not binary:
-                        raise SystemExit("--lfdem PATH is needed to run LF_DEM")
-                    _, ser, wall, wd = run_lfdem_conf(binary, code, stress, args.check_strain, conf["pos"],
+                    _, ser, wall, wd, _ = run_lfdem_conf(binary, code, stress, args.check_strain, conf["pos"],
                                                       conf["radius"], L, args.workdir, f"dense_{name}_{tag}_",
                                                       dispx=le_offset(g0, L), every=args.check_every,
                                                       springs=springs)
@@ -865,10 +870,7 @@ def do_runs(args) -> None:
                         if code == "susp":
                             res = run_susp(n, stress, seed, args.strain, args.transient)
                         else:
-                            binary = args.lfdem_keep if code == "lfdem_keep" else args.lfdem
-                            if not binary:
-                                raise SystemExit(f"{'--lfdem-keep' if code == 'lfdem_keep' else '--lfdem'} PATH "
-                                                 f"is needed to run {code}")
+                            binary = lfdem_binary(args, code)
                             res = run_lfdem(binary, code, n, stress, seed, args.strain,
                                             args.transient, args.workdir)
                             res["binary"] = os.path.abspath(binary)
