@@ -34,7 +34,9 @@ packing to strain 0.2, the instantaneous eta_r (and shear rate, contact
 number) at every 0.01 strain side by side.  ``--dense-check`` does the same
 from a configuration susp has sheared for ``--from-strain`` (many contacts,
 springs reset in both), with ``--lfdem-variant NAME=PATH`` for repaired
-copies of LF_DEM.
+copies of LF_DEM.  ``--windows`` restarts LF_DEM from susp's full states
+(springs included) at ``--window-starts`` strains of one susp run and
+compares the means over the next ``--window-strain`` pair by pair.
 
 LF_DEM variants (``--codes``):
 
@@ -725,6 +727,154 @@ def print_dense_check(res: dict) -> None:
         print(line)
 
 
+def _window_states(n: int, stress: float, seed: int, starts: list[float], window: float, cache: Path) -> dict:
+    """susp's own run from the seed's packing to ``max(starts) + window``, with
+    its full state (positions, pair list, tangential stretches) at each start
+    strain.  The engine continues bit for bit from a checkpoint (it drops its
+    solver ordering there either way), so its window after a start is what a
+    restart of susp from that state gives.  Kept in ``cache`` (an .npz)."""
+    if cache.exists():
+        with np.load(cache) as z:
+            return {k: z[k] for k in z.files}
+    from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, initial_state
+    end = max(starts) + window
+    p = sim_params(n, stress, seed, end, min(starts)).model_copy(update={"checkpoint_interval": min(
+        np.diff(sorted({0.0, *starts}))) if len(starts) else 1e9})
+    st = initial_state(p)
+    _STRESS[id(st)] = stress
+    saved = {}
+
+    def checkpoint(s):
+        for g in starts:
+            if abs(s.strain - g) < 0.5 * p.output_interval and g not in saved:
+                saved[g] = {"pos": s.pos.copy(), "pi": s.pi.copy(), "pj": s.pj.copy(), "ut": s.ut.copy(),
+                            "strain": float(s.strain)}
+
+    sim = Simulation(p, st, solver_threads=1, **_double_solver())
+    t0 = time.perf_counter()
+    sim.run(checkpoint=checkpoint)
+    missing = [g for g in starts if g not in saved]
+    if missing:
+        raise RuntimeError(f"no checkpoint at strains {missing} (checkpoint interval {p.checkpoint_interval})")
+    col = SAMPLE_FIELDS.index
+    conf = {"radius": st.radius.copy(), "species": st.species.copy(), "L": np.float64(st.L),
+            "starts": np.asarray(starts, float), "wall_time": np.float64(time.perf_counter() - t0),
+            "samples_strain": st.samples[:, col("strain")].copy(),
+            "samples_eta_r": st.samples[:, col("eta_r")].copy(),
+            "samples_eta_r_contact": st.samples[:, col("eta_r_contact")].copy(),
+            "samples_z": st.samples[:, col("contacts_per_particle")].copy()}
+    for k, g in enumerate(starts):
+        for key, v in saved[g].items():
+            conf[f"w{k}_{key}"] = np.asarray(v)
+    from susp_cli.atomic import atomic_path
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(cache) as tmp, open(tmp, "wb") as f:
+        np.savez(f, **conf)
+    return conf
+
+
+def do_windows(args) -> None:
+    """Windows of ``--window-strain`` from common full states: susp shears the
+    seed's packing and keeps its state (springs included) at each
+    ``--window-starts`` strain; LF_DEM (each of ``--codes`` but susp) restarts
+    from each of those states.  susp's window is its own run after the start.
+    Both are sampled every 0.01 strain; the window means are compared pair by
+    pair, so that the common start takes out the state-to-state spread that
+    makes steady-state runs noisy."""
+    from susp_cli.sim.box import le_offset
+    out = Path(args.out)
+    starts = sorted(args.window_starts)
+    W = args.window_strain
+    for n in args.n:
+        for stress in args.stress:
+            for seed in args.seeds:
+                tag = f"N{n}_S{stress:g}_seed{seed}_w{W:g}"
+                conf = _window_states(n, stress, seed, starts, W, out / "check" / f"windows_{tag}_conf.npz")
+                path = out / "check" / f"windows_{tag}.json"
+                res = json.loads(path.read_text()) if path.exists() and not args.force else {}
+                res.update({"n": n, "stress": stress, "seed": seed, "window": W})
+                gs = np.asarray(conf["samples_strain"], float)
+                res["susp"] = {"strain": gs.tolist(), "eta_r": conf["samples_eta_r"].tolist(),
+                               "eta_r_contact": conf["samples_eta_r_contact"].tolist(),
+                               "contacts_per_particle": conf["samples_z"].tolist()}
+                L = float(conf["L"])
+                for code in (c for c in args.codes if c != "susp"):
+                    done = res.setdefault(code, {})
+                    for k, g in enumerate(conf["starts"]):
+                        key = f"{float(g):g}"
+                        if key not in done:
+                            g0 = float(conf[f"w{k}_strain"])
+                            springs = (conf[f"w{k}_pi"], conf[f"w{k}_pj"], conf[f"w{k}_ut"])
+                            _, ser, wall, wd, _ = run_lfdem_conf(
+                                lfdem_binary(args, code), code, stress, W, conf[f"w{k}_pos"], conf["radius"], L,
+                                args.workdir, f"win_{code}_{tag}_{key}_", dispx=le_offset(g0, L), every=0.01,
+                                springs=springs)
+                            shutil.rmtree(wd, ignore_errors=True)
+                            done[key] = {"start": g0, "wall_time": wall,
+                                         **{q: [float(v) for v in ser[q]] for q in
+                                            ("strain", "eta_r", "eta_r_contact", "contacts_per_particle")}}
+                            atomic_write_json(path, res)  # each window as it finishes: resumable
+                atomic_write_json(path, res)
+    print_windows(out, args.codes)
+
+
+def window_pairs(res: dict, code: str) -> list[dict]:
+    """Per start of one windows file: both codes' window means (samples past
+    the start, 0.01 strain apart: strain weighted) and, per tenth of the
+    window, the two means (to see whether a difference builds up)."""
+    s = res["susp"]
+    gs = np.asarray(s["strain"], float)
+    es = np.asarray(s["eta_r"], float)
+    W = float(res["window"])
+    rows = []
+    for key, w in sorted(res.get(code, {}).items(), key=lambda kv: float(kv[0])):
+        g0 = float(w["start"])
+        gl = np.asarray(w["strain"], float)
+        el = np.asarray(w["eta_r"], float)
+        sel_l = (gl > 1e-9) & (gl <= W + 1e-9)
+        sel_s = (gs > g0 + 1e-9) & (gs <= g0 + W + 1e-9)
+        if not sel_l.any() or not sel_s.any():
+            continue
+        tenth = []
+        for a in np.arange(0, W - 1e-9, W / 5):
+            ml = el[(gl > a + 1e-9) & (gl <= a + W / 5 + 1e-9)]
+            ms = es[(gs > g0 + a + 1e-9) & (gs <= g0 + a + W / 5 + 1e-9)]
+            tenth.append((float(ms.mean()) if len(ms) else np.nan, float(ml.mean()) if len(ml) else np.nan))
+        rows.append({"seed": res["seed"], "start": g0, "susp": float(es[sel_s].mean()),
+                     code: float(el[sel_l].mean()), "fifths": tenth})
+    return rows
+
+
+def print_windows(out: Path, codes) -> None:
+    files = sorted((Path(out) / "check").glob("windows_*_w*.json"))
+    for code in (c for c in codes if c != "susp"):
+        groups: dict = {}
+        for f in files:
+            res = json.loads(f.read_text())
+            groups.setdefault((res["n"], res["stress"], res["window"]), []).extend(window_pairs(res, code))
+        for (n, stress, W), rows in sorted(groups.items()):
+            if not rows:
+                continue
+            print(f"\nwindows N={n} stress={stress:g} window {W:g} strain, {code} against susp from susp's state "
+                  f"at each start (window means of eta_r)")
+            print(f"{'seed':>4} {'start':>6} {'susp':>9} {code:>11} {'rel':>8}   per fifth of the window: "
+                  f"{code}/susp - 1")
+            rel = []
+            fifths = []
+            for r in rows:
+                x = r[code] / r["susp"] - 1
+                rel.append(x)
+                fr = [b / a - 1 for a, b in r["fifths"]]
+                fifths.append(fr)
+                print(f"{r['seed']:4d} {r['start']:6.2f} {r['susp']:9.4g} {r[code]:11.4g} {x:8.1%}   "
+                      + " ".join(f"{v:+6.1%}" for v in fr))
+            rel = np.asarray(rel)
+            if len(rel) >= 2:
+                se = rel.std(ddof=1) / np.sqrt(len(rel))
+                print(f"mean {rel.mean():+.1%} +- {se:.1%} (s.e. over {len(rel)} windows; {rel.mean() / se:+.2f} s.e.)"
+                      + "   per fifth: " + " ".join(f"{v:+6.1%}" for v in np.nanmean(np.asarray(fifths), axis=0)))
+
+
 # ---------------------------------------------------------------------------
 # two-sphere hydrodynamics (static: the stress of one configuration)
 # ---------------------------------------------------------------------------
@@ -1086,6 +1236,11 @@ def main(argv=None) -> int:
                          "configuration) instead of none")
     ap.add_argument("--lfdem-variant", action="append", metavar="NAME=PATH",
                     help="--dense-check: also run this LF_DEM binary with the 'lfdem' parameters")
+    ap.add_argument("--windows", action="store_true",
+                    help="windows of --window-strain from susp's full states at --window-starts (springs "
+                         "included), LF_DEM restarted from each; window means compared pair by pair")
+    ap.add_argument("--window-starts", type=float, nargs="+", default=[2.0, 3.0, 4.0, 5.0])
+    ap.add_argument("--window-strain", type=float, default=0.5)
     ap.add_argument("--pairs", action="store_true",
                     help="static two-sphere test of the hydrodynamics (eta_r - 1 of one pair, both codes)")
     ap.add_argument("--pair-gaps", type=float, nargs="+", default=[0.05, 0.3],
@@ -1106,6 +1261,9 @@ def main(argv=None) -> int:
         return 0
     if args.dense_check:
         do_dense_check(args)
+        return 0
+    if args.windows:
+        do_windows(args)
         return 0
     if args.pairs:
         do_pairs(args)
