@@ -247,8 +247,45 @@ def write_lfdem_binary_conf(path: Path, pos: np.ndarray, radius: np.ndarray, L: 
             f.write(struct.pack("<IIdddddd", int(pi[k]), int(pj[k]), u[0], -u[2], u[1], 0.0, 0.0, 0.0))
 
 
-def lfdem_parameters(stress: float, strain: float, code: str, every: float = 0.01) -> str:
-    """LF_DEM parameter file (``key = value;``, comments ``/* */``)."""
+def read_lfdem_binary_conf(path: Path) -> dict:
+    """LF_DEM binary configuration, format 2 (Simulation::outputConfigurationBinary)
+    back in susp's axes: positions, radii, the Lees-Edwards x shift and, per
+    contact (i < j, sorted), the tangential stretch (the inverse rotation of
+    :func:`write_lfdem_binary_conf`)."""
+    import struct
+    b = Path(path).read_bytes()
+    sw, fmt, n = struct.unpack_from("<iii", b, 0)
+    if sw != -1 or fmt != 2:
+        raise ValueError(f"{path}: LF_DEM binary configuration format {fmt} (switch {sw}); 2 is read")
+    vf, lx, ly, lz, dispx, dispy = struct.unpack_from("<dddddd", b, 12)
+    off = 12 + 48
+    a = np.frombuffer(b, "<f8", 4 * n, off).reshape(n, 4)
+    off += 32 * n
+    (nc,) = struct.unpack_from("<I", b, off)
+    off += 4
+    rec = np.frombuffer(b, np.dtype([("p0", "<u4"), ("p1", "<u4"), ("d", "<f8", 6)]), nc, off)
+    L = lx
+    pos = np.empty((n, 3))
+    pos[:, 0] = a[:, 0]
+    pos[:, 1] = a[:, 2]
+    z = (L - a[:, 1]) % L
+    z[z >= L] -= L
+    pos[:, 2] = z
+    i = np.minimum(rec["p0"], rec["p1"]).astype(np.int64)
+    j = np.maximum(rec["p0"], rec["p1"]).astype(np.int64)
+    sign = np.where(rec["p0"] <= rec["p1"], 1.0, -1.0)[:, None]  # displacement of j relative to i
+    d = rec["d"][:, :3]
+    ut = sign * np.stack([d[:, 0], d[:, 2], -d[:, 1]], axis=1)
+    order = np.lexsort((j, i))
+    return {"pos": pos, "radius": a[:, 3].copy(), "L": L, "dispx": dispx, "pi": i[order], "pj": j[order],
+            "ut": np.ascontiguousarray(ut[order])}
+
+
+def lfdem_parameters(stress: float, strain: float, code: str, every: float = 0.01,
+                     config_every: float | None = None, binary_conf: bool = False) -> str:
+    """LF_DEM parameter file (``key = value;``, comments ``/* */``).  ``binary_conf``:
+    configurations (with the contacts' tangential stretches) every ``config_every``
+    strain as ``conf_*.bin``."""
     kn = kn_for(stress)
     lines = [
         "lubrication_model = tangential;",
@@ -264,7 +301,8 @@ def lfdem_parameters(stress: float, strain: float, code: str, every: float = 0.0
         "disp_max = 1e-3;",
         f"time_end = {strain:g}h;",       # h suffix under stress control = strain
         f"time_interval_output_data = {every:g}h;",
-        f"time_interval_output_config = {max(strain, 1.0):g}h;",
+        f"time_interval_output_config = {config_every if config_every else max(strain, 1.0):g}h;",
+        f"out_binary_conf = {'true' if binary_conf else 'false'};",
         "out_data_particle = false;",
         "out_data_interaction = false;",
     ]
@@ -344,7 +382,7 @@ def lfdem_series(d: dict, stress: float) -> dict:
 
 def run_lfdem_conf(binary: str, code: str, stress: float, strain: float, pos: np.ndarray, radius: np.ndarray,
                    L: float, workdir: str | None, prefix: str, dispx: float = 0.0,
-                   every: float = 0.01, springs=None) -> tuple[dict, dict, float, Path, list]:
+                   every: float = 0.01, springs=None, **conf_out) -> tuple[dict, dict, float, Path, list]:
     """LF_DEM from one configuration (susp's axes) for ``strain``, data every
     ``every`` strain: (data columns, series, wall time [s], run folder, command).
     ``springs`` = (pi, pj, ut): start with these tangential stretches (binary
@@ -356,7 +394,7 @@ def run_lfdem_conf(binary: str, code: str, stress: float, strain: float, pos: np
     else:
         write_lfdem_binary_conf(wd / "conf.bin", pos, radius, L, dispx, *springs)
         cmd = [os.path.abspath(binary), "-n", "-s", f"{stress:g}cl", "conf.bin", "params.txt"]
-    (wd / "params.txt").write_text(lfdem_parameters(stress, strain, code, every))
+    (wd / "params.txt").write_text(lfdem_parameters(stress, strain, code, every, **conf_out))
     t0 = time.perf_counter()
     with open(wd / "stdout.log", "w") as fo, open(wd / "stderr.log", "w") as fe:
         rc = subprocess.call(cmd, cwd=wd, stdout=fo, stderr=fe)
@@ -773,6 +811,76 @@ def _window_states(n: int, stress: float, seed: int, starts: list[float], window
     return conf
 
 
+def _lfdem_window_states(binary: str, code: str, n: int, stress: float, seed: int, starts: list[float],
+                         window: float, workdir: str | None, cache: Path) -> dict:
+    """LF_DEM's own run from the seed's packing to ``max(starts) + window``,
+    writing its full state (binary configuration: positions and the contacts'
+    tangential stretches) at every start strain; read back in susp's axes.
+    Kept in ``cache`` (an .npz) with LF_DEM's 0.01-strain series."""
+    if cache.exists():
+        with np.load(cache) as z:
+            return {k: z[k] for k in z.files}
+    from susp_cli.sim.box import le_offset
+    from susp_cli.sim.engine import initial_state
+    end = max(starts) + window
+    every = float(min(np.diff(sorted({0.0, *starts}))))
+    p = sim_params(n, stress, seed, end, min(starts))
+    st = initial_state(p)
+    _, ser, wall, wd, _ = run_lfdem_conf(binary, code, stress, end, st.pos, st.radius, st.L, workdir,
+                                         f"winsrc_{code}_N{n}_S{stress:g}_s{seed}_", config_every=every,
+                                         binary_conf=True)
+    g = np.asarray(ser["strain"], float)
+    conf = {"radius": st.radius.copy(), "species": st.species.copy(), "L": np.float64(st.L),
+            "starts": np.asarray(starts, float), "wall_time": np.float64(wall), "samples_strain": g,
+            "samples_eta_r": np.asarray(ser["eta_r"], float),
+            "samples_eta_r_contact": np.asarray(ser["eta_r_contact"], float),
+            "samples_z": np.asarray(ser["contacts_per_particle"], float)}
+    bins = [read_lfdem_binary_conf(f) for f in sorted(wd.glob("conf_*.bin"))]
+    for k, g0 in enumerate(starts):
+        # the configuration written with the data row nearest the start (both are written at
+        # the step that passes it): identified by its Lees-Edwards shift
+        near = g[(g > g0 - 0.005) & (g < g0 + 0.02)]
+        best = None
+        for c in bins:
+            for gg in near:
+                dist = abs((le_offset(float(gg), st.L) - c["dispx"] + 0.5 * st.L) % st.L - 0.5 * st.L)
+                if best is None or dist < best[0]:
+                    best = (dist, float(gg), c)
+        if best is None or best[0] > 1e-6 * st.L:
+            raise RuntimeError(f"no LF_DEM configuration at strain {g0:g} in {wd}")
+        _, gg, c = best
+        if np.max(np.abs(c["radius"] - st.radius)) > 1e-9:
+            raise RuntimeError("LF_DEM's configuration does not hold the packing's particles in order")
+        conf.update({f"w{k}_pos": c["pos"], f"w{k}_pi": c["pi"], f"w{k}_pj": c["pj"], f"w{k}_ut": c["ut"],
+                     f"w{k}_strain": np.float64(gg)})
+    shutil.rmtree(wd, ignore_errors=True)
+    from susp_cli.atomic import atomic_path
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(cache) as tmp, open(tmp, "wb") as f:
+        np.savez(f, **conf)
+    return conf
+
+
+def _susp_window(n: int, stress: float, seed: int, conf: dict, k: int, window: float) -> dict:
+    """susp restarted from window state ``k`` of ``conf`` (springs included) for
+    ``window`` strain: its 0.01-strain samples, strain counted from the start."""
+    from susp_cli.sim.engine import SAMPLE_FIELDS, SimState, Simulation
+    g0 = float(conf[f"w{k}_strain"])
+    p = sim_params(n, stress, seed, g0 + window, 0.0)
+    st = SimState(pos=np.array(conf[f"w{k}_pos"], float), radius=np.array(conf["radius"], float),
+                  species=np.array(conf["species"]), L=float(conf["L"]), strain=g0, kn=kn_for(stress))
+    st.pi, st.pj, st.ut = (np.array(conf[f"w{k}_{q}"]) for q in ("pi", "pj", "ut"))
+    sim = Simulation(p, st, solver_threads=1, **_double_solver())
+    t0 = time.perf_counter()
+    sim.run()
+    col = SAMPLE_FIELDS.index
+    S = st.samples
+    return {"start": g0, "wall_time": time.perf_counter() - t0,
+            "strain": (S[:, col("strain")] - g0).tolist(), "eta_r": S[:, col("eta_r")].tolist(),
+            "eta_r_contact": S[:, col("eta_r_contact")].tolist(),
+            "contacts_per_particle": S[:, col("contacts_per_particle")].tolist()}
+
+
 def do_windows(args) -> None:
     """Windows of ``--window-strain`` from common full states: susp shears the
     seed's packing and keeps its state (springs included) at each
@@ -785,20 +893,32 @@ def do_windows(args) -> None:
     out = Path(args.out)
     starts = sorted(args.window_starts)
     W = args.window_strain
+    source = args.window_source
     for n in args.n:
         for stress in args.stress:
             for seed in args.seeds:
-                tag = f"N{n}_S{stress:g}_seed{seed}_w{W:g}"
-                conf = _window_states(n, stress, seed, starts, W, out / "check" / f"windows_{tag}_conf.npz")
+                tag = f"N{n}_S{stress:g}_seed{seed}_w{W:g}" + ("" if source == "susp" else f"_from_{source}")
+                cache = out / "check" / f"windows_{tag}_conf.npz"
+                if source == "susp":
+                    conf = _window_states(n, stress, seed, starts, W, cache)
+                else:
+                    conf = _lfdem_window_states(lfdem_binary(args, source), source, n, stress, seed, starts, W,
+                                                args.workdir, cache)
                 path = out / "check" / f"windows_{tag}.json"
                 res = json.loads(path.read_text()) if path.exists() and not args.force else {}
-                res.update({"n": n, "stress": stress, "seed": seed, "window": W})
+                res.update({"n": n, "stress": stress, "seed": seed, "window": W, "base": source})
                 gs = np.asarray(conf["samples_strain"], float)
-                res["susp"] = {"strain": gs.tolist(), "eta_r": conf["samples_eta_r"].tolist(),
+                res[source] = {"strain": gs.tolist(), "eta_r": conf["samples_eta_r"].tolist(),
                                "eta_r_contact": conf["samples_eta_r_contact"].tolist(),
                                "contacts_per_particle": conf["samples_z"].tolist()}
                 L = float(conf["L"])
-                for code in (c for c in args.codes if c != "susp"):
+                if source != "susp":
+                    done = res.setdefault("susp", {})
+                    for k, g in enumerate(conf["starts"]):
+                        if f"{float(g):g}" not in done:
+                            done[f"{float(g):g}"] = _susp_window(n, stress, seed, conf, k, W)
+                            atomic_write_json(path, res)
+                for code in (c for c in args.codes if c not in ("susp", source)):
                     done = res.setdefault(code, {})
                     for k, g in enumerate(conf["starts"]):
                         key = f"{float(g):g}"
@@ -820,14 +940,20 @@ def do_windows(args) -> None:
 
 def window_pairs(res: dict, code: str) -> list[dict]:
     """Per start of one windows file: both codes' window means (samples past
-    the start, 0.01 strain apart: strain weighted) and, per tenth of the
-    window, the two means (to see whether a difference builds up)."""
-    s = res["susp"]
+    the start, 0.01 strain apart: strain weighted) and, per fifth of the
+    window, the two means (to see whether a difference builds up).  The
+    code whose run gave the states (``res["base"]``, susp if absent)
+    continues in its own series; the other restarts (windows keyed by start)."""
+    base = res.get("base", "susp")
+    other = code if base == "susp" else "susp"
+    if base != "susp" and base != code:
+        return []
+    s = res[base]
     gs = np.asarray(s["strain"], float)
     es = np.asarray(s["eta_r"], float)
     W = float(res["window"])
     rows = []
-    for key, w in sorted(res.get(code, {}).items(), key=lambda kv: float(kv[0])):
+    for key, w in sorted(res.get(other, {}).items(), key=lambda kv: float(kv[0])):
         g0 = float(w["start"])
         gl = np.asarray(w["strain"], float)
         el = np.asarray(w["eta_r"], float)
@@ -835,13 +961,17 @@ def window_pairs(res: dict, code: str) -> list[dict]:
         sel_s = (gs > g0 + 1e-9) & (gs <= g0 + W + 1e-9)
         if not sel_l.any() or not sel_s.any():
             continue
-        tenth = []
+        fifths = []
         for a in np.arange(0, W - 1e-9, W / 5):
             ml = el[(gl > a + 1e-9) & (gl <= a + W / 5 + 1e-9)]
             ms = es[(gs > g0 + a + 1e-9) & (gs <= g0 + a + W / 5 + 1e-9)]
-            tenth.append((float(ms.mean()) if len(ms) else np.nan, float(ml.mean()) if len(ml) else np.nan))
-        rows.append({"seed": res["seed"], "start": g0, "susp": float(es[sel_s].mean()),
-                     code: float(el[sel_l].mean()), "fifths": tenth})
+            fifths.append((float(ms.mean()) if len(ms) else np.nan, float(ml.mean()) if len(ml) else np.nan))
+        m_base, m_other = float(es[sel_s].mean()), float(el[sel_l].mean())
+        if base != "susp":  # columns stay (susp, LF_DEM)
+            m_base, m_other = m_other, m_base
+            fifths = [(b, a) for a, b in fifths]
+        rows.append({"seed": res["seed"], "start": g0, "from": base, "susp": m_base, code: m_other,
+                     "fifths": fifths})
     return rows
 
 
@@ -851,12 +981,13 @@ def print_windows(out: Path, codes) -> None:
         groups: dict = {}
         for f in files:
             res = json.loads(f.read_text())
-            groups.setdefault((res["n"], res["stress"], res["window"]), []).extend(window_pairs(res, code))
-        for (n, stress, W), rows in sorted(groups.items()):
+            groups.setdefault((res["n"], res["stress"], res["window"], res.get("base", "susp")),
+                              []).extend(window_pairs(res, code))
+        for (n, stress, W, base), rows in sorted(groups.items()):
             if not rows:
                 continue
-            print(f"\nwindows N={n} stress={stress:g} window {W:g} strain, {code} against susp from susp's state "
-                  f"at each start (window means of eta_r)")
+            print(f"\nwindows N={n} stress={stress:g} window {W:g} strain, {code} against susp from {base}'s "
+                  f"state at each start (window means of eta_r)")
             print(f"{'seed':>4} {'start':>6} {'susp':>9} {code:>11} {'rel':>8}   per fifth of the window: "
                   f"{code}/susp - 1")
             rel = []
@@ -1241,6 +1372,9 @@ def main(argv=None) -> int:
                          "included), LF_DEM restarted from each; window means compared pair by pair")
     ap.add_argument("--window-starts", type=float, nargs="+", default=[2.0, 3.0, 4.0, 5.0])
     ap.add_argument("--window-strain", type=float, default=0.5)
+    ap.add_argument("--window-source", default="susp", choices=CODES,
+                    help="--windows: whose run gives the states (an LF_DEM code: its binary configurations, "
+                         "and susp restarts from them)")
     ap.add_argument("--pairs", action="store_true",
                     help="static two-sphere test of the hydrodynamics (eta_r - 1 of one pair, both codes)")
     ap.add_argument("--pair-gaps", type=float, nargs="+", default=[0.05, 0.3],
