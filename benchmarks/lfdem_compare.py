@@ -1248,21 +1248,29 @@ def do_report(args) -> list[dict]:
                     row["rel_diff"] = float(rel.mean())
                     row["rel_diff_se"] = float(rel.std(ddof=1) / math.sqrt(len(rel))) if len(rel) > 1 else np.nan
                     row["significant"] = bool(np.isfinite(row["z"]) and abs(row["z"]) > 2)
+                    # the same error from the runs' own blocking errors: with few seeds the spread
+                    # of the pairs estimates it poorly (a 6-strain N 500 run decorrelates from its
+                    # partner after about 0.3 strain, so pairing removes little variance)
+                    ea = np.array([su[s].get(q + "_sem", np.nan) for s in seeds], float)
+                    eb = np.array([lf[s].get(q + "_sem", np.nan) for s in seeds], float)
+                    row["diff_se_within"] = float(np.sqrt(np.sum(ea ** 2 + eb ** 2)) / len(seeds))
+                    row["z_within"] = row["diff"] / row["diff_se_within"] if row["diff_se_within"] > 0 else np.nan
                     row["per_seed"] = " ".join(f"{s}:{x:.4g}/{y:.4g}" for s, x, y in zip(seeds, a, b))
                 if len(seeds) or len(lf):
                     rows.append(row)
     # table
     print(f"\n{'N':>5} {'stress':>7} {'LF_DEM':>9} {'quantity':>22} {'n':>2} {'susp':>10} {'LF_DEM':>10} "
-          f"{'diff':>10} {'+-se':>9} {'z':>6} {'rel':>8}")
+          f"{'diff':>10} {'+-se':>9} {'z':>6} {'rel':>8} {'+-se_run':>9} {'z_run':>6}")
     for r in rows:
         if "diff" not in r:
             continue
         print(f"{r['n']:>5} {r['stress']:>7g} {r['lfdem_variant']:>9} {r['quantity']:>22} {r['n_pairs']:>2} "
               f"{r['susp_mean']:10.4g} {r['lfdem_mean']:10.4g} {r['diff']:10.4g} {r['diff_se']:9.3g} "
-              f"{r['z']:6.2f} {r['rel_diff']:8.1%}")
+              f"{r['z']:6.2f} {r['rel_diff']:8.1%} {r['diff_se_within']:9.3g} {r['z_within']:6.2f}")
     # CSV
     fields = ["n", "stress", "strain", "lfdem_variant", "quantity", "n_pairs", "seeds", "susp_mean", "susp_se",
               "lfdem_mean", "lfdem_se", "diff", "diff_se", "z", "significant", "rel_diff", "rel_diff_se",
+              "diff_se_within", "z_within",
               "susp_mean_all", "susp_n_all", "lfdem_mean_all", "lfdem_n_all", "per_seed"]
     from susp_cli.atomic import atomic_path
 
