@@ -109,6 +109,8 @@ QUANTITIES = (
     ("eta_r_hydro", "eta_r hydro incl. solvent (own booking)"),
     ("eta_r_contact_lfbook", "eta_r contact, LF_DEM's booking (susp: spring virial + all lubrication "
                              "stresslets of contacting pairs + of contact-driven velocities)"),
+    ("eta_r_hydro_lfbook", "eta_r hydro incl. solvent, LF_DEM's booking (eta_r minus the line above; LF_DEM: "
+                           "its own hydro)"),
     ("eta_r_contact_driven", "susp eta_r_contact_driven (no rate-proportional dashpot part) vs LF_DEM contact"),
     ("N1_over_stress", "N1 / stress"),
     ("frictional_fraction", "frictional fraction"),
@@ -1198,11 +1200,33 @@ def _with_sampled_overlap(run: dict) -> dict:
     return run
 
 
+def _with_hydro_lfbook(run: dict) -> dict:
+    """Add ``eta_r_hydro_lfbook``, the hydrodynamic part as LF_DEM books it, so that
+    both codes' hydro parts compare like for like: LF_DEM's own ``eta_r_hydro``;
+    for susp, eta_r minus ``eta_r_contact_lfbook`` per sample (its own hydro part
+    also holds the contacting pairs' stresslets that LF_DEM books as contact)."""
+    ser = run.get("series") or {}
+    if "strain" not in ser or "eta_r" not in ser:
+        return run
+    g = np.asarray(ser["strain"], float)
+    if run.get("code") == "susp":
+        if "eta_r_contact_lfbook" not in ser:
+            return run
+        h = np.asarray(ser["eta_r"], float) - np.asarray(ser["eta_r_contact_lfbook"], float)
+    else:
+        h = np.asarray(ser.get("eta_r_hydro", [np.nan] * len(g)), float)
+    v = h[(g > run.get("transient", 2.0) + 1e-9) & np.isfinite(h)]
+    if len(v) >= 3:
+        run["eta_r_hydro_lfbook"] = float(v.mean())
+        run["eta_r_hydro_lfbook_sem"] = blocking_sem_equal(v)
+    return run
+
+
 def load_runs(out: Path) -> list[dict]:
     res = []
     for p in sorted((out / "runs").glob("*.json")):
         try:
-            res.append(_with_sampled_overlap(_upgrade(json.loads(p.read_text()))))
+            res.append(_with_hydro_lfbook(_with_sampled_overlap(_upgrade(json.loads(p.read_text())))))
         except Exception:
             pass
     return res
