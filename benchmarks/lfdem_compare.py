@@ -1008,6 +1008,94 @@ def print_windows(out: Path, codes) -> None:
                       + "   per fifth: " + " ".join(f"{v:+6.1%}" for v in np.nanmean(np.asarray(fifths), axis=0)))
 
 
+def _full_states(path: Path):
+    """The full states (positions, pair list, stretches) kept in one cached
+    configuration of ``--dense-check --with-springs`` or ``--windows``:
+    (label, state dict) pairs."""
+    with np.load(path) as z:
+        c = {k: z[k] for k in z.files}
+    if "ut" in c:
+        yield path.stem, {"pos": c["pos"], "pi": c["pi"], "pj": c["pj"], "ut": c["ut"], "strain": float(c["strain"]),
+                          "radius": c["radius"], "species": c["species"], "L": float(c["L"])}
+    k = 0
+    while f"w{k}_pos" in c:
+        yield f"{path.stem}:{k}", {"pos": c[f"w{k}_pos"], "pi": c[f"w{k}_pi"], "pj": c[f"w{k}_pj"],
+                                   "ut": c[f"w{k}_ut"], "strain": float(c[f"w{k}_strain"]),
+                                   "radius": c["radius"], "species": c["species"], "L": float(c["L"])}
+        k += 1
+
+
+def do_parts_check(args) -> None:
+    """The stress parts of one full state in both codes, LF_DEM's booking:
+    eta_r, contact (spring and dashpot virial, lubrication stresslets of
+    contacting pairs and of contact-driven velocities) and hydro (the rest,
+    solvent included).  susp: one step of the booked engine; LF_DEM: its first
+    output (strain 0) from the binary configuration, for each LF_DEM code and
+    ``--lfdem-variant``.  The states: every cached full state under check/
+    whose file name matches ``--parts-states``."""
+    from susp_cli.sim.box import le_offset
+    from susp_cli.sim.engine import SAMPLE_FIELDS, SimState
+    out = Path(args.out)
+    path = out / "check" / "parts.json"
+    res = json.loads(path.read_text()) if path.exists() and not args.force else {}
+    variants = dict(v.split("=", 1) for v in (args.lfdem_variant or []))
+    runs = [(c, lfdem_binary(args, c), c) for c in args.codes if c != "susp"]
+    runs += [(name, path_, "lfdem") for name, path_ in variants.items()]
+    col = SAMPLE_FIELDS.index
+    for f in sorted((out / "check").glob(args.parts_states)):
+        for label, c in _full_states(f):
+            n = len(c["radius"])
+            stress = float(label.split("_S")[1].split("_")[0])
+            row = res.setdefault(label, {"stress": stress, "strain": c["strain"]})
+            springs = (c["pi"], c["pj"], c["ut"])
+            if "susp" not in row:
+                p = sim_params(n, stress, 1, c["strain"] + 1e-3, 0.0).model_copy(update={"output_interval": 1e-6})
+                st = SimState(pos=c["pos"].copy(), radius=c["radius"].copy(), species=c["species"].copy(),
+                              L=c["L"], strain=c["strain"], kn=kn_for(stress))
+                st.pi, st.pj, st.ut = (a.copy() for a in springs)
+                _STRESS[id(st)] = stress
+                sim = _booked_simulation_class()(p, st, solver_threads=1, **_double_solver())
+                sim.step()
+                sim._close_sample()
+                r = st.samples[0]
+                contact = float(r[col("eta_r_contact_driven")] + sim.lf_extra_samples[0])
+                row["susp"] = {"eta_r": float(r[col("eta_r")]), "contact": contact,
+                               "hydro": float(r[col("eta_r")]) - contact,
+                               "contacts_per_particle": float(r[col("contacts_per_particle")])}
+            for name, binary, code in runs:
+                if name in row:
+                    continue
+                _, ser, _, wd, _ = run_lfdem_conf(binary, code, stress, 0.002, c["pos"], c["radius"], c["L"],
+                                                  args.workdir, f"parts_{name}_", dispx=le_offset(c["strain"], c["L"]),
+                                                  every=0.001, springs=springs)
+                shutil.rmtree(wd, ignore_errors=True)
+                row[name] = {"eta_r": float(ser["eta_r"][0]), "contact": float(ser["eta_r_contact"][0]),
+                             "hydro": float(ser["eta_r_hydro"][0]),
+                             "contacts_per_particle": float(ser["contacts_per_particle"][0])}
+            atomic_write_json(path, res)
+    names = [r[0] for r in runs]
+    print(f"\nstress parts of one state, LF_DEM's booking: code/susp - 1 for eta_r, contact, hydro")
+    print(f"{'state':>44} {'Z':>5} {'susp eta/contact/hydro':>26}" + "".join(f" {c:>24}" for c in names))
+    rel = {c: [] for c in names}
+    for label, row in res.items():
+        s_ = row["susp"]
+        line = (f"{label:>44} {s_['contacts_per_particle']:5.2f} {s_['eta_r']:8.4g} {s_['contact']:8.4g} "
+                f"{s_['hydro']:8.4g}")
+        for c in names:
+            if c in row:
+                x = [row[c][q] / s_[q] - 1 for q in ("eta_r", "contact", "hydro")]
+                rel[c].append(x)
+                line += " " + " ".join(f"{v:+7.2%}" for v in x) + " "
+            else:
+                line += f" {'':>24}"
+        print(line)
+    for c in names:
+        if rel[c]:
+            m = np.mean(rel[c], axis=0)
+            print(f"mean over {len(rel[c])} states, {c}/susp - 1: eta_r {m[0]:+.2%}, contact {m[1]:+.2%}, "
+                  f"hydro {m[2]:+.2%}")
+
+
 # ---------------------------------------------------------------------------
 # two-sphere hydrodynamics (static: the stress of one configuration)
 # ---------------------------------------------------------------------------
@@ -1407,6 +1495,10 @@ def main(argv=None) -> int:
     ap.add_argument("--window-source", default="susp", choices=CODES,
                     help="--windows: whose run gives the states (an LF_DEM code: its binary configurations, "
                          "and susp restarts from them)")
+    ap.add_argument("--parts-check", action="store_true",
+                    help="the stress parts (LF_DEM's booking) of the cached full states in both codes")
+    ap.add_argument("--parts-states", default="*_conf.npz",
+                    help="--parts-check: which cached states under check/ (a glob on the file name)")
     ap.add_argument("--pairs", action="store_true",
                     help="static two-sphere test of the hydrodynamics (eta_r - 1 of one pair, both codes)")
     ap.add_argument("--pair-gaps", type=float, nargs="+", default=[0.05, 0.3],
@@ -1430,6 +1522,9 @@ def main(argv=None) -> int:
         return 0
     if args.windows:
         do_windows(args)
+        return 0
+    if args.parts_check:
+        do_parts_check(args)
         return 0
     if args.pairs:
         do_pairs(args)
