@@ -837,20 +837,24 @@ def _lfdem_window_states(binary: str, code: str, n: int, stress: float, seed: in
             "samples_eta_r": np.asarray(ser["eta_r"], float),
             "samples_eta_r_contact": np.asarray(ser["eta_r_contact"], float),
             "samples_z": np.asarray(ser["contacts_per_particle"], float)}
-    bins = [read_lfdem_binary_conf(f) for f in sorted(wd.glob("conf_*.bin"))]
+    import re
+    # LF_DEM numbers its configurations 1, 2, ... from strain 0 on, one every `every`
+    bins = {}
+    for f in wd.glob("conf_*.bin"):
+        m = re.search(r"_(\d+)\.bin$", f.name)
+        if m:
+            bins[round((int(m.group(1)) - 1) * every, 9)] = f
     for k, g0 in enumerate(starts):
-        # the configuration written with the data row nearest the start (both are written at
-        # the step that passes it): identified by its Lees-Edwards shift
-        near = g[(g > g0 - 0.005) & (g < g0 + 0.02)]
-        best = None
-        for c in bins:
-            for gg in near:
-                dist = abs((le_offset(float(gg), st.L) - c["dispx"] + 0.5 * st.L) % st.L - 0.5 * st.L)
-                if best is None or dist < best[0]:
-                    best = (dist, float(gg), c)
-        if best is None or best[0] > 1e-6 * st.L:
+        f = bins.get(round(g0, 9))
+        if f is None:
             raise RuntimeError(f"no LF_DEM configuration at strain {g0:g} in {wd}")
-        _, gg, c = best
+        c = read_lfdem_binary_conf(f)
+        # its exact strain from its Lees-Edwards shift (dispx = strain L mod L; written at the
+        # step that passed g0, so just past it), checked against the data row of that step
+        gg = g0 + ((c["dispx"] / st.L - g0 + 0.5) % 1.0 - 0.5)
+        near = g[(g > g0 - 0.005) & (g < g0 + 0.02)]
+        if not (g0 - 1e-9 <= gg < g0 + 0.02) or not len(near) or np.min(np.abs(near - gg)) > 1e-4:
+            raise RuntimeError(f"{f}: its Lees-Edwards shift (strain {gg:.6g}) matches no data row near {g0:g}")
         if np.max(np.abs(c["radius"] - st.radius)) > 1e-9:
             raise RuntimeError("LF_DEM's configuration does not hold the packing's particles in order")
         conf.update({f"w{k}_pos": c["pos"], f"w{k}_pi": c["pi"], f"w{k}_pj": c["pj"], f"w{k}_ut": c["ut"],
@@ -938,6 +942,10 @@ def do_windows(args) -> None:
                             atomic_write_json(path, res)  # each window as it finishes: resumable
                 atomic_write_json(path, res)
     print_windows(out, args.codes)
+    for code in (c for c in args.codes if c != "susp"):
+        for n in args.n:
+            for stress in args.stress:
+                plot_windows(out, code, stress, n)
 
 
 def window_pairs(res: dict, code: str) -> list[dict]:
@@ -975,6 +983,64 @@ def window_pairs(res: dict, code: str) -> list[dict]:
         rows.append({"seed": res["seed"], "start": g0, "from": base, "susp": m_base, code: m_other,
                      "fifths": fifths})
     return rows
+
+
+def plot_windows(out: Path, code: str = "lfdem_keep", stress: float = 1885.0, n: int = 500) -> Path | None:
+    """``check/windows_N<n>_S<stress>.png``: each window's mean in LF_DEM against susp's, from
+    either code's states, beside the steady-state means of the paired seeds;
+    and the mean LF_DEM/susp - 1 per fifth of the window."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    out = Path(out)
+    rows = []
+    W = None
+    for f in sorted((out / "check").glob("windows_*_w*.json")):
+        res = json.loads(f.read_text())
+        if res["n"] == n and res["stress"] == stress:
+            rows += window_pairs(res, code)
+            W = float(res["window"])
+    if not rows:
+        return None
+    runs = {(r["code"], r["seed"]): r["eta_r"] for r in load_runs(out)
+            if r.get("n") == n and r.get("stress") == stress and r.get("strain") == 6.0}
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
+    for base, mk, col, lab in (("susp", "o", "C0", "from susp's state"), (code, "s", "C3", "from LF_DEM's state")):
+        sel = [r for r in rows if r["from"] == base]
+        if sel:
+            ax1.plot([r["susp"] for r in sel], [r[code] for r in sel], mk, color=col, ms=6,
+                     label=f"{W:g}-strain window {lab} ({len(sel)})")
+            rel = np.asarray([[b / a - 1 for a, b in r["fifths"]] for r in sel])
+            m = np.nanmean(rel, axis=0) * 100
+            e = np.nanstd(rel, axis=0, ddof=1) * 100 / np.sqrt(len(sel)) if len(sel) > 1 else np.zeros_like(m)
+            x = (np.arange(len(m)) + 0.5) * W / len(m)
+            ax2.errorbar(x + (0.005 if base != "susp" else 0.0), m, yerr=e, fmt=mk + "-", color=col, capsize=3,
+                         label=lab)
+    seeds = sorted(s for (c, s) in runs if c == "susp" and (code, s) in runs)
+    if seeds:
+        ax1.plot([runs["susp", s] for s in seeds], [runs[code, s] for s in seeds], "^", color="0.4", ms=7,
+                 label=f"steady state, strain 2-6 ({len(seeds)} seeds)")
+    lo, hi = ax1.get_xlim()
+    lo, hi = min(lo, ax1.get_ylim()[0]), max(hi, ax1.get_ylim()[1])
+    ax1.plot([lo, hi], [lo, hi], "k-", lw=0.8)
+    ax1.set_xlim(lo, hi)
+    ax1.set_ylim(lo, hi)
+    ax1.set_xlabel("eta_r, susp")
+    ax1.set_ylabel("eta_r, LF_DEM (springs kept)")
+    ax1.set_title(f"N {n}, stress {stress:g}: window means and steady-state means")
+    ax1.legend(fontsize=8)
+    ax2.axhline(0, color="k", lw=0.8)
+    ax2.set_xlabel("strain since the common start")
+    ax2.set_ylabel("LF_DEM/susp - 1 [%], mean over windows +- s.e.")
+    ax2.set_title("per fifth of the window")
+    ax2.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "check" / f"windows_N{n}_S{stress:g}.png"
+    from susp_cli.atomic import atomic_path
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        fig.savefig(f, format="png", dpi=110)
+    plt.close(fig)
+    return path
 
 
 def print_windows(out: Path, codes) -> None:
