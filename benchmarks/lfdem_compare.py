@@ -767,6 +767,15 @@ def print_dense_check(res: dict) -> None:
         print(line)
 
 
+def _cached_states(cache: Path, starts) -> dict:
+    with np.load(cache) as z:
+        conf = {k: z[k] for k in z.files}
+    if not np.array_equal(np.asarray(conf["starts"], float), np.asarray(sorted(starts), float)):
+        raise SystemExit(f"{cache} holds the states at strains {conf['starts'].tolist()}, not at "
+                         f"--window-starts {sorted(starts)}: move it away or use another --out")
+    return conf
+
+
 def _window_states(n: int, stress: float, seed: int, starts: list[float], window: float, cache: Path) -> dict:
     """susp's own run from the seed's packing to ``max(starts) + window``, with
     its full state (positions, pair list, tangential stretches) at each start
@@ -774,8 +783,7 @@ def _window_states(n: int, stress: float, seed: int, starts: list[float], window
     solver ordering there either way), so its window after a start is what a
     restart of susp from that state gives.  Kept in ``cache`` (an .npz)."""
     if cache.exists():
-        with np.load(cache) as z:
-            return {k: z[k] for k in z.files}
+        return _cached_states(cache, starts)
     from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, initial_state
     end = max(starts) + window
     p = sim_params(n, stress, seed, end, min(starts)).model_copy(update={"checkpoint_interval": min(
@@ -820,27 +828,45 @@ def _lfdem_window_states(binary: str, code: str, n: int, stress: float, seed: in
     tangential stretches) at every start strain; read back in susp's axes.
     Kept in ``cache`` (an .npz) with LF_DEM's 0.01-strain series."""
     if cache.exists():
-        with np.load(cache) as z:
-            return {k: z[k] for k in z.files}
-    from susp_cli.sim.box import le_offset
+        return _cached_states(cache, starts)
     from susp_cli.sim.engine import initial_state
     end = max(starts) + window
-    every = float(min(np.diff(sorted({0.0, *starts}))))
     p = sim_params(n, stress, seed, end, min(starts))
     st = initial_state(p)
     _, ser, wall, wd, _ = run_lfdem_conf(binary, code, stress, end, st.pos, st.radius, st.L, workdir,
-                                         f"winsrc_{code}_N{n}_S{stress:g}_s{seed}_", config_every=every,
+                                         f"winsrc_{code}_N{n}_S{stress:g}_s{seed}_", config_every=_start_step(starts),
                                          binary_conf=True)
+    conf = lfdem_states_from_run(wd, ser, st, starts, wall)
+    shutil.rmtree(wd, ignore_errors=True)
+    from susp_cli.atomic import atomic_path
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(cache) as tmp, open(tmp, "wb") as f:
+        np.savez(f, **conf)
+    return conf
+
+
+def _start_step(starts) -> float:
+    """The configuration interval that lands on every start strain."""
+    return float(min(np.diff(sorted({0.0, *starts}))))
+
+
+def lfdem_states_from_run(wd: Path, ser: dict, st, starts, wall: float = float("nan")) -> dict:
+    """The window states of a finished LF_DEM run folder ``wd`` (its binary
+    configurations, one every :func:`_start_step` from strain 0) with its
+    series ``ser``, for the packing ``st`` it started from."""
+    import re
+    every = _start_step(starts)
     g = np.asarray(ser["strain"], float)
     conf = {"radius": st.radius.copy(), "species": st.species.copy(), "L": np.float64(st.L),
             "starts": np.asarray(starts, float), "wall_time": np.float64(wall), "samples_strain": g,
             "samples_eta_r": np.asarray(ser["eta_r"], float),
             "samples_eta_r_contact": np.asarray(ser["eta_r_contact"], float),
             "samples_z": np.asarray(ser["contacts_per_particle"], float)}
-    import re
-    # LF_DEM numbers its configurations 1, 2, ... from strain 0 on, one every `every`
+    # LF_DEM numbers its configurations 1, 2, ... from strain 0 on, one every `every` (it lands
+    # its steps on the output strains); the Lees-Edwards shift cannot tell them apart, as
+    # every whole strain has shift 0
     bins = {}
-    for f in wd.glob("conf_*.bin"):
+    for f in Path(wd).glob("conf_*.bin"):
         m = re.search(r"_(\d+)\.bin$", f.name)
         if m:
             bins[round((int(m.group(1)) - 1) * every, 9)] = f
@@ -849,8 +875,8 @@ def _lfdem_window_states(binary: str, code: str, n: int, stress: float, seed: in
         if f is None:
             raise RuntimeError(f"no LF_DEM configuration at strain {g0:g} in {wd}")
         c = read_lfdem_binary_conf(f)
-        # its exact strain from its Lees-Edwards shift (dispx = strain L mod L; written at the
-        # step that passed g0, so just past it), checked against the data row of that step
+        # its exact strain from its Lees-Edwards shift (dispx = strain L mod L; the step that
+        # reached g0), checked against the data row of that step
         gg = g0 + ((c["dispx"] / st.L - g0 + 0.5) % 1.0 - 0.5)
         near = g[(g > g0 - 0.005) & (g < g0 + 0.02)]
         if not (g0 - 1e-9 <= gg < g0 + 0.02) or not len(near) or np.min(np.abs(near - gg)) > 1e-4:
@@ -859,11 +885,6 @@ def _lfdem_window_states(binary: str, code: str, n: int, stress: float, seed: in
             raise RuntimeError("LF_DEM's configuration does not hold the packing's particles in order")
         conf.update({f"w{k}_pos": c["pos"], f"w{k}_pi": c["pi"], f"w{k}_pj": c["pj"], f"w{k}_ut": c["ut"],
                      f"w{k}_strain": np.float64(gg)})
-    shutil.rmtree(wd, ignore_errors=True)
-    from susp_cli.atomic import atomic_path
-    cache.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(cache) as tmp, open(tmp, "wb") as f:
-        np.savez(f, **conf)
     return conf
 
 
