@@ -679,10 +679,7 @@ def sheared_configuration(n: int, stress: float, seed: int, strain: float, cache
             "L": np.float64(st.L), "strain": np.float64(st.strain), "wall_time": np.float64(time.perf_counter() - t0),
             # the pair list and its tangential stretches (for --with-springs)
             "pi": st.pi.copy(), "pj": st.pj.copy(), "ut": st.ut.copy()}
-    from susp_cli.atomic import atomic_path
-    cache.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(cache) as tmp, open(tmp, "wb") as f:  # a file object: savez adds no suffix
-        np.savez(f, **conf)
+    _save_npz(cache, conf)
     return conf
 
 
@@ -767,6 +764,14 @@ def print_dense_check(res: dict) -> None:
         print(line)
 
 
+def _save_npz(path: Path, arrays: dict) -> None:
+    """A cache of arrays, written atomically (a file object: savez adds no suffix)."""
+    from susp_cli.atomic import atomic_path
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez(f, **arrays)
+
+
 def _cached_states(cache: Path, starts) -> dict:
     with np.load(cache) as z:
         conf = {k: z[k] for k in z.files}
@@ -786,8 +791,8 @@ def _window_states(n: int, stress: float, seed: int, starts: list[float], window
         return _cached_states(cache, starts)
     from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, initial_state
     end = max(starts) + window
-    p = sim_params(n, stress, seed, end, min(starts)).model_copy(update={"checkpoint_interval": min(
-        np.diff(sorted({0.0, *starts}))) if len(starts) else 1e9})
+    p = sim_params(n, stress, seed, end, min(starts))
+    p = p.model_copy(update={"checkpoint_interval": _start_step(starts)})
     st = initial_state(p)
     _STRESS[id(st)] = stress
     saved = {}
@@ -814,10 +819,7 @@ def _window_states(n: int, stress: float, seed: int, starts: list[float], window
     for k, g in enumerate(starts):
         for key, v in saved[g].items():
             conf[f"w{k}_{key}"] = np.asarray(v)
-    from susp_cli.atomic import atomic_path
-    cache.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(cache) as tmp, open(tmp, "wb") as f:
-        np.savez(f, **conf)
+    _save_npz(cache, conf)
     return conf
 
 
@@ -838,10 +840,7 @@ def _lfdem_window_states(binary: str, code: str, n: int, stress: float, seed: in
                                          binary_conf=True)
     conf = lfdem_states_from_run(wd, ser, st, starts, wall)
     shutil.rmtree(wd, ignore_errors=True)
-    from susp_cli.atomic import atomic_path
-    cache.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(cache) as tmp, open(tmp, "wb") as f:
-        np.savez(f, **conf)
+    _save_npz(cache, conf)
     return conf
 
 
