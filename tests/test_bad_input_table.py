@@ -235,6 +235,8 @@ CASES = [
     ("psd-n-classes", ["predict", "psd", "--lognormal", "10", "0.3", "--n-classes", "500", "--phi", "0.5"],
      "--n-classes = 500"),
     ("psd-phi", ["predict", "psd", "--lognormal", "10", "0.3", "--phi", "1"], "--phi = 1.0"),
+    ("psd-jmu-above-j0", ["predict", "psd", "--lognormal", "10", "0.3", "--phi", "0.5", "--phi-jmu", "0.7"],
+     "--phi-jmu = 0.7: must be in (0, --phi-j0 = 0.64]"),
     ("psd-no-phi", ["predict", "psd", "--lognormal", "10", "0.3"], "--phi: required"),
     ("psd-output-foreign", ["predict", "psd", "--lognormal", "10", "0.3", "--phi", "0.5", "-o", "mine.nc"],
      "--output = mine.nc: exists and was not written by susp"),

@@ -137,6 +137,8 @@ BAD = [
     (FINES + ["--n-alpha", 2], "--n-alpha = 2: must be in [3, 100001]"),
     (FINES + ["--phi-j0", 1.5], "--phi-j0 = 1.5: must be in (0, 1)"),
     (FINES + ["--phi-jmu", 0], "--phi-jmu = 0.0: must be in (0, 1)"),
+    (FINES + ["--phi-j0", 0.5, "--phi-jmu", 0.6], "--phi-jmu = 0.6: must be in (0, --phi-j0 = 0.5]"),
+    (FLOW + ["--phi-jmu", 0.65], "--phi-jmu = 0.65: must be in (0, --phi-j0 = 0.64]"),
     (FLOW + ["--stress-range", 10, 1], "--stress-range HI = 1.0: must be in (10, inf)"),
     (FLOW + ["--stress-range", 0, 1], "--stress-range LO = 0.0: must be in (0, inf)"),
     (FINES + ["--delta", "abc"], "Invalid value for '--delta'"),

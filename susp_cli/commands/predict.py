@@ -95,6 +95,11 @@ def _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_consta
         check_range("--stress", s, 0.0, None)
     check_range("--phi-j0", phi_j0, 0.0, 1.0, lo_open=True, hi_open=True)
     check_range("--phi-jmu", phi_jmu, 0.0, 1.0, lo_open=True, hi_open=True)
+    if phi_jmu > phi_j0:
+        # Friction only adds constraints, so spheres with mu > 0 jam at or below the frictionless
+        # point; the other order turns the Wyart-Cates curve into shear thinning.
+        raise InputError(f"--phi-jmu = {phi_jmu}: must be in (0, --phi-j0 = {phi_j0}]"
+                         " (frictional spheres jam at or below the frictionless point)")
     get_packing(packing)
     if packing == "fitted" and jamming is None:
         raise InputError("--jamming: required with --packing fitted (a jamming.nc written by `susp fit`)")
