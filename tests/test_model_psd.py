@@ -113,7 +113,56 @@ def test_csv_radius_with_size_unit_option(tmp_path):
     np.testing.assert_allclose(psd.radius, [0.5, 2.0])
 
 
+# --- instrument exports: the same powder however it is written ------------------------------------
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 40).flatmap(lambda n: st.tuples(
+    st.lists(st.floats(0.05, 500.0), min_size=n, max_size=n, unique=True),
+    st.lists(st.integers(1, 1000), min_size=n, max_size=n))))
+def test_export_spellings_read_as_the_plain_csv(tmp_path_factory, data):
+    """Per-class and cumulative data, comma or ';'/tab with decimal commas, instrument headers,
+    passing or retained: each spelling of one powder reads as the plain CSV does."""
+    sizes, weights = data
+    d = np.sort(np.round(np.asarray(sizes), 4))
+    if np.any(np.diff(d) <= 0):
+        return
+    pct = 100.0 * np.asarray(weights, float) / np.sum(weights)
+    tmp = tmp_path_factory.mktemp("export")
+
+    def rows(a, b, sep=",", dec="."):
+        return "".join(f"{float(x)!r}{sep}{float(y)!r}\n".replace(".", dec) for x, y in zip(a, b))
+
+    plain = read_psd_csv(write(tmp, "diameter_um,volume_percent\n" + rows(d, pct), "plain.csv"))
+    euro = read_psd_csv(write(tmp, "Size Classes (µm);Volume In %;\n"
+                              + rows(d, pct, ";", ",").replace("\n", ";\n"), "euro.csv"))
+    tab = read_psd_csv(write(tmp, "Diameter (um)\tVolume (%)\n" + rows(d, pct, "\t", ","), "tab.txt"))
+    for other in (euro, tab):
+        assert other.length_unit == "um"
+        np.testing.assert_allclose(other.radius, plain.radius, rtol=1e-12)
+        np.testing.assert_allclose(other.x, plain.x, rtol=1e-12)
+    passing = np.cumsum(pct)
+    passing[-1] = 100.0
+    cum = read_psd_csv(write(tmp, "diameter_um,cumulative_percent\n" + rows(d, passing), "cum.csv"))
+    under = read_psd_csv(write(tmp, "Diameter (µm);Undersize (%)\n" + rows(d, passing, ";", ","), "under.csv"))
+    over = read_psd_csv(write(tmp, "Size (um)\tOversize (%)\n" + rows(d, 100.0 - passing, "\t"), "over.txt"))
+    for other in (under, over):
+        np.testing.assert_allclose(other.radius, cum.radius, rtol=1e-12)
+        np.testing.assert_allclose(other.x, cum.x, rtol=1e-9, atol=1e-12)
+
+
+def test_retained_is_the_complement_of_passing(tmp_path):
+    over = read_psd_csv(write(tmp_path, "diameter_mm,Oversize (%)\n0.1,100\n0.2,70\n0.4,10\n0.8,0\n"))
+    np.testing.assert_allclose(over.x, [0.3, 0.6, 0.1])
+    np.testing.assert_allclose(over.radius, np.sqrt([0.05 * 0.1, 0.1 * 0.2, 0.2 * 0.4]))
+
+
 BAD = [
+    ("Size (um);Volume (%)\n1,5;50\n3;50\n", None),  # decimal comma in one row only: read
+    ("diameter_um,Oversize (%)\n1,100\n2,40\n3,60\n4,0\n", "(percent retained) rises from 40 to 60"),
+    ("diameter_um,Oversize (%)\n1,100\n2,40\n4,1\n", "must start <= 100 and end at 0"),
+    ("diameter_um,Volume density (%)\n1,50\n2,50\n", "unknown column 'Volume density (%)'"),
+    ("diameter_um,q3 (%)\n1,50\n2,50\n", "unknown column 'q3 (%)'"),
+    ("diameter_um;volume_percent\n1;50\n2;40\n", "sum to 0.9"),
     ("diameter_um,volume_fraction\n-1,0.5\n2,0.5\n", "sizes must be positive"),
     ("diameter_um,volume_fraction\n0,0.5\n2,0.5\n", "sizes must be positive"),
     ("diameter_um,volume_fraction\n1,0.5\n2,0.4\n", "sum to 0.9"),

@@ -52,7 +52,9 @@ def alias(value, option: str, old_value, old_option: str):
 PsdOpt = Annotated[Optional[str], typer.Option(
     "--psd", metavar=PATH,
     help="CSV of size classes: a column diameter_UNIT or radius_UNIT (e.g. diameter_um) and one of "
-         "volume_fraction, volume_percent, cumulative_percent (passing); '#' starts a comment")]
+         "volume_fraction, volume_percent, cumulative_percent (passing), cumulative_retained_percent; "
+         "instrument headers such as 'Size (µm)', 'Volume (%)', 'Undersize (%)' read too; fields separated by "
+         "commas, or by ';' or tabs (then a decimal comma is allowed); '#' starts a comment")]
 LognormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
     "--lognormal", metavar=FLOAT,
     help="D50 SIGMA_LN: log-normal volume distribution of the diameter, median D50 (in --size-unit) and sigma_ln in (0, 3]")]

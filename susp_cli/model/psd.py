@@ -7,8 +7,12 @@ fraction of the solids ``x`` [1] in that class (sum 1).  It comes from
 * a CSV file (:func:`read_psd_csv`): a size column ``diameter_UNIT`` or
   ``radius_UNIT`` (or the unit by ``--size-unit``) and one of
   ``volume_fraction`` (per class, sum 1), ``volume_percent`` (per class, sum
-  100) or ``cumulative_percent`` (percent of the volume passing, i.e. finer
-  than, each size; ascending to 100).  Lines starting with ``#`` are comments;
+  100), ``cumulative_percent`` (percent of the volume passing, i.e. finer
+  than, each size; ascending to 100) or ``cumulative_retained_percent``
+  (coarser than each size; descending to 0).  Lines starting with ``#`` are
+  comments.  Instrument spellings are read too: ``Size (µm)`` (a diameter),
+  ``Volume (%)``, ``Undersize (%)`` / ``Passing (%)``, ``Oversize (%)``; fields
+  separated by commas, or by ``;`` or tabs with a decimal comma or point;
 * a log-normal (:func:`lognormal_psd`) or a truncated normal
   (:func:`normal_psd`) volume distribution of the diameter, discretised.
 
@@ -49,9 +53,28 @@ SUM_TOL = 1e-6  # |sum of the volume fractions - 1| allowed
 LENGTH_UNITS = {"nm": 1e-9, "um": 1e-6, "mm": 1e-3, "cm": 1e-2, "m": 1.0}
 _UNIT_SPELLINGS = {"µm": "um", "μm": "um", "micron": "um", "microns": "um", "micrometre": "um",
                    "micrometer": "um"}
-FRACTION_COLUMNS = ("volume_fraction", "volume_percent", "cumulative_percent")
-_SIZE_HEADER = re.compile(r"^\s*(diameter|radius)\s*(?:[_\s]\s*|\(\s*|\[\s*)?([^\s\)\]]*)\s*[\)\]]?\s*$",
-                          re.IGNORECASE)
+FRACTION_COLUMNS = ("volume_fraction", "volume_percent", "cumulative_percent", "cumulative_retained_percent")
+# How instrument exports (laser diffraction, sieving) head the fraction column, after _header_key
+# (lower case, '%' read as 'percent', brackets and separators as '_').  Only unambiguous
+# spellings: a per-class density (q3, "volume density") is per unit of log size, not per class.
+_FRACTION_ALIASES = {
+    **{name: name for name in FRACTION_COLUMNS},
+    "volume_percent": "volume_percent", "vol_percent": "volume_percent", "volume_in_percent": "volume_percent",
+    "cumulative_passing_percent": "cumulative_percent", "passing_percent": "cumulative_percent",
+    "undersize_percent": "cumulative_percent", "cumulative_undersize_percent": "cumulative_percent",
+    "volume_under_percent": "cumulative_percent",
+    "oversize_percent": "cumulative_retained_percent", "cumulative_oversize_percent": "cumulative_retained_percent",
+    "volume_over_percent": "cumulative_retained_percent",
+}
+# "size" in a particle-sizing export is the equivalent-sphere diameter
+_SIZE_HEADER = re.compile(r"^\s*(diameter|radius|size|particle\s+size|particle\s+diameter|size\s+classes)"
+                          r"\s*(?:[_\s]\s*|\(\s*|\[\s*)?([^\s\)\]]*)\s*[\)\]]?\s*$", re.IGNORECASE)
+
+
+def _header_key(name: str) -> str:
+    """A column header in a canonical spelling: ``'Undersize (%)'`` -> ``'undersize_percent'``."""
+    key = name.strip().lower().replace("%", " percent ")
+    return re.sub(r"[\s_\-()\[\]/]+", "_", key).strip("_")
 
 
 def normalise_unit(unit: str, where: str) -> str:
@@ -230,12 +253,21 @@ def _read_table(path: str, option: str):
         raise InputError(f"{option} = {path}: not a readable text file ({type(exc).__name__})") from None
     import io
 
+    # Exports written in a comma-decimal locale separate fields by ';' or a tab and write 2,5 for
+    # 2.5: take the separator from the header line, and a comma in the data of a ';' or tab file
+    # as the decimal mark.
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    header = lines[0] if lines else ""
+    sep = "\t" if "\t" in header else ";" if ";" in header else ","
+    decimal = "," if sep != "," and any("," in line for line in lines[1:]) else "."
     try:
-        df = pd.read_csv(io.StringIO(text), comment="#", skipinitialspace=True)
+        df = pd.read_csv(io.StringIO(text), comment="#", skipinitialspace=True, sep=sep, decimal=decimal)
     except Exception as exc:  # pandas raises several parser error types
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"{option} = {path}: not a readable CSV ({msg})") from None
-    return df
+    # a trailing separator (spreadsheet exports) leaves a headerless, empty column
+    empty = [c for c in df.columns if str(c).startswith("Unnamed:") and df[c].isna().all()]
+    return df.drop(columns=empty)
 
 
 def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
@@ -257,9 +289,10 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
         name = str(col).strip()
         m = _SIZE_HEADER.match(name)
         if m:
-            size_cols.append((col, m.group(1).lower(), m.group(2)))
-        elif name.lower() in FRACTION_COLUMNS:
-            frac_cols.append((col, name.lower()))
+            kind = "radius" if m.group(1).lower() == "radius" else "diameter"
+            size_cols.append((col, kind, m.group(2)))
+        elif _header_key(name) in _FRACTION_ALIASES:
+            frac_cols.append((col, _FRACTION_ALIASES[_header_key(name)]))
         else:
             other.append(name)
     need = ("columns: diameter_UNIT or radius_UNIT, and one of " + ", ".join(FRACTION_COLUMNS))
@@ -295,9 +328,21 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
         raise InputError(f"{where}: {kind} {bad:g} {unit}: sizes must be positive and finite")
     fkind = frac_cols[0][1]
     notes = []
+    if fkind == "cumulative_retained_percent":
+        # percent coarser than each size: what passes is the rest
+        if np.any(np.diff(radius) <= 0):
+            raise InputError(f"{where}: sizes must increase strictly down the file with a cumulative column")
+        if np.any(np.diff(value) > 0):
+            k = int(np.nonzero(np.diff(value) > 0)[0][0]) + 1
+            raise InputError(f"{where}: column {frac_cols[0][0]!r} (percent retained) rises from {value[k - 1]:g} "
+                             f"to {value[k]:g} at {kind} {size[k]:g} {unit}; it must not increase with size")
+        if value[0] > 100.0 or abs(value[-1]) > 100.0 * SUM_TOL:
+            raise InputError(f"{where}: column {frac_cols[0][0]!r} (percent retained) runs from {value[0]:g} to "
+                             f"{value[-1]:.9g}; must start <= 100 and end at 0 within {100 * SUM_TOL:g}")
+        value, fkind = 100.0 - value, "cumulative_percent"
     if fkind == "cumulative_percent":
         if np.any(np.diff(radius) <= 0):
-            raise InputError(f"{where}: sizes must increase strictly down the file with cumulative_percent")
+            raise InputError(f"{where}: sizes must increase strictly down the file with a cumulative column")
         if np.any(np.diff(value) < 0):
             k = int(np.nonzero(np.diff(value) < 0)[0][0]) + 1
             raise InputError(f"{where}: cumulative_percent falls from {value[k - 1]:g} to {value[k]:g} at "
