@@ -145,7 +145,8 @@ def test_export_spellings_read_as_the_plain_csv(tmp_path_factory, data):
     cum = read_psd_csv(write(tmp, "diameter_um,cumulative_percent\n" + rows(d, passing), "cum.csv"))
     under = read_psd_csv(write(tmp, "Diameter (µm);Undersize (%)\n" + rows(d, passing, ";", ","), "under.csv"))
     over = read_psd_csv(write(tmp, "Size (um)\tOversize (%)\n" + rows(d, 100.0 - passing, "\t"), "over.txt"))
-    for other in (under, over):
+    coarse_first = read_psd_csv(write(tmp, "Size (um),Passing (%)\n" + rows(d[::-1], passing[::-1]), "desc.csv"))
+    for other in (under, over, coarse_first):
         np.testing.assert_allclose(other.radius, cum.radius, rtol=1e-12)
         np.testing.assert_allclose(other.x, cum.x, rtol=1e-9, atol=1e-12)
 
@@ -172,7 +173,8 @@ BAD = [
     ("diameter_um,volume_fraction\n1,1\n2,0\n", "a single size class"),
     ("diameter_um,cumulative_percent\n1,10\n2,60\n3,50\n4,100\n", "must not decrease"),
     ("diameter_um,cumulative_percent\n1,10\n2,60\n4,99\n", "end at 100"),
-    ("diameter_um,cumulative_percent\n2,10\n1,100\n", "increase strictly"),
+    ("diameter_um,cumulative_percent\n2,10\n1,100\n", "must not decrease"),  # coarse first: read so
+    ("diameter_um,cumulative_percent\n1,10\n3,60\n2,100\n", "increase (or decrease) strictly"),
     ("diameter,volume_fraction\n1,0.5\n2,0.5\n", "states no unit"),
     ("diameter_furlong,volume_fraction\n1,0.5\n2,0.5\n", "unknown length unit"),
     ("diameter_um,mass_fraction\n1,0.5\n2,0.5\n", "unknown column 'mass_fraction'"),

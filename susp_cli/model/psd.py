@@ -279,6 +279,7 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
     class k spans sizes ``[d_{k-1}, d_k]`` with the representative size
     ``sqrt(d_{k-1} d_k)`` and the fraction passing ``d_k`` minus that passing
     ``d_{k-1}``; what passes the smallest size is a class at that size.
+    Cumulative rows may run coarse to fine (as many instruments list them).
     ``option``/``unit_option``: how messages name the file and the unit
     (the CLI options, or a spec's YAML paths).
     """
@@ -328,10 +329,13 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
         raise InputError(f"{where}: {kind} {bad:g} {unit}: sizes must be positive and finite")
     fkind = frac_cols[0][1]
     notes = []
+    if fkind.startswith("cumulative") and size.size > 1 and np.all(np.diff(radius) < 0):
+        # many instruments list the coarsest class first
+        size, value, radius = size[::-1], value[::-1], radius[::-1]
+    if fkind.startswith("cumulative") and np.any(np.diff(radius) <= 0):
+        raise InputError(f"{where}: sizes must increase (or decrease) strictly down the file with a cumulative column")
     if fkind == "cumulative_retained_percent":
         # percent coarser than each size: what passes is the rest
-        if np.any(np.diff(radius) <= 0):
-            raise InputError(f"{where}: sizes must increase strictly down the file with a cumulative column")
         if np.any(np.diff(value) > 0):
             k = int(np.nonzero(np.diff(value) > 0)[0][0]) + 1
             raise InputError(f"{where}: column {frac_cols[0][0]!r} (percent retained) rises from {value[k - 1]:g} "
@@ -341,8 +345,6 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
                              f"{value[-1]:.9g}; must start <= 100 and end at 0 within {100 * SUM_TOL:g}")
         value, fkind = 100.0 - value, "cumulative_percent"
     if fkind == "cumulative_percent":
-        if np.any(np.diff(radius) <= 0):
-            raise InputError(f"{where}: sizes must increase strictly down the file with a cumulative column")
         if np.any(np.diff(value) < 0):
             k = int(np.nonzero(np.diff(value) < 0)[0][0]) + 1
             raise InputError(f"{where}: cumulative_percent falls from {value[k - 1]:g} to {value[k]:g} at "
