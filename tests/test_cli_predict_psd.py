@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -52,6 +53,12 @@ def test_a_polydisperse_psd_packs_better_than_its_mean_size(tmp_path, capsys):
         assert float(ds["delta_eq"]) > 1.5
         # the onset in the unit of a_S: (a_S/<a>_V)^2 < 1 since <a>_V > a_S
         assert float(ds["sigma0_eff"]) == pytest.approx((float(ds["a_s_eq"]) / float(ds["volume_mean_radius"])) ** 2)
+        # the sizes a laser-diffraction report gives, for the user to check the input: log-normal values
+        assert float(ds["d50"]) == pytest.approx(10.0, rel=2e-3) and ds["d50"].attrs["units"] == "um"
+        assert float(ds["d90"]) / float(ds["d10"]) == pytest.approx(math.exp(2 * 1.2815516 * 0.6), rel=5e-3)
+        assert float(ds["d43"]) == pytest.approx(2 * float(ds["volume_mean_radius"]), rel=1e-12)
+        assert float(ds["d32"]) == pytest.approx(10.0 * math.exp(-0.18), rel=2e-3)
+    assert f"Dv10 / Dv50 / Dv90 = {float(ds['d10']):.4g} / " in text
 
 
 def test_fitted_packing_interpolates_and_flags_a_delta_outside(tmp_path, capsys):

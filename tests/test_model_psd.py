@@ -89,6 +89,27 @@ def test_truncated_normal_is_truncated_at_zero():
     assert 2 * narrow.volume_mean_radius == pytest.approx(10.0, rel=1e-6)
 
 
+@pytest.mark.parametrize("sigma_ln", [0.1, 0.3, 0.8])
+def test_instrument_diameters_of_a_lognormal(sigma_ln):
+    """Log-normal in volume: Dv_q = D50 exp(z_q sigma), D[4,3] = D50 exp(sigma^2/2), D[3,2] = D50 exp(-sigma^2/2)."""
+    from scipy.stats import norm
+
+    psd = lognormal_psd(10.0, sigma_ln, n_classes=200)
+    for q in (0.1, 0.5, 0.9):
+        assert psd.percentile_diameter(q) == pytest.approx(10.0 * math.exp(norm.ppf(q) * sigma_ln), rel=2e-3)
+    assert psd.de_brouckere_diameter == pytest.approx(10.0 * math.exp(sigma_ln**2 / 2), rel=1e-3)
+    assert psd.sauter_diameter == pytest.approx(10.0 * math.exp(-sigma_ln**2 / 2), rel=1e-3)
+
+
+def test_instrument_diameters_by_hand():
+    psd = PSD.from_classes([1.0, 4.0], [0.25, 0.75], "um")  # diameters 2 and 8
+    assert psd.sauter_diameter == pytest.approx(2.0 / (0.25 / 1.0 + 0.75 / 4.0))
+    assert psd.de_brouckere_diameter == pytest.approx(2.0 * (0.25 + 3.0))
+    # cumulative 0.125 at d = 2 and 0.625 at d = 8, linear in ln d between
+    assert psd.percentile_diameter(0.5) == pytest.approx(2.0 * 4.0 ** 0.75)
+    assert psd.percentile_diameter(0.1) == pytest.approx(2.0) and psd.percentile_diameter(0.9) == pytest.approx(8.0)
+
+
 # --- CSV --------------------------------------------------------------------------------------
 
 def test_csv_volume_percent_diameter(tmp_path):

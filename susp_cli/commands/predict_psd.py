@@ -113,7 +113,10 @@ def _psd_caption(ds, prefix="") -> str:
     return (f"equivalent bidisperse mixture (number moments M_0..M_3 matched): delta = "
             f"{float(ds[prefix + 'delta_eq']):.4g}, alpha = {float(ds[prefix + 'alpha_eq']):.4g}, "
             f"a_S = {float(ds[prefix + 'a_s_eq']):.4g} {u}, a_L = {float(ds[prefix + 'a_l_eq']):.4g} {u}; "
-            f"<a>_V = {float(ds[prefix + 'volume_mean_radius']):.4g} {u}")
+            f"<a>_V = {float(ds[prefix + 'volume_mean_radius']):.4g} {u}\n"
+            f"sizes as read: Dv10 / Dv50 / Dv90 = {float(ds[prefix + 'd10']):.4g} / {float(ds[prefix + 'd50']):.4g}"
+            f" / {float(ds[prefix + 'd90']):.4g} {u}, D[3,2] = {float(ds[prefix + 'd32']):.4g} {u}, "
+            f"D[4,3] = {float(ds[prefix + 'd43']):.4g} {u}")
 
 
 def _outside_line(ds) -> str:

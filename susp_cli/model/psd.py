@@ -193,6 +193,30 @@ class PSD:
         """Volume-weighted mean radius ``sum_i x_i a_i`` [length_unit] (D[4,3]/2)."""
         return self.volume_moment(1)
 
+    def percentile_diameter(self, q: float) -> float:
+        """Volume-based percentile diameter D_q [length_unit]: ``q`` [1] of the solids volume is finer.
+
+        D_0.5 is the D50 (Dv50) of laser diffraction.  Each class's volume is
+        spread evenly in ln(d) about its size, so the cumulative fraction at
+        class k is the classes below plus half of class k, interpolated
+        linearly in ln(d) between class sizes (and held at the end classes
+        beyond them).
+        """
+        if not 0.0 < q < 1.0:
+            raise ValueError("q must be in (0, 1)")
+        below = np.cumsum(self.x) - 0.5 * self.x
+        return float(2.0 * np.exp(np.interp(q, below, np.log(self.radius))))
+
+    @property
+    def sauter_diameter(self) -> float:
+        """Sauter mean diameter D[3,2] = 2 M_3/M_2 = 2/sum_i (x_i/a_i) [length_unit]."""
+        return float(2.0 / np.sum(self.x / self.radius))
+
+    @property
+    def de_brouckere_diameter(self) -> float:
+        """Volume-weighted mean diameter D[4,3] = 2 sum_i x_i a_i [length_unit]."""
+        return 2.0 * self.volume_mean_radius
+
     def in_unit(self, unit: str) -> "PSD":
         """The same PSD with radii in ``unit``."""
         factor = LENGTH_UNITS[self.length_unit] / LENGTH_UNITS[unit]

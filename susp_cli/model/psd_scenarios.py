@@ -79,6 +79,9 @@ def _evaluate(j0, jmu, s0, phi, stress) -> WCState:
     return WCState(j0, jmu, s0, f, pm, eta_r(phi, pm), phi >= pm)
 
 
+PERCENTILES = (0.1, 0.5, 0.9)  # Dv10, Dv50, Dv90 in the output
+
+
 def _psd_vars(psd: PSD, prefix: str, what: str) -> tuple[dict, dict]:
     """The PSD's classes (coordinate ``{prefix}class``), its moments and its equivalent bidisperse mixture."""
     u = psd.length_unit
@@ -100,6 +103,14 @@ def _psd_vars(psd: PSD, prefix: str, what: str) -> tuple[dict, dict]:
         f"{prefix}volume_mean_radius": ((), psd.volume_mean_radius, {
             "units": u, "long_name": f"volume-weighted mean radius sum_i x_i a_i of {what}"}),
     }
+    # what a sizing instrument reports, to check the file was read as meant
+    for q in PERCENTILES:
+        data[f"{prefix}d{round(100 * q)}"] = ((), psd.percentile_diameter(q), {
+            "units": u, "long_name": f"volume-based percentile diameter Dv{round(100 * q)} of {what} "
+                                     f"({100 * q:g} % of the solids volume finer)"})
+    data[f"{prefix}d32"] = ((), psd.sauter_diameter, {"units": u, "long_name": f"Sauter mean diameter D[3,2] of {what}"})
+    data[f"{prefix}d43"] = ((), psd.de_brouckere_diameter, {
+        "units": u, "long_name": f"volume-weighted mean diameter D[4,3] of {what}"})
     for k in range(4):
         unit = "1" if k == 0 else (u if k == 1 else f"{u}^{k}")
         data[f"{prefix}number_moment_{k}"] = ((), psd.number_moment(k), {
