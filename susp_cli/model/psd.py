@@ -262,7 +262,7 @@ class PSD:
 
     def describe(self) -> str:
         return (f"{self.source}: {self.n_classes} classes, radius {self.radius[0]:.4g} to "
-                f"{self.radius[-1]:.4g} {self.length_unit}")
+                f"{self.radius[-1]:.4g} {self.length_unit}, Dv50 {self.percentile_diameter(0.5):.4g} {self.length_unit}")
 
 
 def _read_table(path: str, option: str):
