@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cli_helpers import run
 
@@ -147,3 +149,37 @@ def test_figures_and_physical_units_of_predict_psd(tmp_path, capsys, add):
             labels = {ax.get_xlabel() for ax in fig.axes if ax.get_xlabel()}
             assert any("x_" in t for t in labels) and not any("small-particle" in t for t in labels)
             assert fig._suptitle.get_text().startswith("Adding b to a")
+
+
+# --- by mass: what a formulator weighs ---------------------------------------------------------------
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(1e-4, 1 - 1e-4), st.floats(0.1, 25.0), st.floats(0.5, 2.0))
+def test_mass_and_volume_fractions_invert_each_other(w, rho_solid, rho_liquid):
+    from susp_cli.commands.predict_psd import mass_fraction_of_phi, phi_of_mass_fraction
+
+    phi = phi_of_mass_fraction(w, rho_solid, rho_liquid)
+    assert 0 < phi < 1
+    assert mass_fraction_of_phi(phi, rho_solid, rho_liquid) == pytest.approx(w, rel=1e-12)
+    # denser solids take less volume for the same mass
+    assert (phi < w) == (rho_solid > rho_liquid) or rho_solid == rho_liquid
+    assert phi_of_mass_fraction(w, rho_liquid, rho_liquid) == pytest.approx(w, rel=1e-14)
+
+
+def test_mass_fraction_gives_the_prediction_at_its_phi(tmp_path, capsys):
+    by_mass, by_phi = tmp_path / "m.nc", tmp_path / "p.nc"
+    # limestone in water: 75 wt% is phi = (0.75/2.71)/(0.75/2.71 + 0.25/1)
+    phi = (0.75 / 2.71) / (0.75 / 2.71 + 0.25)
+    code, text, err = run(["predict", "psd", "--lognormal", "20", "0.5", "--mass-fraction", "0.75",
+                           "--densities", "2.71", "1.0", *STRESSES, "-o", str(by_mass)], capsys)
+    assert code == 0, err
+    assert "mass fraction" in text and f"{phi:.4g}" in text
+    code, _, err = run(["predict", "psd", "--lognormal", "20", "0.5", "--phi", repr(phi), *STRESSES,
+                        "-o", str(by_phi)], capsys)
+    assert code == 0, err
+    with xr.open_dataset(by_mass) as a, xr.open_dataset(by_phi) as b:
+        np.testing.assert_allclose(a["phi"].values, [phi], rtol=1e-14)
+        np.testing.assert_allclose(a["eta_r"].values, b["eta_r"].values, rtol=1e-12)
+        np.testing.assert_allclose(a["mass_fraction"].values, [0.75], rtol=1e-12)
+        assert a["mass_fraction"].attrs["units"] == "1" and "mass_fraction" not in b
+        assert a.attrs["solid_to_liquid_density_ratio"] == pytest.approx(2.71)

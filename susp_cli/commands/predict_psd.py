@@ -43,6 +43,14 @@ def psd(psd: PsdOpt = None, lognormal: LognormalOpt = None, normal: NormalOpt = 
         phi: Annotated[Optional[list[float]], typer.Option(
             "--phi", metavar=FLOAT, help="solids volume fraction, in (0, 1); repeat for several "
                                          "(required without --add)")] = None,
+        mass_fraction: Annotated[Optional[list[float]], typer.Option(
+            "--mass-fraction", metavar=FLOAT,
+            help="solids mass fraction (wt% / 100), in (0, 1), in place of --phi; needs --densities; "
+                 "repeat for several")] = None,
+        densities: Annotated[Optional[tuple[float, float]], typer.Option(
+            "--densities", metavar="RHO_SOLID RHO_LIQUID",
+            help="densities of the solids and of the liquid, in one unit (e.g. g/cm3; only their ratio "
+                 "enters), for --mass-fraction: phi = (w/rho_s)/(w/rho_s + (1-w)/rho_l)")] = None,
         stress: StressOpt = None,
         stress_range: Annotated[Optional[tuple[float, float]], typer.Option(
             "--stress-range", metavar="LO HI",
@@ -79,11 +87,11 @@ def psd(psd: PsdOpt = None, lognormal: LognormalOpt = None, normal: NormalOpt = 
         for name, value in (("--phi-init", phi_init), ("--path", None if path == "fixed-liquid" else path)):
             if value:
                 raise InputError(f"{name}: only used with --add (without it, give --phi)")
-        if not phi:
-            raise InputError("--phi: required (solids volume fraction, in (0, 1); repeatable)")
-        for p in phi:
-            check_range("--phi", p, 0.0, 1.0, lo_open=True, hi_open=True)
+        phi = _phi_from_options(phi, mass_fraction, densities)
     else:
+        for name, value in (("--mass-fraction", mass_fraction), ("--densities", densities)):
+            if value:
+                raise InputError(f"{name}: not used with --add (give --phi-init, the initial suspension)")
         if phi:
             raise InputError("--phi: not used with --add (give --phi-init, the initial suspension)")
         for p in (phi_init or []):
@@ -94,8 +102,8 @@ def psd(psd: PsdOpt = None, lognormal: LognormalOpt = None, normal: NormalOpt = 
     first = _load(psd, lognormal, normal, size_unit, n_classes)
     model = build_model(packing, phi_j0, phi_jmu, jamming, ys_constants)
     if add is None:
-        _flow(model, first, sorted(set(float(p) for p in phi)), stresses, units, output, plot,
-              _attrs(packing, phi_j0, phi_jmu, jamming, ys_constants))
+        attrs = _attrs(packing, phi_j0, phi_jmu, jamming, ys_constants)
+        _flow(model, first, sorted(set(phi)), stresses, units, output, plot, attrs, densities)
     else:
         from susp_cli.model.psd import read_psd_csv
 
@@ -119,18 +127,66 @@ def _psd_caption(ds, prefix="") -> str:
             f"D[4,3] = {float(ds[prefix + 'd43']):.4g} {u}")
 
 
+def phi_of_mass_fraction(w: float, rho_solid: float, rho_liquid: float) -> float:
+    """Solids volume fraction [1] of a suspension with solids mass fraction ``w`` [1] (densities in one unit)."""
+    v_solid = w / rho_solid
+    return v_solid / (v_solid + (1.0 - w) / rho_liquid)
+
+
+def mass_fraction_of_phi(phi: float, rho_solid: float, rho_liquid: float) -> float:
+    """Solids mass fraction [1] of a suspension with solids volume fraction ``phi`` [1]."""
+    m_solid = phi * rho_solid
+    return m_solid / (m_solid + (1.0 - phi) * rho_liquid)
+
+
+def _phi_from_options(phi, mass_fraction, densities) -> list[float]:
+    """The solids volume fractions asked for, by --phi or by --mass-fraction with --densities."""
+    if phi and mass_fraction:
+        raise InputError("--mass-fraction: give --phi or --mass-fraction, not both")
+    if mass_fraction and densities is None:
+        raise InputError("--densities: required with --mass-fraction (RHO_SOLID RHO_LIQUID, in one unit)")
+    if densities is not None:
+        if not mass_fraction:
+            raise InputError("--densities: only used with --mass-fraction (give the mass fractions)")
+        check_range("--densities RHO_SOLID", densities[0], 0.0, math.inf, lo_open=True, hi_open=True)
+        check_range("--densities RHO_LIQUID", densities[1], 0.0, math.inf, lo_open=True, hi_open=True)
+    if mass_fraction:
+        out = []
+        for w in mass_fraction:
+            check_range("--mass-fraction", w, 0.0, 1.0, lo_open=True, hi_open=True)
+            p = phi_of_mass_fraction(float(w), *densities)
+            if not 0.0 < p < 1.0:  # a density ratio so extreme that phi rounds to 0 or 1
+                raise InputError(f"--mass-fraction = {w}: gives phi = {p:g} with --densities "
+                                 f"{densities[0]:g} {densities[1]:g}; must be in (0, 1)")
+            out.append(p)
+        return out
+    if not phi:
+        raise InputError("--phi: required (solids volume fraction, in (0, 1); repeatable), "
+                         "or --mass-fraction with --densities")
+    for p in phi:
+        check_range("--phi", p, 0.0, 1.0, lo_open=True, hi_open=True)
+    return [float(p) for p in phi]
+
+
 def _outside_line(ds) -> str:
     return ("; delta_eq outside the jamming file's deltas: the nearest delta's jamming points are used"
             if ds.attrs.get("delta_outside_jamming_file") else "")
 
 
-def _flow(model, first, phis, stresses, units, output, plot, attrs) -> None:
+def _flow(model, first, phis, stresses, units, output, plot, attrs, densities=None) -> None:
     from rich.table import Table
 
     from susp_cli.model.psd_scenarios import predict_psd
 
     ds = predict_psd(model, first, phis, stresses)
     ds.attrs.update(attrs)
+    if densities is not None:
+        rho_s, rho_l = (float(v) for v in densities)
+        ds["mass_fraction"] = ("phi", [mass_fraction_of_phi(p, rho_s, rho_l) for p in ds["phi"].values],
+                               {"units": "1", "long_name": "solids mass fraction (from --mass-fraction)"})
+        ds.attrs.update(solid_to_liquid_density_ratio=rho_s / rho_l,
+                        phi_from=f"--mass-fraction with --densities {rho_s:g} {rho_l:g}: "
+                                 "phi = (w/rho_s)/(w/rho_s + (1-w)/rho_l)")
     ds = add_physical_variables(ds, units)
     fig = None
     if plot is not None:
@@ -144,14 +200,17 @@ def _flow(model, first, phis, stresses, units, output, plot, attrs) -> None:
     info = Table(title=f"susp predict psd: {first.describe()}",
                  caption=_psd_caption(ds) + _outside_line(ds) + "\n" + model.describe() + "\nstress unit: "
                  + ds.attrs["stress_unit"], title_justify="left", caption_justify="left")
-    for col in ("phi", "sigma0_eff", "phi_J^0", "phi_J^mu", "eta_r(stress->0)", "eta_r(stress->inf)"):
+    with_mass = "mass_fraction" in ds
+    for col in (("mass fraction",) if with_mass else ()) + (
+            "phi", "sigma0_eff", "phi_J^0", "phi_J^mu", "eta_r(stress->0)", "eta_r(stress->inf)"):
         info.add_column(col, justify="right")
     from susp_cli.model.psd_scenarios import _evaluate
 
-    for p in phis:
+    for i, p in enumerate(ds["phi"].values):
         ends = _evaluate(float(ds["phi_j0"]), float(ds["phi_jmu"]), float(ds["sigma0_eff"]), p,
                          np.array([0.0, math.inf]))
-        info.add_row(f"{p:g}", f"{float(ds['sigma0_eff']):.4g}", f"{float(ds['phi_j0']):.4f}",
+        mass = [f"{float(ds['mass_fraction'].values[i]):.4g}"] if with_mass else []
+        info.add_row(*mass, f"{p:.4g}", f"{float(ds['sigma0_eff']):.4g}", f"{float(ds['phi_j0']):.4f}",
                      f"{float(ds['phi_jmu']):.4f}", _fmt_eta(float(ends.eta_r[0])), _fmt_eta(float(ends.eta_r[1])))
     console.print(info)
     s_all = ds["stress"].values
@@ -163,10 +222,11 @@ def _flow(model, first, phis, stresses, units, output, plot, attrs) -> None:
         rows = sorted(keep)
     t = Table(title="eta_r against stress", title_justify="left")
     t.add_column("stress", justify="right")
-    for p in phis:
-        t.add_column(f"phi {p:g}", justify="right")
+    for i, p in enumerate(ds["phi"].values):
+        t.add_column(f"w {float(ds['mass_fraction'].values[i]):.4g}, phi {p:.4g}" if with_mass else f"phi {p:g}",
+                     justify="right")
     for i in rows:
-        t.add_row(_fmt_stress(float(s_all[i])), *[_fmt_eta(float(ds["eta_r"].sel(phi=p).values[i])) for p in phis])
+        t.add_row(_fmt_stress(float(s_all[i])), *[_fmt_eta(float(v)) for v in ds["eta_r"].values[:, i]])
     console.print(t)
     _write_outputs(ds, fig, output, plot, console)
 
