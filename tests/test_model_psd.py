@@ -172,6 +172,17 @@ def test_export_spellings_read_as_the_plain_csv(tmp_path_factory, data):
         np.testing.assert_allclose(other.x, cum.x, rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.parametrize("encoding", ["utf-8", "utf-8-sig", "utf-16", "cp1252"])
+def test_exports_in_windows_encodings(tmp_path, encoding):
+    """Instrument software on Windows writes 'µm' in Windows-1252, spreadsheets' 'Unicode text' in UTF-16."""
+    path = tmp_path / "export.txt"
+    path.write_bytes("Size Classes (µm)\tVolume In %\n2\t25\n4\t50\n8\t25\n".encode(encoding))
+    psd = read_psd_csv(str(path))
+    assert psd.length_unit == "um"
+    np.testing.assert_allclose(psd.radius, [1, 2, 4])
+    np.testing.assert_allclose(psd.x, [0.25, 0.5, 0.25])
+
+
 def test_retained_is_the_complement_of_passing(tmp_path):
     over = read_psd_csv(write(tmp_path, "diameter_mm,Oversize (%)\n0.1,100\n0.2,70\n0.4,10\n0.8,0\n"))
     np.testing.assert_allclose(over.x, [0.3, 0.6, 0.1])
@@ -231,6 +242,9 @@ def test_csv_missing_and_binary(tmp_path):
     (tmp_path / "b.csv").write_bytes(bytes(range(128, 256)))
     with pytest.raises(InputError, match="not a readable text file"):
         read_psd_csv(str(tmp_path / "b.csv"))
+    (tmp_path / "z.csv").write_bytes(b"diameter_um,volume_fraction\n1,0.5\x00\n2,0.5\n")
+    with pytest.raises(InputError, match="not a readable text file"):
+        read_psd_csv(str(tmp_path / "z.csv"))
 
 
 def test_size_unit_disagreeing_with_header(tmp_path):

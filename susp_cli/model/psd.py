@@ -13,6 +13,7 @@ fraction of the solids ``x`` [1] in that class (sum 1).  It comes from
   comments.  Instrument spellings are read too: ``Size (µm)`` (a diameter),
   ``Volume (%)``, ``Undersize (%)`` / ``Passing (%)``, ``Oversize (%)``; fields
   separated by commas, or by ``;`` or tabs with a decimal comma or point;
+  UTF-8, UTF-16 with its byte-order mark, or Windows-1252;
 * a log-normal (:func:`lognormal_psd`) or a truncated normal
   (:func:`normal_psd`) volume distribution of the diameter, discretised.
 
@@ -265,6 +266,20 @@ class PSD:
                 f"{self.radius[-1]:.4g} {self.length_unit}, Dv50 {self.percentile_diameter(0.5):.4g} {self.length_unit}")
 
 
+def _decode_export(data: bytes) -> str:
+    """The text of a size-distribution export: UTF-8; UTF-16 with its byte-order mark (a spreadsheet's
+    "Unicode text"); else Windows-1252, in which instrument software on Windows writes 'µm'.
+    UnicodeDecodeError for anything else, NUL bytes outside UTF-16 included."""
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        return data.decode("utf-16")
+    if b"\x00" in data:
+        raise UnicodeDecodeError("utf-8", data, data.index(b"\x00"), data.index(b"\x00") + 1, "NUL byte")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("cp1252")
+
+
 def _read_table(path: str, option: str):
     import pandas as pd
 
@@ -272,7 +287,7 @@ def _read_table(path: str, option: str):
     if not p.is_file():
         raise InputError(f"{option} = {path}: file not found (needs a CSV of size classes)")
     try:
-        text = p.read_text(encoding="utf-8-sig")
+        text = _decode_export(p.read_bytes())
     except (UnicodeDecodeError, OSError) as exc:
         raise InputError(f"{option} = {path}: not a readable text file ({type(exc).__name__})") from None
     import io
