@@ -48,8 +48,8 @@ def psd(psd: PsdOpt = None, lognormal: LognormalOpt = None, normal: NormalOpt = 
             help="solids mass fraction (wt% / 100), in (0, 1), in place of --phi; needs --densities; "
                  "repeat for several")] = None,
         densities: Annotated[Optional[tuple[float, float]], typer.Option(
-            "--densities", metavar="RHO_SOLID RHO_LIQUID",
-            help="densities of the solids and of the liquid, in one unit (e.g. g/cm3; only their ratio "
+            "--densities", metavar=FLOAT,
+            help="RHO_SOLID RHO_LIQUID: densities of the solids and of the liquid, in one unit (e.g. g/cm3; only their ratio "
                  "enters), for --mass-fraction: phi = (w/rho_s)/(w/rho_s + (1-w)/rho_l)")] = None,
         stress: StressOpt = None,
         stress_range: Annotated[Optional[tuple[float, float]], typer.Option(
