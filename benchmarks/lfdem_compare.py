@@ -968,25 +968,26 @@ def do_windows(args) -> None:
                 plot_windows(out, code, stress, n)
 
 
-def window_pairs(res: dict, code: str) -> list[dict]:
-    """Per start of one windows file: both codes' window means (samples past
-    the start, 0.01 strain apart: strain weighted) and, per fifth of the
-    window, the two means (to see whether a difference builds up).  The
-    code whose run gave the states (``res["base"]``, susp if absent)
-    continues in its own series; the other restarts (windows keyed by start)."""
+def window_pairs(res: dict, code: str, quantity: str = "eta_r") -> list[dict]:
+    """Per start of one windows file: both codes' window means of
+    ``quantity`` (samples past the start, 0.01 strain apart: strain weighted)
+    and, per fifth of the window, the two means (to see whether a difference
+    builds up).  The code whose run gave the states (``res["base"]``, susp if
+    absent) continues in its own series; the other restarts (windows keyed by
+    start)."""
     base = res.get("base", "susp")
     other = code if base == "susp" else "susp"
     if base != "susp" and base != code:
         return []
     s = res[base]
     gs = np.asarray(s["strain"], float)
-    es = np.asarray(s["eta_r"], float)
+    es = np.asarray(s[quantity], float)
     W = float(res["window"])
     rows = []
     for key, w in sorted(res.get(other, {}).items(), key=lambda kv: float(kv[0])):
         g0 = float(w["start"])
         gl = np.asarray(w["strain"], float)
-        el = np.asarray(w["eta_r"], float)
+        el = np.asarray(w[quantity], float)
         sel_l = (gl > 1e-9) & (gl <= W + 1e-9)
         sel_s = (gs > g0 + 1e-9) & (gs <= g0 + W + 1e-9)
         if not sel_l.any() or not sel_s.any():
@@ -1063,14 +1064,17 @@ def plot_windows(out: Path, code: str = "lfdem_keep", stress: float = 1885.0, n:
     return path
 
 
+def _window_group(res: dict) -> tuple:
+    return res["n"], res["stress"], res["window"], res.get("base", "susp")
+
+
 def print_windows(out: Path, codes) -> None:
     files = sorted((Path(out) / "check").glob("windows_*_w*.json"))
     for code in (c for c in codes if c != "susp"):
         groups: dict = {}
         for f in files:
             res = json.loads(f.read_text())
-            groups.setdefault((res["n"], res["stress"], res["window"], res.get("base", "susp")),
-                              []).extend(window_pairs(res, code))
+            groups.setdefault(_window_group(res), []).extend(window_pairs(res, code))
         for (n, stress, W, base), rows in sorted(groups.items()):
             if not rows:
                 continue
@@ -1092,6 +1096,15 @@ def print_windows(out: Path, codes) -> None:
                 se = rel.std(ddof=1) / np.sqrt(len(rel))
                 print(f"mean {rel.mean():+.1%} +- {se:.1%} (s.e. over {len(rel)} windows; {rel.mean() / se:+.2f} s.e.)"
                       + "   per fifth: " + " ".join(f"{v:+6.1%}" for v in np.nanmean(np.asarray(fifths), axis=0)))
+                # the contact number from the same states: a steady-state difference in it is
+                # sampling only if a state's next window has the same contacts in both codes
+                zs = [[r[code] / r["susp"] - 1 for r in window_pairs(json.loads(f.read_text()), code,
+                                                                     "contacts_per_particle")]
+                      for f in files if _window_group(json.loads(f.read_text())) == (n, stress, W, base)]
+                zs = np.asarray([x for z in zs for x in z])
+                if len(zs) >= 2:
+                    print(f"contacts per particle: {code}/susp - 1 = {zs.mean():+.2%} +- "
+                          f"{zs.std(ddof=1) / np.sqrt(len(zs)):.2%} (each window within {np.abs(zs).max():.2%})")
 
 
 def _full_states(path: Path):
