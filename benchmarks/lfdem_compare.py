@@ -1419,12 +1419,12 @@ def load_runs(out: Path) -> list[dict]:
     return res
 
 
-def do_report(args) -> list[dict]:
-    out = Path(args.out)
-    runs = load_runs(out)
-    if not runs:
-        print("no finished runs under", out / "runs")
-        return []
+def paired_rows(runs: list[dict]) -> list[dict]:
+    """Per (N, stress, strain), LF_DEM code and quantity: both codes' means over
+    the paired seeds, the paired difference susp - LF_DEM with its standard
+    error from the spread of the per-seed differences (``diff_se``, ``z``: the
+    issue's criterion) and from the runs' own blocking errors
+    (``diff_se_within``, ``z_within``)."""
     by = {}
     for r in runs:
         by.setdefault((r["n"], r["stress"], r["strain"]), {}).setdefault(r["code"], {})[r["seed"]] = r
@@ -1469,6 +1469,34 @@ def do_report(args) -> list[dict]:
                     row["per_seed"] = " ".join(f"{s}:{x:.4g}/{y:.4g}" for s, x, y in zip(seeds, a, b))
                 if len(seeds) or len(lf):
                     rows.append(row)
+    return rows
+
+
+VARIANT_NAMES = {"lfdem": "as published", "lfdem_keep": "springs kept", "lfdem_rt": "default dashpot"}
+
+
+def markdown_eta_table(rows: list[dict], n: int = 500) -> str:
+    """The steady-state eta_r table of docs/validation.md, from ``paired_rows``
+    (tests/test_lfdem_compare_data.py checks the docs against it)."""
+    lines = ["| stress | LF_DEM | seeds | susp | LF_DEM | susp - LF_DEM | z (z from the runs' errors) |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        if r["quantity"] != "eta_r" or r["n"] != n or "diff" not in r or r["lfdem_variant"] == "lfdem_rt":
+            continue
+        lines.append(f"| {r['stress']:g} | {VARIANT_NAMES[r['lfdem_variant']]} | {r['n_pairs']} | "
+                     f"{r['susp_mean']:.1f} | {r['lfdem_mean']:.1f} | {r['diff']:+.1f} +- {r['diff_se']:.1f} "
+                     f"({100 * r['rel_diff']:+.1f} %) | {r['z']:.2f} ({r['z_within']:.2f}) |")
+    return "\n".join(lines)
+
+
+def do_report(args) -> list[dict]:
+    out = Path(args.out)
+    runs = load_runs(out)
+    if not runs:
+        print("no finished runs under", out / "runs")
+        return []
+    rows = paired_rows(runs)
+    print(markdown_eta_table(rows))
     # table
     print(f"\n{'N':>5} {'stress':>7} {'LF_DEM':>9} {'quantity':>22} {'n':>2} {'susp':>10} {'LF_DEM':>10} "
           f"{'diff':>10} {'+-se':>9} {'z':>6} {'rel':>8} {'+-se_run':>9} {'z_run':>6}")

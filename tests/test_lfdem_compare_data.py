@@ -1,0 +1,109 @@
+"""The shipped LF_DEM comparison (benchmarks/results/lfdem_compare/) still shows
+what docs/validation.md and the README say of it (issue 14).
+
+The numbers are recomputed from the per-run files with the harness's own
+functions (benchmarks/lfdem_compare.py: ``paired_rows``, ``window_pairs``), so a
+run added, removed or changed, or a table edited by hand, fails here.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+VARIANTS = {"as published": "lfdem", "springs kept": "lfdem_keep"}
+
+
+@pytest.fixture(scope="module")
+def harness():
+    spec = importlib.util.spec_from_file_location("lfdem_compare", ROOT / "benchmarks" / "lfdem_compare.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def eta_rows(harness):
+    rows = harness.paired_rows(harness.load_runs(harness.DEFAULT_OUT))
+    return {(r["n"], r["stress"], r["lfdem_variant"]): r for r in rows
+            if r["quantity"] == "eta_r" and r["strain"] == 6.0 and "diff" in r}
+
+
+def _doc_table() -> list[tuple]:
+    """The steady-state table of docs/validation.md, "Where it stands"."""
+    text = (ROOT / "docs" / "validation.md").read_text()
+    section = text[text.index("### Where it stands"):text.index("**2. The same state gives the same stress**")]
+    pat = re.compile(r"^\| (\d+) \| (as published|springs kept) \| (\d+) \| ([\d.]+) \| ([\d.]+) \| "
+                     r"([+-][\d.]+) \+- ([\d.]+) \(([+-]?[\d.]+) %\) \| ([+-]?[\d.]+) \(([+-]?[\d.]+)\) \|$", re.M)
+    rows = pat.findall(section)
+    assert len(rows) >= 5, "the steady-state table of docs/validation.md was not found"
+    return rows
+
+
+def _rounds_to(shown: str, value: float) -> bool:
+    """``shown`` is ``value`` rounded to the digits it shows."""
+    digits = len(shown.split(".")[1]) if "." in shown else 0
+    return abs(float(shown) - value) <= 0.5 * 10.0 ** -digits + 1e-9
+
+
+def test_doc_table_is_the_shipped_runs(eta_rows):
+    for stress, variant, seeds, susp, lf, diff, se, rel, z, z_run in _doc_table():
+        r = eta_rows[(500, float(stress), VARIANTS[variant])]
+        assert r["n_pairs"] == int(seeds), (stress, variant)
+        for shown, value in ((susp, r["susp_mean"]), (lf, r["lfdem_mean"]), (diff, r["diff"]),
+                             (se, r["diff_se"]), (rel, 100 * r["rel_diff"]), (z, r["z"]),
+                             (z_run, r["z_within"])):
+            assert _rounds_to(shown, value), (stress, variant, shown, value)
+
+
+def test_verdict_no_eta_difference_beyond_two_standard_errors(eta_rows):
+    """The verdict of the README and docs/validation.md at N = 500: with six
+    pairs or more, no paired eta_r difference exceeds 2 s.e. (the issue's
+    criterion), at every stress that has them, 1 to 1885."""
+    six = {k: r for k, r in eta_rows.items() if k[0] == 500 and r["n_pairs"] >= 6
+           and k[2] in VARIANTS.values()}
+    assert {k[1] for k in six} >= {1.0, 10.0, 100.0, 1885.0}
+    for key, r in six.items():
+        assert abs(r["z"]) <= 2.0, (key, r["z"])
+
+
+def _windows(harness, stress: float, quantity: str = "eta_r") -> list[dict]:
+    rows = []
+    for f in sorted((Path(harness.DEFAULT_OUT) / "check").glob(f"windows_N500_S{stress:g}_seed*_w0.5.json")):
+        res = json.loads(f.read_text())
+        for k, r in enumerate(harness.window_pairs(res, "lfdem_keep", quantity)):
+            rows.append({**r, "state": f"{f.stem}_conf:{k}"})
+    return rows
+
+
+def test_stress1_windows_differ_by_the_booking_of_their_start(harness):
+    """From susp's states at stress 1 the next 0.5 strain of LF_DEM differs
+    from susp's by what LF_DEM's booking of the starting state does
+    (--parts-check): the dynamics agree within 3 s.e. of the window mean."""
+    parts = json.loads((Path(harness.DEFAULT_OUT) / "check" / "parts.json").read_text())
+    rows = [r for r in _windows(harness, 1.0) if r["from"] == "susp"]
+    assert len(rows) >= 8
+    window = np.array([r["lfdem_keep"] / r["susp"] - 1 for r in rows])
+    start = np.array([parts[r["state"]]["lfdem_keep"]["eta_r"] / parts[r["state"]]["susp"]["eta_r"] - 1
+                      for r in rows])
+    d = window - start
+    assert abs(d.mean()) <= 3 * d.std(ddof=1) / np.sqrt(len(d)), (window.mean(), start.mean())
+    # and the booking with the Y^H typo corrected stays within 1 % of susp
+    yh = [parts[r["state"]]["lfdem_keep_yh"]["eta_r"] / parts[r["state"]]["susp"]["eta_r"] - 1 for r in rows]
+    assert max(abs(x) for x in yh) < 0.01
+
+
+@pytest.mark.parametrize("stress", [1.0, 1885.0])
+def test_windows_keep_the_contact_number(harness, stress):
+    """A state keeps the same contacts per particle over the next 0.5 strain in
+    both codes (to 0.5 % on average, 1 % each), which is why a steady-state
+    difference in it (stress 1: +2.4 %) is sampling."""
+    rel = np.array([r["lfdem_keep"] / r["susp"] - 1 for r in _windows(harness, stress, "contacts_per_particle")])
+    assert len(rel) >= 8
+    assert abs(rel.mean()) < 0.005 and np.abs(rel).max() < 0.01
