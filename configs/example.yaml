@@ -18,6 +18,8 @@ system:                       # the suspension and its interaction model (all gr
                               # twice the range of a large pair: at delta 4 a mixture with alpha 0.5
                               # needs ~650 particles (the engine refuses smaller boxes, naming them)
   n_particles_by_delta: {}    # N [1] for particular size ratios, overriding n_particles, e.g. {12: 12000}
+  min_large_spheres: 0        # at least this many large spheres in every box with any [1]: N is
+                              # raised per (delta, alpha) where needed; 0 = off
   mu: 1.0                     # Coulomb friction coefficient [1], >= 0 (critical load model)
   kn: null                    # normal stiffness k_n [F0/a_S^2] (force = k_n abar overlap); null: from target_overlap
   kt_ratio: 0.5               # tangential / normal stiffness k_t/k_n [1], in (0, 10]

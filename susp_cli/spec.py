@@ -51,7 +51,7 @@ from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr,
 from pydantic.fields import FieldInfo
 
 from susp_cli.errors import InputError
-from susp_cli.sim.composition import box_too_small, psd_box_too_small
+from susp_cli.sim.composition import box_too_small, min_particles_for_large, psd_box_too_small
 from susp_cli.sim.params import STRESS_ALLOWED, SimParams, check_stress, drop_unset_psd
 
 # Which SimParams fields go where in the spec (each in exactly one place).
@@ -164,8 +164,12 @@ class _SystemBase(_Section):
 
     @model_serializer(mode="wrap")
     def _serialize(self, handler):
-        # a bidisperse spec serialises as before PSDs existed (its results.nc's spec_json is unchanged)
-        return drop_unset_psd(handler(self))
+        # a bidisperse spec serialises as before PSDs (and min_large_spheres) existed: its results.nc's
+        # spec_json is unchanged
+        data = drop_unset_psd(handler(self))
+        if isinstance(data, dict) and data.get("min_large_spheres", 1) == 0:
+            del data["min_large_spheres"]
+        return data
 
 
 SystemSpec = create_model(
@@ -181,6 +185,12 @@ SystemSpec = create_model(
         default_factory=dict,
         description="number of particles N [1] for particular size ratios, overriding n_particles, "
                     "e.g. {12: 12000} (larger delta needs more particles for the same number of large ones)")),
+    min_large_spheres=(int, Field(
+        0, ge=0, le=100000,
+        description="at least this many large spheres in every box with any [1], in [0, 100000]: a (delta, "
+                    "alpha) point whose n_particles (or n_particles_by_delta) holds fewer gets the smallest N "
+                    "that holds them (alpha = 1, all small, keeps its N); 0: off. N of each job is in "
+                    "results.nc (n_particles, n_large) and in --dry-run")),
 )
 
 RunSpec = _sim_section("RunSpec", "Run length, seed and numerics of every job.", RUN_FIELDS)
@@ -271,6 +281,9 @@ class SweepSpec(_Section):
             if self.system.n_particles_by_delta:
                 errors.append("system.n_particles_by_delta: not with system.psd (a campaign over PSDs uses "
                               "system.n_particles for every PSD)")
+            if self.system.min_large_spheres:
+                errors.append("system.min_large_spheres: not with system.psd (a PSD has no two sizes; a "
+                              "campaign over PSDs uses system.n_particles for every PSD)")
         if errors:
             raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
         names, sizes = self.grid_shape()
@@ -383,8 +396,14 @@ class SweepSpec(_Section):
                         break
             return errors
         for d in self.grid.delta:
-            n = self.n_particles_for(d)
             for a in self.grid.alpha:
+                n = self.n_particles_for(d, a)
+                n_max = next(m.le for m in SimParams.model_fields["n_particles"].metadata if hasattr(m, "le"))
+                if n > n_max:
+                    errors.append(f"system.min_large_spheres = {self.system.min_large_spheres}: needs N = {n} at "
+                                  f"delta {_fmt(d)}, alpha {_fmt(a)}, above the engine's {n_max}; ask for fewer "
+                                  "large spheres or leave out this alpha")
+                    continue
                 why = next(filter(None, (box_too_small(n, a, d, p) for p in sorted(self.grid.phi, reverse=True))), None)
                 if why:
                     key = (f"system.n_particles_by_delta.{_fmt(d)}" if d in self.system.n_particles_by_delta
@@ -411,9 +430,13 @@ class SweepSpec(_Section):
         comp = [len(self.system.psd)] if self.is_psd else [len(self.grid.delta), len(self.grid.alpha)]
         return names, comp + [len(self.grid.phi), len(self.grid.stress), self.grid.realizations]
 
-    def n_particles_for(self, delta: float) -> int:
-        """Number of particles N [1] used at size ratio ``delta``."""
-        return int(self.system.n_particles_by_delta.get(delta, self.system.n_particles))
+    def n_particles_for(self, delta: float, alpha: float | None = None) -> int:
+        """Number of particles N [1] used at size ratio ``delta`` (and, with
+        system.min_large_spheres, small-particle fraction ``alpha``)."""
+        n = int(self.system.n_particles_by_delta.get(delta, self.system.n_particles))
+        if alpha is not None and self.system.min_large_spheres:
+            n = max(n, min_particles_for_large(self.system.min_large_spheres, alpha, delta))
+        return n
 
     def _fixed_fields(self) -> dict:
         fields = {k: getattr(self.system, k) for k in SYSTEM_FIELDS}
@@ -428,7 +451,7 @@ class SweepSpec(_Section):
         equivalent bidisperse mixture's, and N is system.n_particles)."""
         fields = self._fixed_fields()
         fields.update(delta=delta, alpha=alpha, phi=phi, stress=stress, seed=seed,
-                      n_particles=self.system.n_particles if self.is_psd else self.n_particles_for(delta))
+                      n_particles=self.system.n_particles if self.is_psd else self.n_particles_for(delta, alpha))
         if psd is not None:
             fields["psd"] = psd
         return SimParams(**fields)

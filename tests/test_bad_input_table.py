@@ -48,6 +48,8 @@ SPECS = {
     "psd_dup.yaml": "name: g\nsystem: {psd: [{name: a, lognormal: [10, 0.2]}, {name: a, lognormal: [10, 0.3]}]}\n"
                     + PSD_GRID,
     "psd_box.yaml": "name: g\nsystem: {n_particles: 20, psd: [{name: a, lognormal: [10, 0.3]}]}\n" + PSD_GRID,
+    "psd_large.yaml": "name: g\nsystem: {min_large_spheres: 10, psd: [{name: a, lognormal: [10, 0.3]}]}\n"
+                      + PSD_GRID,
 }
 
 PSDS = {
@@ -160,6 +162,7 @@ CASES = [
     ("run-psd-two-sources", ["run", "psd_two.yaml"], "system.psd[0]: give exactly one of file, lognormal, normal"),
     ("run-psd-duplicate", ["run", "psd_dup.yaml"], "system.psd[1].name = 'a': duplicate name"),
     ("run-psd-small-box", ["run", "psd_box.yaml"], "system.n_particles = 20: "),
+    ("run-psd-min-large", ["run", "psd_large.yaml"], "system.min_large_spheres: not with system.psd"),
     ("run-output-file", ["run", "good.yaml", "-o", "notes.txt"], "--output = notes.txt: exists and is not a folder"),
     ("run-output-uncreatable", ["run", "good.yaml", "-o", "notes.txt/x"], "--output = notes.txt/x: cannot create"),
     ("run-foreign-results", ["run", "good.yaml", "-o", "other"], "other"),

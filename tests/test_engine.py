@@ -158,6 +158,12 @@ def test_job_dataset_schema(tmp_path):
     assert str(back["status"].values) == "ok"
     assert back["ts_eta_r"].sizes["sample"] == ds["ts_eta_r"].sizes["sample"] > 5
     assert float(back["alpha_realized"]) > 0
+    # N and the large spheres as the box holds them (the packing's species_counts)
+    from susp_cli.sim.composition import species_counts
+
+    p = small()
+    assert float(back["n_particles"]) == p.n_particles
+    assert float(back["n_large"]) == species_counts(p.n_particles, p.alpha, p.delta)[1] > 0
     back.close()
 
 

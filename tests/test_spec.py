@@ -111,6 +111,9 @@ BAD = [
     (with_("system.kn", 0), "system.kn = 0: must be a number in (0, 1e+10] or null"),
     (with_("system.n_particles_by_delta", {4: 1}), "system.n_particles_by_delta.4 = 1: must be an integer in"),
     (with_("system.n_particles_by_delta", {6: 100}), "system.n_particles_by_delta.6: not in grid.delta (4)"),
+    (with_("system.min_large_spheres", -1), "system.min_large_spheres = -1: must be an integer in [0, 100000]"),
+    (with_("system.min_large_spheres", 2.5), "system.min_large_spheres = 2.5: must be an integer in [0, 100000]"),
+    (with_("system.min_large_spheres", 100000), "system.min_large_spheres = 100000: needs N = "),
     # a box the engine would refuse is refused with the spec, before any job runs (the rule of
     # sim.packing.box_too_small, the engine's: contacts of the largest pair reach less than L/2)
     (with_("system.n_particles", 100), "system.n_particles = 100: L = 12.4 a_S but contacts of the largest "
@@ -251,3 +254,65 @@ def test_a_grid_beyond_the_job_cap_is_one_line_naming_the_grid():
     assert f"at most {MAX_JOBS}" in msg and "200 stress x 1000 realizations" in msg
     data["grid"]["realizations"] = 1000 // 1000
     assert parse_spec(data, "spec.yaml").grid.realizations == 1
+
+
+# --- system.min_large_spheres: N per (delta, alpha) -----------------------------------------------
+
+def test_min_large_spheres_raises_n_only_where_a_box_holds_too_few():
+    from susp_cli.sim.composition import species_counts
+    from susp_cli.sweep.grid import expand
+
+    d = with_("grid", {"delta": [2, 4], "alpha": [0.0, 0.25, 0.9, 1.0], "phi": [0.5], "stress": [10]})
+    d["system"] = {"n_particles": 500, "min_large_spheres": 10}
+    jobs = expand(parse_spec(d))
+    assert len(jobs) == 8
+    plain = {(j.delta, j.alpha): j.params.n_particles
+             for j in expand(parse_spec({**d, "system": {"n_particles": 500}}))}
+    for j in jobs:
+        n = j.params.n_particles
+        n_large = species_counts(n, j.alpha, j.delta)[1]
+        if j.alpha == 1.0:  # all small: nothing to raise
+            assert n == 500
+            continue
+        assert n_large >= 10, (j.delta, j.alpha, n)
+        if plain[(j.delta, j.alpha)] >= n and species_counts(500, j.alpha, j.delta)[1] >= 10:
+            assert n == 500  # 500 already holds ten: unchanged
+        else:
+            assert species_counts(n - 1, j.alpha, j.delta)[1] < 10  # the smallest N that does
+    by = {(j.delta, j.alpha): j.params.n_particles for j in jobs}
+    assert by[(4.0, 0.9)] > by[(2.0, 0.9)] > 500 and by[(4.0, 0.25)] == 500
+    # off by default: the same jobs (ids) as a spec without the key, for every grid point
+    assert [j.job_id for j in expand(parse_spec({**d, "system": {"n_particles": 500, "min_large_spheres": 0}}))] \
+        == [j.job_id for j in expand(parse_spec({**d, "system": {"n_particles": 500}}))]
+
+
+def test_min_large_spheres_applies_on_top_of_n_particles_by_delta():
+    from susp_cli.sweep.grid import expand
+
+    d = with_("grid", {"delta": [2, 4], "alpha": [0.5], "phi": [0.5], "stress": [10]})
+    d["system"] = {"n_particles": 300, "n_particles_by_delta": {4: 2000}, "min_large_spheres": 40}
+    from susp_cli.sim.composition import species_counts
+
+    by = {j.delta: j.params.n_particles for j in expand(parse_spec(d))}
+    # 2000 hold 31 large spheres at delta 4, alpha 0.5, and 300 hold 33 at delta 2: both are raised,
+    # each to the smallest N that holds 40 (about 40 x (1 + N_S/N_L) = 40 x 65 and 40 x 9)
+    for delta, base in ((4.0, 2000), (2.0, 300)):
+        assert species_counts(base, 0.5, delta)[1] < 40
+        assert species_counts(by[delta], 0.5, delta)[1] >= 40 > species_counts(by[delta] - 1, 0.5, delta)[1]
+        assert abs(by[delta] - 40 * (1 + delta ** 3)) < 0.02 * 40 * (1 + delta ** 3)
+
+
+def test_min_particles_for_large_is_the_smallest_n():
+    from hypothesis import given, settings, strategies as st
+
+    from susp_cli.sim.composition import min_particles_for_large, species_counts
+
+    @settings(max_examples=300, deadline=None)
+    @given(k=st.integers(1, 300), alpha=st.floats(0.01, 0.99), delta=st.floats(1.0, 20.0))
+    def check(k, alpha, delta):
+        n = min_particles_for_large(k, alpha, delta)
+        assert species_counts(n, alpha, delta)[1] >= k
+        assert n == 2 or species_counts(n - 1, alpha, delta)[1] < k
+
+    check()
+    assert min_particles_for_large(10, 0.0, 4.0) == 10 and min_particles_for_large(10, 1.0, 4.0) == 1

@@ -194,3 +194,35 @@ def test_old_variable_names_are_read_under_their_new_names():
     assert RENAMED_VARS["eta_r_contact_lfdem"] == "eta_r_contact_driven"
     assert float(up["eta_r_contact_driven"]) == 3.0 and list(up["ts_eta_r_contact_driven"].values) == [1.0, 2.0]
     assert "eta_r_contact_lfdem" not in up and float(up["eta_r"]) == 5.0
+
+
+def test_results_carry_n_and_the_large_spheres_also_for_job_files_from_before(tmp_path):
+    """results.nc gives each point's N and number of large spheres; a job file
+    written before they were summary variables gets them from its parameters
+    (they follow exactly: the packing draws species_counts)."""
+    from susp_cli.sim.composition import species_counts
+
+    import yaml
+
+    text = ("name: comp\nsystem: {n_particles: 200, min_large_spheres: 12}\n"
+            "grid: {delta: [2, 3], alpha: [0.0, 0.5, 0.9, 1.0], phi: [0.3], stress: [10]}\n"
+            "run: {strain: 0.5, transient_strain: 0.1}\n")
+    spec = parse_spec(yaml.safe_load(text))
+    jobs = expand(spec)
+    camp = CampaignDir(tmp_path / "run")
+    camp.create()
+    for j in jobs:
+        out = camp.paths(j.job_id).output
+        fake_job(j.params, out)
+        with xr.open_dataset(out) as ds:
+            old = ds.load().drop_vars(["n_particles", "n_large"])  # as a job file of before
+        old.to_netcdf(out)
+    ds = combine(spec, text, jobs, camp)
+    for j in jobs:
+        pt = {"delta": j.delta, "alpha": j.alpha, "phi": j.phi, "stress": j.stress, "realization": j.realization}
+        n = float(ds["n_particles"].sel(pt))
+        n_large = float(ds["n_large"].sel(pt))
+        assert n == j.params.n_particles
+        assert n_large == species_counts(j.params.n_particles, j.alpha, j.delta)[1]
+        assert n_large >= 12 or j.alpha == 1.0
+    assert ds["n_large"].attrs["units"] == "1"

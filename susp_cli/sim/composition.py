@@ -40,6 +40,24 @@ def min_particles_for_box(alpha: float, delta: float, phi: float, radii_per_half
     return lo
 
 
+def min_particles_for_large(n_large: int, alpha: float, delta: float) -> int:
+    """Smallest N whose mixture at (delta, alpha) holds at least ``n_large``
+    large spheres (with the rounding of :func:`species_counts`).  At alpha = 1
+    there are none whatever N: returns 1."""
+    k = int(n_large)
+    if k <= 0 or alpha == 1.0:
+        return 1
+    if alpha == 0.0:
+        return k
+    ratio = alpha / (1.0 - alpha) * float(delta) ** 3  # N_S / N_L
+    n = max(2, int(math.ceil(k * (1.0 + ratio))) - 2)
+    while species_counts(n, alpha, delta)[1] < k:  # the rounding may ask for a particle or two more
+        n += 1
+    while n > 2 and species_counts(n - 1, alpha, delta)[1] >= k:
+        n -= 1
+    return n
+
+
 def box_too_small(n_particles: int, alpha: float, delta: float, phi: float) -> str | None:
     """Why N particles of this mixture make a box too small for the engine, or None.
 

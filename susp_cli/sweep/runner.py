@@ -33,6 +33,7 @@ from rich.console import Console
 from rich.table import Table
 
 from susp_cli.errors import InputError
+from susp_cli.sim.composition import species_counts
 from susp_cli.spec import SweepSpec
 from susp_cli.sweep.cost import CostModel, load_cost_model
 from susp_cli.sweep.display import CampaignProgress, Display, fmt_duration, fmt_eta_r
@@ -215,7 +216,8 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     table = Table(title=f"{spec.name}: {len(p.jobs)} jobs -> {output}", title_justify="left")
     # a campaign over PSDs: the PSD's name, then its equivalent bidisperse delta and alpha
     comp = ("psd", "delta_eq", "alpha_eq") if spec.is_psd else ("delta", "alpha")
-    for col in ("job id", *comp, "phi", "stress", "r", "seed", "N", "state", "estimate"):
+    sizes = ("N",) if spec.is_psd else ("N", "large")  # large: the box's large spheres (species_counts)
+    for col in ("job id", *comp, "phi", "stress", "r", "seed", *sizes, "state", "estimate"):
         table.add_column(col, justify="right" if col not in ("job id", "state", "psd") else "left")
     shown = p.jobs if len(p.jobs) <= DRY_RUN_ROWS else p.jobs[:DRY_RUN_ROWS]
     if len(shown) < len(p.jobs):
@@ -227,8 +229,10 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
                  "todo": "to run"}[state]
         est = "-" if state == "done" else fmt_duration(p.seconds(j))
         cells = ((j.psd, f"{j.delta:.4g}", f"{j.alpha:.4g}") if spec.is_psd else (f"{j.delta:g}", f"{j.alpha:g}"))
+        n = (str(j.params.n_particles),) if spec.is_psd else (
+            str(j.params.n_particles), str(species_counts(j.params.n_particles, j.alpha, j.delta)[1]))
         table.add_row(j.job_id, *cells, f"{j.phi:g}", f"{j.stress:g}", str(j.realization),
-                      str(j.params.seed), str(j.params.n_particles), label, est)
+                      str(j.params.seed), *n, label, est)
     console.print(table)
     todo = p.to_run()
     counts = {s: sum(1 for v in p.states.values() if v == s) for s in ("done", "checkpoint", "failed", "todo")}

@@ -174,7 +174,25 @@ def read_job_summary(path: str | Path, expected_id: str | None = None) -> JobSum
             got = None
         if got != expected_id:
             raise JobFileError(f"{path}: its params_json does not hash to job id {expected_id}")
+    if "n_particles" not in values or "n_large" not in values:
+        _composition_from_params(values, attrs.get("params_json"))
     return JobSummary(status=status, values=values, code_version=attrs.get("code_version"))
+
+
+def _composition_from_params(values: dict, params_json: str | None) -> None:
+    """N and the number of large spheres of a job file written before they were
+    summary variables: both follow exactly from its parameters (the packing
+    draws species_counts)."""
+    from susp_cli.sim.composition import species_counts
+    from susp_cli.sim.params import params_from_json
+
+    try:
+        p = params_from_json(params_json)
+    except (TypeError, ValueError):
+        return
+    values.setdefault("n_particles", float(p.n_particles))
+    if p.psd is None:
+        values.setdefault("n_large", float(species_counts(p.n_particles, p.alpha, p.delta)[1]))
 
 
 # ----------------------------------------------------------------------------- combine
