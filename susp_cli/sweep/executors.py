@@ -294,6 +294,9 @@ class LocalPoolExecutor(Executor):
         self._manager.start(_init_manager)
         self._queue = self._manager.Queue()
         self._pool = self._new_pool()
+        # the pool's worker processes as seen at each submit: a broken pool may drop them from its own
+        # table before dead_workers looks (under load), and their exit codes name the one that died
+        self._seen: dict = {}
 
     def _new_pool(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx, initializer=_init_local_worker,
@@ -303,7 +306,9 @@ class LocalPoolExecutor(Executor):
         return self.workers
 
     def submit(self, task: JobTask):
-        return self._pool.submit(execute_job, task, self.job_fn, None, None)
+        handle = self._pool.submit(execute_job, task, self.job_fn, None, None)
+        self._seen.update(getattr(self._pool, "_processes", None) or {})
+        return handle
 
     def result(self, handle) -> dict:
         try:
@@ -329,7 +334,8 @@ class LocalPoolExecutor(Executor):
         An empty dict if the pool does not expose its workers.
         """
         out = {}
-        for proc in list((getattr(self._pool, "_processes", None) or {}).values()):
+        procs = {**self._seen, **(getattr(self._pool, "_processes", None) or {})}
+        for proc in list(procs.values()):
             with contextlib.suppress(Exception):
                 proc.join(10)
                 out[proc.pid] = proc.exitcode
@@ -338,6 +344,7 @@ class LocalPoolExecutor(Executor):
     def restart(self) -> None:
         self._pool.shutdown(wait=False, cancel_futures=True)
         self._pool = self._new_pool()
+        self._seen = {}
 
     def terminate(self) -> None:
         pool = self._pool
