@@ -1072,9 +1072,11 @@ def print_windows(out: Path, codes) -> None:
     files = sorted((Path(out) / "check").glob("windows_*_w*.json"))
     for code in (c for c in codes if c != "susp"):
         groups: dict = {}
+        contacts: dict = {}  # the contact number over the same windows
         for f in files:
             res = json.loads(f.read_text())
             groups.setdefault(_window_group(res), []).extend(window_pairs(res, code))
+            contacts.setdefault(_window_group(res), []).extend(window_pairs(res, code, "contacts_per_particle"))
         for (n, stress, W, base), rows in sorted(groups.items()):
             if not rows:
                 continue
@@ -1098,10 +1100,7 @@ def print_windows(out: Path, codes) -> None:
                       + "   per fifth: " + " ".join(f"{v:+6.1%}" for v in np.nanmean(np.asarray(fifths), axis=0)))
                 # the contact number from the same states: a steady-state difference in it is
                 # sampling only if a state's next window has the same contacts in both codes
-                zs = [[r[code] / r["susp"] - 1 for r in window_pairs(json.loads(f.read_text()), code,
-                                                                     "contacts_per_particle")]
-                      for f in files if _window_group(json.loads(f.read_text())) == (n, stress, W, base)]
-                zs = np.asarray([x for z in zs for x in z])
+                zs = np.asarray([r[code] / r["susp"] - 1 for r in contacts[n, stress, W, base]])
                 if len(zs) >= 2:
                     print(f"contacts per particle: {code}/susp - 1 = {zs.mean():+.2%} +- "
                           f"{zs.std(ddof=1) / np.sqrt(len(zs)):.2%} (each window within {np.abs(zs).max():.2%})")

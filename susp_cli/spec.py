@@ -395,10 +395,10 @@ class SweepSpec(_Section):
                                       f"(system.psd[{pt.index}] {pt.name}, phi {_fmt(phi)}, realization {r})")
                         break
             return errors
+        n_max = next(m.le for m in SimParams.model_fields["n_particles"].metadata if hasattr(m, "le"))
         for d in self.grid.delta:
             for a in self.grid.alpha:
                 n = self.n_particles_for(d, a)
-                n_max = next(m.le for m in SimParams.model_fields["n_particles"].metadata if hasattr(m, "le"))
                 if n > n_max:
                     errors.append(f"system.min_large_spheres = {self.system.min_large_spheres}: needs N = {n} at "
                                   f"delta {_fmt(d)}, alpha {_fmt(a)}, above the engine's {n_max}; ask for fewer "

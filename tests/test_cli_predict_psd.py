@@ -156,7 +156,7 @@ def test_figures_and_physical_units_of_predict_psd(tmp_path, capsys, add):
 @settings(max_examples=200, deadline=None)
 @given(st.floats(1e-4, 1 - 1e-4), st.floats(0.1, 25.0), st.floats(0.5, 2.0))
 def test_mass_and_volume_fractions_invert_each_other(w, rho_solid, rho_liquid):
-    from susp_cli.commands.predict_psd import mass_fraction_of_phi, phi_of_mass_fraction
+    from susp_cli.model.psd import mass_fraction_of_phi, phi_of_mass_fraction
 
     phi = phi_of_mass_fraction(w, rho_solid, rho_liquid)
     assert 0 < phi < 1

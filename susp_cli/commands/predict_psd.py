@@ -22,6 +22,7 @@ from susp_cli.commands.predict import (DEFAULT_PHI_INIT, EXTRA_COMMANDS, MAX_POI
                                        _write_outputs, build_model, stress_grid)
 from susp_cli.errors import InputError, check_range
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
+from susp_cli.model.psd import mass_fraction_of_phi, phi_of_mass_fraction
 from susp_cli.units import add_physical_variables
 
 def _load(psd, lognormal, normal, size_unit, n_classes, option="--psd"):
@@ -125,18 +126,6 @@ def _psd_caption(ds, prefix="") -> str:
             f"sizes as read: Dv10 / Dv50 / Dv90 = {float(ds[prefix + 'd10']):.4g} / {float(ds[prefix + 'd50']):.4g}"
             f" / {float(ds[prefix + 'd90']):.4g} {u}, D[3,2] = {float(ds[prefix + 'd32']):.4g} {u}, "
             f"D[4,3] = {float(ds[prefix + 'd43']):.4g} {u}")
-
-
-def phi_of_mass_fraction(w: float, rho_solid: float, rho_liquid: float) -> float:
-    """Solids volume fraction [1] of a suspension with solids mass fraction ``w`` [1] (densities in one unit)."""
-    v_solid = w / rho_solid
-    return v_solid / (v_solid + (1.0 - w) / rho_liquid)
-
-
-def mass_fraction_of_phi(phi: float, rho_solid: float, rho_liquid: float) -> float:
-    """Solids mass fraction [1] of a suspension with solids volume fraction ``phi`` [1]."""
-    m_solid = phi * rho_solid
-    return m_solid / (m_solid + (1.0 - phi) * rho_liquid)
 
 
 def _phi_from_options(phi, mass_fraction, densities) -> list[float]:

@@ -462,3 +462,15 @@ def normal_psd(mean: float, sd: float, n_classes: int = 100, size_unit: str | No
 def _check_n(n_classes: int) -> None:
     if not (2 <= int(n_classes) <= MAX_CLASSES):
         raise InputError(f"--n-classes = {n_classes}: must be an integer in [2, {MAX_CLASSES}]")
+
+
+def phi_of_mass_fraction(w: float, rho_solid: float, rho_liquid: float) -> float:
+    """Solids volume fraction [1] of a suspension with solids mass fraction ``w`` [1] (densities in one unit)."""
+    v_solid = w / rho_solid
+    return v_solid / (v_solid + (1.0 - w) / rho_liquid)
+
+
+def mass_fraction_of_phi(phi: float, rho_solid: float, rho_liquid: float) -> float:
+    """Solids mass fraction [1] of a suspension with solids volume fraction ``phi`` [1]."""
+    m_solid = phi * rho_solid
+    return m_solid / (m_solid + (1.0 - phi) * rho_liquid)
