@@ -20,6 +20,7 @@ system:                       # the suspension and its interaction model (all gr
   n_particles_by_delta: {}    # N [1] for particular size ratios, overriding n_particles, e.g. {12: 12000}
   min_large_spheres: 0        # at least this many large spheres in every box with any [1]: N is
                               # raised per (delta, alpha) where needed; 0 = off
+  max_particles: null         # the most particles min_large_spheres may ask for [1]; null: no bound
   mu: 1.0                     # Coulomb friction coefficient [1], >= 0 (critical load model)
   kn: null                    # normal stiffness k_n [F0/a_S^2] (force = k_n abar overlap); null: from target_overlap
   kt_ratio: 0.5               # tangential / normal stiffness k_t/k_n [1], in (0, 10]
@@ -41,6 +42,9 @@ grid:                         # lists (a single value is a one-element list); ev
                               # 0 and .inf are the exact frictionless and frictional limits
   realizations: 2             # independent initial configurations per state point [1], in [1, 1000];
                               # realization r uses a seed derived from (run.seed, r) (listed by --dry-run)
+# grid may also be a list of such mappings: the union of their combinations runs, each job once
+# (near jamming each branch and alpha needs its own phi),
+# and results.nc spans the union (its points no grid names: status not_in_grid)
 
 run:                          # run length, seed and numerics of every job
   seed: 1                     # campaign seed [1], >= 0

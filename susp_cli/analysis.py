@@ -14,6 +14,8 @@ import math
 import numpy as np
 import xarray as xr
 
+from susp_cli.schema import NOT_IN_GRID
+
 
 def thickening_onset(stress, eta_r) -> float:
     """Onset stress of shear thickening [the unit of ``stress``, sigma0].
@@ -96,7 +98,7 @@ def realization_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = Non
     Returns a Dataset over the other dimensions of ``ds``: ``mean``, ``sem``
     [units of ``var``, or 1 for a ratio], ``n`` (flowing realizations),
     ``n_jammed``, ``n_failed``, ``n_missing``, ``n_total`` (realizations of
-    the point) and ``jammed`` (bool).
+    the point that are jobs: a point outside a spec's list of grids has none) and ``jammed`` (bool).
     """
     status = job_status(ds)
     jammed_r = status == "jammed"
@@ -125,6 +127,6 @@ def realization_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = Non
         "n_jammed": jammed_r.sum("realization"),
         "n_failed": (status == "failed").sum("realization"),
         "n_missing": (status == "missing").sum("realization"),
-        "n_total": xr.full_like(n, status.sizes["realization"]),
+        "n_total": (status != NOT_IN_GRID).sum("realization"),
         "jammed": jammed,
     })

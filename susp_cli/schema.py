@@ -163,6 +163,9 @@ PSD_VARS: dict[str, tuple[str, str]] = {
 }
 
 STATUS_VALUES = ("ok", "jammed", "failed", "missing")
+# the status of a point of results.nc that no job is: a spec with a list of grids
+# spans the union of their values, and not every combination of them is run
+NOT_IN_GRID = "not_in_grid"
 
 # Steady-state summary of one job: name -> (units, long_name), built from the
 # engine's table of observables (susp_cli.sim.observables: edit there).  The
@@ -171,7 +174,7 @@ SUMMARY_VARS: dict[str, tuple[str, str]] = summary_vars()
 
 # The string variables of a results grid besides the summary: name -> long_name.
 RESULT_STRINGS = {
-    "status": "job status: " + " / ".join(STATUS_VALUES),
+    "status": "job status: " + " / ".join(STATUS_VALUES) + f"; {NOT_IN_GRID}: no job (a point outside the spec's grids)",
     "job_id": "stable id of the job (hash of its resolved parameters)",
     "code_version": "version of susp that ran the job (with its git commit, '-dirty' if modified; "
                     "empty where there is no job file)",

@@ -24,6 +24,16 @@ its jobs run over (psd, phi, stress, realization)::
         - {name: lab, file: psd/limestone.csv}      # CSV, relative to the spec file's folder
     grid: {phi: [0.55], stress: [0, .inf]}
 
+A campaign whose state points are not one full product (near jamming, each
+branch and composition needs its own phi values) lists several grids; the
+union of their combinations is run, each job once, and ``results.nc`` spans
+the union of their values (points no grid names have status
+``not_in_grid``)::
+
+    grid:
+      - {delta: [4], alpha: [0.25], phi: [0.66, 0.70, 0.72], stress: [0], realizations: 2}
+      - {delta: [4], alpha: [0.25], phi: [0.58, 0.61, 0.63], stress: [.inf], realizations: 2}
+
 Defaults, units, descriptions and allowed ranges of every simulation field are
 taken from :class:`susp_cli.sim.params.SimParams` (the single source of truth),
 so a spec, ``susp simulate`` and the engine never disagree.  Unknown keys are
@@ -169,6 +179,8 @@ class _SystemBase(_Section):
         data = drop_unset_psd(handler(self))
         if isinstance(data, dict) and data.get("min_large_spheres", 1) == 0:
             del data["min_large_spheres"]
+        if isinstance(data, dict) and data.get("max_particles", 1) is None:
+            del data["max_particles"]
         return data
 
 
@@ -191,6 +203,11 @@ SystemSpec = create_model(
                     "alpha) point whose n_particles (or n_particles_by_delta) holds fewer gets the smallest N "
                     "that holds them (alpha = 1, all small, keeps its N); 0: off. N of each job is in "
                     "results.nc (n_particles, n_large) and in --dry-run")),
+    max_particles=(Optional[Annotated[(int, *SimParams.model_fields["n_particles"].metadata)]], Field(
+        None,
+        description="the most particles min_large_spheres may ask for [1] (a point that would need more runs "
+                    "at this N, with fewer large spheres: --dry-run's 'large' column says how many); "
+                    "null: no bound")),
 )
 
 RunSpec = _sim_section("RunSpec", "Run length, seed and numerics of every job.", RUN_FIELDS)
@@ -253,7 +270,10 @@ class SweepSpec(_Section):
                       description="campaign name: letters, digits, '.', '_', '-' (the default output folder "
                                   "is runs/<name>/)")
     system: SystemSpec = Field(default_factory=SystemSpec, description="the suspension and its interaction model")
-    grid: GridSpec = Field(..., description="the state points")
+    grid: GridSpec = Field(..., description="the state points: one grid (every combination is run) or a list of "
+                                            "grids (the union of their combinations is run, each job once)")
+    # the blocks of a grid given as a list (None: one grid); filled from `grid` by _split_grid, never typed
+    grid_blocks: Optional[list[GridSpec]] = Field(None, description="set from a list under grid; not a spec key")
     run: RunSpec = Field(default_factory=RunSpec, description="run length, seed and numerics")
     execution: ExecutionSpec = Field(default_factory=ExecutionSpec, description="where the jobs run")
 
@@ -262,6 +282,55 @@ class SweepSpec(_Section):
     def _check_name(cls, v: str) -> str:
         return _valid_name(v)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _split_grid(cls, data: Any) -> Any:
+        """A list under ``grid``: validate each block (errors named ``grid[i].key``), keep them
+        as ``grid_blocks`` and put their union (every value of any block) under ``grid``."""
+        if not isinstance(data, dict):
+            return data
+        if "grid_blocks" in data:
+            raise ValueError(_MODEL_ERROR_MARK + "grid_blocks: unknown key; allowed keys: "
+                             + ", ".join(k for k in cls.model_fields if k not in HIDDEN_FIELDS))
+        raw = data.get("grid")
+        if not isinstance(raw, list):
+            return data
+        if not raw:
+            raise ValueError(_MODEL_ERROR_MARK + "grid: must not be an empty list; a mapping {delta, alpha, phi, "
+                             "stress, realizations} or a list of such mappings")
+        blocks, msgs = [], []
+        for i, block in enumerate(raw):
+            if not isinstance(block, dict):
+                msgs.append(f"grid[{i}] = {_fmt(block)}: must be a mapping with keys "
+                            f"{', '.join(GridSpec.model_fields)}")
+                continue
+            try:
+                blocks.append(GridSpec.model_validate(block))
+            except ValidationError as exc:
+                for err in exc.errors():
+                    m = _message({**err, "loc": ("grid", i, *err["loc"])})
+                    if m not in msgs:
+                        msgs.append(m)
+        if msgs:
+            raise ValueError(_MODEL_ERROR_MARK + "; ".join(msgs))
+        union = {}
+        for key in GRID_FIELDS:
+            given = [getattr(b, key) for b in blocks if getattr(b, key) is not None]
+            if given:
+                union[key] = sorted({v for values in given for v in values})
+        union["realizations"] = max(b.realizations for b in blocks)
+        return {**data, "grid": GridSpec.model_validate(union), "grid_blocks": blocks}
+
+    @model_serializer(mode="wrap")
+    def _serialize(self, handler):
+        # as typed: one grid, or the list of blocks under grid
+        data = handler(self)
+        if isinstance(data, dict):
+            blocks = data.pop("grid_blocks", None)
+            if blocks is not None:
+                data["grid"] = blocks
+        return data
+
     # the size distributions of system.psd, read and resolved once at load time (see psd_points)
     _psd_points: list = PrivateAttr(default_factory=list)
 
@@ -269,36 +338,43 @@ class SweepSpec(_Section):
     def _check(self, info: ValidationInfo) -> "SweepSpec":
         errors = []
         psd = self.system.psd
-        if psd is None:
+        for where, block in self._named_blocks():
             for key in ("delta", "alpha"):
-                if getattr(self.grid, key) is None:
-                    errors.append(f"grid.{key}: missing ({GridSpec.model_fields[key].description})")
-        else:
-            for key in ("delta", "alpha"):
-                if getattr(self.grid, key) is not None:
-                    errors.append(f"grid.{key}: not with system.psd (each PSD's equivalent bidisperse {key} is "
-                                  f"computed from it); remove grid.{key} or system.psd")
+                if psd is None and getattr(block, key) is None:
+                    errors.append(f"{where}.{key}: missing ({GridSpec.model_fields[key].description})")
+                elif psd is not None and getattr(block, key) is not None:
+                    errors.append(f"{where}.{key}: not with system.psd (each PSD's equivalent bidisperse {key} is "
+                                  f"computed from it); remove {where}.{key} or system.psd")
+        if psd is not None:
             if self.system.n_particles_by_delta:
                 errors.append("system.n_particles_by_delta: not with system.psd (a campaign over PSDs uses "
                               "system.n_particles for every PSD)")
-            if self.system.min_large_spheres:
-                errors.append("system.min_large_spheres: not with system.psd (a PSD has no two sizes; a "
-                              "campaign over PSDs uses system.n_particles for every PSD)")
+            for key in ("min_large_spheres", "max_particles"):
+                if getattr(self.system, key):
+                    errors.append(f"system.{key}: not with system.psd (a PSD has no two sizes; a "
+                                  "campaign over PSDs uses system.n_particles for every PSD)")
         if errors:
             raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
-        names, sizes = self.grid_shape()
-        n_jobs = math.prod(sizes)
-        if n_jobs > MAX_JOBS:
-            errors.append(f"grid: {n_jobs:.3g} jobs ({' x '.join(f'{n} {k}' for n, k in zip(sizes, names))}): "
-                          f"at most {MAX_JOBS} in one spec; split the campaign into several specs")
-            raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
-        for key in GRID_FIELDS:
-            values = getattr(self.grid, key) or []
-            seen = set()
-            for i, v in enumerate(values):
-                if v in seen:
-                    errors.append(f"grid.{key}[{i}] = {_fmt(v)}: duplicate value (each value once)")
-                seen.add(v)
+        n_jobs = 0
+        for where, block in self._named_blocks():
+            names, sizes = self.grid_shape(block)
+            n_jobs += math.prod(sizes)
+            if n_jobs > MAX_JOBS:
+                errors.append(f"{where}: {n_jobs:.3g} jobs ({' x '.join(f'{n} {k}' for n, k in zip(sizes, names))}"
+                              f"{' in this and the grids before it' if self.grid_blocks else ''}): "
+                              f"at most {MAX_JOBS} in one spec; split the campaign into several specs")
+                raise ValueError(_MODEL_ERROR_MARK + "; ".join(errors))
+        for where, block in self._named_blocks():
+            for key in GRID_FIELDS:
+                values = getattr(block, key) or []
+                seen = set()
+                for i, v in enumerate(values):
+                    if v in seen:
+                        errors.append(f"{where}.{key}[{i}] = {_fmt(v)}: duplicate value (each value once)")
+                    seen.add(v)
+        if self.system.max_particles is not None and not self.system.min_large_spheres and psd is None:
+            errors.append(f"system.max_particles = {self.system.max_particles}: bounds the N that "
+                          "system.min_large_spheres asks for; set system.min_large_spheres too, or leave it out")
         if self.run.transient_strain >= self.run.strain:
             errors.append(f"run.transient_strain = {_fmt(self.run.transient_strain)}: must be < run.strain "
                           f"= {_fmt(self.run.strain)}")
@@ -396,15 +472,22 @@ class SweepSpec(_Section):
                         break
             return errors
         n_max = next(m.le for m in SimParams.model_fields["n_particles"].metadata if hasattr(m, "le"))
+        phis: dict[tuple[float, float], set] = {}  # (delta, alpha) -> every phi a grid runs it at
+        for block in self.blocks:
+            for d in block.delta:
+                for a in block.alpha:
+                    phis.setdefault((d, a), set()).update(block.phi)
         for d in self.grid.delta:
             for a in self.grid.alpha:
+                if (d, a) not in phis:
+                    continue
                 n = self.n_particles_for(d, a)
                 if n > n_max:
                     errors.append(f"system.min_large_spheres = {self.system.min_large_spheres}: needs N = {n} at "
                                   f"delta {_fmt(d)}, alpha {_fmt(a)}, above the engine's {n_max}; ask for fewer "
                                   "large spheres or leave out this alpha")
                     continue
-                why = next(filter(None, (box_too_small(n, a, d, p) for p in sorted(self.grid.phi, reverse=True))), None)
+                why = next(filter(None, (box_too_small(n, a, d, p) for p in sorted(phis[d, a], reverse=True))), None)
                 if why:
                     key = (f"system.n_particles_by_delta.{_fmt(d)}" if d in self.system.n_particles_by_delta
                            else "system.n_particles")
@@ -424,18 +507,34 @@ class SweepSpec(_Section):
         """The PSDs of system.psd in spec order, resolved (empty for a bidisperse campaign)."""
         return list(self._psd_points)
 
-    def grid_shape(self) -> tuple[tuple[str, ...], list[int]]:
-        """Names and lengths of the campaign's job dimensions (realizations last)."""
+    @property
+    def blocks(self) -> list[GridSpec]:
+        """The grids whose combinations the campaign runs: the one grid, or the list under grid."""
+        return list(self.grid_blocks) if self.grid_blocks is not None else [self.grid]
+
+    def _named_blocks(self) -> list[tuple[str, GridSpec]]:
+        """Each grid with its YAML path (``grid``, or ``grid[i]`` in a list)."""
+        if self.grid_blocks is None:
+            return [("grid", self.grid)]
+        return [(f"grid[{i}]", b) for i, b in enumerate(self.grid_blocks)]
+
+    def grid_shape(self, block: GridSpec | None = None) -> tuple[tuple[str, ...], list[int]]:
+        """Names and lengths of the job dimensions of ``block`` (default: ``grid``, the
+        union of the blocks; realizations last)."""
+        g = self.grid if block is None else block
         names = (("psd",) if self.is_psd else ("delta", "alpha")) + ("phi", "stress", "realizations")
-        comp = [len(self.system.psd)] if self.is_psd else [len(self.grid.delta), len(self.grid.alpha)]
-        return names, comp + [len(self.grid.phi), len(self.grid.stress), self.grid.realizations]
+        comp = [len(self.system.psd)] if self.is_psd else [len(g.delta), len(g.alpha)]
+        return names, comp + [len(g.phi), len(g.stress), g.realizations]
 
     def n_particles_for(self, delta: float, alpha: float | None = None) -> int:
         """Number of particles N [1] used at size ratio ``delta`` (and, with
         system.min_large_spheres, small-particle fraction ``alpha``)."""
         n = int(self.system.n_particles_by_delta.get(delta, self.system.n_particles))
         if alpha is not None and self.system.min_large_spheres:
-            n = max(n, min_particles_for_large(self.system.min_large_spheres, alpha, delta))
+            need = min_particles_for_large(self.system.min_large_spheres, alpha, delta)
+            if self.system.max_particles is not None:
+                need = min(need, self.system.max_particles)
+            n = max(n, need)
         return n
 
     def _fixed_fields(self) -> dict:
@@ -471,6 +570,8 @@ class PsdPoint(BaseModel):
 
 
 _MODEL_ERROR_MARK = "\x00spec:"
+# fields of the models that are not spec keys (SweepSpec.grid_blocks is filled from a list under grid)
+HIDDEN_FIELDS = frozenset({"grid_blocks"})
 # Jobs in one spec at most: the paper's whole campaign is ~25,000; a grid far
 # beyond is a typo, and its job list alone would take minutes to build.
 MAX_JOBS = 100_000
@@ -494,7 +595,7 @@ def _path(loc: tuple) -> str:
         elif isinstance(part, int):
             out += f"[{part}]"
         else:
-            out += ("." if out else "") + str(part)
+            out += ("." if out else "") + ("grid" if part == "grid_blocks" and i == 0 else str(part))
     return out or "(top level)"
 
 
@@ -596,7 +697,7 @@ def _message(err: dict) -> str:
     path = _path(loc)
     if typ == "extra_forbidden":
         model, _ = _field_at(loc[:-1])
-        allowed = list(model.model_fields) if model is not None else []
+        allowed = [k for k in model.model_fields if k not in HIDDEN_FIELDS] if model is not None else []
         close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
         hint = f" (did you mean {close[0]}?)" if close else ""
         return f"{path}: unknown key{hint}; allowed keys: {', '.join(allowed)}"
@@ -608,7 +709,7 @@ def _message(err: dict) -> str:
     allowed = _allowed(loc)
     if typ in ("model_type", "model_attributes_type", "dict_type"):
         model, _ = _field_at(loc)
-        keys = f" with keys {', '.join(model.model_fields)}" if model is not None else ""
+        keys = f" with keys {', '.join(k for k in model.model_fields if k not in HIDDEN_FIELDS)}" if model is not None else ""
         return f"{path} = {_fmt(value)}: must be a mapping{keys}"
     if typ == "too_short" and allowed and not value:
         return f"{path}: must not be empty; {allowed}"
@@ -644,7 +745,7 @@ def parse_spec(data: Any, source: str | None = None, base: str | Path | None = N
     prefix = f"{source}: " if source else ""
     if not isinstance(data, dict):
         raise InputError(f"{prefix}a run spec must be a YAML mapping with keys "
-                         f"{', '.join(SweepSpec.model_fields)} (see configs/example.yaml)")
+                         f"{', '.join(k for k in SweepSpec.model_fields if k not in HIDDEN_FIELDS)} (see configs/example.yaml)")
     try:
         return SweepSpec.model_validate(data, context={"base": str(base) if base is not None else "."})
     except ValidationError as exc:

@@ -11,8 +11,8 @@ import yaml
 from susp_cli.cli import main
 from susp_cli.errors import InputError
 from susp_cli.sim.params import SimParams
-from susp_cli.spec import (GRID_FIELDS, RUN_FIELDS, SYSTEM_FIELDS, ExecutionSpec, GridSpec, RunSpec, SweepSpec,
-                           SystemSpec, describe_spec, load_spec, parse_spec)
+from susp_cli.spec import (GRID_FIELDS, HIDDEN_FIELDS, RUN_FIELDS, SYSTEM_FIELDS, ExecutionSpec, GridSpec, RunSpec,
+                           SweepSpec, SystemSpec, describe_spec, load_spec, parse_spec)
 
 REPO = Path(__file__).resolve().parent.parent
 CONFIGS = REPO / "configs"
@@ -187,7 +187,7 @@ def test_shipped_configs_are_valid_and_example_shows_every_key():
         spec, text = load_spec(p)
         assert isinstance(spec, SweepSpec) and text == p.read_text()
     raw = yaml.safe_load((CONFIGS / "example.yaml").read_text())
-    assert set(raw) == set(SweepSpec.model_fields)
+    assert set(raw) == set(SweepSpec.model_fields) - HIDDEN_FIELDS
     for section, model in (("system", SystemSpec), ("grid", GridSpec), ("run", RunSpec),
                            ("execution", ExecutionSpec)):
         missing = set(model.model_fields) - set(raw[section])
@@ -284,6 +284,24 @@ def test_min_large_spheres_raises_n_only_where_a_box_holds_too_few():
     # off by default: the same jobs (ids) as a spec without the key, for every grid point
     assert [j.job_id for j in expand(parse_spec({**d, "system": {"n_particles": 500, "min_large_spheres": 0}}))] \
         == [j.job_id for j in expand(parse_spec({**d, "system": {"n_particles": 500}}))]
+
+
+def test_max_particles_bounds_the_n_min_large_spheres_asks_for():
+    from susp_cli.sim.composition import min_particles_for_large
+    from susp_cli.sweep.grid import expand
+
+    d = with_("grid", {"delta": [4], "alpha": [0.25, 0.75, 0.9], "phi": [0.5], "stress": [10]})
+    d["system"] = {"n_particles": 1000, "min_large_spheres": 10, "max_particles": 2500}
+    by = {j.alpha: j.params.n_particles for j in expand(parse_spec(d))}
+    need = {a: min_particles_for_large(10, a, 4) for a in by}
+    assert need[0.75] < 2500 < need[0.9]  # the case: one alpha under the bound, one above
+    assert by == {0.25: 1000, 0.75: need[0.75], 0.9: 2500}
+    # unbounded without it; and without min_large_spheres it means nothing, so it is refused
+    d["system"] = {"n_particles": 1000, "min_large_spheres": 10}
+    assert {j.alpha: j.params.n_particles for j in expand(parse_spec(d))}[0.9] == need[0.9]
+    d["system"] = {"n_particles": 1000, "max_particles": 2500}
+    with pytest.raises(InputError, match=r"^system.max_particles = 2500: bounds the N .*set system.min_large_sph"):
+        parse_spec(d)
 
 
 def test_min_large_spheres_applies_on_top_of_n_particles_by_delta():

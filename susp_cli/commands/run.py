@@ -39,6 +39,14 @@ grid.alpha (jobs over psd, phi, stress, realization; configs/psd_check.yaml):
     system: {n_particles: 1000, psd: [{name: ln03, lognormal: [10, 0.3]}]}
     grid: {phi: [0.55], stress: [0, .inf]}
 \b
+Near jamming each branch needs its own phi: grid may be a list of grids, and
+the union of their combinations runs, each job once (points no grid names
+have status not_in_grid in results.nc):
+\b
+    grid:
+      - {delta: [4], alpha: [0.25], phi: [0.66, 0.70], stress: [0]}
+      - {delta: [4], alpha: [0.25], phi: [0.58, 0.61], stress: [.inf]}
+\b
 Unknown keys are errors; every error names the YAML path and what is allowed.
 \b
 The output folder (-o PATH, default runs/<name>/) holds jobs/ (one NetCDF

@@ -22,7 +22,7 @@ import typer
 from susp_cli.commands.options import TEXT
 from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
-from susp_cli.schema import PSD_VARS, STATUS_VALUES, SUMMARY_VARS, composition_dims, display_units, results_dims
+from susp_cli.schema import NOT_IN_GRID, PSD_VARS, STATUS_VALUES, SUMMARY_VARS, composition_dims, display_units, results_dims
 
 
 def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total: int) -> str:
@@ -30,6 +30,8 @@ def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total
     if n_jammed:
         # any jammed realization makes the point jammed (as plot and fit count it)
         return "jammed" if n_jammed == n_total else f"jammed ({n_jammed} of {n_total} runs)"
+    if n_total == 0:
+        return ""  # not a job: outside the spec's grids
     if n == 0:
         return "failed" if n_failed else "-"
     text = f"{mean:.4g}"
@@ -93,7 +95,8 @@ def show(
     counts = Table(title="jobs", title_justify="left")
     for s in STATUS_VALUES + ("total",):
         counts.add_column(s, justify="right")
-    counts.add_row(*[str(int(np.sum(status == s))) for s in STATUS_VALUES], str(status.size))
+    is_job = status != NOT_IN_GRID  # a spec with a list of grids: its union's other points are no jobs
+    counts.add_row(*[str(int(np.sum(status == s))) for s in STATUS_VALUES], str(int(is_job.sum())))
     console.print(counts)
 
     failed = json.loads(attrs.get("failed_jobs", "{}") or "{}")
@@ -119,6 +122,8 @@ def show(
         table.add_column(name, justify="right")
     for where in itertools.product(*(ds[c].values for c in comp + ("phi",))):
         pt = st.sel(dict(zip(comp + ("phi",), where)))
+        if int(pt["n_total"].sum()) == 0:
+            continue  # no grid of the spec runs this (composition, phi)
         cells = [_cell(float(pt["mean"].sel(stress=s)), float(pt["sem"].sel(stress=s)),
                        int(pt["n"].sel(stress=s)), int(pt["n_jammed"].sel(stress=s)),
                        int(pt["n_failed"].sel(stress=s)), int(pt["n_total"].sel(stress=s)))

@@ -65,18 +65,26 @@ class Job:
 
 def expand(spec: SweepSpec) -> list[Job]:
     """Every job of the spec, in grid order (delta, alpha, phi, stress, realization), or
-    (psd, phi, stress, realization) with the PSDs in spec order."""
-    g = spec.grid
-    jobs = []
-    if spec.is_psd:
-        for pt, phi, stress, r in itertools.product(spec.psd_points, g.phi, g.stress, range(g.realizations)):
-            f = pt.fields
-            params = spec.sim_params(f["delta"], f["alpha"], phi, stress, realization_seed(spec.run.seed, r),
-                                     psd=f.get("psd"))
-            jobs.append(Job(job_id(params), f["delta"], f["alpha"], phi, stress, r, params, psd=pt.name))
-        return jobs
-    for delta, alpha, phi, stress, r in itertools.product(g.delta, g.alpha, g.phi, g.stress,
-                                                          range(g.realizations)):
-        params = spec.sim_params(delta, alpha, phi, stress, realization_seed(spec.run.seed, r))
-        jobs.append(Job(job_id(params), delta, alpha, phi, stress, r, params))
+    (psd, phi, stress, realization) with the PSDs in spec order.  A spec with a list of
+    grids runs the union of their combinations: block by block, each job once (the first
+    block that names it)."""
+    jobs, seen = [], set()
+
+    def add(job: Job) -> None:
+        if job.job_id not in seen:
+            seen.add(job.job_id)
+            jobs.append(job)
+
+    for g in spec.blocks:
+        if spec.is_psd:
+            for pt, phi, stress, r in itertools.product(spec.psd_points, g.phi, g.stress, range(g.realizations)):
+                f = pt.fields
+                params = spec.sim_params(f["delta"], f["alpha"], phi, stress, realization_seed(spec.run.seed, r),
+                                         psd=f.get("psd"))
+                add(Job(job_id(params), f["delta"], f["alpha"], phi, stress, r, params, psd=pt.name))
+            continue
+        for delta, alpha, phi, stress, r in itertools.product(g.delta, g.alpha, g.phi, g.stress,
+                                                              range(g.realizations)):
+            params = spec.sim_params(delta, alpha, phi, stress, realization_seed(spec.run.seed, r))
+            add(Job(job_id(params), delta, alpha, phi, stress, r, params))
     return jobs

@@ -227,7 +227,7 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
     be read is moved aside to ``<id>.nc.corrupt`` (so the next run redoes the
     job) and its point is ``missing``.
     """
-    from susp_cli.schema import RESULT_STRINGS, SUMMARY_VARS, add_history, empty_psd_results, empty_results, results_dims
+    from susp_cli.schema import NOT_IN_GRID, RESULT_STRINGS, SUMMARY_VARS, add_history, empty_psd_results, empty_results, results_dims
 
     cache = cache or SummaryCache()
     g = spec.grid
@@ -245,6 +245,8 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
 
     index = {d: {key(d, v): i for i, v in enumerate(ds[d].values)} for d in dims}
     arrays = {name: ds[name].values for name in list(SUMMARY_VARS) + list(RESULT_STRINGS)}
+    if spec.grid_blocks is not None:  # the union of the grids: a point is missing only if a job is there
+        arrays["status"][...] = NOT_IN_GRID
     counts = {"ok": 0, "jammed": 0, "failed": 0, "missing": 0}
     failed: dict[str, str] = {}
     job_versions: set[str] = set()
