@@ -37,7 +37,7 @@ system:                       # the suspension and its interaction model (all gr
 grid:                         # lists (a single value is a one-element list); every combination is run
   delta: [4]                  # size ratio a_L/a_S [1], each in [1, 20]
   alpha: [0.0, 0.25, 1.0]     # volume fraction of the solids that is small particles [1], each in [0, 1]
-  phi: [0.50, 0.55]           # total solids volume fraction [1], each in (0, 0.7]
+  phi: [0.50, 0.55]           # total solids volume fraction [1], each in (0, 0.85]
   stress: [1, 100]            # imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)], each in [0, inf];
                               # 0 and .inf are the exact frictionless and frictional limits
   realizations: 2             # independent initial configurations per state point [1], in [1, 1000];

@@ -102,7 +102,7 @@ CASES = [
     ("sim-n-negative", SIM + ["--n-particles", "-3"], "--n-particles = -3"),
     ("sim-n-float", SIM + ["--n-particles", "60.5"], "'--n-particles'"),
     ("sim-phi-nan", SIM + ["--phi", "nan"], "--phi = nan"),
-    ("sim-phi-above", SIM + ["--phi", "0.71"], "--phi = 0.71"),
+    ("sim-phi-above", SIM + ["--phi", "0.86"], "--phi = 0.86"),
     ("sim-delta-below", SIM + ["--delta", "0.5"], "--delta = 0.5"),
     ("sim-alpha-above", SIM + ["--alpha", "1.0000001"], "--alpha = 1.0000001"),
     ("sim-stress-negative", SIM + ["--stress", "-1"], "--stress = -1.0: must be 0, inf, or a number in [1e-06, 1e+06]"),

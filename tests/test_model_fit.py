@@ -225,3 +225,79 @@ def test_fit_uses_the_exact_limits_by_default_and_says_so():
     assert jam.attrs["high_branch"].startswith("exact frictional limit")
     finite, _ = fit_jamming(ds.sel(stress=[10.0]))
     assert "standing in for" in finite.attrs["low_branch"]
+
+
+def _limits_dataset(pure_at, realizations=2, seed=0):
+    """eta_r = (1 - phi/phi_J)^-2 (1 + 5 % noise) at stress 0 and inf over delta 2, 3, 4 and
+    alpha 0, 0.5, 1; the pure ends (phi_J 0.64 / 0.57) run only at the deltas in ``pure_at``
+    (elsewhere status not_in_grid, as in a spec with a list of grids)."""
+    import math
+
+    from susp_cli.schema import NOT_IN_GRID
+
+    rng = np.random.default_rng(seed)
+    phi = np.array([0.50, 0.53, 0.55, 0.57, 0.60, 0.62])
+    ds = empty_results([2.0, 3.0, 4.0], [0.0, 0.5, 1.0], phi, [0.0, math.inf], realizations)
+    status = np.full(ds["status"].shape, NOT_IN_GRID, dtype=object)
+    eta = np.full(ds["eta_r"].shape, np.nan)
+    for i, d in enumerate(ds["delta"].values):
+        for j, a in enumerate(ds["alpha"].values):
+            if a in (0.0, 1.0) and d not in pure_at:
+                continue
+            for k, pj in enumerate((0.64, 0.57) if a in (0.0, 1.0) else (0.70, 0.63)):
+                for r in range(realizations):
+                    flows = phi < pj
+                    with np.errstate(divide="ignore"):
+                        clean = np.where(flows, (1 - phi / pj) ** -2, np.inf)
+                    eta[i, j, :, k, r] = np.where(flows, clean * (1 + 0.05 * rng.standard_normal(phi.size)), np.inf)
+                    status[i, j, :, k, r] = np.where(flows, "ok", "jammed")
+    ds["eta_r"].values[:] = eta
+    ds["eta_r_sem"].values[:] = 0.05 * np.abs(eta)
+    ds["status"].values[:] = status
+    return ds
+
+
+def test_pure_ends_pool_over_deltas_at_the_exact_limits():
+    """At stress 0 and inf alpha 0 and 1 are one suspension at every delta: run at
+    delta 2 only, they give the same fitted phi_J at delta 3 and 4, equal to a fit to
+    all their runs together, and a mixture is untouched by the pooling."""
+    from susp_cli.model.fit import pooled_monodisperse
+
+    ds = _limits_dataset(pure_at=(2.0,))
+    jam, _ = fit_jamming(ds)
+    for var, truth in (("phi_j0", 0.64), ("phi_jmu", 0.57)):
+        vals = jam[var].sel(alpha=[0.0, 1.0]).values
+        assert np.all(np.isfinite(vals)), var
+        np.testing.assert_allclose(vals, vals[0, 0], rtol=0, atol=0)  # one fit for every delta and both ends
+        assert vals[0, 0] == pytest.approx(truth, abs=0.01)
+        assert "pooled" in jam.attrs[f"{var}_monodisperse"]
+    # brute force: the pooled fit is the fit to the 4 runs (alpha 0 and 1 at delta 2) as realizations
+    for k, (var, s) in enumerate((("phi_j0", 0.0), ("phi_jmu", np.inf))):
+        eta = ds["eta_r"].sel(delta=2.0, alpha=[0.0, 1.0], stress=s).transpose("phi", "alpha", "realization")
+        runs = eta.values.reshape(eta.shape[0], -1)
+        jammed = np.isinf(runs).any(axis=1)
+        mean = np.where(jammed, np.inf, runs.mean(axis=1))
+        with np.errstate(invalid="ignore"):
+            spread = runs.std(axis=1, ddof=1) / 2.0
+        own = np.sqrt(((0.05 * runs) ** 2).sum(axis=1)) / 4.0
+        sem = np.where(jammed, np.nan, np.fmax(spread, own))
+        assert float(jam[var].sel(delta=4.0, alpha=1.0)) == pytest.approx(fit_branch(ds["phi"].values, mean, sem).phi_j,
+                                                                           rel=1e-12)
+        pooled = pooled_monodisperse(ds, s)
+        assert pooled[2] == 4
+    # the mixture keeps its own fit, per delta
+    own = fit_jamming(ds.sel(alpha=[0.5]))[0]
+    np.testing.assert_array_equal(jam["phi_j0"].sel(alpha=0.5).values, own["phi_j0"].sel(alpha=0.5).values)
+
+
+def test_pure_ends_are_not_pooled_at_a_finite_stress():
+    """At a finite stress sigma0 sets a scale that differs between the all-large and
+    the all-small suspension, so there each (delta, alpha) keeps its own fit."""
+    from susp_cli.model.fit import pooled_monodisperse
+
+    ds = _limits_dataset(pure_at=(2.0, 3.0, 4.0))
+    finite = ds.assign_coords(stress=[0.01, 1000.0])
+    assert pooled_monodisperse(finite, 0.01) is None
+    jam, _ = fit_jamming(finite)
+    assert "phi_j0_monodisperse" not in jam.attrs
+    assert float(jam["phi_j0"].sel(delta=2.0, alpha=1.0)) != float(jam["phi_j0"].sel(delta=3.0, alpha=1.0))

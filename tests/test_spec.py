@@ -90,10 +90,10 @@ def test_a_valid_spec_resolves_to_the_parameters_it_says():
 
 BAD = [
     (with_("grid.alpha", [0, 0.1, 0.2, 1.2]), "grid.alpha[3] = 1.2: must be a number in [0, 1]"),
-    (with_("grid.phi", [0.5, 0.8]), "grid.phi[1] = 0.8: must be a number in (0, 0.7]"),
+    (with_("grid.phi", [0.5, 0.9]), "grid.phi[1] = 0.9: must be a number in (0, 0.85]"),
     (with_("grid.phi", [0.5, 0.5]), "grid.phi[1] = 0.5: duplicate value"),
     (with_("grid.phi", []), "grid.phi: must not be empty"),
-    (with_("grid.phi", "dense"), "grid.phi[0] = 'dense': must be a number in (0, 0.7]"),
+    (with_("grid.phi", "dense"), "grid.phi[0] = 'dense': must be a number in (0, 0.85]"),
     (with_("grid.stress", [1, -3]), "grid.stress[1] = -3: must be 0, inf, or a number in [1e-06, 1e+06] (0 and inf"),
     (with_("grid.stress", [1, float("nan")]), "grid.stress[1] = nan: must be 0, inf, or a number in [1e-06, 1e+06]"),
     # a finite stress whose force and time scales under- or overflow is its limit: 0 or .inf

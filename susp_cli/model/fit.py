@@ -20,7 +20,11 @@ the layout from ``schema.composition_dims``):
    uncertainty the fit is unweighted and its covariance scaled by the
    residuals (which needs three or more points);
 4. jammed points bound phi_J from above: a fitted phi_J above the smallest
-   jammed phi is clipped to it and flagged.
+   jammed phi is clipped to it and flagged;
+5. on an exact-limit branch (stress 0 or inf) the pure ends, alpha 0 and 1,
+   are one suspension at every delta: their runs are pooled into one fit,
+   written at each delta's alpha 0 and 1 (:func:`pooled_monodisperse`), so a
+   campaign needs to run them at one delta only.
 
 Fewer than two flowing points (or a line that does not fall with phi) give
 NaN and a reason for that (delta, alpha); only a dataset where nothing at
@@ -129,6 +133,34 @@ def realization_mean(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
     return xr.where(st["jammed"], np.inf, st["mean"]), st["sem"]
 
 
+def pooled_monodisperse(ds: xr.Dataset, stress: float) -> tuple[np.ndarray, np.ndarray, int] | None:
+    """eta_r(phi) of the monodisperse suspension at an exact limit, pooled over
+    every delta and both pure ends.
+
+    At stress 0 and inf eta_r has no stress scale left, and a suspension of one
+    size has no length scale either: alpha = 0 (all large) and alpha = 1 (all
+    small) are the same suspension at every delta.  Their realizations are
+    pooled into one sample per phi (the statistic of
+    :func:`susp_cli.analysis.realization_stats`), so a campaign runs the pure
+    ends once, not once per delta.  Returns ``(mean, sem, n_runs)`` over the
+    dataset's phi (mean inf where any pooled run jammed), or None where the
+    branch is a finite stress or the dataset has no pure end.
+    """
+    if not (stress == 0.0 or math.isinf(stress)) or "alpha" not in ds.dims or "delta" not in ds.dims:
+        return None
+    ends = [a for a in ds["alpha"].values if float(a) in (0.0, 1.0)]
+    if not ends:
+        return None
+    names = [v for v in ("eta_r", "eta_r_sem", "status") if v in ds]
+    sub = ds[names].sel(alpha=ends).sel(stress=[stress])
+    pool = sub.stack(pooled=("delta", "alpha", "realization"))
+    pool = pool.drop_vars(["pooled", "delta", "alpha", "realization"]).rename({"pooled": "realization"})
+    st = realization_stats(pool, "eta_r")
+    mean = xr.where(st["jammed"], np.inf, st["mean"]).isel(stress=0).transpose("phi").values
+    sem = st["sem"].isel(stress=0).transpose("phi").values
+    return mean, sem, int(st["n_total"].max())
+
+
 def _pick_stress(stresses: np.ndarray, value: float | None, option: str, lowest: bool) -> float:
     """The stress coordinate of a branch: the lowest/highest one by default, else the one equal to ``value``."""
     if value is None:
@@ -200,8 +232,15 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
         e = sem.sel(stress=s).transpose(*comp, "phi").values
         fv_all = fric.sel(stress=s).transpose(*comp, "phi").values if fric is not None else None
         key = f"phi_j{branch}"
+        pure = pooled_monodisperse(ds, s) if comp == ("delta", "alpha") else None
+        if pure is not None:
+            out.attrs[f"{key}_monodisperse"] = (
+                f"alpha 0 and 1 at every delta: one fit to their runs pooled (up to {pure[2]} per phi), the "
+                f"same suspension at stress {s:g}, where a single size sets no length scale")
+        alpha_index = comp.index("alpha") if "alpha" in comp else None
         for ij in np.ndindex(*shape):
-            bf = fit_branch(phi, m[ij], e[ij])
+            is_pure = pure is not None and float(out["alpha"].values[ij[alpha_index]]) in (0.0, 1.0)
+            bf = fit_branch(phi, pure[0], pure[1]) if is_pure else fit_branch(phi, m[ij], e[ij])
             where = tuple(out[c].values[k] for c, k in zip(comp, ij))
             fits[(branch, *(v if isinstance(v, str) else float(v) for v in where))] = bf
             out[key].values[ij] = bf.phi_j

@@ -85,7 +85,10 @@ class SimParams(BaseModel):
     delta: float = Field(4.0, ge=1.0, le=20.0, description="size ratio a_L/a_S [1], in [1, 20]")
     alpha: float = Field(0.25, ge=0.0, le=1.0,
                          description="volume fraction of the solids that is small particles [1], in [0, 1]")
-    phi: float = Field(0.55, gt=0.0, le=0.7, description="total solids volume fraction [1], in (0, 0.7]")
+    # up to 0.85: a binary mixture of large size ratio flows well above the monodisperse
+    # 0.64 (the paper's phi_J^0 is about 0.75 at delta 4); a phi above what the packing
+    # protocol reaches fails with a message saying so
+    phi: float = Field(0.55, gt=0.0, le=0.85, description="total solids volume fraction [1], in (0, 0.85]")
     stress: Annotated[float, AfterValidator(check_stress)] = Field(
         100.0, allow_inf_nan=True,
         description=f"imposed shear stress sigma/sigma0 [sigma0 = F0/(6 pi a_S^2)]: 0 (the frictionless limit), "
