@@ -34,6 +34,7 @@ def run(argv, capsys):
 @pytest.mark.parametrize("args", [
     ["results.nc", "--kind", "flow-curve", "--delta", "4", "--phi", "0.6"],
     ["results.nc", "--kind", "flow-curve", "--alpha", "0.25", "--per", "phi"],
+    ["results.nc", "--kind", "flow-curve", "--alpha", "0.25", "--phi", "0.55", "--per", "delta"],
     ["results.nc", "--kind", "eta-alpha", "--stress", "100"],
     ["results.nc", "--kind", "eta-alpha", "--phi", "0.55", "--per", "stress"],
     ["results.nc", "--kind", "contacts", "--phi", "0.6", "--stress", "100"],
@@ -81,7 +82,9 @@ def test_dataset_kind_from_schema_or_dims():
     (["results.nc", "--kind", "eta-alpha", "--stress", "100", "--alpha", "0.25"],
      r"Error: --alpha: not used by --kind eta-alpha --per phi"),
     (["results.nc", "--kind", "flow-curve", "--phi", "0.6", "--per", "stress"],
-     "Error: --per = stress: must be alpha or phi for --kind flow-curve"),
+     "Error: --per = stress: must be alpha, phi or delta for --kind flow-curve"),
+    (["results.nc", "--kind", "flow-curve", "--alpha", "0.25", "--phi", "0.6", "--delta", "4", "--per", "delta"],
+     r"Error: --delta: not used by --kind flow-curve --per delta"),
     (["results.nc", "--kind", "contacts", "--phi", "0.6", "--stress", "3"],
      r"Error: --stress = 3: not in the dataset \(available: 1, 10, 100\)"),
     (["jamming.nc", "--kind", "jamming", "--delta", "3"], r"Error: --delta = 3: not in the dataset \(available: 2, 4\)"),

@@ -155,6 +155,27 @@ def test_single_realization_falls_back_to_the_job_error():
     np.testing.assert_allclose(yerr, ref["eta_r_sem"].values)
 
 
+def test_flow_curves_per_delta_at_fixed_alpha_and_phi():
+    """Fig. 2c: one line per delta at fixed (alpha, phi), each the realization
+    statistics of that delta's points."""
+    import xarray as xr
+
+    a, b = make_results(seed=1), make_results(seed=2)
+    ds = xr.concat([a, b.assign_coords(delta=[2.0])], dim="delta").sortby("delta")
+    ax = flow_curves(ds, alpha=0.25, phi=0.55, per="delta").axes[0]
+    bars = errorbars(ax)
+    assert set(bars) == {"$\\Delta = 2$", "$\\Delta = 4$"}
+    for d, src in ((2.0, b), (4.0, a)):
+        sub = src.sel(delta=4.0, alpha=0.25, phi=0.55)
+        mean_ref, err_ref = sem_reference(sub.expand_dims(alpha=[0.25]).transpose("alpha", "stress", "realization"))
+        x, y, yerr = bars[f"$\\Delta = {d:g}$"]
+        np.testing.assert_array_equal(x, STRESS)
+        np.testing.assert_allclose(y, mean_ref[0], rtol=1e-12)
+        np.testing.assert_allclose(yerr, err_ref[0], rtol=1e-12)
+    with pytest.raises(InputError, match="--per = stress"):
+        flow_curves(ds, alpha=0.25, phi=0.55, per="stress")
+
+
 def test_eta_alpha_per_phi_and_per_stress():
     ds = make_results()
     ax = eta_alpha(ds, delta=4, stress=100, per="phi").axes[0]
@@ -269,7 +290,7 @@ def test_jamming_with_results_overlays_the_sampled_points():
     (lambda ds: flow_curves(ds, delta=4, phi=0.57), r"--phi = 0.57: not in the dataset \(available: 0.55, 0.6\)"),
     (lambda ds: flow_curves(ds, delta=4), r"--phi: required .*available: 0.55, 0.6"),
     (lambda ds: flow_curves(ds, delta=3, phi=0.6), r"--delta = 3: .*available: 4\)"),
-    (lambda ds: flow_curves(ds, phi=0.6, per="stress"), r"--per = stress: must be alpha or phi"),
+    (lambda ds: flow_curves(ds, phi=0.6, per="stress"), r"--per = stress: must be alpha, phi or delta"),
     (lambda ds: eta_alpha(ds, phi=0.6, stress=5), r"--stress = 5: .*available: 1, 10, 100"),
     (lambda ds: contact_contributions(ds, phi=0.6), r"--stress: required"),
     (lambda ds: contact_contributions(ds.drop_vars("eta_r_contact_LS"), phi=0.6, stress=1),

@@ -2,6 +2,7 @@
 
     susp plot results.nc --kind flow-curve --delta 4 --phi 0.57 --per alpha --plot fig1c.png
     susp plot results.nc --kind flow-curve --delta 4 --alpha 0.25 --per phi --plot fig1b.png
+    susp plot results.nc --kind flow-curve --alpha 0.5 --phi 0.57 --per delta --plot fig2c.png
     susp plot results.nc --kind eta-alpha  --delta 4 --stress 100 --per phi --plot fig1d.png
     susp plot results.nc --kind eta-alpha  --delta 4 --phi 0.57 --per stress --plot fig1e.png
     susp plot jamming.nc --kind jamming [--results results.nc] --plot fig2ab.png
@@ -28,14 +29,14 @@ from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU, YS_CONSTANTS
 from susp_cli.units import ETA0_OPTION, SIGMA0_OPTION, PhysicalUnits
 
 KINDS = {
-    "flow-curve": "eta_r against stress per alpha or per phi (Fig. 1b-c), or per psd",
+    "flow-curve": "eta_r against stress per alpha or per phi (Fig. 1b-c), per delta (Fig. 2c), or per psd",
     "eta-alpha": "eta_r against alpha per phi or per stress (Fig. 1d-e)",
     "jamming": "phi_J^0 and phi_J^mu against alpha per delta with Yu-Standish (Fig. 2a-b)",
     "contacts": "contact contributions eta_r^LL, LS, SS over eta_r against alpha (Fig. 4a)",
     "eta-phi": "eta_r against phi per alpha, or per psd",
 }
 # which selection options each kind (and --per) uses
-PER_CHOICES = {"flow-curve": ("alpha", "phi"), "eta-alpha": ("phi", "stress")}
+PER_CHOICES = {"flow-curve": ("alpha", "phi", "delta"), "eta-alpha": ("phi", "stress")}
 PSD_PER_CHOICES = {"flow-curve": ("psd", "phi")}  # a campaign over PSDs
 PER_DEFAULT = {"flow-curve": "alpha", "eta-alpha": "phi"}
 # the kinds a campaign over PSDs can draw (the others are figures over alpha, or of the L/S pairs)
@@ -65,6 +66,8 @@ def _used_options(kind: str, per: str | None, psd: bool = False) -> set[str]:
     units = {SIGMA0_OPTION, ETA0_OPTION}
     if kind == "flow-curve" and psd:
         return {"--per", "--phi" if per == "psd" else "--psd"} | units
+    if kind == "flow-curve" and per == "delta":
+        return {"--per", "--alpha", "--phi"} | units
     if kind == "flow-curve":
         return {"--delta", "--per", "--phi" if per == "alpha" else "--alpha"} | units
     if kind == "eta-phi":
@@ -101,7 +104,8 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
                          f"it draws --kind {' or '.join(PSD_KINDS)}")
     per_choices = PSD_PER_CHOICES if is_psd else PER_CHOICES
     if per is not None and kind in per_choices and per not in per_choices[kind]:
-        raise InputError(f"--per = {per}: must be {' or '.join(per_choices[kind])} for --kind {kind}"
+        choices_text = ", ".join(per_choices[kind][:-1]) + " or " + per_choices[kind][-1]
+        raise InputError(f"--per = {per}: must be {choices_text} for --kind {kind}"
                          + (f" of {file}, a campaign over PSDs" if is_psd else ""))
     if kind in per_choices and per is None:
         per = per_choices[kind][0] if is_psd else PER_DEFAULT[kind]
@@ -161,12 +165,12 @@ def register(app: typer.Typer) -> None:
                                                      help="solids volume fraction held fixed")] = None,
         alpha: Annotated[Optional[float], typer.Option("--alpha", metavar=FLOAT,
                                                        help="small-particle fraction of the solids held fixed "
-                                                            "(flow-curve --per phi)")] = None,
+                                                            "(flow-curve --per phi or --per delta)")] = None,
         stress: Annotated[Optional[float], typer.Option("--stress", metavar=FLOAT,
                                                         help="stress sigma/sigma0 held fixed, "
                                                              "sigma0 = F0/(6 pi a_S^2)")] = None,
-        per: Annotated[Optional[str], typer.Option("--per", metavar=choices(("alpha", "phi", "stress", "psd")),
-                                                   help="one line per: alpha or phi (flow-curve, default alpha; "
+        per: Annotated[Optional[str], typer.Option("--per", metavar=choices(("alpha", "phi", "delta", "stress", "psd")),
+                                                   help="one line per: alpha, phi or delta (flow-curve, default alpha; "
                                                         "psd or phi for a campaign over PSDs, default psd); "
                                                         "phi or stress (eta-alpha, default phi)")] = None,
         psd: Annotated[Optional[str], typer.Option("--psd", metavar=TEXT,

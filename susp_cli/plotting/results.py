@@ -299,20 +299,23 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
                 alpha: float | None = None, per: str | None = None, psd: str | None = None,
                 units: PhysicalUnits = NONE) -> Figure:
     """eta_r against stress (log-log), one line per alpha at fixed (delta, phi)
-    (Fig. 1c) or per phi at fixed (delta, alpha) (Fig. 1b); for a campaign over
+    (Fig. 1c), per phi at fixed (delta, alpha) (Fig. 1b) or per delta at fixed
+    (alpha, phi) (Fig. 2c, the onset moving with the size ratio); for a campaign over
     PSDs one line per psd at fixed phi or per phi at fixed ``psd`` (a name).
     ``per`` defaults to alpha (psd).  With ``units`` the stress axis is sigma [Pa]
     (given sigma0) and the viscosity axis eta [Pa s] (given eta0)."""
     _check_results(ds)
     is_psd = "psd" in ds.dims
     per = per or ("psd" if is_psd else "alpha")
-    allowed = ("psd", "phi") if is_psd else ("alpha", "phi")
+    allowed = ("psd", "phi") if is_psd else ("alpha", "phi", "delta")
     if per not in allowed:
-        raise InputError(f"--per = {per}: must be {' or '.join(allowed)} for a flow curve"
+        raise InputError(f"--per = {per}: must be {', '.join(allowed[:-1])} or {allowed[-1]} for a flow curve"
                          + (" of a campaign over PSDs" if is_psd else ""))
     why = f" for a flow curve per {per}"
     if is_psd:
         fixed = {"phi": pick(ds, "phi", phi, why)} if per == "psd" else {"psd": pick_psd(ds, psd, why)}
+    elif per == "delta":
+        fixed = {"alpha": pick(ds, "alpha", alpha, why), "phi": pick(ds, "phi", phi, why)}
     else:
         fixed_dim = "phi" if per == "alpha" else "alpha"
         fixed = {"delta": pick(ds, "delta", delta),

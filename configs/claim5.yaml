@@ -1,0 +1,20 @@
+# The paper's claim 5 (issue 10): at phi >= 0.58 the pure suspensions jam
+# while the mixtures flow.  delta 4, phi 0.58 and 0.60, the frictional branch
+# (stress 100 and the exact frictional limit .inf), alpha 0 and 1 (the pure
+# ends) and 0.25, 0.4, 0.5 (near the minimum of eta_r(alpha)); two
+# realizations.  N = 1000 (at least 15 large spheres at alpha 0.5).  A run
+# ends as jammed when the engine's jam test says so (the status in
+# results.nc), or flows to strain 6; none is stopped by hand.
+#
+#     susp run configs/claim5.yaml
+#     susp show runs/claim5/results.nc
+name: claim5
+system: {n_particles: 1000, mu: 1.0}
+grid:
+  delta: [4]
+  alpha: [0.0, 0.25, 0.4, 0.5, 1.0]
+  phi: [0.58, 0.60]
+  stress: [100, .inf]
+  realizations: 2
+run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25}
+execution: {workers: 2, threads_per_worker: 1}
