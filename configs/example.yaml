@@ -43,7 +43,7 @@ grid:                         # lists (a single value is a one-element list); ev
   realizations: 2             # independent initial configurations per state point [1], in [1, 1000];
                               # realization r uses a seed derived from (run.seed, r) (listed by --dry-run)
 # grid may also be a list of such mappings: the union of their combinations runs, each job once
-# (near jamming each branch and alpha needs its own phi),
+# (near jamming each branch and alpha needs its own phi: configs/fig2_jamming.yaml),
 # and results.nc spans the union (its points no grid names: status not_in_grid)
 
 run:                          # run length, seed and numerics of every job

@@ -1,8 +1,8 @@
 # The paper's Fig. 2: jamming points phi_J^0 (sigma -> 0) and phi_J^mu
 # (sigma -> inf) against alpha for delta = 2, 3, 4, 6, 12, from eta_r(phi) on
 # the low- and high-stress branches (`susp fit` fits (1 - phi/phi_J)^-2 on them).
-# The limits are approached with stress 0.01 (nearly no frictional contacts) and
-# 1000 sigma0 (nearly all frictional).  N = 6000 for delta <= 6, as in the paper;
+# The branches are the exact limits, stress 0 (no frictional contact) and .inf
+# (every contact frictional).  N = 6000 for delta <= 6, as in the paper;
 # 5 realizations.  5 x 12 x 10 x 2 x 5 = 6000 jobs: a cluster campaign
 # (docs/cluster.md).  delta = 12 runs at N = 16000, not the paper's 12000: at
 # alpha >= 0.7 a box of 12000 particles (three or fewer of them large) is narrower
@@ -18,7 +18,7 @@ grid:
   delta: [2, 3, 4, 6, 12]
   alpha: [0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
   phi: [0.45, 0.50, 0.53, 0.55, 0.57, 0.59, 0.61, 0.63, 0.65, 0.67]
-  stress: [0.01, 1000]
+  stress: [0, .inf]
   realizations: 5
 run: {strain: 7.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25}
 execution: {threads_per_worker: 1}

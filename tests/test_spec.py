@@ -211,6 +211,40 @@ def test_paper_figure_specs_use_the_papers_scale():
     assert len(fig2.grid.stress) == 2 and len(fig2.grid.phi) >= 5
 
 
+def test_issue10_campaign_specs_cover_what_the_issue_asks():
+    """configs/fig2_jamming.yaml: every (delta 2, 3, 4; alpha 0.1 ... 0.9) and delta 6 at
+    alpha 0.25, 0.5 has at least three phi on each exact limit, two realizations, the pure
+    ends run once, and every box holds ten large spheres unless max_particles caps it;
+    configs/claim5.yaml and configs/fig2c.yaml are the grids of the issue's parts 2 and 3."""
+    import math
+
+    from susp_cli.sim.composition import species_counts
+
+    jam, _ = load_spec(CONFIGS / "fig2_jamming.yaml")
+    branches = {}
+    for b in jam.blocks:
+        assert b.realizations == 2
+        for d in b.delta:
+            for a in b.alpha:
+                for st in b.stress:
+                    branches.setdefault((d, a, st), set()).update(b.phi)
+    want = [(d, a) for d in (2.0, 3.0, 4.0) for a in (0.1, 0.25, 0.4, 0.5, 0.75, 0.9)]
+    want += [(6.0, 0.25), (6.0, 0.5), (2.0, 0.0), (2.0, 1.0)]
+    for d, a in want:
+        for st in (0.0, math.inf):
+            assert len(branches.get((d, a, st), ())) >= 3, (d, a, st)
+            n = jam.n_particles_for(d, a)
+            n_large = species_counts(n, a, d)[1]
+            assert n_large >= 10 or n == jam.system.max_particles or a == 1.0, (d, a, n, n_large)
+    assert not any(a in (0.0, 1.0) for d, a, _ in branches if d != 2.0)  # the pure ends once
+    c5, _ = load_spec(CONFIGS / "claim5.yaml")
+    assert c5.grid.delta == [4.0] and c5.grid.phi == [0.58, 0.60] and c5.grid.stress == [100.0, math.inf]
+    assert c5.grid.alpha == [0.0, 0.25, 0.4, 0.5, 1.0]
+    c2, _ = load_spec(CONFIGS / "fig2c.yaml")
+    assert c2.grid.alpha == [0.5] and c2.grid.phi == [0.57] and c2.grid.delta == [2.0, 3.0, 4.0, 6.0]
+    assert {0.0, math.inf} <= set(c2.grid.stress) and len(c2.grid.stress) >= 10
+
+
 def test_validating_a_spec_does_not_import_numba():
     import subprocess
     import sys
