@@ -6,8 +6,8 @@
 # ends as jammed when the engine's jam test says so (the status in
 # results.nc), or flows to strain 6; none is stopped by hand.
 #
-#     susp run configs/claim5.yaml
-#     susp show runs/claim5/results.nc
+#     susp run configs/claim5.yaml --output docs/data/claim5   # the shipped job files
+#     susp show docs/data/claim5/results.nc
 name: claim5
 system: {n_particles: 1000, mu: 1.0}
 grid:

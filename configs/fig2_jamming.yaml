@@ -20,9 +20,9 @@
 # over 2 core-hours a job); delta 6, alpha 0.5: 2062.  `--dry-run` lists N and
 # the large spheres of every job.  Two realizations per point.
 #
-#     susp run configs/fig2_jamming.yaml
-#     susp fit runs/fig2_jamming/results.nc --output runs/fig2_jamming/jamming.nc
-#     susp plot runs/fig2_jamming/jamming.nc --kind jamming --results runs/fig2_jamming/results.nc --plot fig2ab.png
+#     susp run configs/fig2_jamming.yaml --output docs/data/fig2_jamming   # the shipped job files
+#     susp fit docs/data/fig2_jamming/results.nc --output docs/data/fig2_jamming/jamming.nc
+#     susp plot docs/data/fig2_jamming/jamming.nc --kind jamming --results docs/data/fig2_jamming/results.nc --plot fig2ab.png
 name: fig2_jamming
 system: {n_particles: 1000, min_large_spheres: 10, max_particles: 2500, mu: 1.0}
 grid:
