@@ -16,5 +16,6 @@ grid:
   phi: [0.58, 0.60]
   stress: [100, .inf]
   realizations: 2
-run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25}
+# samples every 0.05 strain (80 in the average): the job files stay small enough to ship
+run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25, output_interval: 0.05}
 execution: {workers: 2, threads_per_worker: 1}

@@ -68,5 +68,6 @@ grid:
   - {delta: [6], alpha: [0.5], phi: [0.57, 0.605, 0.63, 0.65], stress: [.inf], realizations: 2}   # Yu-Standish 0.680
   - {delta: [2], alpha: [0, 1], phi: [0.535, 0.57, 0.595, 0.615], stress: [0], realizations: 2}   # monodisperse 0.645
   - {delta: [2], alpha: [0, 1], phi: [0.465, 0.5, 0.525, 0.545], stress: [.inf], realizations: 2}   # monodisperse 0.575
-run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25}
+# samples every 0.05 strain (80 in the average): the job files stay small enough to ship
+run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25, output_interval: 0.05}
 execution: {workers: 2, threads_per_worker: 1}
