@@ -176,6 +176,33 @@ def test_flow_curves_per_delta_at_fixed_alpha_and_phi():
         flow_curves(ds, alpha=0.25, phi=0.55, per="stress")
 
 
+def test_a_curve_joins_its_jobs_across_points_no_grid_runs_and_keeps_real_gaps():
+    """A spec with a list of grids gives each alpha its own phi: results.nc spans
+    the union, and a curve over phi is drawn through its own jobs only (no
+    breaks at another alpha's phi), while a job that is missing stays a gap."""
+    from susp_cli.plotting.results import eta_phi
+    from susp_cli.schema import NOT_IN_GRID
+
+    phis = [0.50, 0.52, 0.54, 0.56, 0.58, 0.60]
+    ds = empty_results([4.0], [0.25, 0.5], phis, [10.0], 2)
+    eta = np.empty(ds["eta_r"].shape)
+    eta[...] = (1 - np.asarray(phis)[None, None, :, None, None] / 0.7) ** -2
+    status = np.full(eta.shape, "ok", dtype=object)
+    status[:, 0, 1::2] = NOT_IN_GRID    # alpha 0.25 runs phi 0.50, 0.54, 0.58
+    status[:, 1, 0::2] = NOT_IN_GRID    # alpha 0.5 runs phi 0.52, 0.56, 0.60
+    status[:, 1, 3] = "missing"         # ... and its phi 0.56 has not run
+    ds["eta_r"][:] = np.where(status == "ok", eta, np.nan)
+    ds["eta_r_sem"][:] = 0.01 * ds["eta_r"]
+    ds["status"][:] = status
+    bars = errorbars(eta_phi(ds, delta=4, stress=10.0).axes[0])
+    x, y, _ = bars["$\\alpha = 0.25$"]
+    np.testing.assert_allclose(x, [0.50, 0.54, 0.58])
+    assert np.isfinite(y).all()             # one unbroken line
+    x, y, _ = bars["$\\alpha = 0.5$"]
+    np.testing.assert_allclose(x, [0.52, 0.56, 0.60])
+    assert np.isnan(y[1]) and np.isfinite(y[[0, 2]]).all()   # the missing job is a gap
+
+
 def test_eta_alpha_per_phi_and_per_stress():
     ds = make_results()
     ax = eta_alpha(ds, delta=4, stress=100, per="phi").axes[0]

@@ -107,12 +107,15 @@ def curve_stats(ds: xr.Dataset, var: str = "eta_r", over: str | None = None) -> 
     """:func:`susp_cli.analysis.realization_stats` of one curve, as numpy arrays.
 
     ``ds`` is a selection whose only dimensions besides ``realization`` are
-    the ones of the curve.  Keys ``mean``, ``sem``, ``jammed`` (bool) and
-    ``n`` (flowing realizations).
+    the ones of the curve.  Keys ``mean``, ``sem``, ``jammed`` (bool),
+    ``n`` (flowing realizations) and ``is_job`` (bool: a point some grid of
+    the spec runs; a spec with a list of grids leaves the union's other points
+    without jobs, and a curve joins its jobs across them).
     """
     st = realization_stats(ds, var, over=over)
     return {"mean": np.asarray(st["mean"].values, dtype=float), "sem": np.asarray(st["sem"].values, dtype=float),
-            "jammed": np.asarray(st["jammed"].values, dtype=bool), "n": np.asarray(st["n"].values, dtype=int)}
+            "jammed": np.asarray(st["jammed"].values, dtype=bool), "n": np.asarray(st["n"].values, dtype=int),
+            "is_job": np.asarray((st["n_total"] > 0).values, dtype=bool)}
 
 
 # ---------------------------------------------------------------------------
@@ -130,6 +133,11 @@ def _plot_series(ax: Axes, x, stats, color, label, marker="o", jammed=True, ls="
     """One curve with error bars, and its jammed points as triangles at the top
     edge.  Returns whether anything was drawn."""
     x = np.asarray(x, dtype=float)
+    if "is_job" in stats and not np.all(stats["is_job"]):
+        # points no grid runs are not gaps: the line joins the jobs on either side
+        keep = np.asarray(stats["is_job"], dtype=bool)
+        x = x[keep]
+        stats = {k: (np.asarray(v)[keep] if np.ndim(v) and np.shape(v) == keep.shape else v) for k, v in stats.items()}
     mean, err = stats["mean"], stats["sem"]
     has_data = bool(np.isfinite(mean).any())
     if has_data:
