@@ -14,11 +14,14 @@
 # delta (README, "susp fit").
 #
 # N: 1000, raised per (delta, alpha) so that every box holds at least ten
-# large spheres (min_large_spheres), up to 2500 (max_particles), where a
-# job near jamming costs about 2 core-hours: delta 3, alpha 0.9: 2318; delta 4,
-# alpha 0.75: 1834, alpha 0.9: 2500 (4 large spheres; ten would need 5482,
-# over 2 core-hours a job); delta 6, alpha 0.5: 2062.  `--dry-run` lists N and
-# the large spheres of every job.  Two realizations per point.
+# large spheres (min_large_spheres), up to 2500 (max_particles): delta 3,
+# alpha 0.9: 2318; delta 4, alpha 0.75: 1834, alpha 0.9: 2500 (4 large
+# spheres; ten would need 5482); delta 6, alpha 0.5: 2062.  The cap is the
+# issue's 2 job-hours: susp ran N = 1000, phi 0.55, stress 100 (eta_r ~ 85) to
+# strain 6 in 38-43 minutes on a 2-core AMD EPYC (issue 14's runs), so N = 2500
+# is ~1.7 h at such a state and more nearer jamming, and 5482 is 4 h or more.
+# `--dry-run` lists N and the large spheres of every job.  Two realizations
+# per point.
 #
 #     susp run configs/fig2_jamming.yaml --output docs/data/fig2_jamming   # the shipped job files
 #     susp fit docs/data/fig2_jamming/results.nc --output docs/data/fig2_jamming/jamming.nc
