@@ -111,6 +111,28 @@ def test_fit_then_predict_with_fitted_packing(tmp_path, results_file, capsys):
         assert ds.attrs["packing"] == "fitted" and ds.attrs["jamming_file"] == str(jam)
 
 
+def test_fit_gives_yu_standish_from_the_fitted_pure_ends(tmp_path, results_file, capsys):
+    """jamming.nc and the table hold Yu-Standish from each delta's fitted alpha 0 and 1
+    (the reference of Fig. 2), and the printed mean deviation over the mixtures is
+    |fit - Yu-Standish| averaged by hand."""
+    from susp_cli.model.packing import YuStandish
+
+    jam = tmp_path / "jamming.nc"
+    code, stdout, err = run(["fit", results_file, "--output", jam], capsys)
+    assert code == 0, err
+    with xr.open_dataset(jam) as ds:
+        for d in DELTAS:
+            for var in ("phi_j0", "phi_jmu"):
+                ends = ds[var].sel(delta=d)
+                ys = YuStandish(float(ends.sel(alpha=0.0)), float(ends.sel(alpha=1.0))).phi_j(d, np.asarray(ALPHAS))
+                np.testing.assert_allclose(ds[f"{var}_yu_standish"].sel(delta=d).values, ys, rtol=1e-12)
+                mix = [a for a in ALPHAS if 0 < a < 1]
+                dev = np.mean(np.abs(ends.sel(alpha=mix).values - ds[f"{var}_yu_standish"].sel(delta=d, alpha=mix).values))
+                branch = "0" if var == "phi_j0" else "mu"
+                assert f"delta {d:g}, phi_J^{branch}: mean |fit - Yu-Standish| over {len(mix)} mixtures = {dev:.3f}" in stdout
+            assert ds["phi_j0_yu_standish"].attrs["units"] == "1"
+
+
 # --- bad input ----------------------------------------------------------------------------------
 
 FINES = ["predict", "fines"]

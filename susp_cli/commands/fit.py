@@ -49,7 +49,7 @@ def fit(
     from rich.console import Console
     from rich.table import Table
 
-    from susp_cli.model.fit import fit_jamming
+    from susp_cli.model.fit import add_yu_standish, fit_jamming, yu_standish_deviation, yu_standish_from_endpoints
     from susp_cli.schema import composition_dims
     from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path, open_dataset, write_outputs
 
@@ -68,11 +68,14 @@ def fit(
         raise InputError(f"--plot: not for {results}, a campaign over PSDs (the figure is phi_J against alpha per "
                          "delta); the table and --output give phi_J per psd, `susp plot --kind eta-phi` the data")
     jam, fits = fit_jamming(ds, low_stress=low_stress, high_stress=high_stress, source=str(results))
+    # the reference of the paper's Fig. 2: Yu-Standish from the fitted pure ends (the
+    # monodisperse defaults where neither end is fitted), in the table and in jamming.nc
+    jam = add_yu_standish(jam, "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
     fig = None
     if plot is not None:
-        from susp_cli.plotting.results import jamming_points, yu_standish_from_endpoints
+        from susp_cli.plotting.results import jamming_points
 
-        # the figure of `susp plot --kind jamming`; pure species not fitted: the monodisperse defaults
+        # the figure of `susp plot --kind jamming`
         ys = yu_standish_from_endpoints(jam, "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
         fig = jamming_points(jam, ys=ys, ys_label="Yu-Standish (1991)")
 
@@ -85,7 +88,9 @@ def fit(
               title_justify="left", caption_justify="left")
     # a PSD: its name, then its equivalent bidisperse mixture's delta and alpha (for reference)
     heads = ("psd", "delta_eq", "alpha_eq") if comp == ("psd",) else ("delta", "alpha")
-    for col in (*heads, "phi_J^0", "n", "phi_J^mu", "n", "notes"):
+    has_ys = "phi_j0_yu_standish" in jam
+    cols = (*heads, "phi_J^0", "n", *(("YS",) if has_ys else ()), "phi_J^mu", "n", *(("YS",) if has_ys else ()), "notes")
+    for col in cols:
         t.add_column(col, justify="left" if col in ("notes", "psd") else "right")
 
     def cell(v, e):
@@ -99,10 +104,14 @@ def fit(
                  if str(p[v + "_note"].values) != "ok"]
         first = ((str(where[0]), f"{float(p['delta']):.4g}", f"{float(p['alpha']):.4g}") if comp == ("psd",)
                  else tuple(f"{v:g}" for v in where))
-        t.add_row(*first, cell(float(p["phi_j0"]), float(p["phi_j0_err"])),
-                  f"{int(p['phi_j0_npoints'])}", cell(float(p["phi_jmu"]), float(p["phi_jmu_err"])),
-                  f"{int(p['phi_jmu_npoints'])}", "; ".join(notes))
+        ys = {v: (cell(float(p[f"{v}_yu_standish"]), math.nan),) if has_ys else () for v in ("phi_j0", "phi_jmu")}
+        t.add_row(*first, cell(float(p["phi_j0"]), float(p["phi_j0_err"])), f"{int(p['phi_j0_npoints'])}",
+                  *ys["phi_j0"], cell(float(p["phi_jmu"]), float(p["phi_jmu_err"])),
+                  f"{int(p['phi_jmu_npoints'])}", *ys["phi_jmu"], "; ".join(notes))
     console.print(t)
+    for (d, branch), (dev, n) in yu_standish_deviation(jam).items():
+        if n:
+            console.print(f"delta {d:g}, phi_J^{branch}: mean |fit - Yu-Standish| over {n} mixtures = {dev:.3f}")
     write_outputs(jam, output, fig, plot, console)
 
 

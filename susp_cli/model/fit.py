@@ -34,6 +34,7 @@ all can be fitted is an error.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -273,3 +274,86 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
         raise InputError(f"{source}: nothing to fit: no ({', '.join(comp)}) has two flowing points on either "
                          f"stress branch ({'; '.join(reasons)})")
     return out, fits
+
+
+YS = Callable[[float, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def yu_standish_from_endpoints(jam: xr.Dataset, constants: str = "1991",
+                               fallback: tuple[float | None, float | None] = (None, None)) -> YS:
+    """Yu-Standish curves whose pure-species values are the fitted ones.
+
+    For each delta and branch, phi_L is the fitted jamming point at alpha = 0
+    and phi_S the one at alpha = 1 (either alone stands for both: the
+    monodisperse jamming point does not depend on size).  Returns
+    ``ys(delta, alpha) -> (phi_j0, phi_jmu)``.  A branch with neither endpoint
+    fitted (a campaign of mixtures only) uses ``fallback`` = (phi_J^0, phi_J^mu)
+    of monodisperse spheres, e.g. ``susp fit``'s defaults (0.64, 0.58), or is
+    NaN where that is None.
+    """
+    from susp_cli.model.packing import YuStandish
+
+    def endpoint(var: str, delta: float, a: float) -> float:
+        if var not in jam or not np.isclose(jam["alpha"].values, a).any():
+            return np.nan
+        idx = int(np.argmin(np.abs(jam["alpha"].values - a)))
+        return float(jam[var].sel(delta=delta).isel(alpha=idx))
+
+    def ys(delta: float, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        out = []
+        for var, default in zip(("phi_j0", "phi_jmu"), fallback):
+            phi_l, phi_s = endpoint(var, delta, 0.0), endpoint(var, delta, 1.0)
+            if not np.isfinite(phi_l):
+                phi_l = phi_s
+            if not np.isfinite(phi_s):
+                phi_s = phi_l
+            if not np.isfinite(phi_l) and default is not None:
+                phi_l = phi_s = float(default)
+            if np.isfinite(phi_l) and 0 < phi_l < 1 and 0 < phi_s < 1:
+                out.append(YuStandish(phi_l, phi_s, constants).phi_j(delta, alpha))
+            else:
+                out.append(np.full(np.shape(alpha), np.nan))
+        return out[0], out[1]
+
+    return ys
+
+
+def add_yu_standish(jam: xr.Dataset, constants: str = "1991",
+                    fallback: tuple[float | None, float | None] = (None, None)) -> xr.Dataset:
+    """``jam`` with ``phi_j0_yu_standish`` and ``phi_jmu_yu_standish`` [1] over
+    (delta, alpha): Yu-Standish from the fitted pure ends of each branch
+    (:func:`yu_standish_from_endpoints`, the curves of the jamming figure), the
+    reference the paper holds the fits against.  Returns ``jam`` unchanged for a
+    campaign over PSDs (no alpha to draw the model along)."""
+    if "alpha" not in jam.dims or "delta" not in jam.dims:
+        return jam
+    ys = yu_standish_from_endpoints(jam, constants, fallback=fallback)
+    alpha = np.asarray(jam["alpha"].values, dtype=float)
+    deltas = np.asarray(jam["delta"].values, dtype=float)
+    vals = {"phi_j0": np.full((deltas.size, alpha.size), np.nan), "phi_jmu": np.full((deltas.size, alpha.size), np.nan)}
+    for i, d in enumerate(deltas):
+        v0, vmu = ys(float(d), alpha)
+        vals["phi_j0"][i], vals["phi_jmu"][i] = v0, vmu
+    out = jam.copy()
+    for var, v in vals.items():
+        out[f"{var}_yu_standish"] = (("delta", "alpha"), v, {
+            "units": "1",
+            "long_name": f"Yu-Standish ({constants}) {var} from the fitted pure ends of the branch (alpha 0 and 1; "
+                         f"{fallback[0 if var == 'phi_j0' else 1]} where neither is fitted)"})
+    return out
+
+
+def yu_standish_deviation(jam: xr.Dataset) -> dict[tuple[float, str], tuple[float, int]]:
+    """Mean |phi_J - Yu-Standish| [1] over the fitted mixtures (0 < alpha < 1) per
+    (delta, branch "0" | "mu"), with the number of mixtures: how close the
+    model is on each branch (the paper: closer in the frictionless limit)."""
+    out = {}
+    if "phi_j0_yu_standish" not in jam:
+        return out
+    mix = jam.sel(alpha=[a for a in jam["alpha"].values if 0.0 < float(a) < 1.0])
+    for d in mix["delta"].values:
+        for branch, var in (("0", "phi_j0"), ("mu", "phi_jmu")):
+            dev = np.abs(mix[var].sel(delta=d).values - mix[f"{var}_yu_standish"].sel(delta=d).values)
+            dev = dev[np.isfinite(dev)]
+            out[(float(d), branch)] = (float(dev.mean()) if dev.size else math.nan, int(dev.size))
+    return out

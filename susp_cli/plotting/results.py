@@ -28,7 +28,6 @@ Units: stress sigma/sigma0 with sigma0 = F0/(6 pi a_S^2); eta_r = eta/eta0.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import matplotlib
 import matplotlib.ticker
@@ -43,6 +42,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 
 from susp_cli.analysis import realization_stats  # noqa: E402
 from susp_cli.errors import InputError  # noqa: E402
+from susp_cli.model.fit import YS, yu_standish_from_endpoints  # noqa: E402,F401 (one home: the model)
 from susp_cli.plotting.common import save  # noqa: E402
 from susp_cli.plotting.style import LABELS, SYMBOLS, fmt, log_axes, series_colors, styled, value_label  # noqa: E402
 from susp_cli.units import NONE, PhysicalUnits  # noqa: E402
@@ -470,48 +470,6 @@ def contact_contributions(ds: xr.Dataset, *, delta: float | None = None, phi: fl
 # ---------------------------------------------------------------------------
 # Fig. 2a-b: jamming points with Yu-Standish
 # ---------------------------------------------------------------------------
-
-YS = Callable[[float, np.ndarray], tuple[np.ndarray, np.ndarray]]
-
-
-def yu_standish_from_endpoints(jam: xr.Dataset, constants: str = "1991",
-                               fallback: tuple[float | None, float | None] = (None, None)) -> YS:
-    """Yu-Standish curves whose pure-species values are the fitted ones.
-
-    For each delta and branch, phi_L is the fitted jamming point at alpha = 0
-    and phi_S the one at alpha = 1 (either alone stands for both: the
-    monodisperse jamming point does not depend on size).  Returns
-    ``ys(delta, alpha) -> (phi_j0, phi_jmu)``.  A branch with neither endpoint
-    fitted (a campaign of mixtures only) uses ``fallback`` = (phi_J^0, phi_J^mu)
-    of monodisperse spheres, e.g. ``susp fit``'s defaults (0.64, 0.58), or is
-    NaN where that is None.
-    """
-    from susp_cli.model.packing import YuStandish
-
-    def endpoint(var: str, delta: float, a: float) -> float:
-        if var not in jam or not np.isclose(jam["alpha"].values, a).any():
-            return np.nan
-        idx = int(np.argmin(np.abs(jam["alpha"].values - a)))
-        return float(jam[var].sel(delta=delta).isel(alpha=idx))
-
-    def ys(delta: float, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        out = []
-        for var, default in zip(("phi_j0", "phi_jmu"), fallback):
-            phi_l, phi_s = endpoint(var, delta, 0.0), endpoint(var, delta, 1.0)
-            if not np.isfinite(phi_l):
-                phi_l = phi_s
-            if not np.isfinite(phi_s):
-                phi_s = phi_l
-            if not np.isfinite(phi_l) and default is not None:
-                phi_l = phi_s = float(default)
-            if np.isfinite(phi_l) and 0 < phi_l < 1 and 0 < phi_s < 1:
-                out.append(YuStandish(phi_l, phi_s, constants).phi_j(delta, alpha))
-            else:
-                out.append(np.full(np.shape(alpha), np.nan))
-        return out[0], out[1]
-
-    return ys
-
 
 def _overlay_sampled(ax: Axes, results: xr.Dataset, delta: float, stress: float, color, shift: float) -> None:
     """The (alpha, phi) state points of ``results`` at one stress: hollow
