@@ -101,6 +101,17 @@ def test_a_bad_grid_in_the_list_is_named_by_its_index(grid, message):
     assert "\n" not in str(exc.value)
 
 
+def test_a_psd_campaign_checks_each_grid_of_its_list():
+    """With system.psd the composition comes from each PSD: a grid of the list that
+    names delta is refused by its index, and a list without them runs the union."""
+    system = {"n_particles": 500, "psd": [{"name": "ln03", "lognormal": [10, 0.3]}]}
+    blocks = [{"phi": [0.5], "stress": [0]}, {"phi": [0.55], "stress": [math.inf]}]
+    spec = parse_spec({**BASE, "system": system, "grid": blocks})
+    assert len(expand(spec)) == 2 and spec.grid.phi == [0.5, 0.55]
+    with pytest.raises(InputError, match=r"grid\[1\]\.delta: not with system.psd"):
+        parse_spec({**BASE, "system": system, "grid": [blocks[0], {**blocks[1], "delta": [4]}]})
+
+
 def test_the_hidden_key_is_not_a_spec_key():
     with pytest.raises(InputError, match="grid_blocks: unknown key"):
         parse_spec({**BASE, "grid": BLOCKS[0], "grid_blocks": [BLOCKS[1]]})
