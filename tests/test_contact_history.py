@@ -27,7 +27,8 @@ def _sorted_pairs(pairs):
     return (np.array([p[0] for p in pairs], np.int64), np.array([p[1] for p in pairs], np.int64))
 
 
-pair = st.tuples(st.integers(0, 30), st.integers(0, 30)).filter(lambda t: t[0] < t[1]).map(tuple)
+# i < j built, not filtered (filtering half the draws trips hypothesis's health check)
+pair = st.integers(0, 29).flatmap(lambda i: st.tuples(st.just(i), st.integers(i + 1, 30)))
 
 
 @settings(max_examples=200, deadline=None)
