@@ -15,6 +15,12 @@ class RunFailed(RuntimeError):
     prints the one-line message and exits with code 1; no output is written."""
 
 
+def either(values) -> str:
+    """The allowed values of a message, as read: ``a``, ``a or b``, ``a, b or c``."""
+    values = [str(v) for v in values]
+    return values[0] if len(values) == 1 else ", ".join(values[:-1]) + " or " + values[-1]
+
+
 def check_range(name: str, value: float, lo: float | None = None, hi: float | None = None,
                 lo_open: bool = False, hi_open: bool = False) -> float:
     """Return ``value`` if it lies in the interval, else raise :class:`InputError`.

@@ -24,7 +24,7 @@ from typing import Annotated, Optional
 import typer
 
 from susp_cli.commands.options import FLOAT, PATH, TEXT, Eta0Opt, Sigma0Opt, alias, choices
-from susp_cli.errors import InputError
+from susp_cli.errors import InputError, either
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU, YS_CONSTANTS, YS_DEFAULT
 from susp_cli.units import ETA0_OPTION, SIGMA0_OPTION, PhysicalUnits
 
@@ -104,8 +104,7 @@ def make_figure(file: str, kind: str, *, delta=None, phi=None, alpha=None, stres
                          f"it draws --kind {' or '.join(PSD_KINDS)}")
     per_choices = PSD_PER_CHOICES if is_psd else PER_CHOICES
     if per is not None and kind in per_choices and per not in per_choices[kind]:
-        choices_text = ", ".join(per_choices[kind][:-1]) + " or " + per_choices[kind][-1]
-        raise InputError(f"--per = {per}: must be {choices_text} for --kind {kind}"
+        raise InputError(f"--per = {per}: must be {either(per_choices[kind])} for --kind {kind}"
                          + (f" of {file}, a campaign over PSDs" if is_psd else ""))
     if kind in per_choices and per is None:
         per = per_choices[kind][0] if is_psd else PER_DEFAULT[kind]

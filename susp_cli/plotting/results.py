@@ -41,7 +41,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
 from susp_cli.analysis import realization_stats  # noqa: E402
-from susp_cli.errors import InputError  # noqa: E402
+from susp_cli.errors import InputError, either  # noqa: E402
 from susp_cli.model.fit import YS, yu_standish_from_endpoints  # noqa: E402,F401 (one home: the model)
 from susp_cli.plotting.common import save  # noqa: E402
 from susp_cli.plotting.style import LABELS, SYMBOLS, fmt, log_axes, series_colors, styled, value_label  # noqa: E402
@@ -317,7 +317,7 @@ def flow_curves(ds: xr.Dataset, *, delta: float | None = None, phi: float | None
     per = per or ("psd" if is_psd else "alpha")
     allowed = ("psd", "phi") if is_psd else ("alpha", "phi", "delta")
     if per not in allowed:
-        raise InputError(f"--per = {per}: must be {', '.join(allowed[:-1])} or {allowed[-1]} for a flow curve"
+        raise InputError(f"--per = {per}: must be {either(allowed)} for a flow curve"
                          + (" of a campaign over PSDs" if is_psd else ""))
     why = f" for a flow curve per {per}"
     if is_psd:
