@@ -1495,7 +1495,8 @@ def do_report(args) -> list[dict]:
         print("no finished runs under", out / "runs")
         return []
     rows = paired_rows(runs)
-    print(markdown_eta_table(rows))
+    for n in sorted({r["n"] for r in rows if "diff" in r}):
+        print(f"N = {n}:\n{markdown_eta_table(rows, n)}\n")
     # table
     print(f"\n{'N':>5} {'stress':>7} {'LF_DEM':>9} {'quantity':>22} {'n':>2} {'susp':>10} {'LF_DEM':>10} "
           f"{'diff':>10} {'+-se':>9} {'z':>6} {'rel':>8} {'+-se_run':>9} {'z_run':>6}")

@@ -35,15 +35,21 @@ def eta_rows(harness):
             if r["quantity"] == "eta_r" and r["strain"] == 6.0 and "diff" in r}
 
 
-def _doc_table() -> list[tuple]:
-    """The steady-state table of docs/validation.md, "Where it stands"."""
+def _doc_tables() -> dict[int, list[tuple]]:
+    """The steady-state tables of docs/validation.md, "Where it stands", by N:
+    each follows a line ``*N = <n>...``."""
     text = (ROOT / "docs" / "validation.md").read_text()
     section = text[text.index("### Where it stands"):text.index("**2. The same state gives the same stress**")]
     pat = re.compile(r"^\| (\d+) \| (as published|springs kept) \| (\d+) \| ([\d.]+) \| ([\d.]+) \| "
                      r"([+-][\d.]+) \+- ([\d.]+) \(([+-]?[\d.]+) %\) \| ([+-]?[\d.]+) \(([+-]?[\d.]+)\) \|$", re.M)
-    rows = pat.findall(section)
-    assert len(rows) >= 5, "the steady-state table of docs/validation.md was not found"
-    return rows
+    marks = list(re.finditer(r"^\*N = (\d+)", section, re.M))
+    tables = {}
+    for k, m in enumerate(marks):
+        end = marks[k + 1].start() if k + 1 < len(marks) else len(section)
+        tables[int(m.group(1))] = pat.findall(section[m.end():end])
+    assert len(tables.get(500, [])) >= 5, "the N = 500 steady-state table of docs/validation.md was not found"
+    assert tables.get(1000), "the N = 1000 steady-state table of docs/validation.md was not found"
+    return tables
 
 
 def _rounds_to(shown: str, value: float) -> bool:
@@ -52,9 +58,15 @@ def _rounds_to(shown: str, value: float) -> bool:
     return abs(float(shown) - value) <= 0.5 * 10.0 ** -digits + 1e-9
 
 
-def test_doc_table_is_the_shipped_runs(eta_rows):
-    for stress, variant, seeds, susp, lf, diff, se, rel, z, z_run in _doc_table():
-        r = eta_rows[(500, float(stress), VARIANTS[variant])]
+@pytest.mark.parametrize("n", [500, 1000])
+def test_doc_table_is_the_shipped_runs(eta_rows, n):
+    """Every row of the N = 500 and N = 1000 tables is the shipped runs, and
+    every paired state point of the runs has its row (no pair left out)."""
+    table = _doc_tables()[n]
+    shown = {(float(row[0]), VARIANTS[row[1]]) for row in table}
+    assert shown == {(k[1], k[2]) for k in eta_rows if k[0] == n and k[2] in VARIANTS.values()}
+    for stress, variant, seeds, susp, lf, diff, se, rel, z, z_run in table:
+        r = eta_rows[(n, float(stress), VARIANTS[variant])]
         assert r["n_pairs"] == int(seeds), (stress, variant)
         for shown, value in ((susp, r["susp_mean"]), (lf, r["lfdem_mean"]), (diff, r["diff"]),
                              (se, r["diff_se"]), (rel, 100 * r["rel_diff"]), (z, r["z"]),
