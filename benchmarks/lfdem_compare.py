@@ -1418,6 +1418,45 @@ def load_runs(out: Path) -> list[dict]:
     return res
 
 
+def _mean_se(x: np.ndarray) -> tuple[float, float]:
+    """Mean of ``x`` and its standard error from the spread (nan for one value)."""
+    return float(x.mean()), (float(x.std(ddof=1) / math.sqrt(len(x))) if len(x) > 1 else np.nan)
+
+
+def pooled_over_n(rows: list[dict], quantity: str = "eta_r") -> list[dict]:
+    """Per (stress, strain, LF_DEM code): the per-seed relative differences
+    susp/LF_DEM - 1 of ``quantity`` pooled over every N that has pairs, with
+    their mean, standard error and z.  At one N a lean of 1.5 s.e. is no
+    verdict; the same lean at two N is the question a referee asks."""
+    by = {}
+    for r in rows:
+        if r["quantity"] == quantity and "rel_per_seed" in r:
+            by.setdefault((r["stress"], r["strain"], r["lfdem_variant"]), []).append(r)
+    out = []
+    for (stress, strain, lc), group in sorted(by.items()):
+        if len(group) < 2:
+            continue
+        rel = np.concatenate([r["rel_per_seed"] for r in group])
+        mean, se = _mean_se(rel)
+        out.append({"stress": stress, "strain": strain, "lfdem_variant": lc, "quantity": quantity,
+                    "n": " ".join(f"{r['n']}" for r in group),
+                    "n_pairs": len(rel), "rel_diff": mean, "rel_diff_se": se,
+                    "z": mean / se if se and np.isfinite(se) else np.nan})
+    return out
+
+
+def markdown_pooled_table(pooled: list[dict]) -> str:
+    """The pooled-over-N table of docs/validation.md, from ``pooled_over_n``."""
+    lines = ["| stress | LF_DEM | N | pairs | susp/LF_DEM - 1 | z |", "| --- | --- | --- | --- | --- | --- |"]
+    for r in pooled:
+        if r["lfdem_variant"] == "lfdem_rt":
+            continue
+        lines.append(f"| {r['stress']:g} | {VARIANT_NAMES[r['lfdem_variant']]} | {r['n'].replace(' ', ', ')} | "
+                     f"{r['n_pairs']} | {100 * r['rel_diff']:+.1f} +- {100 * r['rel_diff_se']:.1f} % | "
+                     f"{r['z']:.2f} |")
+    return "\n".join(lines)
+
+
 def paired_rows(runs: list[dict]) -> list[dict]:
     """Per (N, stress, strain), LF_DEM code and quantity: both codes' means over
     the paired seeds, the paired difference susp - LF_DEM with its standard
@@ -1455,8 +1494,8 @@ def paired_rows(runs: list[dict]) -> list[dict]:
                     row["z"] = row["diff"] / row["diff_se"] if row["diff_se"] and np.isfinite(row["diff_se"]) \
                         else np.nan
                     rel = a / b - 1.0
-                    row["rel_diff"] = float(rel.mean())
-                    row["rel_diff_se"] = float(rel.std(ddof=1) / math.sqrt(len(rel))) if len(rel) > 1 else np.nan
+                    row["rel_per_seed"] = rel
+                    row["rel_diff"], row["rel_diff_se"] = _mean_se(rel)
                     row["significant"] = bool(np.isfinite(row["z"]) and abs(row["z"]) > 2)
                     # the same error from the runs' own blocking errors: with few seeds the spread
                     # of the pairs estimates it poorly (a 6-strain N 500 run decorrelates from its
@@ -1497,6 +1536,9 @@ def do_report(args) -> list[dict]:
     rows = paired_rows(runs)
     for n in sorted({r["n"] for r in rows if "diff" in r}):
         print(f"N = {n}:\n{markdown_eta_table(rows, n)}\n")
+    pooled = pooled_over_n(rows)
+    if pooled:
+        print(f"eta_r, per-seed relative differences pooled over N:\n{markdown_pooled_table(pooled)}\n")
     # table
     print(f"\n{'N':>5} {'stress':>7} {'LF_DEM':>9} {'quantity':>22} {'n':>2} {'susp':>10} {'LF_DEM':>10} "
           f"{'diff':>10} {'+-se':>9} {'z':>6} {'rel':>8} {'+-se_run':>9} {'z_run':>6}")

@@ -74,6 +74,45 @@ def test_doc_table_is_the_shipped_runs(eta_rows, n):
             assert _rounds_to(shown, value), (stress, variant, shown, value)
 
 
+def test_pooled_table_is_the_shipped_runs(harness):
+    """The pooled-over-N table of docs/validation.md is ``pooled_over_n`` of the
+    shipped runs, every pooled point shown, and the text's z is the table's."""
+    text = (ROOT / "docs" / "validation.md").read_text()
+    section = text[text.index("*Pooled over N*"):text.index("**2. The same state gives the same stress**")]
+    pat = re.compile(r"^\| (\d+) \| (as published|springs kept) \| ([\d, ]+) \| (\d+) \| "
+                     r"([+-][\d.]+) \+- ([\d.]+) % \| ([+-]?[\d.]+) \|$", re.M)
+    table = pat.findall(section)
+    assert table, "the pooled table of docs/validation.md was not found"
+    pooled = {(r["stress"], r["lfdem_variant"]): r
+              for r in harness.pooled_over_n(harness.paired_rows(harness.load_runs(harness.DEFAULT_OUT)))
+              if r["strain"] == 6.0 and r["lfdem_variant"] in VARIANTS.values()}
+    assert {(float(row[0]), VARIANTS[row[1]]) for row in table} == set(pooled)
+    for stress, variant, ns, pairs, rel, se, z in table:
+        r = pooled[(float(stress), VARIANTS[variant])]
+        assert ns.replace(" ", "").split(",") == r["n"].split()
+        assert int(pairs) == r["n_pairs"]
+        for shown, value in ((rel, 100 * r["rel_diff"]), (se, 100 * r["rel_diff_se"]), (z, r["z"])):
+            assert _rounds_to(shown, value), (stress, variant, shown, value)
+
+
+def test_pooled_over_n_is_the_per_seed_differences(harness):
+    """Brute force: the pooled relative difference is the mean and standard
+    error of every per-seed susp/LF_DEM - 1 of the runs, over both N."""
+    runs = harness.load_runs(harness.DEFAULT_OUT)
+    pooled = {(r["stress"], r["lfdem_variant"]): r for r in harness.pooled_over_n(harness.paired_rows(runs))
+              if r["strain"] == 6.0}
+    assert pooled
+    for (stress, lc), r in pooled.items():
+        by = {}
+        for run in runs:
+            if run["stress"] == stress and run["strain"] == 6.0 and run["code"] in ("susp", lc):
+                by.setdefault((run["n"], run["seed"]), {})[run["code"]] = run["eta_r"]
+        rel = np.array([v["susp"] / v[lc] - 1 for v in by.values() if len(v) == 2])
+        assert len(rel) == r["n_pairs"]
+        assert r["rel_diff"] == pytest.approx(rel.mean(), rel=1e-12)
+        assert r["rel_diff_se"] == pytest.approx(rel.std(ddof=1) / np.sqrt(len(rel)), rel=1e-12)
+
+
 def test_verdict_no_eta_difference_beyond_two_standard_errors(eta_rows):
     """The verdict of the README and docs/validation.md at N = 500: with six
     pairs or more, no paired eta_r difference exceeds 2 s.e. (the issue's
