@@ -29,8 +29,17 @@ def harness():
 
 
 @pytest.fixture(scope="module")
-def eta_rows(harness):
-    rows = harness.paired_rows(harness.load_runs(harness.DEFAULT_OUT))
+def runs(harness):
+    return harness.load_runs(harness.DEFAULT_OUT)
+
+
+@pytest.fixture(scope="module")
+def rows(harness, runs):
+    return harness.paired_rows(runs)
+
+
+@pytest.fixture(scope="module")
+def eta_rows(rows):
     return {(r["n"], r["stress"], r["lfdem_variant"]): r for r in rows
             if r["quantity"] == "eta_r" and r["strain"] == 6.0 and "diff" in r}
 
@@ -74,9 +83,9 @@ def test_doc_table_is_the_shipped_runs(eta_rows, n):
             assert _rounds_to(shown, value), (stress, variant, shown, value)
 
 
-def test_pooled_table_is_the_shipped_runs(harness):
+def test_pooled_table_is_the_shipped_runs(harness, rows):
     """The pooled-over-N table of docs/validation.md is ``pooled_over_n`` of the
-    shipped runs, every pooled point shown, and the text's z is the table's."""
+    shipped runs, with every pooled point shown."""
     text = (ROOT / "docs" / "validation.md").read_text()
     section = text[text.index("*Pooled over N*"):text.index("**2. The same state gives the same stress**")]
     pat = re.compile(r"^\| (\d+) \| (as published|springs kept) \| ([\d, ]+) \| (\d+) \| "
@@ -84,7 +93,7 @@ def test_pooled_table_is_the_shipped_runs(harness):
     table = pat.findall(section)
     assert table, "the pooled table of docs/validation.md was not found"
     pooled = {(r["stress"], r["lfdem_variant"]): r
-              for r in harness.pooled_over_n(harness.paired_rows(harness.load_runs(harness.DEFAULT_OUT)))
+              for r in harness.pooled_over_n(rows)
               if r["strain"] == 6.0 and r["lfdem_variant"] in VARIANTS.values()}
     assert {(float(row[0]), VARIANTS[row[1]]) for row in table} == set(pooled)
     for stress, variant, ns, pairs, rel, se, z in table:
@@ -95,11 +104,10 @@ def test_pooled_table_is_the_shipped_runs(harness):
             assert _rounds_to(shown, value), (stress, variant, shown, value)
 
 
-def test_pooled_over_n_is_the_per_seed_differences(harness):
+def test_pooled_over_n_is_the_per_seed_differences(harness, runs, rows):
     """Brute force: the pooled relative difference is the mean and standard
     error of every per-seed susp/LF_DEM - 1 of the runs, over both N."""
-    runs = harness.load_runs(harness.DEFAULT_OUT)
-    pooled = {(r["stress"], r["lfdem_variant"]): r for r in harness.pooled_over_n(harness.paired_rows(runs))
+    pooled = {(r["stress"], r["lfdem_variant"]): r for r in harness.pooled_over_n(rows)
               if r["strain"] == 6.0}
     assert pooled
     for (stress, lc), r in pooled.items():
