@@ -124,12 +124,26 @@ QUANTITIES = (
 # ---------------------------------------------------------------------------
 # helpers
 # ---------------------------------------------------------------------------
-def _susp_commit() -> str:
-    """The git commit of the susp checkout that ran (which engine a run file comes from)."""
+def _susp_commit(repo: Path | None = None) -> str:
+    """The git commit of the susp checkout that ran (which engine a run file comes from).
+
+    '-dirty' when a tracked file outside benchmarks/results/ differs from that
+    commit: the run files and tables that ``--report`` rewrites there say
+    nothing about the engine (git's own ``--dirty`` counted them).
+    """
+    repo = Path(__file__).resolve().parent if repo is None else repo
     try:
-        out = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "describe",
-                              "--always", "--dirty"], capture_output=True, text=True, timeout=30)
-        return out.stdout.strip() or "unknown"
+        out = subprocess.run(["git", "-C", str(repo), "describe", "--always"],
+                             capture_output=True, text=True, timeout=30)
+        commit = out.stdout.strip()
+        if not commit:
+            return "unknown"
+        top = subprocess.run(["git", "-C", str(repo), "rev-parse", "--show-toplevel"],
+                             capture_output=True, text=True, timeout=30).stdout.strip()
+        changed = subprocess.run(["git", "-C", top, "status", "--porcelain", "--untracked-files=no",
+                                  "--", ".", ":(exclude)benchmarks/results"],
+                                 capture_output=True, text=True, timeout=30)
+        return commit + ("-dirty" if changed.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 

@@ -166,3 +166,27 @@ def test_windows_keep_the_contact_number(harness, stress):
     rel = np.array([r["lfdem_keep"] / r["susp"] - 1 for r in _windows(harness, stress, "contacts_per_particle")])
     assert len(rel) >= 8
     assert abs(rel.mean()) < 0.005 and np.abs(rel).max() < 0.01
+
+
+def test_susp_commit_dirty_only_for_engine_changes(tmp_path, harness):
+    """A run file's susp_commit says '-dirty' when a tracked source file was changed,
+    not when only the comparison's own results (benchmarks/results/) were rewritten."""
+    import subprocess
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    (tmp_path / "benchmarks" / "results").mkdir(parents=True)
+    (tmp_path / "engine.py").write_text("x = 1\n")
+    (tmp_path / "benchmarks" / "results" / "runs.csv").write_text("a\n")
+    git("init", "-q")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "init")
+    mod = harness
+    clean = mod._susp_commit(tmp_path)
+    assert clean and not clean.endswith("-dirty") and clean != "unknown"
+    (tmp_path / "benchmarks" / "results" / "runs.csv").write_text("b\n")
+    (tmp_path / "new_untracked.txt").write_text("u\n")
+    assert mod._susp_commit(tmp_path) == clean
+    (tmp_path / "engine.py").write_text("x = 2\n")
+    assert mod._susp_commit(tmp_path) == clean + "-dirty"
