@@ -26,6 +26,7 @@ RESULTS = DATA / "validation" / "results.nc"
 JAMMING = DATA / "validation" / "jamming.nc"
 DELTA2_RESULTS = DATA / "validation_delta2" / "results.nc"
 DELTA2_JAMMING = DATA / "validation_delta2" / "jamming.nc"
+CLAIM5_RESULTS = DATA / "claim5" / "results.nc"  # configs/claim5.yaml (issue 10)
 # LF_DEM's numerics (Euler, disp_max 1e-3, double precision) and today's defaults
 # (Euler at disp_max 2e-3, single-precision PARDISO refined): the same point, three seeds each
 REFERENCE_SETS = {"reference": {"disp_max": 1e-3}, "reference_default": {"disp_max": 2e-3}}
@@ -417,3 +418,68 @@ def test_block_specs_are_parts_of_the_campaign_spec():
     for path in blocks:
         ids = {j.job_id for j in expand(load_spec(path)[0])}
         assert ids <= full, path.name
+
+
+# ----------------------------------------------------------------- claim 5 campaign
+
+
+@pytest.fixture(scope="module")
+def claim5() -> xr.Dataset:
+    ds = _open(CLAIM5_RESULTS)
+    check_results(ds, str(CLAIM5_RESULTS))
+    return ds
+
+
+def _claim5_cells(ds: xr.Dataset, pure: bool):
+    """(phi, stress, alpha, statuses of the finished realizations) at delta 4, phi >= 0.58,
+    on the frictional branch, for the pure ends (``pure``) or the mixtures."""
+    for phi in ds["phi"].values[ds["phi"].values >= 0.58]:
+        for stress in ds["stress"].values[ds["stress"].values >= 100]:
+            for alpha in ds["alpha"].values:
+                if (alpha in (0.0, 1.0)) != pure:
+                    continue
+                st = ds["status"].sel(delta=4.0, alpha=alpha, phi=phi, stress=stress).values.astype(str)
+                done = st[np.isin(st, ["ok", "jammed"])]
+                if done.size:
+                    yield float(phi), float(stress), float(alpha), done
+
+
+def test_claim5_pure_ends_jam(claim5):
+    """Claim 5, first half (docs/validation.md, "Claim 5"): at delta 4, phi 0.58 and 0.60,
+    stress 100 and the exact frictional limit, every finished run of a pure suspension
+    (alpha 0 or 1) is jammed by the engine's test, having crept to a stop well short of
+    the run's strain."""
+    cells = list(_claim5_cells(claim5, pure=True))
+    if not cells:
+        pytest.skip("not measured yet: a pure end at phi >= 0.58 (configs/claim5.yaml)")
+    for phi, stress, alpha, done in cells:
+        assert np.all(done == "jammed"), (phi, stress, alpha, done)
+        reached = claim5["strain_reached"].sel(delta=4.0, alpha=alpha, phi=phi, stress=stress).values
+        assert np.nanmax(reached) < 1.0, (phi, stress, alpha, reached)  # of strain 6: it never flowed
+        cell = dict(delta=4.0, alpha=alpha, phi=phi, stress=stress)
+        jammed = claim5["status"].sel(**cell).values.astype(str) == "jammed"
+        assert np.all(np.isinf(claim5["eta_r"].sel(**cell).values[jammed])), (phi, stress, alpha)
+
+
+def test_claim5_mixture_flows_where_ends_jam(claim5):
+    """Claim 5, second half: at each (phi, stress) of the frictional branch where both pure
+    ends jammed, some mixture (alpha 0.25, 0.4 or 0.5) flows in every finished realization
+    to the run's strain with a finite eta_r."""
+    pure = {}
+    for phi, stress, alpha, done in _claim5_cells(claim5, pure=True):
+        pure.setdefault((phi, stress), set()).add(alpha)
+    checked = 0
+    for (phi, stress), ends in pure.items():
+        if ends != {0.0, 1.0}:
+            continue
+        flowing = []  # one entry per mixture with finished runs: did every one flow?
+        for p, s_, alpha, done in _claim5_cells(claim5, pure=False):
+            if (p, s_) == (phi, stress):
+                eta = claim5["eta_r"].sel(delta=4.0, alpha=alpha, phi=phi, stress=stress).values
+                flowing.append(bool(np.all(done == "ok")) and bool(np.isfinite(eta).any()))
+        if not flowing:
+            continue
+        assert any(flowing), (phi, stress)
+        checked += 1
+    if not checked:
+        pytest.skip("not measured yet: both pure ends and a mixture at one (phi, stress) of configs/claim5.yaml")
