@@ -445,7 +445,7 @@ def _claim5_cells(ds: xr.Dataset, pure: bool):
 
 
 def test_claim5_pure_ends_jam(claim5):
-    """Claim 5, first half (docs/validation.md, "Claim 5"): at delta 4, phi 0.58 and 0.60,
+    """Claim 5, first half (docs/validation.md, "Fig. 2 and claim 5 at N = 1000"): at delta 4, phi 0.58 and 0.60,
     stress 100 and the exact frictional limit, every finished run of a pure suspension
     (alpha 0 or 1) is jammed by the engine's test, having crept to a stop well short of
     the run's strain."""
@@ -463,8 +463,8 @@ def test_claim5_pure_ends_jam(claim5):
 
 def test_claim5_mixture_flows_where_ends_jam(claim5):
     """Claim 5, second half: at each (phi, stress) of the frictional branch where both pure
-    ends jammed, some mixture (alpha 0.25, 0.4 or 0.5) flows in every finished realization
-    to the run's strain with a finite eta_r."""
+    ends jammed, some mixture (alpha 0.25, 0.4 or 0.5) flows in every finished realization:
+    status ok (the run reached its strain) with a finite eta_r."""
     pure = {}
     for phi, stress, alpha, done in _claim5_cells(claim5, pure=True):
         pure.setdefault((phi, stress), set()).add(alpha)
