@@ -138,10 +138,8 @@ def _susp_commit(repo: Path | None = None) -> str:
         commit = out.stdout.strip()
         if not commit:
             return "unknown"
-        top = subprocess.run(["git", "-C", str(repo), "rev-parse", "--show-toplevel"],
-                             capture_output=True, text=True, timeout=30).stdout.strip()
-        changed = subprocess.run(["git", "-C", top, "status", "--porcelain", "--untracked-files=no",
-                                  "--", ".", ":(exclude)benchmarks/results"],
+        changed = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=no",
+                                  "--", ":(top)", ":(top,exclude)benchmarks/results"],
                                  capture_output=True, text=True, timeout=30)
         return commit + ("-dirty" if changed.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):

@@ -453,10 +453,10 @@ def test_claim5_pure_ends_jam(claim5):
     if not cells:
         pytest.skip("not measured yet: a pure end at phi >= 0.58 (configs/claim5.yaml)")
     for phi, stress, alpha, done in cells:
-        assert np.all(done == "jammed"), (phi, stress, alpha, done)
-        reached = claim5["strain_reached"].sel(delta=4.0, alpha=alpha, phi=phi, stress=stress).values
-        assert np.nanmax(reached) < 1.0, (phi, stress, alpha, reached)  # of strain 6: it never flowed
         cell = dict(delta=4.0, alpha=alpha, phi=phi, stress=stress)
+        assert np.all(done == "jammed"), (phi, stress, alpha, done)
+        reached = claim5["strain_reached"].sel(**cell).values
+        assert np.nanmax(reached) < 1.0, (phi, stress, alpha, reached)  # of strain 6: it never flowed
         jammed = claim5["status"].sel(**cell).values.astype(str) == "jammed"
         assert np.all(np.isinf(claim5["eta_r"].sel(**cell).values[jammed])), (phi, stress, alpha)
 
