@@ -23,54 +23,62 @@
 # `--dry-run` lists N and the large spheres of every job.  Two realizations
 # per point.
 #
+# The jobs run in the order of the lines (execution.order: grid), not
+# costliest first: on a few cores this campaign takes weeks, so each line
+# (one fit) should finish before the next starts.  First delta 4, alpha 0.25
+# (the paper's quoted phi_J^0 ~ 0.75 and phi_J^mu ~ 0.65), then the pure ends
+# (Yu-Standish at every delta is drawn from them), then alpha 0.25 and 0.5 at
+# every delta, then the rest.  On a cluster, `order: cost` packs the workers
+# better.
+#
 #     susp run configs/fig2_jamming.yaml --output docs/data/fig2_jamming   # the shipped job files
 #     susp fit docs/data/fig2_jamming/results.nc --output docs/data/fig2_jamming/jamming.nc
 #     susp plot docs/data/fig2_jamming/jamming.nc --kind jamming --results docs/data/fig2_jamming/results.nc --plot fig2ab.png
 name: fig2_jamming
 system: {n_particles: 1000, min_large_spheres: 10, max_particles: 2500, mu: 1.0}
 grid:
-  - {delta: [4], alpha: [0.1], phi: [0.585, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.694
-  - {delta: [4], alpha: [0.1], phi: [0.51, 0.545, 0.57, 0.59], stress: [.inf], realizations: 2}   # Yu-Standish 0.618
   - {delta: [4], alpha: [0.25], phi: [0.655, 0.69, 0.715, 0.735], stress: [0], realizations: 2}   # Yu-Standish 0.767
   - {delta: [4], alpha: [0.25], phi: [0.585, 0.62, 0.645, 0.665], stress: [.inf], realizations: 2}   # Yu-Standish 0.697
-  - {delta: [4], alpha: [0.4], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
-  - {delta: [4], alpha: [0.4], phi: [0.57, 0.605, 0.63, 0.65], stress: [.inf], realizations: 2}   # Yu-Standish 0.679
+  - {delta: [2], alpha: [0, 1], phi: [0.535, 0.57, 0.595, 0.615], stress: [0], realizations: 2}   # monodisperse 0.645
+  - {delta: [2], alpha: [0, 1], phi: [0.465, 0.5, 0.525, 0.545], stress: [.inf], realizations: 2}   # monodisperse 0.575
   - {delta: [4], alpha: [0.5], phi: [0.61, 0.645, 0.67, 0.69], stress: [0], realizations: 2}   # Yu-Standish 0.722
   - {delta: [4], alpha: [0.5], phi: [0.55, 0.585, 0.61, 0.63], stress: [.inf], realizations: 2}   # Yu-Standish 0.659
+  - {delta: [2], alpha: [0.25], phi: [0.585, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.695
+  - {delta: [2], alpha: [0.25], phi: [0.515, 0.55, 0.575, 0.595], stress: [.inf], realizations: 2}   # Yu-Standish 0.623
+  - {delta: [2], alpha: [0.5], phi: [0.565, 0.6, 0.625, 0.645], stress: [0], realizations: 2}   # Yu-Standish 0.677
+  - {delta: [2], alpha: [0.5], phi: [0.5, 0.535, 0.56, 0.58], stress: [.inf], realizations: 2}   # Yu-Standish 0.610
+  - {delta: [3], alpha: [0.25], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
+  - {delta: [3], alpha: [0.25], phi: [0.56, 0.595, 0.62, 0.64], stress: [.inf], realizations: 2}   # Yu-Standish 0.669
+  - {delta: [3], alpha: [0.5], phi: [0.595, 0.63, 0.655, 0.675], stress: [0], realizations: 2}   # Yu-Standish 0.705
+  - {delta: [3], alpha: [0.5], phi: [0.53, 0.565, 0.59, 0.61], stress: [.inf], realizations: 2}   # Yu-Standish 0.640
+  - {delta: [6], alpha: [0.25], phi: [0.69, 0.725, 0.75, 0.77], stress: [0], realizations: 2}   # Yu-Standish 0.800
+  - {delta: [6], alpha: [0.25], phi: [0.615, 0.65, 0.675, 0.695], stress: [.inf], realizations: 2}   # Yu-Standish 0.725
+  - {delta: [6], alpha: [0.5], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.741
+  - {delta: [6], alpha: [0.5], phi: [0.57, 0.605, 0.63, 0.65], stress: [.inf], realizations: 2}   # Yu-Standish 0.680
+  - {delta: [4], alpha: [0.1], phi: [0.585, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.694
+  - {delta: [4], alpha: [0.1], phi: [0.51, 0.545, 0.57, 0.59], stress: [.inf], realizations: 2}   # Yu-Standish 0.618
+  - {delta: [4], alpha: [0.4], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
+  - {delta: [4], alpha: [0.4], phi: [0.57, 0.605, 0.63, 0.65], stress: [.inf], realizations: 2}   # Yu-Standish 0.679
   - {delta: [4], alpha: [0.75], phi: [0.57, 0.605, 0.63, 0.65], stress: [0], realizations: 2}   # Yu-Standish 0.681
   - {delta: [4], alpha: [0.75], phi: [0.505, 0.54, 0.565, 0.585], stress: [.inf], realizations: 2}   # Yu-Standish 0.614
   - {delta: [4], alpha: [0.9], phi: [0.55, 0.585, 0.61, 0.63], stress: [0], realizations: 2}   # Yu-Standish 0.659
   - {delta: [4], alpha: [0.9], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # Yu-Standish 0.590
   - {delta: [2], alpha: [0.1], phi: [0.555, 0.59, 0.615, 0.635], stress: [0], realizations: 2}   # Yu-Standish 0.665
   - {delta: [2], alpha: [0.1], phi: [0.485, 0.52, 0.545, 0.565], stress: [.inf], realizations: 2}   # Yu-Standish 0.593
-  - {delta: [2], alpha: [0.25], phi: [0.585, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.695
-  - {delta: [2], alpha: [0.25], phi: [0.515, 0.55, 0.575, 0.595], stress: [.inf], realizations: 2}   # Yu-Standish 0.623
   - {delta: [2], alpha: [0.4], phi: [0.575, 0.61, 0.635, 0.655], stress: [0], realizations: 2}   # Yu-Standish 0.684
   - {delta: [2], alpha: [0.4], phi: [0.505, 0.54, 0.565, 0.585], stress: [.inf], realizations: 2}   # Yu-Standish 0.617
-  - {delta: [2], alpha: [0.5], phi: [0.565, 0.6, 0.625, 0.645], stress: [0], realizations: 2}   # Yu-Standish 0.677
-  - {delta: [2], alpha: [0.5], phi: [0.5, 0.535, 0.56, 0.58], stress: [.inf], realizations: 2}   # Yu-Standish 0.610
   - {delta: [2], alpha: [0.75], phi: [0.55, 0.585, 0.61, 0.63], stress: [0], realizations: 2}   # Yu-Standish 0.661
   - {delta: [2], alpha: [0.75], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # Yu-Standish 0.592
   - {delta: [2], alpha: [0.9], phi: [0.54, 0.575, 0.6, 0.62], stress: [0], realizations: 2}   # Yu-Standish 0.651
   - {delta: [2], alpha: [0.9], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # Yu-Standish 0.582
   - {delta: [3], alpha: [0.1], phi: [0.575, 0.61, 0.635, 0.655], stress: [0], realizations: 2}   # Yu-Standish 0.684
   - {delta: [3], alpha: [0.1], phi: [0.5, 0.535, 0.56, 0.58], stress: [.inf], realizations: 2}   # Yu-Standish 0.609
-  - {delta: [3], alpha: [0.25], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
-  - {delta: [3], alpha: [0.25], phi: [0.56, 0.595, 0.62, 0.64], stress: [.inf], realizations: 2}   # Yu-Standish 0.669
   - {delta: [3], alpha: [0.4], phi: [0.61, 0.645, 0.67, 0.69], stress: [0], realizations: 2}   # Yu-Standish 0.718
   - {delta: [3], alpha: [0.4], phi: [0.545, 0.58, 0.605, 0.625], stress: [.inf], realizations: 2}   # Yu-Standish 0.655
-  - {delta: [3], alpha: [0.5], phi: [0.595, 0.63, 0.655, 0.675], stress: [0], realizations: 2}   # Yu-Standish 0.705
-  - {delta: [3], alpha: [0.5], phi: [0.53, 0.565, 0.59, 0.61], stress: [.inf], realizations: 2}   # Yu-Standish 0.640
   - {delta: [3], alpha: [0.75], phi: [0.565, 0.6, 0.625, 0.645], stress: [0], realizations: 2}   # Yu-Standish 0.674
   - {delta: [3], alpha: [0.75], phi: [0.495, 0.53, 0.555, 0.575], stress: [.inf], realizations: 2}   # Yu-Standish 0.606
   - {delta: [3], alpha: [0.9], phi: [0.545, 0.58, 0.605, 0.625], stress: [0], realizations: 2}   # Yu-Standish 0.656
   - {delta: [3], alpha: [0.9], phi: [0.475, 0.51, 0.535, 0.555], stress: [.inf], realizations: 2}   # Yu-Standish 0.587
-  - {delta: [6], alpha: [0.25], phi: [0.69, 0.725, 0.75, 0.77], stress: [0], realizations: 2}   # Yu-Standish 0.800
-  - {delta: [6], alpha: [0.25], phi: [0.615, 0.65, 0.675, 0.695], stress: [.inf], realizations: 2}   # Yu-Standish 0.725
-  - {delta: [6], alpha: [0.5], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.741
-  - {delta: [6], alpha: [0.5], phi: [0.57, 0.605, 0.63, 0.65], stress: [.inf], realizations: 2}   # Yu-Standish 0.680
-  - {delta: [2], alpha: [0, 1], phi: [0.535, 0.57, 0.595, 0.615], stress: [0], realizations: 2}   # monodisperse 0.645
-  - {delta: [2], alpha: [0, 1], phi: [0.465, 0.5, 0.525, 0.545], stress: [.inf], realizations: 2}   # monodisperse 0.575
 # samples every 0.05 strain (80 in the average): the job files stay small enough to ship
 run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25, output_interval: 0.05}
-execution: {workers: 2, threads_per_worker: 1}
+execution: {workers: 2, threads_per_worker: 1, order: grid}

@@ -52,7 +52,7 @@ import math
 import re
 import typing
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any, Literal, Optional
 
 import annotated_types as at
 import yaml
@@ -254,6 +254,15 @@ class ExecutionSpec(_Section):
     scheduler: Optional[str] = Field(None,
                                      description="address of a dask.distributed scheduler, e.g. "
                                                  "'tcp://10.0.0.5:8786'; None: the local process pool")
+    # costliest first keeps a pool or cluster busy to the end; a campaign run a
+    # few hours at a time on one core wants whole grid lines (one fit each) done first
+    order: Literal["cost", "grid"] = Field("cost",
+                                           description="order in which jobs start (after those resuming "
+                                                       "from a checkpoint): 'cost', costliest first (the "
+                                                       "shortest wall time on many workers); 'grid', the "
+                                                       "order of the spec, grid line by grid line as "
+                                                       "--dry-run lists them (finished lines can be fitted "
+                                                       "while the rest runs)")
 
     @field_validator("scheduler")
     @classmethod
@@ -671,6 +680,8 @@ def _allowed(loc: tuple) -> str | None:
     if leaf in ("lognormal", "normal"):
         return "must be a list of two finite numbers " + info.description.split(":")[0]
     ann = info.annotation
+    if typing.get_origin(ann) is Literal:
+        return "must be one of " + ", ".join(repr(v) for v in typing.get_args(ann))
     is_int = ann in (int, Optional[int])
     if ann in (int, float, Optional[float], Optional[int]):
         text = _bounds_text(info.metadata, is_int)

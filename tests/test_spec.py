@@ -125,13 +125,14 @@ BAD = [
     (with_("run.seed", -1), "run.seed = -1: must be an integer in [0, inf)"),
     (with_("run.snapshot_interval", 0), "run.snapshot_interval = 0: must be a number in (0, inf) or null"),
     (with_("execution.workers", 0), "execution.workers = 0: must be an integer in [1, 4096] or null"),
+    (with_("execution.order", "fast"), "execution.order = 'fast': must be one of 'cost', 'grid'"),
     (with_("execution.scheduler", "localhost:8786"),
      "execution.scheduler = 'localhost:8786': must be a dask scheduler address such as tcp://HOST:PORT"),
     # unknown keys, at every level, with the allowed ones and a hint
     (with_("grid.alphas", [0.5]), "grid.alphas: unknown key (did you mean alpha?); allowed keys: delta, alpha"),
     (with_("system.friction", 1.0), "system.friction: unknown key"),
     (with_("run.strains", 1.0), "run.strains: unknown key (did you mean strain?)"),
-    (with_("execution.cores", 2), "allowed keys: workers, threads_per_worker, scheduler"),
+    (with_("execution.cores", 2), "allowed keys: workers, threads_per_worker, scheduler, order"),
     (with_("output", "x"), "output: unknown key; allowed keys: name, system, grid, run, execution"),
 ]
 

@@ -199,6 +199,34 @@ def test_second_ctrl_c_stops_running_jobs_which_resume_from_checkpoints(tmp_path
     assert resumed == ckpts
 
 
+@pytest.mark.parametrize("order", ["cost", "grid"])
+def test_jobs_start_in_the_order_the_spec_asks_checkpointed_ones_first(tmp_path, order):
+    # the third job of the spec is the costliest (min_large_spheres raises its N ~30-fold);
+    # the last one is part-way (a checkpoint), so it starts first either way
+    data = {"name": "order", "system": {"n_particles": 60, "min_large_spheres": 3, "max_particles": 4000},
+            "grid": [{"delta": [2.0], "alpha": [0.5], "phi": [0.3, 0.35], "stress": [1.0]},
+                     {"delta": [4.0], "alpha": [0.9], "phi": [0.3], "stress": [1.0]},
+                     {"delta": [2.0], "alpha": [0.25, 0.75], "phi": [0.3], "stress": [1.0]}],
+            "run": {"strain": 0.5, "transient_strain": 0.1}, "execution": {"order": order}}
+    text = yaml.safe_dump(data)
+    spec = parse_spec(yaml.safe_load(text))
+    jobs = expand(spec)
+    n = [j.params.n_particles for j in jobs]
+    assert n[2] > 10 * max(n[:2] + n[3:])
+    out = tmp_path / "out"
+    (out / "jobs").mkdir(parents=True)
+    (out / "jobs" / f"{jobs[-1].job_id}.ckpt").write_text(json.dumps({"k": 2}))
+    assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
+    started = [i for i, _ in calls(out)]
+    assert started[0] == jobs[-1].job_id
+    if order == "grid":
+        assert started[1:] == [j.job_id for j in jobs[:-1]]
+    else:
+        assert started[1] == jobs[2].job_id
+        ns = [next(j for j in jobs if j.job_id == i).params.n_particles for i in started[1:]]
+        assert ns == sorted(ns, reverse=True)
+
+
 def test_second_runner_on_the_same_folder_refuses(tmp_path):
     spec, text = make_spec()
     out = tmp_path / "out"

@@ -1,7 +1,8 @@
 """The campaign runner behind ``susp run``: resume, execute, record, combine.
 
 :func:`run_campaign` takes the lock of the output folder, skips finished jobs,
-submits the others (checkpointed ones first, then the costliest first) to one
+submits the others (checkpointed ones first, then the costliest first, or in
+the spec's order with ``execution.order: grid``) to one
 executor (local pool or dask: the same code path), shows progress, records
 failures with their tracebacks, and rebuilds ``results.nc`` from the job files
 at the end (and every few minutes on the way).
@@ -136,6 +137,7 @@ class Plan:
     states: dict[str, str]      # job id -> done / checkpoint / failed / todo
     cost: CostModel
     measured: dict[str, float] = field(default_factory=dict)
+    order: str = "cost"         # spec's execution.order: "cost" (costliest first) or "grid"
 
     def __post_init__(self) -> None:
         by_id = {j.job_id: j for j in self.jobs}
@@ -162,8 +164,11 @@ class Plan:
                 f"(x{self.scale:.3g}; a point that ran in another realization costs what that run took)")
 
     def to_run(self) -> list[Job]:
-        """Unfinished jobs: checkpointed ones first (they are part-way), then the costliest first."""
+        """Unfinished jobs: checkpointed ones first (they are part-way), then the
+        costliest first, or in the spec's order with ``order="grid"``."""
         todo = [j for j in self.jobs if self.states[j.job_id] != "done"]
+        if self.order == "grid":  # self.jobs is in spec order; sorted() is stable
+            return sorted(todo, key=lambda j: self.states[j.job_id] != "checkpoint")
         return sorted(todo, key=lambda j: (self.states[j.job_id] != "checkpoint", -self.seconds(j)))
 
 
@@ -198,7 +203,7 @@ def plan(spec: SweepSpec, output: str | Path, cost_csv: str | Path | None = None
     jobs = expand(spec)
     states = {j.job_id: campdir.state(j) for j in jobs}
     walls = _finished_walls(campdir, jobs, states, cache if cache is not None else SummaryCache())
-    return Plan(jobs, states, load_cost_model(cost_csv), walls)
+    return Plan(jobs, states, load_cost_model(cost_csv), walls, order=spec.execution.order)
 
 
 # ----------------------------------------------------------------------------- dry run
@@ -240,6 +245,9 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     console.print(f"done: {counts['done']}, to resume from a checkpoint: {counts['checkpoint']}, "
                   f"to retry (failed): {counts['failed']}, to run: {counts['todo']}")
     console.print(f"cost model: {p.describe_cost()}")
+    console.print("start order: " + ("checkpointed jobs, then the spec's order (execution.order: grid)"
+                                     if p.order == "grid" else
+                                     "checkpointed jobs, then the costliest first (execution.order: cost)"))
     if not todo:
         console.print("nothing to run: every job is done (susp run rebuilds results.nc)")
     elif scheduler:
