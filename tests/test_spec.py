@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import itertools
 from pathlib import Path
 
 import pytest
@@ -11,6 +12,7 @@ import yaml
 from susp_cli.cli import main
 from susp_cli.errors import InputError
 from susp_cli.sim.params import SimParams
+from susp_cli.sweep.grid import expand
 from susp_cli.spec import (GRID_FIELDS, HIDDEN_FIELDS, RUN_FIELDS, SYSTEM_FIELDS, ExecutionSpec, GridSpec, RunSpec,
                            SweepSpec, SystemSpec, describe_spec, load_spec, parse_spec)
 
@@ -241,6 +243,11 @@ def test_issue10_campaign_specs_cover_what_the_issue_asks():
     c5, _ = load_spec(CONFIGS / "claim5.yaml")
     assert c5.grid.delta == [4.0] and c5.grid.phi == [0.58, 0.60] and c5.grid.stress == [100.0, math.inf]
     assert c5.grid.alpha == [0.0, 0.25, 0.4, 0.5, 1.0]
+    # every combination runs (the lines only set the order: pure ends first)
+    points = {(j.delta, j.alpha, j.phi, j.stress, j.realization) for j in expand(c5)}
+    assert points == set(itertools.product([4.0], [0.0, 0.25, 0.4, 0.5, 1.0], [0.58, 0.60],
+                                           [100.0, math.inf], range(2)))
+    assert [j.alpha for j in expand(c5)][:16] == [0.0] * 8 + [1.0] * 8
     c2, _ = load_spec(CONFIGS / "fig2c.yaml")
     assert c2.grid.alpha == [0.5] and c2.grid.phi == [0.57] and c2.grid.delta == [2.0, 3.0, 4.0, 6.0]
     assert {0.0, math.inf} <= set(c2.grid.stress) and len(c2.grid.stress) >= 10
