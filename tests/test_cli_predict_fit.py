@@ -198,6 +198,8 @@ def test_fitted_file_not_covering_the_request(tmp_path, results_file, capsys):
     assert not (tmp_path / "o.nc").exists()
     with xr.open_dataset(jam) as ds:
         part = ds.sel(alpha=[0.25, 0.5, 0.75]).load()
+    for v in part.variables.values():
+        v.encoding.pop("char_dim_name", None)  # the full file's string length; the subset's is shorter
     part.to_netcdf(tmp_path / "part.nc")
     code, _, err = run(FINES + ["--packing", "fitted", "--jamming", tmp_path / "part.nc", "--output",
                                 tmp_path / "o.nc"], capsys)
