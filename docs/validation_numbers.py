@@ -13,6 +13,7 @@ errors, as in the figures).
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -180,6 +181,52 @@ def main() -> None:
                             offs.append(abs(v - ys))
                 mean_off = f"; mean |off| over mixtures {np.mean(offs):.3f}" if offs else ""
                 print(f"{folder}, delta {d:g}, phi_J^{branch}: " + ("; ".join(cells) or "none fitted") + mean_off)
+
+    claim5_n1000()
+
+
+def claim5_n1000() -> None:
+    """The per-run table of claim 5 at N = 1000 (configs/claim5.yaml): status, strain,
+    eta_r or, for a jammed run, the creep eta_r of the engine's jam test (its job file)."""
+    path = DATA / "claim5" / "results.nc"
+    print("\n## claim 5 at N = 1000 (docs/data/claim5, configs/claim5.yaml)")
+    if not path.exists():
+        print("not run yet")
+        return
+    res = xr.open_dataset(path).load()
+    for line in claim5_rows(res):
+        print(line)
+
+
+CLAIM5_HEADER = ("| alpha | phi | stress | realization | status | strain reached | eta_r (jammed: creep eta_r "
+                 "at the stop) | steps | wall time [min] | ms per step |")
+
+
+def claim5_rows(res: xr.Dataset) -> list[str]:
+    """The markdown rows of the claim-5 table of docs/validation.md, one per finished run
+    (tests/test_validation_data.py checks that the document has each of them)."""
+    rows = [CLAIM5_HEADER, "| --- " * CLAIM5_HEADER.count(" | ") + "| --- |"]
+    for a in res["alpha"].values:
+        for phi in res["phi"].values:
+            for s in res["stress"].values:
+                for r in res["realization"].values:
+                    pt = res.sel(delta=4.0, alpha=a, phi=phi, stress=s, realization=r)
+                    status = str(pt["status"].values)
+                    if status in ("missing", "not_in_grid"):
+                        continue
+                    steps, wall = int(pt["n_steps"]), float(pt["wall_time"])
+                    if status == "jammed":
+                        job = DATA / "claim5" / "jobs" / f"{pt['job_id'].values}.nc"
+                        with xr.open_dataset(job) as jf:
+                            reason = jf.attrs.get("jam_reason", "")
+                        m = re.search(r"eta_r ([0-9.e+-]+)", reason)
+                        eta = f"creep {float(m.group(1)):.2g}" if m else "jammed (0.02-strain test)"
+                    else:
+                        eta = fmt(float(pt["eta_r"]), float(pt["eta_r_sem"]))
+                    rows.append(f"| {a:g} | {phi:g} | {s:g} | {int(r)} | {status} | "
+                                f"{float(pt['strain_reached']):.3g} | {eta} | {steps:,} | {wall / 60:.1f} | "
+                                f"{1e3 * wall / steps:.1f} |")
+    return rows
 
 
 if __name__ == "__main__":

@@ -483,3 +483,21 @@ def test_claim5_mixture_flows_where_ends_jam(claim5):
         checked += 1
     if not checked:
         pytest.skip("not measured yet: both pure ends and a mixture at one (phi, stress) of configs/claim5.yaml")
+
+
+def test_claim5_table_of_the_report_has_every_finished_run(claim5):
+    """docs/validation.md's claim-5 table is docs/validation_numbers.py's, row for row: every
+    finished run of docs/data/claim5 is in it with its status, strain, eta_r (or the creep
+    eta_r of its jam test) and cost, so the report cannot fall behind the shipped job files."""
+    import sys
+
+    sys.path.insert(0, str(DATA.parent))
+    try:
+        from validation_numbers import claim5_rows
+    finally:
+        sys.path.remove(str(DATA.parent))
+    rows = claim5_rows(claim5)
+    assert len(rows) > 2  # header, rule, at least one run
+    report = (DATA.parent / "validation.md").read_text().splitlines()
+    missing = [r for r in rows if r not in report]
+    assert not missing, "rerun python docs/validation_numbers.py and update the table:\n" + "\n".join(missing)
