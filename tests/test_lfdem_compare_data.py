@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import re
 from pathlib import Path
 
@@ -50,7 +51,7 @@ def _doc_tables() -> dict[int, list[tuple]]:
     text = (ROOT / "docs" / "validation.md").read_text()
     section = text[text.index("### Where it stands"):text.index("**2. The same state gives the same stress**")]
     pat = re.compile(r"^\| (\d+) \| (as published|springs kept) \| (\d+) \| ([\d.]+) \| ([\d.]+) \| "
-                     r"([+-][\d.]+) \+- ([\d.]+) \(([+-]?[\d.]+) %\) \| ([+-]?[\d.]+) \(([+-]?[\d.]+)\) \|$", re.M)
+                     r"([+-][\d.]+) \+- ([\d.]+|nan) \(([+-]?[\d.]+) %\) \| ([+-]?[\d.]+|nan) \(([+-]?[\d.]+)\) \|$", re.M)
     marks = list(re.finditer(r"^\*N = (\d+)", section, re.M))
     tables = {}
     for k, m in enumerate(marks):
@@ -62,7 +63,10 @@ def _doc_tables() -> dict[int, list[tuple]]:
 
 
 def _rounds_to(shown: str, value: float) -> bool:
-    """``shown`` is ``value`` rounded to the digits it shows."""
+    """``shown`` is ``value`` rounded to the digits it shows ("nan": a point with one pair has
+    no spread, so no error and no z)."""
+    if shown == "nan" or math.isnan(value):
+        return shown == "nan" and math.isnan(value)
     digits = len(shown.split(".")[1]) if "." in shown else 0
     return abs(float(shown) - value) <= 0.5 * 10.0 ** -digits + 1e-9
 
