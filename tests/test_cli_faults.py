@@ -124,9 +124,21 @@ def test_a_run_creeping_above_the_jam_viscosity_ends_jammed(monkeypatch):
                   max_steps=5000, jam_eta_r=10.5,  # eta_r of this dense suspension is above 10.5
                   jam_strain_window=1e3)  # so that the solvent-strain jam test cannot fire first
     sim = Simulation(p)
-    st = sim.run()
+    infos = []
+    st = sim.run(progress=infos.append, progress_every=0.0)
     assert st.status == "jammed" and st.step == 40
     assert "creeping at eta_r" in sim.jam_reason and ">= jam_eta_r" in sim.jam_reason
+    # its progress reports said so beforehand, by the check's own rule, once a
+    # tenth of the window had passed, with the steps left to the check
+    running = [i for i in infos if i["status"] == "running"]
+    assert running and all(i["ends_at_pace_check"] == (i["steps"] >= 4) for i in running)
+    assert all(i["steps_to_pace_check"] == 40 - i["steps"] for i in running)
+    assert not infos[-1]["ends_at_pace_check"]  # the final report: the run has ended
+    # a run that flows to its strain is never said to end at a check
+    q = p.model_copy(update=dict(phi=0.4, strain=0.05, max_steps=10_000, jam_eta_r=1e5))
+    infos = []
+    assert Simulation(q).run(progress=infos.append, progress_every=0.0).status == "ok"
+    assert infos and not any(i["ends_at_pace_check"] for i in infos)
 
 
 def test_a_fault_during_the_run_is_one_line_exit_1_and_no_output(tmp_path, capsys, monkeypatch):

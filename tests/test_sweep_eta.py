@@ -5,8 +5,11 @@ resumed jobs.  The truth is the time the last job really ends."""
 
 from __future__ import annotations
 
+import io
+
 import pytest
 import yaml
+from rich.console import Console
 
 from susp_cli.spec import parse_spec
 from susp_cli.sweep.display import CampaignProgress
@@ -224,3 +227,34 @@ def test_a_job_that_slows_down_is_expected_at_its_later_rate():
     assert state.running[job.job_id].reports[-1] == (clock.t, pytest.approx(0.75))
     assert state.remaining_s(job.job_id) == pytest.approx(10.0, rel=0.02)
     assert state.eta_s() == pytest.approx(10.0, rel=0.02)
+
+
+def test_a_creeping_job_is_expected_to_end_at_its_next_pace_check():
+    """The engine reports that at its pace a job ends at its next pace check
+    (it creeps: the check will end it as jammed or stalled).  Its time left is
+    then the steps to that check at its own seconds per step (0.1 s: 100
+    steps per 10 s; 2000 steps to go: 200 s), not what its strain pace says
+    (1 % of the strain in 100 s: hours), and it does not calibrate the queued
+    job, which keeps its estimate.  When the engine no longer says so (the
+    pace picked up), the ordinary estimate is back."""
+    clock = FakeClock()
+    a, b = (j.job_id for j in some_jobs(2))
+    jobs = {j.job_id: j for j in some_jobs(2)}
+    state = CampaignProgress(jobs=jobs, cost={a: 100.0, b: 50.0}, total=2, already_done=0, to_run=[a, b],
+                             slots=1, clock=clock)
+    state.start(a)
+    for k in range(11):
+        creeping = k >= 1
+        state.progress(a, {"strain": 0.001 * k * STRAIN, "strain_target": STRAIN, "steps": 1000 + 100 * k,
+                           "ends_at_pace_check": creeping, "steps_to_pace_check": 3000 - 100 * k})
+        clock.advance(10.0)
+    clock.advance(-10.0)
+    assert state.remaining_s(a) == pytest.approx(2000 * 0.1)
+    assert state.calibration() == 1.0
+    assert state.eta_s() == pytest.approx(200.0 + 50.0)
+    shown = io.StringIO()
+    Console(file=shown, width=250).print(state.render())
+    assert "(creeping: ends at its next pace check)" in shown.getvalue()
+    state.progress(a, {"strain": 0.01 * STRAIN, "strain_target": STRAIN, "steps": 2100,
+                       "ends_at_pace_check": False, "steps_to_pace_check": 1900})
+    assert state.remaining_s(a) > 10 * 200.0  # its strain pace again: 1 % in 100 s

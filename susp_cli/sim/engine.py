@@ -135,6 +135,15 @@ class StallError(RuntimeError):
 STALL_CHECK_STEPS = 10_000  # steps between two checks of the run's pace
 
 
+def pace_need(step: int, strain: float, mark_step: int, mark_strain: float, target: float) -> float:
+    """Steps still needed to reach strain ``target`` at the pace since the mark
+    (step ``mark_step`` at strain ``mark_strain``); inf when no strain was gained.
+    The pace check ends a run whose ``step + need`` exceeds ``max_steps``; the
+    progress reports use the same rule to say a run will end at the next check."""
+    per_step = (strain - mark_strain) / (step - mark_step) if step > mark_step else 0.0
+    return (target - strain) / per_step if per_step > 0 else math.inf
+
+
 @dataclass
 class SimState:
     """Everything needed to continue a run bit for bit (checkpoint content)."""
@@ -540,6 +549,7 @@ class Simulation:
             if s.step == 0 and snapshot is not None:
                 snapshot(s)
         stall_step, stall_strain, stall_time = s.step, s.strain, s.time
+        self._pace_mark = (stall_step, stall_strain)
         while s.strain < p.strain and s.status == "running":
             if s.step >= p.max_steps:
                 raise StallError(f"step cap max_steps = {p.max_steps} reached at strain {s.strain:.4f}")
@@ -552,7 +562,7 @@ class Simulation:
                 # when overlap relaxation keeps the steps short); otherwise the
                 # steps themselves are the trouble (e.g. far too stiff contacts): failed
                 per_step = (s.strain - stall_strain) / (s.step - stall_step)
-                need = (p.strain - s.strain) / per_step if per_step > 0 else math.inf
+                need = pace_need(s.step, s.strain, stall_step, stall_strain, p.strain)
                 if s.step + need > p.max_steps:
                     gained = s.strain - stall_strain
                     eta_creep = self.stress * (s.time - stall_time) / gained if gained > 0 else math.inf
@@ -566,6 +576,7 @@ class Simulation:
                         f"{s.step - stall_step} steps (eta_r {eta_creep:.3g} there) would need {need:.3g} more "
                         f"steps to reach strain {p.strain:g} (max_steps = {p.max_steps})")
                 stall_step, stall_strain, stall_time = s.step, s.strain, s.time
+                self._pace_mark = (stall_step, stall_strain)
             self.step()
             if self._check_jammed():
                 s.status = "jammed"
@@ -608,9 +619,17 @@ class Simulation:
             sel = s.samples[:, col("strain")] > self.p.transient_strain
             if sel.any() and dg[sel].sum() > 0:
                 eta_mean = self.stress * dt[sel].sum() / dg[sel].sum()
+        # the pace check's outlook: at the pace since its last check, will the
+        # run end at the next one (jammed or stalled)?  Judged once a tenth of
+        # the window has passed, so that a few slow steps do not decide it
+        mark_step, mark_strain = getattr(self, "_pace_mark", (s.step, s.strain))
+        seen = s.step - mark_step
+        ends = (s.status == "running" and seen >= STALL_CHECK_STEPS // 10
+                and s.step + pace_need(s.step, s.strain, mark_step, mark_strain, self.p.strain) > self.p.max_steps)
         return {"strain": s.strain, "strain_target": self.p.strain, "eta_r": self.last_eta_r,
                 "eta_r_mean": eta_mean, "shear_rate": self.last_shear_rate, "steps": s.step,
-                "wall": wall, "status": s.status}
+                "wall": wall, "status": s.status,
+                "steps_to_pace_check": max(0, STALL_CHECK_STEPS - seen), "ends_at_pace_check": bool(ends)}
 
 
 def blocking_sem(values: np.ndarray, weights: np.ndarray, min_blocks: int = 3) -> float:

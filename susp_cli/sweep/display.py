@@ -59,6 +59,10 @@ class _Running:
     f_first: float | None = None  # own rate is measured from there (start-up, packing excluded)
     t_last: float | None = None   # clock at the latest progress report
     reports: list = field(default_factory=list)  # (clock, fraction done) of the reports, thinned
+    steps_first: int | None = None  # engine steps at the first report, and the latest (seconds per step)
+    steps: int | None = None
+    ends_at_pace_check: bool = False  # the engine: at its pace it ends at its next pace check
+    steps_to_pace_check: int | None = None
 
 
 @dataclass
@@ -77,10 +81,14 @@ class CampaignProgress:
       done since;
     * running: what is left of it at its own measured rate since its first
       progress report, or over the later half of that time where that is
-      slower, never less (a job that stalls, as one does while it jams,
-      pushes the ETA out as long as it runs); when that is below the
-      calibrated estimate of what is left, a blend of the two, weighted by
-      the share of the job already seen.
+      slower, never less (a job that stalls pushes the ETA out as long as it
+      runs); when that is below the calibrated estimate of what is left, a
+      blend of the two, weighted by the share of the job already seen.  A
+      job whose engine reports that at its pace it ends at its next pace
+      check (it creeps, as one does while it jams: the check then ends it as
+      jammed or stalled) has at most the steps to that check left, at its
+      own seconds per step, and is left out of the calibration (its strain
+      pace says nothing of what a flowing job costs).
 
     Times are from ``clock`` [s] (``time.time``; tests pass a fake one).
     """
@@ -132,6 +140,12 @@ class CampaignProgress:
                 r.reports = r.reports[::-2][::-1]  # every second one, the latest kept: spans the whole run
         r.eta_r = info.get("eta_r", r.eta_r)
         r.eta_r_mean = info.get("eta_r_mean", r.eta_r_mean)
+        if info.get("steps") is not None:
+            r.steps = int(info["steps"])
+            if r.steps_first is None and r.t_first is not None:
+                r.steps_first = r.steps
+        r.ends_at_pace_check = bool(info.get("ends_at_pace_check", False))
+        r.steps_to_pace_check = info.get("steps_to_pace_check")
 
     @staticmethod
     def _frac(r: _Running) -> float:
@@ -164,7 +178,7 @@ class CampaignProgress:
         finished jobs are the short ones, the long ones are still running."""
         measured, estimated = self._measured_s, self._estimated_s
         for j, r in self.running.items():
-            if r.t_first is None or r.t_last is None or r.f_first is None:
+            if r.t_first is None or r.t_last is None or r.f_first is None or r.ends_at_pace_check:
                 continue
             # from its first report on: its start-up (packing, compiling) against
             # next to no strain would make one fresh job look endlessly slow
@@ -178,9 +192,25 @@ class CampaignProgress:
         """Seconds left of running job ``job_id`` (see the class docstring);
         ``k``: the calibration, if the caller has it already."""
         r = self.running[job_id]
+        left = self._remaining_at_pace(r, k)
+        bound = self._to_pace_check_s(r)
+        return left if bound is None else min(left, bound)
+
+    @staticmethod
+    def _to_pace_check_s(r: _Running) -> float | None:
+        """Seconds to the job's next pace check, where its engine says it ends
+        (None: it does not say so, or its seconds per step are not measured yet)."""
+        if not r.ends_at_pace_check or r.steps_to_pace_check is None:
+            return None
+        if r.steps is None or r.steps_first is None or r.steps <= r.steps_first or r.t_last is None:
+            return None
+        per_step = (r.t_last - r.t_first) / (r.steps - r.steps_first)
+        return float(r.steps_to_pace_check) * per_step
+
+    def _remaining_at_pace(self, r: _Running, k: float | None) -> float:
         f = self._frac(r)
         k = self.calibration() if k is None else k
-        estimate = k * self.cost.get(job_id, 0.0) * (1.0 - f)
+        estimate = k * self.cost.get(r.job.job_id, 0.0) * (1.0 - f)
         if r.t_first is None or r.f_first is None or r.t_last is None or f <= r.f_first:
             return estimate
         # seconds per unit fraction done between the first and the latest
@@ -230,6 +260,8 @@ class CampaignProgress:
             strain = f"{r.strain:.2f}/{r.strain_target:g}" if r.strain_target else "starting"
             if r.resumed:
                 strain += " (resumed)"
+            if r.ends_at_pace_check:
+                strain += " (creeping: ends at its next pace check)"
             running.add_row(j[:10], r.job.label(), r.host, strain, fmt_eta_r(r.eta_r),
                             fmt_eta_r(r.eta_r_mean), fmt_duration(now - r.started))
         finished = Table(title="latest finished", title_justify="left", expand=False)
