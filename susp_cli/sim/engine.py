@@ -135,13 +135,14 @@ class StallError(RuntimeError):
 STALL_CHECK_STEPS = 10_000  # steps between two checks of the run's pace
 
 
-def pace_need(step: int, strain: float, mark_step: int, mark_strain: float, target: float) -> float:
-    """Steps still needed to reach strain ``target`` at the pace since the mark
-    (step ``mark_step`` at strain ``mark_strain``); inf when no strain was gained.
-    The pace check ends a run whose ``step + need`` exceeds ``max_steps``; the
-    progress reports use the same rule to say a run will end at the next check."""
+def pace(step: int, strain: float, mark_step: int, mark_strain: float, target: float) -> tuple[float, float]:
+    """(strain per step since the mark, steps still needed to reach strain ``target`` at
+    that pace; inf when no strain was gained).  The mark is step ``mark_step`` at strain
+    ``mark_strain``.  The pace check ends a run whose ``step + need`` exceeds
+    ``max_steps``; the progress reports use the same rule to say a run will end at the
+    next check."""
     per_step = (strain - mark_strain) / (step - mark_step) if step > mark_step else 0.0
-    return (target - strain) / per_step if per_step > 0 else math.inf
+    return per_step, ((target - strain) / per_step if per_step > 0 else math.inf)
 
 
 @dataclass
@@ -330,6 +331,7 @@ class Simulation:
         self._data = None
         self._next_sample = (math.floor(s.strain / params.output_interval + 1e-9) + 1) * params.output_interval
         self._force_rebuild = s.na_disp.shape[0] != self.n
+        self._pace_mark = (s.step, s.strain)  # (step, strain) of the pace check's last look; set by run()
         if not self._force_rebuild:
             self._install_pairs()
         self.last_eta_r = float("nan")
@@ -561,8 +563,7 @@ class Simulation:
                 # jam_eta_r x its window, would say so only after ~1e6 more steps
                 # when overlap relaxation keeps the steps short); otherwise the
                 # steps themselves are the trouble (e.g. far too stiff contacts): failed
-                per_step = (s.strain - stall_strain) / (s.step - stall_step)
-                need = pace_need(s.step, s.strain, stall_step, stall_strain, p.strain)
+                per_step, need = pace(s.step, s.strain, stall_step, stall_strain, p.strain)
                 if s.step + need > p.max_steps:
                     gained = s.strain - stall_strain
                     eta_creep = self.stress * (s.time - stall_time) / gained if gained > 0 else math.inf
@@ -622,10 +623,10 @@ class Simulation:
         # the pace check's outlook: at the pace since its last check, will the
         # run end at the next one (jammed or stalled)?  Judged once a tenth of
         # the window has passed, so that a few slow steps do not decide it
-        mark_step, mark_strain = getattr(self, "_pace_mark", (s.step, s.strain))
+        mark_step, mark_strain = self._pace_mark
         seen = s.step - mark_step
         ends = (s.status == "running" and seen >= STALL_CHECK_STEPS // 10
-                and s.step + pace_need(s.step, s.strain, mark_step, mark_strain, self.p.strain) > self.p.max_steps)
+                and s.step + pace(s.step, s.strain, mark_step, mark_strain, self.p.strain)[1] > self.p.max_steps)
         return {"strain": s.strain, "strain_target": self.p.strain, "eta_r": self.last_eta_r,
                 "eta_r_mean": eta_mean, "shear_rate": self.last_shear_rate, "steps": s.step,
                 "wall": wall, "status": s.status,
