@@ -21,3 +21,13 @@ susp plot $V2/results.nc --kind flow-curve --alpha 0.25 --per phi -o $F/flow_cur
 susp predict fines --delta 4 --phi-init 0.50 --phi-init 0.55 --stress inf --packing fitted \
     --jamming $V/jamming.nc --plot $F/predict_fines_fitted.png
 susp predict fines --delta 4 --phi-init 0.50 --phi-init 0.55 --stress inf --plot $F/predict_fines_ys.png
+# Fig. 2 and 2c at N = 1000 (issue 10's campaign), once its job files are in
+G=docs/data/fig2_jamming
+if [ -f $G/results.nc ]; then
+    susp fit $G/results.nc --output $G/jamming.nc
+    susp plot $G/jamming.nc --kind jamming --results $G/results.nc -o $F/fig2ab_n1000.png
+fi
+C=docs/data/fig2c
+if [ -f $C/results.nc ]; then
+    susp plot $C/results.nc --kind flow-curve --alpha 0.5 --phi 0.57 --per delta -o $F/fig2c_n1000.png
+fi

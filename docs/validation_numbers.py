@@ -2,8 +2,9 @@
 
     python docs/validation_numbers.py
 
-Reads docs/data/validation/{results,jamming}.nc and
-docs/data/validation_delta2/{results,jamming}.nc; every number in the table
+Reads docs/data/validation/{results,jamming}.nc,
+docs/data/validation_delta2/{results,jamming}.nc, docs/data/claim5/results.nc and
+docs/data/fig2_jamming/{results,jamming}.nc; every number in the table
 comes from this output.  eta_r is given as mean +- error bar over the
 realizations that ran (one realization: the job's block-averaged standard
 error; more: the larger of the spread's standard error and the pooled own
@@ -183,6 +184,7 @@ def main() -> None:
                 print(f"{folder}, delta {d:g}, phi_J^{branch}: " + ("; ".join(cells) or "none fitted") + mean_off)
 
     claim5_n1000()
+    fig2_n1000()
 
 
 def claim5_n1000() -> None:
@@ -227,6 +229,104 @@ def claim5_rows(res: xr.Dataset) -> list[str]:
                                 f"{float(pt['strain_reached']):.3g} | {eta} | {steps:,} | {wall / 60:.1f} | "
                                 f"{1e3 * wall / steps:.1f} |")
     return rows
+
+
+# the paper's quoted jamming points (Fig. 2, delta 4, near alpha 0.25)
+PAPER_DELTA4_ALPHA025 = {"0": 0.75, "mu": 0.65}
+
+FIG2_HEADER = ("| delta | alpha | N | phi_J^0 | its phi (densest eta_r) | Yu-Standish | "
+               "phi_J^mu | its phi (densest eta_r) | Yu-Standish |")
+
+
+def _branch_cells(jam: xr.Dataset, res: xr.Dataset, branch: str, d: float, a: float,
+                  ys: float) -> list[str]:
+    """One branch of a fig2 row: the fit with its flag, how many phi it used and
+    the densest flowing eta_r among them (pooled pure ends as ``susp fit`` pools them)."""
+    from susp_cli.analysis import realization_stats
+    from susp_cli.model.fit import pooled_monodisperse
+
+    var = f"phi_j{branch}"
+    v, e = float(jam[var].sel(delta=d, alpha=a)), float(jam[f"{var}_err"].sel(delta=d, alpha=a))
+    note = str(jam[f"{var}_note"].sel(delta=d, alpha=a).values) if f"{var}_note" in jam else "ok"
+    s = float(jam[f"{var}_stress"].sel(delta=d, alpha=a))
+    pure = pooled_monodisperse(res, s) if a in (0.0, 1.0) else None
+    if pure is not None:
+        eta = pure[0]
+    elif d in res["delta"].values and a in res["alpha"].values:
+        eta = realization_stats(res.sel(delta=d, alpha=a, stress=s), "eta_r")["mean"].values
+    else:
+        eta = np.array([np.nan])
+    flowing = eta[np.isfinite(eta)]
+    n = int(jam[f"{var}_npoints"].sel(delta=d, alpha=a))
+    used = f"{n} ({flowing.max():.0f})" if flowing.size else f"{n}"
+    fit = f"{v:.3f} +- {e:.3f}" if np.isfinite(v) else "-"
+    if np.isfinite(v) and note != "ok":
+        fit += f" ({note})"
+    return [fit, used, f"{ys:.3f}" if np.isfinite(ys) else "-"]
+
+
+def fig2_rows(jam: xr.Dataset, res: xr.Dataset) -> list[str]:
+    """The markdown rows of the Fig. 2 table of docs/validation.md: per (delta,
+    alpha) with a fit on either branch, phi_J^0 and phi_J^mu from ``susp fit``
+    (``jam``) with the number of flowing phi used and the densest eta_r among
+    them, next to Yu-Standish from the fitted pure values (the figure's dashed
+    lines, :func:`susp_cli.model.fit.add_yu_standish`)."""
+    from susp_cli.model.fit import add_yu_standish
+
+    jam = add_yu_standish(jam)
+    rows = [FIG2_HEADER, "| --- " * FIG2_HEADER.count(" | ") + "| --- |"]
+    for d in jam["delta"].values:
+        for a in jam["alpha"].values:
+            fits = [float(jam[f"phi_j{b}"].sel(delta=d, alpha=a)) for b in ("0", "mu")]
+            if not np.isfinite(fits).any():
+                continue
+            have = "n_particles" in res and d in res["delta"].values and a in res["alpha"].values
+            n = res["n_particles"].sel(delta=d, alpha=a).values if have else []
+            n = np.unique(np.asarray(n, dtype=float)[np.isfinite(n)])
+            cells = [f"{d:g}", f"{a:g}", "/".join(f"{x:.0f}" for x in n) or "-"]
+            for b in ("0", "mu"):
+                ys = float(jam[f"phi_j{b}_yu_standish"].sel(delta=d, alpha=a))
+                cells += _branch_cells(jam, res, b, float(d), float(a), ys)
+            rows.append("| " + " | ".join(cells) + " |")
+    return rows
+
+
+def fig2_verdicts(jam: xr.Dataset) -> list[str]:
+    """Claim 3's "Yu-Standish is closer in the frictionless limit", per delta: the
+    mean |fit - Yu-Standish| over the fitted mixtures of each branch
+    (:func:`susp_cli.model.fit.yu_standish_deviation`, as ``susp fit`` prints it)."""
+    from susp_cli.model.fit import add_yu_standish, yu_standish_deviation
+
+    dev = yu_standish_deviation(add_yu_standish(jam))
+    lines = []
+    for d in jam["delta"].values:
+        (d0, n0), (dmu, nmu) = dev[(float(d), "0")], dev[(float(d), "mu")]
+        if n0 and nmu:
+            word = "holds" if d0 < dmu else "does not hold"
+        else:
+            word = "not established"
+        lines.append(f"delta {d:g}: mean |fit - Yu-Standish| frictionless {d0:.3f} ({n0} mixtures), "
+                     f"frictional {dmu:.3f} ({nmu}): Yu-Standish closer in the frictionless limit {word}")
+    return lines
+
+
+def fig2_n1000() -> None:
+    """The Fig. 2 table (configs/fig2_jamming.yaml) and claim 3's numbers from it."""
+    folder = DATA / "fig2_jamming"
+    print("\n## Fig. 2 at N = 1000 (docs/data/fig2_jamming, configs/fig2_jamming.yaml)")
+    if not (folder / "jamming.nc").exists():
+        print("not fitted yet: susp fit docs/data/fig2_jamming/results.nc --output docs/data/fig2_jamming/jamming.nc")
+        return
+    jam = xr.open_dataset(folder / "jamming.nc").load()
+    res = xr.open_dataset(folder / "results.nc").load()
+    for line in fig2_rows(jam, res):
+        print(line)
+    for line in fig2_verdicts(jam):
+        print(line)
+    if 4.0 in jam["delta"].values and 0.25 in jam["alpha"].values:
+        got = {b: float(jam[f"phi_j{b}"].sel(delta=4.0, alpha=0.25)) for b in ("0", "mu")}
+        print("delta 4, alpha 0.25 against the paper's quoted values: " + "; ".join(
+            f"phi_J^{b} {got[b]:.3f} (paper about {PAPER_DELTA4_ALPHA025[b]:.2f})" for b in ("0", "mu")))
 
 
 if __name__ == "__main__":

@@ -27,6 +27,8 @@ JAMMING = DATA / "validation" / "jamming.nc"
 DELTA2_RESULTS = DATA / "validation_delta2" / "results.nc"
 DELTA2_JAMMING = DATA / "validation_delta2" / "jamming.nc"
 CLAIM5_RESULTS = DATA / "claim5" / "results.nc"  # configs/claim5.yaml (issue 10)
+FIG2_RESULTS = DATA / "fig2_jamming" / "results.nc"  # configs/fig2_jamming.yaml (issue 10)
+FIG2_JAMMING = DATA / "fig2_jamming" / "jamming.nc"
 # LF_DEM's numerics (Euler, disp_max 1e-3, double precision) and today's defaults
 # (Euler at disp_max 2e-3, single-precision PARDISO refined): the same point, three seeds each
 REFERENCE_SETS = {"reference": {"disp_max": 1e-3}, "reference_default": {"disp_max": 2e-3}}
@@ -245,8 +247,10 @@ def test_contact_shares_by_pair_class(results):
 
 @pytest.fixture(scope="module")
 def jamming_sets() -> list[tuple[xr.Dataset, xr.Dataset]]:
-    """(jamming.nc, results.nc) pairs shipped: the delta 4 campaign's and the delta 2 block's."""
-    pairs = [(_j, _r) for _j, _r in ((JAMMING, RESULTS), (DELTA2_JAMMING, DELTA2_RESULTS)) if _j.exists()]
+    """(jamming.nc, results.nc) pairs shipped: the delta 4 campaign's, the delta 2 block's and
+    Fig. 2's at N = 1000 (configs/fig2_jamming.yaml)."""
+    pairs = [(_j, _r) for _j, _r in ((JAMMING, RESULTS), (DELTA2_JAMMING, DELTA2_RESULTS),
+                                     (FIG2_JAMMING, FIG2_RESULTS)) if _j.exists()]
     if not pairs:
         pytest.skip("no jamming.nc shipped yet (susp fit needs two flowing phi per branch)")
     out = []
@@ -489,15 +493,59 @@ def test_claim5_table_of_the_report_has_every_finished_run(claim5):
     """docs/validation.md's claim-5 table is docs/validation_numbers.py's, row for row: every
     finished run of docs/data/claim5 is in it with its status, strain, eta_r (or the creep
     eta_r of its jam test) and cost, so the report cannot fall behind the shipped job files."""
+    rows = _validation_numbers().claim5_rows(claim5)
+    assert len(rows) > 2  # header, rule, at least one run
+    _assert_in_report(rows)
+
+
+def _validation_numbers():
+    """docs/validation_numbers.py, the script that prints the report's numbers."""
     import sys
 
     sys.path.insert(0, str(DATA.parent))
     try:
-        from validation_numbers import claim5_rows
+        import validation_numbers
     finally:
         sys.path.remove(str(DATA.parent))
-    rows = claim5_rows(claim5)
-    assert len(rows) > 2  # header, rule, at least one run
+    return validation_numbers
+
+
+def _assert_in_report(lines: list[str]) -> None:
     report = (DATA.parent / "validation.md").read_text().splitlines()
-    missing = [r for r in rows if r not in report]
-    assert not missing, "rerun python docs/validation_numbers.py and update the table:\n" + "\n".join(missing)
+    missing = [r for r in lines if r not in report]
+    assert not missing, "rerun python docs/validation_numbers.py and update docs/validation.md:\n" + "\n".join(missing)
+
+
+# ----------------------------------------------------------------- Fig. 2 campaign
+
+
+@pytest.fixture(scope="module")
+def fig2() -> tuple[xr.Dataset, xr.Dataset]:
+    """(jamming.nc, results.nc) of configs/fig2_jamming.yaml."""
+    res = _open(FIG2_RESULTS)
+    check_results(res, str(FIG2_RESULTS))
+    return _open(FIG2_JAMMING), res
+
+
+def test_fig2_jamming_points_are_the_fit_of_the_shipped_results(fig2):
+    """docs/data/fig2_jamming/jamming.nc is what `susp fit` gives for the shipped results.nc
+    today: refitting reproduces every jamming point, its error and the points it used, so
+    the table and figure cannot lag the job files."""
+    from susp_cli.model.fit import fit_jamming
+
+    jam, res = fig2
+    again, _ = fit_jamming(res, source=str(FIG2_RESULTS))
+    for var in ("phi_j0", "phi_jmu"):
+        for v in (var, f"{var}_err", f"{var}_npoints", f"{var}_stress"):
+            np.testing.assert_allclose(again[v].values, jam[v].values, rtol=1e-12, equal_nan=True, err_msg=v)
+    assert float(again.attrs["low_stress"]) == 0.0 and np.isinf(float(again.attrs["high_stress"]))
+
+
+def test_fig2_table_and_claim3_verdicts_of_the_report(fig2):
+    """docs/validation.md's Fig. 2 table and its per-delta verdict on "Yu-Standish is closer
+    in the frictionless limit" are docs/validation_numbers.py's, line for line."""
+    vn = _validation_numbers()
+    jam, res = fig2
+    rows = vn.fig2_rows(jam, res)
+    assert len(rows) > 2  # header, rule, at least one fitted composition
+    _assert_in_report(rows + vn.fig2_verdicts(jam))
