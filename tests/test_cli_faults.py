@@ -9,6 +9,8 @@ import hashlib
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cli_helpers import run
 from susp_cli.sim import engine
@@ -133,12 +135,60 @@ def test_a_run_creeping_above_the_jam_viscosity_ends_jammed(monkeypatch):
     running = [i for i in infos if i["status"] == "running"]
     assert running and all(i["ends_at_pace_check"] == (i["steps"] >= 4) for i in running)
     assert all(i["steps_to_pace_check"] == 40 - i["steps"] for i in running)
+    assert all(i["steps_to_pace_end"] == 40 - i["steps"] for i in running if i["ends_at_pace_check"])
     assert not infos[-1]["ends_at_pace_check"]  # the final report: the run has ended
     # a run that flows to its strain is never said to end at a check
     q = p.model_copy(update=dict(phi=0.4, strain=0.05, max_steps=10_000, jam_eta_r=1e5))
     infos = []
     assert Simulation(q).run(progress=infos.append, progress_every=0.0).status == "ok"
     assert infos and not any(i["ends_at_pace_check"] for i in infos)
+
+
+def _checks_brute_force(step, strain, mark_step, mark_strain, r, target, max_steps, window):
+    """Steps until a pace check ends a run that from ``step`` on gains ``r`` strain per
+    step, found by stepping it through the next two checks as Simulation.run does."""
+    for k in range(step, mark_step + 2 * window + 1):
+        if k - mark_step >= window:  # the check, before the step from k
+            gained = strain - mark_strain
+            per_step = gained / (k - mark_step)
+            need = (target - strain) / per_step if per_step > 0 else np.inf
+            if k + need > max_steps:
+                return k - step
+            mark_step, mark_strain = k, strain
+        strain += r
+    return None
+
+
+@settings(max_examples=300, deadline=None)
+@given(window=st.integers(10, 400), seen=st.floats(0.0, 1.0), start_pace=st.floats(0.0, 1e-3),
+       recent=st.floats(0.0, 1e-3), max_steps=st.integers(1_000, 200_000))
+def test_the_pace_outlook_is_the_next_two_checks_stepped_through(window, seen, start_pace, recent, max_steps):
+    """engine.pace_outlook, the progress reports' "ends at a pace check in N steps", gives
+    what stepping the run on at its recent pace through the next two pace checks gives
+    (brute force, the check's rule as Simulation.run applies it), whatever pace the run
+    had since the last check."""
+    mark_step = 1000
+    step = mark_step + int(seen * window)
+    strain = 0.3 + start_pace * (step - mark_step)
+    want = _checks_brute_force(step, strain, mark_step, 0.3, recent, 6.0, max_steps, window)
+    got = engine.pace_outlook(step, strain, mark_step, 0.3, recent, 6.0, max_steps, window)
+    if want is None or got is None:
+        assert want == got
+    else:  # float round-off of the stepped strain may move a knife-edge case by one check
+        assert got == want or abs(got - want) == window
+
+
+def test_a_run_that_flowed_before_it_crept_is_said_to_end_at_the_check_after_next():
+    """A run that flowed fast since the last check and creeps now passes the next check
+    (its pace since the mark still reaches the strain), and at its creeping pace the
+    check after that, whose window is all creep, ends it: the outlook says so, with the
+    steps to that check, where the pace since the mark alone would say it runs on."""
+    mark_step, window, max_steps, target = 0, 10_000, 50_000_000, 6.0
+    step, strain = 5_000, 0.05  # 1e-5 per step so far: the next check passes
+    creep = 1e-8                # now: 6 strain would take 6e8 steps
+    assert step + engine.pace(step, strain, mark_step, 0.0, target)[1] < max_steps
+    assert engine.pace_outlook(step, strain, mark_step, 0.0, creep, target, max_steps, window) == 15_000
+    assert engine.pace_outlook(step, strain, mark_step, 0.0, 1e-5, target, max_steps, window) is None
 
 
 def test_a_fault_during_the_run_is_one_line_exit_1_and_no_output(tmp_path, capsys, monkeypatch):

@@ -229,11 +229,11 @@ def test_a_job_that_slows_down_is_expected_at_its_later_rate():
     assert state.eta_s() == pytest.approx(10.0, rel=0.02)
 
 
-def test_a_creeping_job_is_expected_to_end_at_its_next_pace_check():
-    """The engine reports that at its pace a job ends at its next pace check
-    (it creeps: the check will end it as jammed or stalled).  Its time left is
-    then the steps to that check at its own seconds per step (0.1 s: 100
-    steps per 10 s; 2000 steps to go: 200 s), not what its strain pace says
+def test_a_creeping_job_is_expected_to_end_at_the_pace_check_its_engine_names():
+    """The engine reports that at its recent pace a pace check ends a job (it
+    creeps: the check will end it as jammed or stalled), and in how many
+    steps.  Its time left is then those steps at its own seconds per step
+    (0.1 s: 100 steps per 10 s; 2000 steps to go: 200 s), not what its strain pace says
     (1 % of the strain in 100 s: hours), and it does not calibrate the queued
     job, which keeps its estimate.  When the engine no longer says so (the
     pace picked up), the ordinary estimate is back."""
@@ -246,7 +246,8 @@ def test_a_creeping_job_is_expected_to_end_at_its_next_pace_check():
     for k in range(11):
         creeping = k >= 1
         state.progress(a, {"strain": 0.001 * k * STRAIN, "strain_target": STRAIN, "steps": 1000 + 100 * k,
-                           "ends_at_pace_check": creeping, "steps_to_pace_check": 3000 - 100 * k})
+                           "ends_at_pace_check": creeping, "steps_to_pace_check": 300 - 100 * k % 300,
+                           "steps_to_pace_end": 3000 - 100 * k if creeping else None})
         clock.advance(10.0)
     clock.advance(-10.0)
     assert state.remaining_s(a) == pytest.approx(2000 * 0.1)
@@ -254,7 +255,7 @@ def test_a_creeping_job_is_expected_to_end_at_its_next_pace_check():
     assert state.eta_s() == pytest.approx(200.0 + 50.0)
     shown = io.StringIO()
     Console(file=shown, width=250).print(state.render())
-    assert "(creeping: ends at its next pace check)" in shown.getvalue()
+    assert "(creeping: a pace check ends it in 2,000 steps)" in shown.getvalue()
     state.progress(a, {"strain": 0.01 * STRAIN, "strain_target": STRAIN, "steps": 2100,
-                       "ends_at_pace_check": False, "steps_to_pace_check": 1900})
+                       "ends_at_pace_check": False, "steps_to_pace_check": 1900, "steps_to_pace_end": None})
     assert state.remaining_s(a) > 10 * 200.0  # its strain pace again: 1 % in 100 s

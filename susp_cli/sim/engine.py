@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -143,6 +144,31 @@ def pace(step: int, strain: float, mark_step: int, mark_strain: float, target: f
     next check."""
     per_step = (strain - mark_strain) / (step - mark_step) if step > mark_step else 0.0
     return per_step, ((target - strain) / per_step if per_step > 0 else math.inf)
+
+
+def pace_outlook(step: int, strain: float, mark_step: int, mark_strain: float, recent_per_step: float,
+                 target: float, max_steps: int, window: int) -> int | None:
+    """Steps until the pace check that ends the run if it keeps its recent pace
+    (``recent_per_step``, strain per step over the last steps), or None when
+    neither the next check nor the one after ends it.
+
+    The check at ``mark_step + window`` judges the pace since the mark, which
+    still holds the steps before the run began to creep (a run that jams flows
+    for a while first): at the recent pace that check may let it pass, and the
+    one after, whose window is all creep, end it.  Both are projected with the
+    rule of :func:`pace` as the check applies it (``step + need > max_steps``);
+    ``window``: the steps between two checks (``STALL_CHECK_STEPS``).
+    """
+    r = max(recent_per_step, 0.0)
+    check = mark_step + window
+    if step > check:  # (the check runs before the next step: at step == check it is due now)
+        return None
+    at_check = strain + r * (check - step)
+    if check + pace(check, at_check, mark_step, mark_strain, target)[1] > max_steps:
+        return check - step
+    if check + window + pace(check + window, at_check + r * window, check, at_check, target)[1] > max_steps:
+        return check + window - step
+    return None
 
 
 @dataclass
@@ -332,6 +358,8 @@ class Simulation:
         self._next_sample = (math.floor(s.strain / params.output_interval + 1e-9) + 1) * params.output_interval
         self._force_rebuild = s.na_disp.shape[0] != self.n
         self._pace_mark = (s.step, s.strain)  # (step, strain) of the pace check's last look; set by run()
+        # (step, strain) every tenth of a pace window, the last two: the recent pace of the outlook
+        self._pace_recent: deque = deque([(s.step, s.strain)], maxlen=2)
         if not self._force_rebuild:
             self._install_pairs()
         self.last_eta_r = float("nan")
@@ -552,6 +580,8 @@ class Simulation:
                 snapshot(s)
         stall_step, stall_strain, stall_time = s.step, s.strain, s.time
         self._pace_mark = (stall_step, stall_strain)
+        self._pace_recent = deque([(s.step, s.strain)], maxlen=2)
+        recent_every = max(1, STALL_CHECK_STEPS // 10)
         while s.strain < p.strain and s.status == "running":
             if s.step >= p.max_steps:
                 raise StallError(f"step cap max_steps = {p.max_steps} reached at strain {s.strain:.4f}")
@@ -579,6 +609,8 @@ class Simulation:
                 stall_step, stall_strain, stall_time = s.step, s.strain, s.time
                 self._pace_mark = (stall_step, stall_strain)
             self.step()
+            if (s.step - stall_step) % recent_every == 0:
+                self._pace_recent.append((s.step, s.strain))
             if self._check_jammed():
                 s.status = "jammed"
             if s.strain >= self._next_sample or s.status != "running" or s.strain >= p.strain:
@@ -620,17 +652,23 @@ class Simulation:
             sel = s.samples[:, col("strain")] > self.p.transient_strain
             if sel.any() and dg[sel].sum() > 0:
                 eta_mean = self.stress * dt[sel].sum() / dg[sel].sum()
-        # the pace check's outlook: at the pace since its last check, will the
-        # run end at the next one (jammed or stalled)?  Judged once a tenth of
-        # the window has passed, so that a few slow steps do not decide it
+        # the pace check's outlook: at the pace of the last tenth to fifth of a
+        # window, will the next check or the one after end the run (jammed or
+        # stalled)?  Judged once a tenth of a window has passed, so that a few
+        # slow steps do not decide it
         mark_step, mark_strain = self._pace_mark
         seen = s.step - mark_step
-        ends = (s.status == "running" and seen >= STALL_CHECK_STEPS // 10
-                and s.step + pace(s.step, s.strain, mark_step, mark_strain, self.p.strain)[1] > self.p.max_steps)
+        end = None
+        old_step, old_strain = self._pace_recent[0]
+        if s.status == "running" and s.step - old_step >= max(1, STALL_CHECK_STEPS // 10):
+            recent = (s.strain - old_strain) / (s.step - old_step)
+            end = pace_outlook(s.step, s.strain, mark_step, mark_strain, recent, self.p.strain,
+                               self.p.max_steps, STALL_CHECK_STEPS)
         return {"strain": s.strain, "strain_target": self.p.strain, "eta_r": self.last_eta_r,
                 "eta_r_mean": eta_mean, "shear_rate": self.last_shear_rate, "steps": s.step,
                 "wall": wall, "status": s.status,
-                "steps_to_pace_check": max(0, STALL_CHECK_STEPS - seen), "ends_at_pace_check": bool(ends)}
+                "steps_to_pace_check": max(0, STALL_CHECK_STEPS - seen), "ends_at_pace_check": end is not None,
+                "steps_to_pace_end": end}
 
 
 def blocking_sem(values: np.ndarray, weights: np.ndarray, min_blocks: int = 3) -> float:

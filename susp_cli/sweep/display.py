@@ -61,8 +61,8 @@ class _Running:
     reports: list = field(default_factory=list)  # (clock, fraction done) of the reports, thinned
     steps_first: int | None = None  # engine steps at the first report, and the latest (seconds per step)
     steps: int | None = None
-    ends_at_pace_check: bool = False  # the engine: at its pace it ends at its next pace check
-    steps_to_pace_check: int | None = None
+    ends_at_pace_check: bool = False  # the engine: at its recent pace a pace check ends it (the next or the one after)
+    steps_to_pace_end: int | None = None  # steps to that check
 
 
 @dataclass
@@ -84,11 +84,11 @@ class CampaignProgress:
       slower, never less (a job that stalls pushes the ETA out as long as it
       runs); when that is below the calibrated estimate of what is left, a
       blend of the two, weighted by the share of the job already seen.  A
-      job whose engine reports that at its pace it ends at its next pace
-      check (it creeps, as one does while it jams: the check then ends it as
-      jammed or stalled) has at most the steps to that check left, at its
-      own seconds per step, and is left out of the calibration (its strain
-      pace says nothing of what a flowing job costs).
+      job whose engine reports that at its recent pace a pace check ends it
+      (it creeps, as one does while it jams: the check then ends it as
+      jammed or stalled; ``engine.pace_outlook``) has at most the steps to
+      that check left, at its own seconds per step, and is left out of the
+      calibration (its strain pace says nothing of what a flowing job costs).
 
     Times are from ``clock`` [s] (``time.time``; tests pass a fake one).
     """
@@ -145,7 +145,8 @@ class CampaignProgress:
             if r.steps_first is None and r.t_first is not None:
                 r.steps_first = r.steps
         r.ends_at_pace_check = bool(info.get("ends_at_pace_check", False))
-        r.steps_to_pace_check = info.get("steps_to_pace_check")
+        # (a report without steps_to_pace_end: its end is the next check)
+        r.steps_to_pace_end = info.get("steps_to_pace_end", info.get("steps_to_pace_check"))
 
     @staticmethod
     def _frac(r: _Running) -> float:
@@ -198,14 +199,14 @@ class CampaignProgress:
 
     @staticmethod
     def _to_pace_check_s(r: _Running) -> float | None:
-        """Seconds to the job's next pace check, where its engine says it ends
-        (None: it does not say so, or its seconds per step are not measured yet)."""
-        if not r.ends_at_pace_check or r.steps_to_pace_check is None:
+        """Seconds to the pace check where the job's engine says it ends (None: it
+        does not say so, or its seconds per step are not measured yet)."""
+        if not r.ends_at_pace_check or r.steps_to_pace_end is None:
             return None
         if r.steps is None or r.steps_first is None or r.steps <= r.steps_first or r.t_last is None:
             return None
         per_step = (r.t_last - r.t_first) / (r.steps - r.steps_first)
-        return float(r.steps_to_pace_check) * per_step
+        return float(r.steps_to_pace_end) * per_step
 
     def _remaining_at_pace(self, r: _Running, k: float | None) -> float:
         f = self._frac(r)
@@ -261,7 +262,8 @@ class CampaignProgress:
             if r.resumed:
                 strain += " (resumed)"
             if r.ends_at_pace_check:
-                strain += " (creeping: ends at its next pace check)"
+                strain += (" (creeping: a pace check ends it" +
+                           (f" in {r.steps_to_pace_end:,} steps)" if r.steps_to_pace_end is not None else ")"))
             running.add_row(j[:10], r.job.label(), r.host, strain, fmt_eta_r(r.eta_r),
                             fmt_eta_r(r.eta_r_mean), fmt_duration(now - r.started))
         finished = Table(title="latest finished", title_justify="left", expand=False)
