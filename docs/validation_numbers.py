@@ -217,7 +217,10 @@ def claim5_rows(res: xr.Dataset) -> list[str]:
                     if status in ("missing", "not_in_grid"):
                         continue
                     steps, wall = int(pt["n_steps"]), float(pt["wall_time"])
-                    if status == "jammed":
+                    creep = float(pt["eta_r_creep"]) if "eta_r_creep" in pt else math.nan
+                    if status == "jammed" and np.isfinite(creep):
+                        eta = f"creep {creep:.2g}"
+                    elif status == "jammed":  # a job file from before eta_r_creep: the number of its reason
                         job = DATA / "claim5" / "jobs" / f"{pt['job_id'].values}.nc"
                         with xr.open_dataset(job) as jf:
                             reason = jf.attrs.get("jam_reason", "")

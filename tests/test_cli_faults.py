@@ -6,6 +6,7 @@ cannot reach its strain ends with an error instead of running for days."""
 from __future__ import annotations
 
 import hashlib
+import math
 
 import numpy as np
 import pytest
@@ -130,6 +131,9 @@ def test_a_run_creeping_above_the_jam_viscosity_ends_jammed(monkeypatch):
     st = sim.run(progress=infos.append, progress_every=0.0)
     assert st.status == "jammed" and st.step == 40
     assert "creeping at eta_r" in sim.jam_reason and ">= jam_eta_r" in sim.jam_reason
+    # the creep viscosity it was judged on is in the summary, the number of the reason
+    creep = engine.summarize(p, st)["eta_r_creep"]
+    assert 10.5 <= creep < math.inf and f"eta_r {creep:.3g} " in sim.jam_reason
     # its progress reports said so beforehand, by the check's own rule, once a
     # tenth of the window had passed, with the steps left to the check
     running = [i for i in infos if i["status"] == "running"]

@@ -140,10 +140,19 @@ def test_shear_thickening_and_frictional_contacts():
 def test_dense_frictional_suspension_is_reported_jammed():
     p = SimParams(delta=1.4, alpha=0.5, phi=0.62, stress=100.0, n_particles=64, strain=2.0,
                   transient_strain=0.5, seed=1, disp_max=5e-3, jam_eta_r=2e3)
-    st = Simulation(p).run()
+    sim = Simulation(p)
+    st = sim.run()
     assert st.status == "jammed"
     assert st.strain < 1.0
-    assert math.isinf(summarize(p, st)["eta_r"])
+    summary = summarize(p, st)
+    assert math.isinf(summary["eta_r"])
+    # the jam test's own numbers: over its window the solvent alone would have sheared
+    # jam_eta_r x jam_strain_window, the suspension crept less than the window
+    assert 2e3 <= summary["eta_r_creep"] and f"eta_r {summary['eta_r_creep']:.3g} " in sim.jam_reason
+    # a flowing run has no creep viscosity
+    q = p.model_copy(update=dict(phi=0.4, strain=0.3, transient_strain=0.1))
+    flowing = Simulation(q).run()
+    assert flowing.status == "ok" and math.isnan(summarize(q, flowing)["eta_r_creep"])
 
 
 def test_job_dataset_schema(tmp_path):

@@ -211,14 +211,17 @@ class SimState:
     # volume-equal classes of a polydisperse suspension (observables.SCHEMES)
     size_class: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     size_classes: str = "SL"
+    # eta_r [eta0] of the creep over which a jam test ended the run (NaN unless jammed)
+    jam_creep_eta_r: float = float("nan")
 
     ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples", "na_disp", "ab_vel", "ab_vt", "ab_obs",
               "size_class")
     SCALARS = ("L", "strain", "time", "step", "kn", "jam_tau_mark", "jam_strain_mark",
                "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time", "strain_at_build",
-               "ab_rate", "ab_dt", "size_classes")
-    # what a state saved before polydispersity lacks: a bidisperse split
-    _LATER = {"size_classes": "SL"}
+               "ab_rate", "ab_dt", "size_classes", "jam_creep_eta_r")
+    # what a state saved before polydispersity lacks: a bidisperse split (and
+    # before the creep eta_r was kept: none, as in any running state)
+    _LATER = {"size_classes": "SL", "jam_creep_eta_r": float("nan")}
 
     def __post_init__(self):
         self.species = np.asarray(self.species, np.int64)
@@ -366,7 +369,7 @@ class Simulation:
         self.last_shear_rate = float("nan")
         self.last_sigma_xy = float("nan")
         self.last_dt = float("nan")
-        self.jam_reason = ""  # why the run was found jammed by the pace check, if it was
+        self.jam_reason = ""  # why a jam test ended the run, if one did
         # wall seconds per phase of step(), summed (benchmarks/profile_step.py)
         self.profile = dict.fromkeys(PROFILE_PHASES, 0.0)
 
@@ -554,7 +557,11 @@ class Simulation:
         s, p = self.s, self.p
         tau = self.stress * s.time  # strain the solvent alone would have reached
         if tau - s.jam_tau_mark >= p.jam_eta_r * p.jam_strain_window:
-            if s.strain - s.jam_strain_mark < p.jam_strain_window:
+            gained = s.strain - s.jam_strain_mark
+            if gained < p.jam_strain_window:
+                s.jam_creep_eta_r = (tau - s.jam_tau_mark) / gained if gained > 0 else math.inf
+                self.jam_reason = (f"crept {gained:.3g} strain while the solvent alone would have sheared "
+                                   f"{tau - s.jam_tau_mark:.3g} (eta_r {s.jam_creep_eta_r:.3g} >= jam_eta_r)")
                 return True
             s.jam_tau_mark = tau
             s.jam_strain_mark = s.strain
@@ -599,6 +606,7 @@ class Simulation:
                     eta_creep = self.stress * (s.time - stall_time) / gained if gained > 0 else math.inf
                     if eta_creep >= p.jam_eta_r:
                         s.status = "jammed"
+                        s.jam_creep_eta_r = eta_creep
                         self.jam_reason = (f"creeping at eta_r {eta_creep:.3g} >= jam_eta_r over the last "
                                            f"{s.step - stall_step} steps ({per_step:.2e} strain per step)")
                         break

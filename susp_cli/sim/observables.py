@@ -335,6 +335,10 @@ def _default_table() -> list[Observable]:
                                                 "(half the D[4,3] of laser diffraction)",
                    final=lambda p, s: polydisperse.volume_mean_radius(s.radius)),
         Observable("strain_reached", "1", "total strain reached", final=lambda p, s: s.strain),
+        Observable("eta_r_creep", ETA, "jammed runs: relative viscosity of the creep over which the jam test "
+                   "ended the run (the last pace-check window, or the jam_strain_window); NaN unless jammed "
+                   "(and in job files written before it was kept: their jam_reason attribute gives it)",
+                   final=lambda p, s: s.jam_creep_eta_r),
         Observable("wall_time", "s", "wall-clock time of the job", final=lambda p, s: s.wall_time),
         # the split of a polydisperse run between its three size classes: after
         # every older column, so that a bidisperse checkpoint of before (where
