@@ -140,8 +140,7 @@ def pace(step: int, strain: float, mark_step: int, mark_strain: float, target: f
     """(strain per step since the mark, steps still needed to reach strain ``target`` at
     that pace; inf when no strain was gained).  The mark is step ``mark_step`` at strain
     ``mark_strain``.  The pace check ends a run whose ``step + need`` exceeds
-    ``max_steps``; the progress reports use the same rule to say a run will end at the
-    next check."""
+    ``max_steps``; :func:`pace_outlook` projects the same rule for the progress reports."""
     per_step = (strain - mark_strain) / (step - mark_step) if step > mark_step else 0.0
     return per_step, ((target - strain) / per_step if per_step > 0 else math.inf)
 

@@ -61,8 +61,8 @@ class _Running:
     reports: list = field(default_factory=list)  # (clock, fraction done) of the reports, thinned
     steps_first: int | None = None  # engine steps at the first report, and the latest (seconds per step)
     steps: int | None = None
-    ends_at_pace_check: bool = False  # the engine: at its recent pace a pace check ends it (the next or the one after)
-    steps_to_pace_end: int | None = None  # steps to that check
+    # the engine: at its recent pace the pace check this many steps on ends it (None: none of the next two)
+    steps_to_pace_end: int | None = None
 
 
 @dataclass
@@ -144,9 +144,7 @@ class CampaignProgress:
             r.steps = int(info["steps"])
             if r.steps_first is None and r.t_first is not None:
                 r.steps_first = r.steps
-        r.ends_at_pace_check = bool(info.get("ends_at_pace_check", False))
-        # (a report without steps_to_pace_end: its end is the next check)
-        r.steps_to_pace_end = info.get("steps_to_pace_end", info.get("steps_to_pace_check"))
+        r.steps_to_pace_end = info.get("steps_to_pace_end")
 
     @staticmethod
     def _frac(r: _Running) -> float:
@@ -179,7 +177,7 @@ class CampaignProgress:
         finished jobs are the short ones, the long ones are still running."""
         measured, estimated = self._measured_s, self._estimated_s
         for j, r in self.running.items():
-            if r.t_first is None or r.t_last is None or r.f_first is None or r.ends_at_pace_check:
+            if r.t_first is None or r.t_last is None or r.f_first is None or r.steps_to_pace_end is not None:
                 continue
             # from its first report on: its start-up (packing, compiling) against
             # next to no strain would make one fresh job look endlessly slow
@@ -201,7 +199,7 @@ class CampaignProgress:
     def _to_pace_check_s(r: _Running) -> float | None:
         """Seconds to the pace check where the job's engine says it ends (None: it
         does not say so, or its seconds per step are not measured yet)."""
-        if not r.ends_at_pace_check or r.steps_to_pace_end is None:
+        if r.steps_to_pace_end is None:
             return None
         if r.steps is None or r.steps_first is None or r.steps <= r.steps_first or r.t_last is None:
             return None
@@ -261,9 +259,8 @@ class CampaignProgress:
             strain = f"{r.strain:.2f}/{r.strain_target:g}" if r.strain_target else "starting"
             if r.resumed:
                 strain += " (resumed)"
-            if r.ends_at_pace_check:
-                strain += (" (creeping: a pace check ends it" +
-                           (f" in {r.steps_to_pace_end:,} steps)" if r.steps_to_pace_end is not None else ")"))
+            if r.steps_to_pace_end is not None:
+                strain += f" (creeping: a pace check ends it in {r.steps_to_pace_end:,} steps)"
             running.add_row(j[:10], r.job.label(), r.host, strain, fmt_eta_r(r.eta_r),
                             fmt_eta_r(r.eta_r_mean), fmt_duration(now - r.started))
         finished = Table(title="latest finished", title_justify="left", expand=False)
