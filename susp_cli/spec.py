@@ -442,16 +442,9 @@ class SweepSpec(_Section):
                 continue
             if "psd" in fields:  # the label of the coordinate is the PSD's name in the job files too
                 fields["psd"] = fields["psd"].model_copy(update={"name": entry.name})
-            try:  # the equivalent mixture must be a state point the engine takes (delta <= 20, ...)
-                SimParams(**self._fixed_fields(), **fields, phi=self.grid.phi[0], stress=self.grid.stress[0])
-            except ValidationError as exc:
-                why = "; ".join(f"{e['loc'][0]} = {_fmt(e['input'])}: "
-                                + (_bounds_text(SimParams.model_fields[e['loc'][0]].metadata, False)
-                                   if e["loc"] and e["loc"][0] in SimParams.model_fields else e["msg"])
-                                for e in exc.errors())
-                errors.append(f"{where} ({entry.name}): its equivalent bidisperse mixture (delta "
-                              f"{fields['delta']:.4g}, alpha {fields['alpha']:.4g}) is not a state point the "
-                              f"engine takes: {why}")
+            why = psd_point_refusal(fields, **self._fixed_fields(), phi=self.grid.phi[0], stress=self.grid.stress[0])
+            if why:
+                errors.append(f"{where} ({entry.name}): {why}")
                 continue
             points.append(PsdPoint(name=entry.name, index=i, fields=fields, distribution=dist))
         self._psd_points = points
@@ -606,6 +599,23 @@ def _path(loc: tuple) -> str:
         else:
             out += ("." if out else "") + ("grid" if part == "grid_blocks" and i == 0 else str(part))
     return out or "(top level)"
+
+
+def psd_point_refusal(fields: dict, **other) -> str | None:
+    """Why the engine refuses the state point of a PSD (``fields`` from
+    ``polydisperse.psd_state_point``, with the run's ``other`` SimParams fields),
+    or None: its equivalent bidisperse mixture must be one it takes (delta <= 20, ...).
+    Shared by the spec's ``system.psd`` and ``susp simulate --psd``."""
+    try:
+        SimParams(**other, **fields)
+    except ValidationError as exc:
+        why = "; ".join(f"{e['loc'][0]} = {_fmt(e['input'])}: "
+                        + (_bounds_text(SimParams.model_fields[e['loc'][0]].metadata, False)
+                           if e["loc"] and e["loc"][0] in SimParams.model_fields else e["msg"])
+                        for e in exc.errors())
+        return (f"its equivalent bidisperse mixture (delta {fields['delta']:.4g}, alpha {fields['alpha']:.4g}) "
+                f"is not a state point the engine takes: {why}")
+    return None
 
 
 def _bounds_text(metadata: list, is_int: bool) -> str:

@@ -121,7 +121,11 @@ CASES = [
     ("sim-lever", SIM + ["--contact-lever", "middle"], "--contact-lever"),
     ("sim-solver", SIM + ["--solver", "bogus"], "--solver = bogus: must be auto or one of"),
     ("sim-unknown-option", SIM + ["--bogus", "1"], "--bogus"),
-    ("sim-box-too-small", SIM + ["--delta", "4", "--n-particles", "20"], "n_particles >= "),
+    ("sim-box-too-small", SIM + ["--delta", "4", "--n-particles", "20"], "--n-particles = 20: box too small"),
+    ("sim-psd-box-too-small", ["simulate", "--lognormal", "10", "0.3", "--n-particles", "20", "--strain", "0.1"],
+     "--n-particles = 20: box too small"),
+    ("sim-psd-delta-out-of-range", ["simulate", "--lognormal", "10", "3", "--strain", "0.1"],
+     "--lognormal: its equivalent bidisperse mixture (delta 1331"),
     # --- simulate: paths -------------------------------------------------------------------------
     ("sim-output-foreign", SIM + ["--output", "mine.nc"], "--output = mine.nc: exists and was not written by susp"),
     ("sim-output-suffix", SIM + ["--output", "o.txt"], "--output = o.txt: the file name must end in .nc"),

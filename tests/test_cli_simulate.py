@@ -32,7 +32,7 @@ def test_simulate_writes_dataset_snapshots_and_summary(tmp_path, capsys):
     (["--alpha", "-0.1"], "--alpha = -0.1"),
     (["--delta", "0.5"], "--delta = 0.5"),
     (["--stress", "-3"], "--stress = -3"),
-    (["--n-particles", "20", "--delta", "4"], "box too small"),
+    (["--n-particles", "20", "--delta", "4"], "--n-particles = 20: box too small"),
     (["--n-particles", "20", "--delta", "4"], "use n_particles >= "),
 ])
 def test_bad_input_one_line_exit_2_no_file(tmp_path, capsys, bad, needle):
@@ -42,3 +42,57 @@ def test_bad_input_one_line_exit_2_no_file(tmp_path, capsys, bad, needle):
     lines = [ln for ln in err.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in err
     assert not out.exists()
+
+
+def test_a_box_too_small_is_refused_before_the_packing_is_built(tmp_path, capsys, monkeypatch):
+    # bad input gets its line before any computation: no packing, no progress bar
+    import susp_cli.sim.engine as engine
+
+    def no_packing(*a, **k):
+        raise AssertionError("the packing was built for a box the engine refuses")
+
+    monkeypatch.setattr(engine, "random_packing", no_packing)
+    out = tmp_path / "job.nc"
+    code, stdout, err = run(SMALL + ["--n-particles", "145", "--delta", "4", "--alpha", "0.25", "--phi", "0.55",
+                                     "--output", str(out)], capsys)
+    assert code == 2 and "--n-particles = 145: box too small" in err and "use n_particles >= 146" in err
+    assert "strain" not in stdout and not out.exists()
+
+
+def test_a_psd_too_wide_for_any_box_is_refused_after_a_bounded_search(monkeypatch):
+    # sigma_ln 3 spans ten decades of radius: the draw's largest sphere grows with N as fast as
+    # the box, so no N the engine allows fits; the search for one must stop at that N and say so
+    # (it once drew ever larger samples without end)
+    import susp_cli.sim.polydisperse as poly
+    from susp_cli.model.psd import lognormal_psd
+    from susp_cli.sim.composition import psd_box_too_small
+
+    draws, real_draw = [], poly.draw_radii
+
+    def counted(radius, volume_fraction, n, seed):
+        draws.append(n)
+        assert len(draws) < 1000 and n <= 200_000, "the search for a box that fits does not stop"
+        return real_draw(radius, volume_fraction, n, seed)
+
+    monkeypatch.setattr(poly, "draw_radii", counted)
+    pp = poly.psd_state_point(lognormal_psd(10, 3.0, n_classes=100))["psd"]
+    why = psd_box_too_small(100, pp.radius, pp.volume_fraction, 0.55, 1)
+    assert why.startswith("box too small") and "every N up to the engine's 200000" in why
+    assert max(draws) == 200_000 and "\n" not in why
+    # a PSD that fits at a larger N is told that N, and it does fit there
+    pp = poly.psd_state_point(lognormal_psd(10, 1.0, n_classes=100))["psd"]
+    why = psd_box_too_small(1000, pp.radius, pp.volume_fraction, 0.55, 1)
+    n_min = int(why.split("use n_particles >= ")[1].split(",")[0])
+    assert n_min > 1000 and psd_box_too_small(n_min, pp.radius, pp.volume_fraction, 0.55, 1) is None
+
+
+@pytest.mark.parametrize("sigma_ln, delta", [("1.5", "45.1"), ("3", "1331")])
+def test_a_psd_whose_equivalent_mixture_the_engine_refuses_is_told_so_naming_the_option(
+        tmp_path, capsys, sigma_ln, delta):
+    out = tmp_path / "job.nc"
+    code, _, err = run(["simulate", "--lognormal", "10", sigma_ln, "--n-particles", "1000", "--strain", "0.01",
+                        "--transient-strain", "0", "--output", str(out)], capsys)
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and not out.exists(), err
+    assert lines[0].startswith(f"Error: --lognormal: its equivalent bidisperse mixture (delta {delta}")
+    assert "delta = " in lines[0] and "[1, 20]" in lines[0]

@@ -139,6 +139,12 @@ def simulate(
         check_range("--n-classes", n_classes, 2, 200)
         point = psd_state_point(_load(psd, lognormal, normal, size_unit, n_classes))
         delta, alpha, psd_params = point["delta"], point["alpha"], point.get("psd")
+        from susp_cli.spec import psd_point_refusal
+
+        # the equivalent mixture must be one the engine takes: say so as the option was typed
+        if why := psd_point_refusal(point):
+            raise InputError(f"{'--psd' if psd is not None else '--lognormal' if lognormal is not None else '--normal'}"
+                             f": {why}")
         if psd_params is not None:
             from susp_cli.sim.composition import psd_box_too_small
 
@@ -158,6 +164,13 @@ def simulate(
                                  lub_regularization=lub_regularization, neighbor_skin=neighbor_skin,
                                  max_steps=max_steps, jam_eta_r=jam_eta_r, jam_strain_window=jam_strain_window,
                                  snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval)
+    if psd_params is None:
+        from susp_cli.sim.composition import box_too_small
+
+        # the engine refuses such a box; say so before the packing is built
+        why = box_too_small(params.n_particles, params.alpha, params.delta, params.phi)
+        if why:
+            raise InputError(f"--n-particles = {params.n_particles}: {why}")
     from susp_cli.sim.solver import BACKENDS, unavailable_reason
 
     if solver != "auto" and solver not in BACKENDS:

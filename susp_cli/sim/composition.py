@@ -125,12 +125,19 @@ def psd_box_too_small(n_particles: int, radius, volume_fraction, phi: float, see
     L, a_max = side_and_max(n_particles)
     if 2.0 * a_max < 0.5 * L:
         return None
+    why = (f"box too small: L = {L:.3g} a_S but contacts of the largest particles drawn (radius {a_max:.3g} a_S) "
+           f"reach {2 * a_max:.3g} a_S (must be < L/2): n_particles = {n_particles} is too few for this PSD at "
+           f"phi = {phi:g}")
+    # the smallest N that fits, searched no further than the engine's largest N: for a PSD
+    # wide enough the draw's largest radius grows with N as fast as L does, and none fits
+    from susp_cli.sim.params import SimParams
+
+    n_cap = next(m.le for m in SimParams.model_fields["n_particles"].metadata if hasattr(m, "le"))
     n_min = n_particles
-    while True:  # L grows like N^(1/3); the draw's largest radius slowly with N
-        n_min = int(n_min * 1.05) + 1
+    while n_min < n_cap:  # L grows like N^(1/3); the draw's largest radius slowly with N
+        n_min = min(int(n_min * 1.05) + 1, n_cap)
         Ln, an = side_and_max(n_min)
         if 2.0 * an < 0.5 * Ln:
-            break
-    return (f"box too small: L = {L:.3g} a_S but contacts of the largest particles drawn (radius {a_max:.3g} a_S) "
-            f"reach {2 * a_max:.3g} a_S (must be < L/2): n_particles = {n_particles} is too few for this PSD at "
-            f"phi = {phi:g}; use n_particles >= {n_min}, or a PSD without its coarsest classes")
+            return f"{why}; use n_particles >= {n_min}, or a PSD without its coarsest classes"
+    return (f"{why}, and so is every N up to the engine's {n_cap} (the PSD spans radii "
+            f"{float(np.min(radius)):.3g} to {float(np.max(radius)):.3g} a_S): use a PSD without its coarsest classes")
