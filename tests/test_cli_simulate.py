@@ -96,3 +96,42 @@ def test_a_psd_whose_equivalent_mixture_the_engine_refuses_is_told_so_naming_the
     assert code == 2 and len(lines) == 1 and not out.exists(), err
     assert lines[0].startswith(f"Error: --lognormal: its equivalent bidisperse mixture (delta {delta}")
     assert "delta = " in lines[0] and "[1, 20]" in lines[0]
+
+
+def test_show_reads_one_jobs_file(tmp_path, capsys):
+    # what `susp simulate` wrote, as `susp show` tells it: the state point, the status and
+    # every steady-state value with its error, the one asked for first
+    out = tmp_path / "job.nc"
+    assert run(SMALL + ["--output", str(out)], capsys)[0] == 0
+    ds = xr.open_dataset(out)
+    code, stdout, _ = run(["show", str(out), "--var", "N1"], capsys)
+    assert code == 0
+    assert "one job, delta 1.4, alpha 0.5, phi 0.5, stress 10 (sigma/sigma0), N = 60, seed 2" in stdout
+    assert "status: ok" in stdout
+    rows = [ln for ln in stdout.splitlines() if ln.startswith("│ ")]
+    first = [c.strip() for c in rows[0].strip("│").split("│")]
+    assert first[0] == "N1" and first[1] == f"{float(ds['N1']):.4g} ± {float(ds['N1_sem']):.2g}"
+    eta = next([c.strip() for c in r.strip("│").split("│")] for r in rows if r.startswith("│ eta_r "))
+    assert eta[1] == f"{float(ds['eta_r']):.4g} ± {float(ds['eta_r_sem']):.2g}" and eta[2] == "eta/eta0"
+    assert not any(r.startswith("│ eta_r_sem ") for r in rows)  # errors stand beside their values
+    assert "eta_r_creep" in stdout.split("left out:")[1]  # NaN for a flowing run: said, not tabulated
+    ds.close()
+    code, _, err = run(["show", str(out), "--var", "bogus"], capsys)
+    assert code == 2 and err.count("\n") == 1 and "--var = bogus: not a summary variable" in err
+
+
+def test_show_of_a_jammed_jobs_file_says_why_it_jammed(capsys):
+    from pathlib import Path
+
+    jobs = Path(__file__).resolve().parent.parent / "docs" / "data" / "claim5" / "jobs"
+    for f in sorted(jobs.glob("*.nc")):
+        with xr.open_dataset(f) as ds:
+            if ds.attrs["status"] == "jammed":
+                reason = ds.attrs["jam_reason"]
+                break
+    else:
+        pytest.skip("no jammed job file shipped")
+    code, stdout, _ = run(["show", str(f)], capsys)
+    assert code == 0 and f"status: jammed ({reason})" in " ".join(stdout.split())
+    eta = next(ln for ln in stdout.splitlines() if ln.startswith("│ eta_r "))
+    assert [c.strip() for c in eta.strip("│").split("│")][1] == "inf"

@@ -146,6 +146,9 @@ def test_dense_frictional_suspension_is_reported_jammed():
     assert st.strain < 1.0
     summary = summarize(p, st)
     assert math.isinf(summary["eta_r"])
+    # no steady flow: its shear rate is 0, as eta_r = stress / shear_rate says (not the
+    # flow of its last samples, which at a jam early in the run is the start-up's)
+    assert summary["shear_rate"] == 0.0
     # the jam test's own numbers: over its window the solvent alone would have sheared
     # jam_eta_r x jam_strain_window, the suspension crept less than the window
     assert 2e3 <= summary["eta_r_creep"] and f"eta_r {summary['eta_r_creep']:.3g} " in sim.jam_reason

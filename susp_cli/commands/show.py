@@ -1,4 +1,4 @@
-"""``susp show results.nc``: a readable summary of a campaign's results.
+"""``susp show results.nc``: a readable summary of a campaign's results (or of one job's file).
 
 The grid, the status counts, and a table of eta_r (or another summary
 variable) averaged over realizations with its standard error, one row per
@@ -41,14 +41,16 @@ def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total
 
 
 def show(
-    results: Annotated[str, typer.Argument(help="results.nc of a campaign (written by `susp run`)",
+    results: Annotated[str, typer.Argument(help="results.nc of a campaign (written by `susp run`), or one "
+                                                "job's file (`susp simulate`, a campaign's jobs/)",
                                            show_default=False, metavar="RESULTS")],
     var: Annotated[str, typer.Option("--var", metavar=TEXT, help="summary variable to tabulate, e.g. "
                                                                  "shear_rate, eta_r_contact_LS, "
                                                                  "frictional_fraction")] = "eta_r",
 ) -> None:
     """Summarise a campaign's results.nc: grid, status counts, and --var (eta_r) with its standard error
-    over realizations, per (delta, alpha, phi) or (psd, phi) and stress."""
+    over realizations, per (delta, alpha, phi) or (psd, phi) and stress.  Given one job's file: its
+    state point, status and every steady-state variable with its error, --var first."""
     from rich.console import Console
     from rich.table import Table
 
@@ -56,6 +58,8 @@ def show(
     from susp_cli.schema import check_results
 
     ds = open_dataset(results, "RESULTS", "a results.nc written by `susp run`")
+    if "params_json" in ds.attrs and not set(results_dims(ds)) <= set(ds.dims):
+        return _show_job(ds, results, var)  # one job's file (susp simulate, a campaign's jobs/)
     check_results(ds, f"RESULTS = {results}", required=("eta_r", "status"))
     dims = results_dims(ds)
     if var not in ds.data_vars or var in ("status", "job_id", "code_version") or set(ds[var].dims) != set(dims):
@@ -133,6 +137,54 @@ def show(
     console.print("±: the larger of the spread over realizations and the jobs' own (blocking) errors pooled; one "
                   "realization: its own error.  A point where any realization jammed is jammed (as `susp plot` "
                   "draws it and `susp fit` counts it); failed and missing runs are left out.", markup=False)
+
+
+def _show_job(ds, path: str, var: str) -> None:
+    """One job's file (``susp simulate`` writes one; a campaign keeps one per job in
+    ``jobs/``): its state point, status and every steady-state summary variable
+    with its standard error (blocking, over the averaging window) and units."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from susp_cli.sim.params import SimParams
+
+    try:
+        params = SimParams.model_validate_json(ds.attrs["params_json"])
+    except ValueError:
+        raise InputError(f"RESULTS = {path}: a job file whose parameters this susp cannot read "
+                         f"(written by susp {ds.attrs.get('code_version', '?')})") from None
+    present = [v for v in SUMMARY_VARS if v in ds.data_vars and ds[v].ndim == 0]
+    if var not in present:
+        raise InputError(f"--var = {var}: not a summary variable of {path}; allowed: {', '.join(present)}")
+    console = Console(highlight=False)
+    if not console.is_terminal:
+        console = Console(highlight=False, width=160)
+    where = (f"PSD {params.psd.name} (equivalent delta {params.delta:.4g}, alpha {params.alpha:.4g})"
+             if params.psd is not None else f"delta {params.delta:g}, alpha {params.alpha:g}")
+    console.print(f"{path}: one job, {where}, phi {params.phi:g}, stress {params.stress:g} (sigma/sigma0), "
+                  f"N = {params.n_particles}, seed {params.seed}, strain {params.strain:g} "
+                  f"({params.transient_strain:g} discarded); susp {ds.attrs.get('code_version', '?')}",
+                  markup=False)
+    status = str(ds.attrs.get("status", ds["status"].values if "status" in ds else "?"))
+    reason = ds.attrs.get("jam_reason", "")
+    console.print(f"status: {status}" + (f" ({reason})" if reason else ""), markup=False)
+    table = Table(title="steady state: value ± standard error", title_justify="left")
+    for col, just in (("variable", "left"), ("value", "right"), ("units", "left"), ("meaning", "left")):
+        table.add_column(col, justify=just)
+    shown = [var] + [v for v in present if v != var and not (v.endswith("_sem") and v[:-4] in present)]
+    undefined = [v for v in shown[1:] if not np.isfinite(float(ds[v].values)) and float(ds[v].values) != np.inf]
+    for v in shown:
+        if v in undefined:
+            continue
+        value = float(ds[v].values)
+        sem_name = f"{v}_sem"
+        text = f"{value:.4g}"
+        if sem_name in ds and math.isfinite(float(ds[sem_name].values)):
+            text += f" ± {float(ds[sem_name].values):.2g}"
+        table.add_row(v, text, display_units(ds[v].attrs), str(ds[v].attrs.get("long_name", "")))
+    console.print(table, markup=False)
+    if undefined:
+        console.print(f"not defined for this run (NaN), left out: {', '.join(undefined)}", markup=False)
 
 
 def register(app: typer.Typer) -> None:

@@ -199,11 +199,6 @@ def _frictional_fraction(c: SteadyState) -> float:
     return float(np.sum(ff[ok] * w[ok]) / np.sum(w[ok])) if ncon > 0 and ok.any() else 0.0
 
 
-def _jammed_shear_rate(c: SteadyState) -> float:
-    last = slice(max(0, len(c.S) - 5), len(c.S))
-    return float(c.dg[last].sum() / c.dt[last].sum())
-
-
 # ----------------------------------------------------------------------------- the table
 
 
@@ -273,8 +268,10 @@ def _default_table() -> list[Observable]:
     return [
         Observable("strain", "1", "strain at the end of the sample", sample=lambda v: v.state.strain),
         Observable("time", "6 pi eta0 a_S^2/F0", "time at the end of the sample", sample=lambda v: v.state.time),
-        Observable("shear_rate", RATE, "steady-state mean shear rate", sample=lambda v: v.g / v.t,
-                   steady=lambda c: c.G / c.T, jammed=_jammed_shear_rate,
+        # jammed: no steady flow, so 0, as eta_r is inf (how fast it still crept at the stop is eta_r_creep)
+        Observable("shear_rate", RATE, "steady-state mean shear rate; 0 if jammed (the creep at the stop: "
+                                       "eta_r_creep)", sample=lambda v: v.g / v.t,
+                   steady=lambda c: c.G / c.T, jammed=lambda c: 0.0,
                    ts_long_name="mean shear rate over the sample"),
         Observable("eta_r", ETA, "relative viscosity sigma/(eta0 shear_rate), steady-state mean; inf if jammed",
                    sample=lambda v: v.stress * v.t / v.g if v.g > 0 else math.inf,
