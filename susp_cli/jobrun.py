@@ -17,7 +17,7 @@ import xarray as xr
 from susp_cli.atomic import atomic_path
 from susp_cli.io.netcdf import write_netcdf
 from susp_cli.provenance import code_version, library_versions
-from susp_cli.schema import SUMMARY_VARS, add_history, cf_header, upgrade_names, var_attrs
+from susp_cli.schema import SUMMARY_VARS, add_history, cf_header, upgrade_dataset, var_attrs
 from susp_cli.sim.box import le_offset
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, SimState, summarize
 from susp_cli.sim.observables import PSD_ONLY_FIELDS, series_vars
@@ -229,7 +229,7 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
     """
     path = Path(path)
     with xr.open_dataset(path) as ds:
-        ds = upgrade_names(ds.load())
+        ds = upgrade_dataset(ds.load())
     if SERIES_COORD in ds.data_vars:  # a file from before the strain was the series' coordinate
         ds = ds.set_coords(SERIES_COORD)
     params = params_from_json(ds.attrs["params_json"])

@@ -182,12 +182,15 @@ RESULT_STRINGS = {
 
 RESULT_VARS = tuple(SUMMARY_VARS)
 # Variables renamed since job files were first written: old name -> new name.
-# Readers of job and results files apply it (``upgrade_names``).
+# Readers of job and results files apply it (``upgrade_dataset``).
 RENAMED_VARS = {"eta_r_contact_lfdem": "eta_r_contact_driven"}
 
 
-def upgrade_names(ds: xr.Dataset) -> xr.Dataset:
-    """A dataset written before a rename, with today's names (also the ``ts_`` series)."""
+def upgrade_dataset(ds: xr.Dataset) -> xr.Dataset:
+    """A job or results dataset written by an older susp, as today's would be:
+    today's names (also the ``ts_`` series), and a jammed run's shear_rate 0
+    (before 2026-12-23 it was the mean of the run's last five samples, which at
+    an early jam is the start-up's flow, beside eta_r = inf)."""
     names = {}
     for old, new in RENAMED_VARS.items():
         for prefix in ("", "ts_"):
@@ -195,7 +198,18 @@ def upgrade_names(ds: xr.Dataset) -> xr.Dataset:
                 names[prefix + old] = prefix + new
         if old + "_sem" in ds.variables and new + "_sem" not in ds.variables:
             names[old + "_sem"] = new + "_sem"
-    return ds.rename(names) if names else ds
+    ds = ds.rename(names) if names else ds
+    if "shear_rate" in ds.data_vars:
+        rate = ds["shear_rate"]
+        if rate.ndim == 0:  # one job's file
+            status = ds["status"].values.item() if "status" in ds.variables else ds.attrs.get("status")
+            if str(status) == "jammed":
+                ds = ds.assign(shear_rate=xr.DataArray(0.0, attrs=rate.attrs))
+        elif "status" in ds.data_vars:  # a results grid
+            jammed = ds["status"].astype(str) == "jammed"
+            if bool(jammed.any()):
+                ds = ds.assign(shear_rate=rate.where(~jammed, 0.0).assign_attrs(rate.attrs))
+    return ds
 # What `susp fit` needs from a results file.
 FIT_REQUIRED = ("eta_r",)
 

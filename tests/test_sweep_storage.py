@@ -186,14 +186,37 @@ def test_old_variable_names_are_read_under_their_new_names():
     contact viscosity) reads with the new name, its time series too."""
     import xarray as xr
 
-    from susp_cli.schema import RENAMED_VARS, upgrade_names
+    from susp_cli.schema import RENAMED_VARS, upgrade_dataset
 
     ds = xr.Dataset({"eta_r_contact_lfdem": ((), 3.0), "ts_eta_r_contact_lfdem": (("sample",), [1.0, 2.0]),
                      "eta_r": ((), 5.0)})
-    up = upgrade_names(ds)
+    up = upgrade_dataset(ds)
     assert RENAMED_VARS["eta_r_contact_lfdem"] == "eta_r_contact_driven"
     assert float(up["eta_r_contact_driven"]) == 3.0 and list(up["ts_eta_r_contact_driven"].values) == [1.0, 2.0]
     assert "eta_r_contact_lfdem" not in up and float(up["eta_r"]) == 5.0
+
+
+def test_a_jammed_run_of_before_reads_with_shear_rate_zero(tmp_path):
+    """Job files of before 2026-12-23 gave a jammed run's shear_rate as the mean of its
+    last samples; read (collected, shown), it is 0, as today's engine writes it and as
+    eta_r = inf says.  Flowing runs keep theirs, in a job file and in a results grid."""
+    import numpy as np
+    import xarray as xr
+
+    from susp_cli.schema import upgrade_dataset
+    from susp_cli.sweep.storage import read_job_summary
+
+    attrs = {"units": "F0/(6 pi eta0 a_S^2)", "long_name": "steady-state mean shear rate"}
+    for status, want in (("jammed", 0.0), ("ok", 0.0917)):
+        job = xr.Dataset({"shear_rate": ((), 0.0917, attrs), "eta_r": ((), np.inf if status == "jammed" else 1090.5),
+                          "status": ((), status)}, attrs={"status": status})
+        up = upgrade_dataset(job)
+        assert float(up["shear_rate"]) == want and up["shear_rate"].attrs == attrs
+        job.to_netcdf(tmp_path / f"{status}.nc")
+        assert read_job_summary(tmp_path / f"{status}.nc").values["shear_rate"] == want
+    grid = xr.Dataset({"shear_rate": (("phi",), [0.5, 0.0917], attrs), "status": (("phi",), ["ok", "jammed"])})
+    up = upgrade_dataset(grid)
+    assert list(up["shear_rate"].values) == [0.5, 0.0] and up["shear_rate"].attrs == attrs
 
 
 def test_results_carry_n_and_the_large_spheres_also_for_job_files_from_before(tmp_path):

@@ -29,9 +29,9 @@ def open_dataset(path, option: str, what: str) -> xr.Dataset:
         raise InputError(f"{option} = {path}: file not found (needs {what})")
     try:
         with xr.open_dataset(p) as ds:
-            from susp_cli.schema import upgrade_names
+            from susp_cli.schema import upgrade_dataset
 
-            return upgrade_names(ds.load())
+            return upgrade_dataset(ds.load())
     except Exception as exc:  # netCDF4/h5 raise many types; the user only needs to know it is unreadable
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"{option} = {path}: not a readable NetCDF file ({msg})") from None

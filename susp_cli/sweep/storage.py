@@ -146,13 +146,13 @@ def read_job_summary(path: str | Path, expected_id: str | None = None) -> JobSum
     import numpy as np
     import xarray as xr
 
-    from susp_cli.schema import SUMMARY_VARS, upgrade_names
+    from susp_cli.schema import SUMMARY_VARS, upgrade_dataset
     from susp_cli.sim.params import params_from_json
     from susp_cli.sweep.grid import job_id
 
     try:
         with xr.open_dataset(path, cache=False) as raw:
-            ds = upgrade_names(raw)
+            ds = upgrade_dataset(raw)
             attrs = dict(ds.attrs)
             if "status" in ds.variables:
                 status = str(np.asarray(ds["status"].values).item())
