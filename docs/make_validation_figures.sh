@@ -21,6 +21,9 @@ susp plot $V2/results.nc --kind flow-curve --alpha 0.25 --per phi -o $F/flow_cur
 susp predict fines --delta 4 --phi-init 0.50 --phi-init 0.55 --stress inf --packing fitted \
     --jamming $V/jamming.nc --plot $F/predict_fines_fitted.png
 susp predict fines --delta 4 --phi-init 0.50 --phi-init 0.55 --stress inf --plot $F/predict_fines_ys.png
+# claim 5 at N = 1000 (issue 10's campaign): eta_r against alpha on both frictional branches
+susp plot docs/data/claim5/results.nc --kind eta-alpha --phi 0.58 --per stress -o $F/claim5_phi058.png
+susp plot docs/data/claim5/results.nc --kind eta-alpha --phi 0.60 --per stress -o $F/claim5_phi060.png
 # Fig. 2 and 2c at N = 1000 (issue 10's campaign), once its job files are in
 G=docs/data/fig2_jamming
 if [ -f $G/results.nc ]; then
