@@ -129,6 +129,19 @@ def test_flow_curves_errorbars_are_realization_sem_and_jammed_are_marked():
     assert "jammed" in [t.get_text() for t in ax.get_legend().get_texts()]
 
 
+def test_the_legend_lists_the_series_in_their_order_also_when_one_only_jammed():
+    # alpha 0.5 at phi 0.6 jammed at every stress too: its entry is a plain line, which
+    # matplotlib would list before the error-bar series; the legend keeps alpha 0, 0.25, 0.5, 1
+    ds = make_results()
+    at = dict(delta=4.0, alpha=0.5, phi=0.6)
+    ds["status"].loc[at] = "jammed"
+    ds["eta_r"].loc[at] = np.inf
+    ax = flow_curves(ds, delta=4, phi=0.6, per="alpha").axes[0]
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    series = [t for t in texts if t.startswith("$\\alpha")]
+    assert series == [f"$\\alpha = {a:g}$" for a in ALPHA]
+
+
 def test_missing_and_failed_points():
     ds = make_results()
     ax = flow_curves(ds, delta=4, phi=0.55, per="alpha").axes[0]

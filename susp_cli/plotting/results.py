@@ -140,6 +140,7 @@ def _plot_series(ax: Axes, x, stats, color, label, marker="o", jammed=True, ls="
         stats = {k: (np.asarray(v)[keep] if np.ndim(v) and np.shape(v) == keep.shape else v) for k, v in stats.items()}
     mean, err = stats["mean"], stats["sem"]
     has_data = bool(np.isfinite(mean).any())
+    ax.__dict__.setdefault("_susp_series", []).append(label)  # the legend keeps the order of the series
     if has_data:
         # error bars where known; points without one are still drawn
         yerr = np.where(np.isfinite(err), err, 0.0)
@@ -192,6 +193,12 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: tuple[int, int] | None =
         else:
             ax.set_ylim(lo, hi + (hi - lo) * frac / (1 - frac))
     handles, labels = ax.get_legend_handles_labels()
+    # matplotlib lists plain lines (a series that only jammed) before error-bar containers:
+    # put the series back in the order they were drawn
+    order = ax.__dict__.get("_susp_series", [])
+    rank = {lab: k for k, lab in enumerate(order)}
+    pairs = sorted(zip(handles, labels), key=lambda hl: rank.get(hl[1], len(order)))
+    handles, labels = [h for h, _ in pairs], [lab for _, lab in pairs]
     handles.append(Line2D([], [], color="0.4", marker="|", ms=7, ls="", mew=0.8))
     if n_real is None:
         labels.append("error bar: s.e.m. over\nrealizations")
