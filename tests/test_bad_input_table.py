@@ -177,6 +177,9 @@ CASES = [
     ("show-missing", ["show", "nope.nc"], "nope.nc"),
     ("show-foreign", ["show", "mine.nc"], "mine.nc"),
     ("show-var", ["show", "results.nc", "--var", "bogus"], "--var = bogus"),
+    ("show-folder", ["show", "other"], "RESULTS = other: a folder, not a file (needs a results.nc written by "
+                                       "`susp run`); in it: other/results.nc"),
+    ("fit-folder", ["fit", "sub"], "RESULTS = sub: a folder, not a file"),
     ("show-psd-var", ["show", "psd_results.nc", "--var", "delta"], "--var = delta: not a summary variable"),
     # --- fit -------------------------------------------------------------------------------------
     ("fit-missing", ["fit", "nope.nc"], "nope.nc"),

@@ -25,6 +25,11 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 def open_dataset(path, option: str, what: str) -> xr.Dataset:
     """Open a NetCDF file fully into memory; InputError naming ``option`` if it is missing or unreadable."""
     p = Path(path)
+    if p.is_dir():
+        # a campaign's output folder: say which file in it is meant
+        inside = [f for f in ("results.nc", "jamming.nc") if (p / f).is_file()]
+        hint = f"; in it: {', '.join(str(p / f) for f in inside)}" if inside else ""
+        raise InputError(f"{option} = {path}: a folder, not a file (needs {what}){hint}")
     if not p.is_file():
         raise InputError(f"{option} = {path}: file not found (needs {what})")
     try:
