@@ -62,7 +62,7 @@ from pydantic.fields import FieldInfo
 
 from susp_cli.errors import InputError
 from susp_cli.sim.composition import box_too_small, min_particles_for_large, psd_box_too_small
-from susp_cli.sim.params import STRESS_ALLOWED, SimParams, check_stress, drop_unset_psd
+from susp_cli.sim.params import N_PARTICLES_MAX, STRESS_ALLOWED, SimParams, check_stress, drop_unset_psd
 
 # Which SimParams fields go where in the spec (each in exactly one place).
 GRID_FIELDS = ("delta", "alpha", "phi", "stress")
@@ -473,7 +473,7 @@ class SweepSpec(_Section):
                                       f"(system.psd[{pt.index}] {pt.name}, phi {_fmt(phi)}, realization {r})")
                         break
             return errors
-        n_max = next(m.le for m in SimParams.model_fields["n_particles"].metadata if hasattr(m, "le"))
+        n_max = N_PARTICLES_MAX
         phis: dict[tuple[float, float], set] = {}  # (delta, alpha) -> every phi a grid runs it at
         for block in self.blocks:
             for d in block.delta:

@@ -130,9 +130,7 @@ def psd_box_too_small(n_particles: int, radius, volume_fraction, phi: float, see
            f"phi = {phi:g}")
     # the smallest N that fits, searched no further than the engine's largest N: for a PSD
     # wide enough the draw's largest radius grows with N as fast as L does, and none fits
-    from susp_cli.sim.params import SimParams
-
-    n_cap = next(m.le for m in SimParams.model_fields["n_particles"].metadata if hasattr(m, "le"))
+    from susp_cli.sim.params import N_PARTICLES_MAX as n_cap
     n_min = n_particles
     while n_min < n_cap:  # L grows like N^(1/3); the draw's largest radius slowly with N
         n_min = min(int(n_min * 1.05) + 1, n_cap)

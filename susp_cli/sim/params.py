@@ -24,6 +24,8 @@ LIMIT_STRESS = 1.0
 # its force and time scales under- or overflow: the limits are 0 and inf.
 STRESS_FINITE_MIN = 1e-6
 STRESS_FINITE_MAX = 1e6
+# the most particles a job may have (the engine's limit, checked by SimParams)
+N_PARTICLES_MAX = 200_000
 STRESS_ALLOWED = (f"must be 0, inf, or a number in [{STRESS_FINITE_MIN:g}, {STRESS_FINITE_MAX:g}] "
                   "(0 and inf, YAML .inf: the frictionless and frictional limits)")
 
@@ -96,7 +98,8 @@ class SimParams(BaseModel):
     psd: Optional[PsdParams] = Field(
         None, description="polydisperse suspension: the size distribution the radii are drawn from; delta and "
                           "alpha are then those of its equivalent bidisperse mixture (for reference) [-]")
-    n_particles: int = Field(500, ge=2, le=200_000, description="number of particles N [1], in [2, 200000]")
+    n_particles: int = Field(500, ge=2, le=N_PARTICLES_MAX,
+                             description=f"number of particles N [1], in [2, {N_PARTICLES_MAX}]")
     seed: int = Field(1, ge=0, description="seed of the initial configuration (and any randomness) [1], >= 0")
 
     # --- contact model ------------------------------------------------------
