@@ -473,7 +473,6 @@ class SweepSpec(_Section):
                                       f"(system.psd[{pt.index}] {pt.name}, phi {_fmt(phi)}, realization {r})")
                         break
             return errors
-        n_max = N_PARTICLES_MAX
         phis: dict[tuple[float, float], set] = {}  # (delta, alpha) -> every phi a grid runs it at
         for block in self.blocks:
             for d in block.delta:
@@ -484,9 +483,9 @@ class SweepSpec(_Section):
                 if (d, a) not in phis:
                     continue
                 n = self.n_particles_for(d, a)
-                if n > n_max:
+                if n > N_PARTICLES_MAX:
                     errors.append(f"system.min_large_spheres = {self.system.min_large_spheres}: needs N = {n} at "
-                                  f"delta {_fmt(d)}, alpha {_fmt(a)}, above the engine's {n_max}; ask for fewer "
+                                  f"delta {_fmt(d)}, alpha {_fmt(a)}, above the engine's {N_PARTICLES_MAX}; ask for fewer "
                                   "large spheres or leave out this alpha")
                     continue
                 why = next(filter(None, (box_too_small(n, a, d, p) for p in sorted(phis[d, a], reverse=True))), None)

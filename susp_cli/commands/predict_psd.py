@@ -25,10 +25,15 @@ from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 from susp_cli.model.psd import mass_fraction_of_phi, phi_of_mass_fraction
 from susp_cli.units import add_physical_variables
 
+def _given(psd, lognormal, normal) -> list[str]:
+    """The size-distribution options given, as typed (--psd, --lognormal, --normal)."""
+    return [name for name, v in (("--psd", psd), ("--lognormal", lognormal), ("--normal", normal)) if v is not None]
+
+
 def _load(psd, lognormal, normal, size_unit, n_classes, option="--psd"):
     from susp_cli.model.psd import lognormal_psd, normal_psd, read_psd_csv
 
-    given = [name for name, v in (("--psd", psd), ("--lognormal", lognormal), ("--normal", normal)) if v is not None]
+    given = _given(psd, lognormal, normal)
     if len(given) != 1:
         raise InputError(("--psd: required, or --lognormal D50 SIGMA_LN or --normal MEAN SD" if not given else
                           f"{given[1]}: give one of --psd, --lognormal, --normal, not several"))

@@ -51,7 +51,6 @@ def show(
     """Summarise a campaign's results.nc: grid, status counts, and --var (eta_r) with its standard error
     over realizations, per (delta, alpha, phi) or (psd, phi) and stress.  Given one job's file: its
     state point, status and every steady-state variable with its error, --var first."""
-    from rich.console import Console
     from rich.table import Table
 
     from susp_cli.model.io import open_dataset
@@ -66,9 +65,7 @@ def show(
         allowed = [v for v in SUMMARY_VARS if v in ds.data_vars]
         raise InputError(f"--var = {var}: not a summary variable of {results}; allowed: {', '.join(allowed)}")
 
-    console = Console(highlight=False)
-    if not console.is_terminal:
-        console = Console(highlight=False, width=160)
+    console = _console()
     attrs = ds.attrs
     console.print(f"[bold]{results}[/bold]: campaign {attrs.get('spec_name', '?')}, written "
                   f"{attrs.get('created', '?')} by susp {attrs.get('code_version', '?')}")
@@ -139,11 +136,18 @@ def show(
                   "draws it and `susp fit` counts it); failed and missing runs are left out.", markup=False)
 
 
+def _console():
+    """Rich console for the tables: 160 columns when not a terminal (a pipe, a file)."""
+    from rich.console import Console
+
+    console = Console(highlight=False)
+    return console if console.is_terminal else Console(highlight=False, width=160)
+
+
 def _show_job(ds, path: str, var: str) -> None:
     """One job's file (``susp simulate`` writes one; a campaign keeps one per job in
     ``jobs/``): its state point, status and every steady-state summary variable
     with its standard error (blocking, over the averaging window) and units."""
-    from rich.console import Console
     from rich.table import Table
 
     from susp_cli.sim.params import SimParams
@@ -156,9 +160,7 @@ def _show_job(ds, path: str, var: str) -> None:
     present = [v for v in SUMMARY_VARS if v in ds.data_vars and ds[v].ndim == 0]
     if var not in present:
         raise InputError(f"--var = {var}: not a summary variable of {path}; allowed: {', '.join(present)}")
-    console = Console(highlight=False)
-    if not console.is_terminal:
-        console = Console(highlight=False, width=160)
+    console = _console()
     where = (f"PSD {params.psd.name} (equivalent delta {params.delta:.4g}, alpha {params.alpha:.4g})"
              if params.psd is not None else f"delta {params.delta:g}, alpha {params.alpha:g}")
     console.print(f"{path}: one job, {where}, phi {params.phi:g}, stress {params.stress:g} (sigma/sigma0), "
@@ -172,13 +174,13 @@ def _show_job(ds, path: str, var: str) -> None:
     for col, just in (("variable", "left"), ("value", "right"), ("units", "left"), ("meaning", "left")):
         table.add_column(col, justify=just)
     shown = [var] + [v for v in present if v != var and not (v.endswith("_sem") and v[:-4] in present)]
-    undefined = [v for v in shown[1:] if not np.isfinite(float(ds[v].values)) and float(ds[v].values) != np.inf]
+    value = {v: float(ds[v].values) for v in shown}
+    undefined = [v for v in shown[1:] if math.isnan(value[v])]
     for v in shown:
         if v in undefined:
             continue
-        value = float(ds[v].values)
         sem_name = f"{v}_sem"
-        text = f"{value:.4g}"
+        text = f"{value[v]:.4g}"
         if sem_name in ds and math.isfinite(float(ds[sem_name].values)):
             text += f" ± {float(ds[sem_name].values):.2g}"
         table.add_row(v, text, display_units(ds[v].attrs), str(ds[v].attrs.get("long_name", "")))

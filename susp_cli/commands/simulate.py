@@ -128,7 +128,7 @@ def simulate(
 
     if psd is not None or lognormal is not None or normal is not None:
         # a polydisperse suspension: delta and alpha are its equivalent bidisperse mixture's
-        from susp_cli.commands.predict_psd import _load
+        from susp_cli.commands.predict_psd import _given, _load
         from susp_cli.errors import check_range
         from susp_cli.sim.polydisperse import psd_state_point
 
@@ -143,8 +143,7 @@ def simulate(
 
         # the equivalent mixture must be one the engine takes: say so as the option was typed
         if why := psd_point_refusal(point):
-            raise InputError(f"{'--psd' if psd is not None else '--lognormal' if lognormal is not None else '--normal'}"
-                             f": {why}")
+            raise InputError(f"{_given(psd, lognormal, normal)[0]}: {why}")
         if psd_params is not None:
             from susp_cli.sim.composition import psd_box_too_small
 
