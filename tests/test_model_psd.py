@@ -167,7 +167,10 @@ def test_export_spellings_read_as_the_plain_csv(tmp_path_factory, data):
     under = read_psd_csv(write(tmp, "Diameter (µm);Undersize (%)\n" + rows(d, passing, ";", ","), "under.csv"))
     over = read_psd_csv(write(tmp, "Size (um)\tOversize (%)\n" + rows(d, 100.0 - passing, "\t"), "over.txt"))
     coarse_first = read_psd_csv(write(tmp, "Size (um),Passing (%)\n" + rows(d[::-1], passing[::-1]), "desc.csv"))
-    for other in (under, over, coarse_first):
+    # words in another order, and ISO 9276's cumulative Q3
+    reordered = read_psd_csv(write(tmp, "Diameter (um),Cumulative % passing\n" + rows(d, passing), "words.csv"))
+    q3 = read_psd_csv(write(tmp, "Size (um)\tQ3 [%]\n" + rows(d, passing, "\t"), "q3.txt"))
+    for other in (under, over, coarse_first, reordered, q3):
         np.testing.assert_allclose(other.radius, cum.radius, rtol=1e-12)
         np.testing.assert_allclose(other.x, cum.x, rtol=1e-9, atol=1e-12)
 
