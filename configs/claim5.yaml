@@ -10,11 +10,13 @@
 #     susp show docs/data/claim5/results.nc
 name: claim5
 system: {n_particles: 1000, mu: 1.0}
-# Two grid lines, run in this order (execution.order: grid): the pure ends
-# first (claim 5 rests on both jamming), then the mixtures.
+# Two grid lines, run in this order, realization 0 of both before realization 1
+# (execution.order: realization): the pure ends first (claim 5 rests on both
+# jamming), then the mixtures; a verdict per point from one realization
+# lands before the repeats.  (Until 2026-12-24 it ran line by line, order: grid.)
 grid:
   - {delta: [4], alpha: [0.0, 1.0], phi: [0.58, 0.60], stress: [100, .inf], realizations: 2}       # pure ends
   - {delta: [4], alpha: [0.25, 0.4, 0.5], phi: [0.58, 0.60], stress: [100, .inf], realizations: 2}  # mixtures
 # samples every 0.05 strain (80 in the average): the job files stay small enough to ship
 run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25, output_interval: 0.05}
-execution: {workers: 2, threads_per_worker: 1, order: grid}
+execution: {workers: 2, threads_per_worker: 1, order: realization}

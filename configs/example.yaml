@@ -66,5 +66,6 @@ execution:                    # where the jobs run; never part of a job's identi
   threads_per_worker: null    # numba threads per worker [1]; null: cores // workers (workers x threads <= cores)
   scheduler: null             # dask scheduler address, e.g. "tcp://10.0.0.5:8786"; null: the local pool
                               # (`susp run --scheduler ...` overrides it; see docs/cluster.md)
-  order: cost                 # which jobs start first after checkpointed ones: cost (costliest first) or
+  order: cost                 # which jobs start first after checkpointed ones: cost (costliest first),
                               # grid (the spec's order, line by line: finished lines can be fitted early)
+                              # or realization (the spec's order, realization 0 of every point first)

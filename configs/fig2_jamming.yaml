@@ -23,9 +23,11 @@
 # `--dry-run` lists N and the large spheres of every job.  Two realizations
 # per point.
 #
-# The jobs run in the order of the lines (execution.order: grid), not
-# costliest first: on a few cores this campaign takes weeks, so each line
-# (one fit) should finish before the next starts.  First delta 4, alpha 0.25
+# The jobs run in the order of the lines, realization 0 of every line before
+# any realization 1 (execution.order: realization), not costliest first: on a
+# few cores this campaign takes weeks, so each line (one fit) should finish
+# before the next starts, and a whole one-realization Fig. 2 can be fitted
+# half-way through, while the repeats run.  First delta 4, alpha 0.25
 # (the paper's quoted phi_J^0 ~ 0.75 and phi_J^mu ~ 0.65), then the pure ends
 # (Yu-Standish at every delta is drawn from them), then alpha 0.25 and 0.5 at
 # every delta, then the rest.  On a cluster, `order: cost` packs the workers
@@ -81,4 +83,4 @@ grid:
   - {delta: [3], alpha: [0.9], phi: [0.475, 0.51, 0.535, 0.555], stress: [.inf], realizations: 2}   # Yu-Standish 0.587
 # samples every 0.05 strain (80 in the average): the job files stay small enough to ship
 run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25, output_interval: 0.05}
-execution: {workers: 2, threads_per_worker: 1, order: grid}
+execution: {workers: 2, threads_per_worker: 1, order: realization}

@@ -255,14 +255,18 @@ class ExecutionSpec(_Section):
                                      description="address of a dask.distributed scheduler, e.g. "
                                                  "'tcp://10.0.0.5:8786'; None: the local process pool")
     # costliest first keeps a pool or cluster busy to the end; a campaign run a
-    # few hours at a time on one core wants whole grid lines (one fit each) done first
-    order: Literal["cost", "grid"] = Field("cost",
+    # few hours at a time on one core wants whole grid lines (one fit each) done first,
+    # or a first pass over every point (one realization) before any point is repeated
+    order: Literal["cost", "grid", "realization"] = Field("cost",
                                            description="order in which jobs start (after those resuming "
                                                        "from a checkpoint): 'cost', costliest first (the "
                                                        "shortest wall time on many workers); 'grid', the "
                                                        "order of the spec, grid line by grid line as "
                                                        "--dry-run lists them (finished lines can be fitted "
-                                                       "while the rest runs)")
+                                                       "while the rest runs); 'realization', realization "
+                                                       "0 of every point in the spec's order, then "
+                                                       "realization 1, and so on (a whole first pass to "
+                                                       "fit before the repeats)")
 
     @field_validator("scheduler")
     @classmethod

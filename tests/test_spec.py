@@ -127,7 +127,7 @@ BAD = [
     (with_("run.seed", -1), "run.seed = -1: must be an integer in [0, inf)"),
     (with_("run.snapshot_interval", 0), "run.snapshot_interval = 0: must be a number in (0, inf) or null"),
     (with_("execution.workers", 0), "execution.workers = 0: must be an integer in [1, 4096] or null"),
-    (with_("execution.order", "fast"), "execution.order = 'fast': must be one of 'cost', 'grid'"),
+    (with_("execution.order", "fast"), "execution.order = 'fast': must be one of 'cost', 'grid', 'realization'"),
     (with_("execution.scheduler", "localhost:8786"),
      "execution.scheduler = 'localhost:8786': must be a dask scheduler address such as tcp://HOST:PORT"),
     # unknown keys, at every level, with the allowed ones and a hint

@@ -199,6 +199,28 @@ def test_second_ctrl_c_stops_running_jobs_which_resume_from_checkpoints(tmp_path
     assert resumed == ckpts
 
 
+def test_order_realization_runs_a_whole_first_pass_before_any_repeat(tmp_path):
+    # two lines, two realizations each: realization 0 of every point (in the spec's order),
+    # then realization 1; a checkpointed realization-1 job still starts first
+    data = {"name": "order", "system": {"n_particles": 60},
+            "grid": [{"delta": [2.0], "alpha": [0.5], "phi": [0.3, 0.35], "stress": [1.0], "realizations": 2},
+                     {"delta": [2.0], "alpha": [0.25], "phi": [0.3], "stress": [1.0, 10.0], "realizations": 2}],
+            "run": {"strain": 0.5, "transient_strain": 0.1}, "execution": {"order": "realization"}}
+    text = yaml.safe_dump(data)
+    spec = parse_spec(yaml.safe_load(text))
+    jobs = expand(spec)
+    assert [j.realization for j in jobs] == [0, 1] * 4  # the grid order repeats each point
+    part_way = jobs[3]                                    # realization 1 of the second point
+    out = tmp_path / "out"
+    (out / "jobs").mkdir(parents=True)
+    (out / "jobs" / f"{part_way.job_id}.ckpt").write_text(json.dumps({"k": 2}))
+    assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
+    started = [i for i, _ in calls(out)]
+    rest = [j for j in jobs if j is not part_way]
+    expected = [part_way] + [j for j in rest if j.realization == 0] + [j for j in rest if j.realization == 1]
+    assert started == [j.job_id for j in expected]
+
+
 @pytest.mark.parametrize("order", ["cost", "grid"])
 def test_jobs_start_in_the_order_the_spec_asks_checkpointed_ones_first(tmp_path, order):
     # the third job of the spec is the costliest (min_large_spheres raises its N ~30-fold);

@@ -137,7 +137,7 @@ class Plan:
     states: dict[str, str]      # job id -> done / checkpoint / failed / todo
     cost: CostModel
     measured: dict[str, float] = field(default_factory=dict)
-    order: str = "cost"         # spec's execution.order: "cost" (costliest first) or "grid"
+    order: str = "cost"         # spec's execution.order: "cost" (costliest first), "grid" or "realization"
 
     def __post_init__(self) -> None:
         by_id = {j.job_id: j for j in self.jobs}
@@ -165,10 +165,13 @@ class Plan:
 
     def to_run(self) -> list[Job]:
         """Unfinished jobs: checkpointed ones first (they are part-way), then the
-        costliest first, or in the spec's order with ``order="grid"``."""
+        costliest first, or in the spec's order with ``order="grid"``, or realization by
+        realization in the spec's order with ``order="realization"``."""
         todo = [j for j in self.jobs if self.states[j.job_id] != "done"]
         if self.order == "grid":  # self.jobs is in spec order; sorted() is stable
             return sorted(todo, key=lambda j: self.states[j.job_id] != "checkpoint")
+        if self.order == "realization":
+            return sorted(todo, key=lambda j: (self.states[j.job_id] != "checkpoint", j.realization))
         return sorted(todo, key=lambda j: (self.states[j.job_id] != "checkpoint", -self.seconds(j)))
 
 
@@ -245,9 +248,11 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     console.print(f"done: {counts['done']}, to resume from a checkpoint: {counts['checkpoint']}, "
                   f"to retry (failed): {counts['failed']}, to run: {counts['todo']}")
     console.print(f"cost model: {p.describe_cost()}")
-    console.print("start order: " + ("checkpointed jobs, then the spec's order (execution.order: grid)"
-                                     if p.order == "grid" else
-                                     "checkpointed jobs, then the costliest first (execution.order: cost)"))
+    console.print("start order: checkpointed jobs, then " + {
+        "grid": "the spec's order (execution.order: grid)",
+        "realization": "realization 0 of every point in the spec's order, then realization 1, ... "
+                       "(execution.order: realization)",
+        "cost": "the costliest first (execution.order: cost)"}[p.order])
     if not todo:
         console.print("nothing to run: every job is done (susp run rebuilds results.nc)")
     elif scheduler:
