@@ -69,6 +69,16 @@ def test_messages_name_the_options(tmp_path, capsys, extra, needle):
     assert folder_hash(tmp_path) == before
 
 
+def test_a_short_run_without_transient_strain_names_the_default_and_the_range(tmp_path, capsys):
+    """--strain 0.5 alone: the default --transient-strain (2) is what stands in the way; say so."""
+    short = B[:B.index("--transient-strain")] + ["--strain", "0.5"]  # B's --strain 0.1 is overridden
+    code, _, err = run(short + ["--output", str(tmp_path / "o.nc")], capsys)
+    assert code == 2
+    one_line(err, "--strain = 0.5: must exceed --transient-strain, the strain discarded before averaging "
+                  "(2 by default); give --transient-strain in [0, 0.5)")
+    assert not any(tmp_path.iterdir())
+
+
 @pytest.mark.parametrize("case", ["precious", "same-as-output", "other-run", "strain-inf", "kn-huge", "kn-inf",
                                   "output-is-dir", "snapshot-png-nodir", "checkpoint-nodir"])
 def test_bad_paths_and_numbers_one_line_exit_2_nothing_touched(tmp_path, capsys, case):
@@ -266,8 +276,9 @@ def test_simulate_takes_every_parameter_a_spec_takes():
     missing = sorted(set(SimParams.model_fields) - set(sig))
     assert not missing, missing
     for name, field in SimParams.model_fields.items():
-        if name in ("delta", "alpha"):
-            # left out with --psd (the size distribution sets them): None, showing the field's default
+        if name in ("delta", "alpha", "transient_strain"):
+            # left out with --psd (the size distribution sets them), or (transient_strain) so that a
+            # short run can name the default it collides with: None, showing the field's default
             import typing
 
             opt = typing.get_type_hints(simulate, include_extras=True)[name].__metadata__[0]

@@ -75,7 +75,7 @@ def simulate(
     stress: Annotated[float, _opt("stress")] = F["stress"].default,
     n_particles: Annotated[int, _opt("n_particles")] = F["n_particles"].default,
     strain: Annotated[float, _opt("strain")] = F["strain"].default,
-    transient_strain: Annotated[float, _opt("transient_strain")] = F["transient_strain"].default,
+    transient_strain: Annotated[Optional[float], _opt_default("transient_strain")] = None,
     seed: Annotated[int, _opt("seed")] = F["seed"].default,
     mu: Annotated[float, _opt("mu")] = F["mu"].default,
     kn: Annotated[Optional[float], typer.Option(
@@ -154,6 +154,11 @@ def simulate(
         psd_params = None
         if size_unit is not None:
             raise InputError("--size-unit: only with --psd, --lognormal or --normal")
+    if transient_strain is None and math.isfinite(strain) and 0 < strain <= F["transient_strain"].default:
+        # the user asked for a short run without choosing what to discard: name what they typed
+        raise InputError(f"--strain = {strain:g}: must exceed --transient-strain, the strain discarded before "
+                         f"averaging ({F['transient_strain'].default:g} by default); give --transient-strain "
+                         f"in [0, {strain:g})")
     params = params_from_options(psd=psd_params, delta=delta, alpha=alpha, phi=phi, stress=stress, n_particles=n_particles,
                                  strain=strain, transient_strain=transient_strain, seed=seed, mu=mu, kn=kn,
                                  target_overlap=target_overlap, output_interval=output_interval,
