@@ -389,8 +389,13 @@ class SweepSpec(_Section):
             errors.append(f"system.max_particles = {self.system.max_particles}: bounds the N that "
                           "system.min_large_spheres asks for; set system.min_large_spheres too, or leave it out")
         if self.run.transient_strain >= self.run.strain:
-            errors.append(f"run.transient_strain = {_fmt(self.run.transient_strain)}: must be < run.strain "
-                          f"= {_fmt(self.run.strain)}")
+            if "transient_strain" in self.run.model_fields_set:
+                errors.append(f"run.transient_strain = {_fmt(self.run.transient_strain)}: must be < run.strain "
+                              f"= {_fmt(self.run.strain)}")
+            else:  # a short run that left the default in place: name the key written
+                errors.append(f"run.strain = {_fmt(self.run.strain)}: must exceed run.transient_strain, the strain "
+                              f"discarded before averaging ({_fmt(self.run.transient_strain)} by default); give "
+                              f"run.transient_strain in [0, {_fmt(self.run.strain)})")
         for d in self.system.n_particles_by_delta:
             if d not in self.grid.delta:
                 errors.append(f"system.n_particles_by_delta.{_fmt(d)}: not in grid.delta "

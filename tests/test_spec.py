@@ -124,6 +124,8 @@ BAD = [
     (with_("system.n_particles_by_delta", {4: 100}), "system.n_particles_by_delta.4 = 100: L = 12.4 a_S"),
     (with_("system", 5), "system = 5: must be a mapping with keys n_particles"),
     (with_("run", {"strain": 1, "transient_strain": 2}), "run.transient_strain = 2: must be < run.strain = 1"),
+    (with_("run", {"strain": 1}), "run.strain = 1: must exceed run.transient_strain, the strain discarded before "
+                                  "averaging (2 by default); give run.transient_strain in [0, 1)"),
     (with_("run.seed", -1), "run.seed = -1: must be an integer in [0, inf)"),
     (with_("run.snapshot_interval", 0), "run.snapshot_interval = 0: must be a number in (0, inf) or null"),
     (with_("execution.workers", 0), "execution.workers = 0: must be an integer in [1, 4096] or null"),
