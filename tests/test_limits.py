@@ -109,6 +109,29 @@ def test_finite_stress_approaches_its_limit(limit, finite):
     assert hi["eta_r"] - lo["eta_r"] > 2.0 * math.hypot(hi["eta_r_sem"], lo["eta_r_sem"])
 
 
+def test_automatic_stiffness_at_a_small_stress_is_the_frictionless_limit():
+    """The public path (automatic k_n) at stress 1e-3, where every contact force is far below
+    F0, is the frictionless limit run in other units: the same stiffness ratio sigma/k_n, so the
+    same trajectory, eta_r and split into hydrodynamic and contact parts, not just an eta_r
+    within the errors.  A stiffness floor in F0 units (k_n >= 10 whatever the stress) made such
+    a run 100 times stiffer than the limit, its overlaps ~0 and its contact share of eta_r 4-6
+    times the limit's, a jump in every decomposed observable between stress 0.1 and 0."""
+    kw = dict(delta=2.0, alpha=0.5, phi=0.5, n_particles=60, seed=3, strain=0.2, transient_strain=0.1,
+              output_interval=0.01, target_overlap=0.03)
+    solver = double_precision_backend()
+    res = {}
+    for stress in (0.0, 1e-3):
+        p = SimParams(stress=stress, **kw)
+        st = Simulation(p, solver=solver).run()
+        res[stress] = (st, summarize(p, st))
+    (st0, lim), (st1, fin) = res[0.0], res[1e-3]
+    assert _contacts_seen(st0) > 0 and fin["frictional_fraction"] == 0.0
+    assert fin["stress_over_kn"] == pytest.approx(lim["stress_over_kn"], rel=1e-9)
+    for key in ("eta_r", "eta_r_hydro", "eta_r_contact", "mean_max_overlap", "contacts_per_particle"):
+        assert fin[key] == pytest.approx(lim[key], rel=1e-6, abs=1e-9), key
+    np.testing.assert_allclose(st1.pos, st0.pos, atol=1e-8)
+
+
 @pytest.mark.parametrize("stress", [0.0, math.inf])
 def test_limits_are_size_invariant(stress):
     """alpha 0 (all spheres of radius delta) and alpha 1 (all of radius 1)

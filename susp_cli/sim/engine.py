@@ -266,10 +266,13 @@ class SimState:
 def initial_kn(params: SimParams) -> float:
     """The fixed k_n, or the automatic choice's starting value [F0/a_S^2].
 
-    About 100 x stress: LF_DEM practice (1e4 at stress 100, 2e5 at 1885 for
-    delta 4, phi 0.55), since contact forces scale with the stress.
+    100 x stress: LF_DEM practice (1e4 at stress 100, 2e5 at 1885 for
+    delta 4, phi 0.55), since contact forces scale with the stress.  No floor
+    in F0 units: below stress 0.1 a floor would make the contacts stiffer
+    relative to the stress the lower it goes, so that a small stress would not
+    tend to the frictionless limit in its overlaps and its contact share.
     """
-    return float(params.kn) if params.kn is not None else max(10.0, 100.0 * params.stress_sim)
+    return float(params.kn) if params.kn is not None else 100.0 * params.stress_sim
 
 
 def initial_state(params: SimParams) -> SimState:
