@@ -53,6 +53,17 @@ def test_predict_fines_as_in_the_issue(tmp_path, capsys):
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
 
 
+def test_a_path_jammed_everywhere_says_so_without_nan(capsys):
+    """phi_init 0.7 is above every phi_J along the path: the summary row says jammed, '-' and
+    nowhere, not a NaN where the lowest eta_r would be."""
+    code, stdout, err = run(["predict", "fines", "--phi-init", 0.7, "--stress", 100], capsys)
+    assert code == 0, err
+    row = next(ln for ln in stdout.splitlines() if ln.strip("│ ").startswith("0.7 "))
+    cells = [c.strip() for c in row.strip("│").split("│")]
+    assert cells == ["0.7", "100", "jammed", "jammed", "-", "-", "-", "nowhere"], cells
+    assert "nan" not in stdout.lower()
+
+
 def test_predict_coarse_only_raises(tmp_path, capsys):
     out = tmp_path / "coarse.nc"
     code, stdout, err = run(["predict", "coarse", "--phi-init", 0.45, "--phi-init", 0.57, "--stress", 0,

@@ -166,6 +166,11 @@ def _fmt_eta(x: float) -> str:
     return f"{x:.4g}"
 
 
+def _fmt_at(x: float, digits: int) -> str:
+    """Where the lowest eta_r lies (alpha, x_add or phi there): '-' where nothing flows."""
+    return "-" if math.isnan(x) else f"{x:.{digits}f}"
+
+
 def _fmt_stress(s: float) -> str:
     return "inf" if math.isinf(s) else f"{s:.4g}"
 
@@ -232,7 +237,7 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
         cells += [_fmt_eta(r["eta_start"]), _fmt_eta(r["eta_min"])]
         if units.eta0_pa_s:
             cells += [_fmt_si(float(units.eta_pa_s(r["eta_start"]))), _fmt_si(float(units.eta_pa_s(r["eta_min"])))]
-        summary.add_row(*cells, f"{r['alpha_min']:.3f}", f"{r['phi_min']:.4f}",
+        summary.add_row(*cells, _fmt_at(r["alpha_min"], 3), _fmt_at(r["phi_min"], 4),
                         "-" if math.isnan(r["reduction"]) else ("inf" if math.isinf(r["reduction"])
                                                                 else f"{r['reduction']:.3g}x"),
                         "nowhere" if math.isnan(lo) else f"[{lo:.3f}, {hi:.3f}]")

@@ -18,7 +18,7 @@ from susp_cli.commands.options import (FLOAT, INTEGER, PATH, Eta0Opt, LognormalO
                                       SizeUnitOpt)
 from susp_cli.commands.predict import (DEFAULT_PHI_INIT, EXTRA_COMMANDS, MAX_POINTS, JammingOpt, OutputOpt,
                                        PackingOpt, PathOpt, PhiInitOpt, PhiJ0Opt, PhiJmuOpt, PlotOpt, StressOpt,
-                                       YSOpt, _attrs, _console, _fmt_eta, _fmt_stress, _validate_common,
+                                       YSOpt, _attrs, _console, _fmt_at, _fmt_eta, _fmt_stress, _validate_common,
                                        _write_outputs, build_model, stress_grid)
 from susp_cli.errors import InputError, check_range
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
@@ -252,7 +252,7 @@ def _addition(model, first, second, p0s, stresses, n_add, path, units, output, p
         lo, hi = r["x_add_flow"]
         red = r["reduction"]
         summary.add_row(f"{r['phi_init']:.3g}", _fmt_stress(r["stress"]), _fmt_eta(r["eta_start"]),
-                        _fmt_eta(r["eta_min"]), f"{r['x_add_min']:.3f}", f"{r['phi_min']:.4f}",
+                        _fmt_eta(r["eta_min"]), _fmt_at(r["x_add_min"], 3), _fmt_at(r["phi_min"], 4),
                         "-" if math.isnan(red) else ("inf" if math.isinf(red) else f"{red:.3g}x"),
                         "nowhere" if math.isnan(lo) else f"[{lo:.3f}, {hi:.3f}]")
     console.print(summary)
