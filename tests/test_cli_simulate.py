@@ -100,8 +100,10 @@ def test_a_psd_whose_equivalent_mixture_the_engine_refuses_is_told_so_naming_the
 
 def test_show_reads_one_jobs_file(tmp_path, capsys):
     # what `susp simulate` wrote, as `susp show` tells it: the state point, the status and
-    # every steady-state value with its error, the one asked for first
-    out = tmp_path / "job.nc"
+    # every steady-state value with its error, the one asked for first; the header is one line
+    # even where the path is long (a campaign's jobs/ folder deep in a project tree)
+    out = tmp_path / ("a_long_project_folder_name_" * 3) / "job.nc"
+    out.parent.mkdir()
     assert run(SMALL + ["--output", str(out)], capsys)[0] == 0
     ds = xr.open_dataset(out)
     code, stdout, _ = run(["show", str(out), "--var", "N1"], capsys)

@@ -68,7 +68,7 @@ def show(
     console = _console()
     attrs = ds.attrs
     console.print(f"[bold]{results}[/bold]: campaign {attrs.get('spec_name', '?')}, written "
-                  f"{attrs.get('created', '?')} by susp {attrs.get('code_version', '?')}")
+                  f"{attrs.get('created', '?')} by susp {attrs.get('code_version', '?')}", soft_wrap=True)
     grid = Table(title="grid", title_justify="left", show_header=True)
     grid.add_column("dimension")
     grid.add_column("n", justify="right")
@@ -166,10 +166,10 @@ def _show_job(ds, path: str, var: str) -> None:
     console.print(f"{path}: one job, {where}, phi {params.phi:g}, stress {params.stress:g} (sigma/sigma0), "
                   f"N = {params.n_particles}, seed {params.seed}, strain {params.strain:g} "
                   f"({params.transient_strain:g} discarded); susp {ds.attrs.get('code_version', '?')}",
-                  markup=False)
+                  markup=False, soft_wrap=True)  # one line whatever the path's length, for grep
     status = str(ds.attrs.get("status", ds["status"].values if "status" in ds else "?"))
     reason = ds.attrs.get("jam_reason", "")
-    console.print(f"status: {status}" + (f" ({reason})" if reason else ""), markup=False)
+    console.print(f"status: {status}" + (f" ({reason})" if reason else ""), markup=False, soft_wrap=True)
     table = Table(title="steady state: value ± standard error", title_justify="left")
     for col, just in (("variable", "left"), ("value", "right"), ("units", "left"), ("meaning", "left")):
         table.add_column(col, justify=just)
@@ -186,7 +186,8 @@ def _show_job(ds, path: str, var: str) -> None:
         table.add_row(v, text, display_units(ds[v].attrs), str(ds[v].attrs.get("long_name", "")))
     console.print(table, markup=False)
     if undefined:
-        console.print(f"not defined for this run (NaN), left out: {', '.join(undefined)}", markup=False)
+        console.print(f"not defined for this run (NaN), left out: {', '.join(undefined)}", markup=False,
+                      soft_wrap=True)
 
 
 def register(app: typer.Typer) -> None:
