@@ -214,11 +214,20 @@ def test_order_realization_runs_a_whole_first_pass_before_any_repeat(tmp_path):
     out = tmp_path / "out"
     (out / "jobs").mkdir(parents=True)
     (out / "jobs" / f"{part_way.job_id}.ckpt").write_text(json.dumps({"k": 2}))
+    # --dry-run lists them in the order they will start, numbered
+    from susp_cli.sweep.runner import dry_run
+
+    buf = io.StringIO()
+    assert dry_run(spec, out, workers=1, console=Console(file=buf, width=250)) == 0
+    rows = [[c.strip() for c in ln.strip("│").split("│")] for ln in buf.getvalue().splitlines()
+            if ln.startswith("│")]
+    listed = [(r[0], r[1]) for r in rows]
     assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
     started = [i for i, _ in calls(out)]
     rest = [j for j in jobs if j is not part_way]
     expected = [part_way] + [j for j in rest if j.realization == 0] + [j for j in rest if j.realization == 1]
     assert started == [j.job_id for j in expected]
+    assert listed == [(str(k), i) for k, i in enumerate(started, 1)]
 
 
 @pytest.mark.parametrize("order", ["cost", "grid"])

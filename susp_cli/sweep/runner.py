@@ -225,12 +225,17 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     # a campaign over PSDs: the PSD's name, then its equivalent bidisperse delta and alpha
     comp = ("psd", "delta_eq", "alpha_eq") if spec.is_psd else ("delta", "alpha")
     sizes = ("N",) if spec.is_psd else ("N", "large")  # large: the box's large spheres (species_counts)
-    for col in ("job id", *comp, "phi", "stress", "r", "seed", *sizes, "state", "estimate"):
+    for col in ("start", "job id", *comp, "phi", "stress", "r", "seed", *sizes, "state", "estimate"):
         table.add_column(col, justify="right" if col not in ("job id", "state", "psd") else "left")
-    shown = p.jobs if len(p.jobs) <= DRY_RUN_ROWS else p.jobs[:DRY_RUN_ROWS]
+    # in the order the runner starts them (execution.order), the finished ones after
+    todo = p.to_run()
+    start = {j.job_id: k for k, j in enumerate(todo, 1)}
+    ordered = todo + [j for j in p.jobs if j.job_id not in start]
+    shown = ordered[:DRY_RUN_ROWS]
+    table.caption = "in the order they start, finished jobs last"
     if len(shown) < len(p.jobs):
-        table.caption = (f"the first {len(shown)} of {len(p.jobs)} jobs; the counts and the estimate below "
-                         "cover them all")
+        table.caption += (f"; the first {len(shown)} of {len(p.jobs)} jobs (the counts and the estimate below "
+                          "cover them all)")
     for j in shown:
         state = p.states[j.job_id]
         label = {"done": "done", "checkpoint": "resume (checkpoint)", "failed": "retry (failed before)",
@@ -239,10 +244,9 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
         cells = ((j.psd, f"{j.delta:.4g}", f"{j.alpha:.4g}") if spec.is_psd else (f"{j.delta:g}", f"{j.alpha:g}"))
         n = (str(j.params.n_particles),) if spec.is_psd else (
             str(j.params.n_particles), str(species_counts(j.params.n_particles, j.alpha, j.delta)[1]))
-        table.add_row(j.job_id, *cells, f"{j.phi:g}", f"{j.stress:g}", str(j.realization),
-                      str(j.params.seed), *n, label, est)
+        table.add_row(str(start.get(j.job_id, "-")), j.job_id, *cells, f"{j.phi:g}", f"{j.stress:g}",
+                      str(j.realization), str(j.params.seed), *n, label, est)
     console.print(table)
-    todo = p.to_run()
     counts = {s: sum(1 for v in p.states.values() if v == s) for s in ("done", "checkpoint", "failed", "todo")}
     cpu = sum(p.seconds(j) for j in todo)
     console.print(f"done: {counts['done']}, to resume from a checkpoint: {counts['checkpoint']}, "
