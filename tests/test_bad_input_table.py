@@ -173,6 +173,11 @@ CASES = [
     ("run-workers", ["run", "good.yaml", "--workers", "0"], "--workers = 0: must be an integer >= 1"),
     ("run-scheduler", ["run", "good.yaml", "--scheduler", "nonsense"], "--scheduler = nonsense"),
     ("run-collect-dry", ["run", "good.yaml", "--collect", "--dry-run"], "--collect: cannot be combined with --dry-run"),
+    # a mistyped campaign folder is not made: nothing to collect there
+    ("run-collect-nowhere", ["run", "good.yaml", "--collect", "-o", "typo"],
+     "--output = typo: no campaign there (no jobs/ folder), nothing for --collect to read"),
+    ("run-resummarize-workers", ["run", "good.yaml", "--resummarize", "--workers", "2", "-o", "fresh"],
+     "--resummarize: runs no jobs, so --workers and --scheduler do not apply"),
     # --- show ------------------------------------------------------------------------------------
     ("show-missing", ["show", "nope.nc"], "nope.nc"),
     ("show-foreign", ["show", "mine.nc"], "mine.nc"),

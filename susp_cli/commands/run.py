@@ -102,6 +102,15 @@ def run(
     out = Path(output) if output is not None else runner.default_output(sweep)
     if out.exists() and not out.is_dir():
         raise InputError(f"--output = {out}: exists and is not a folder")
+    for flag, on in (("--collect", collect), ("--resummarize", resummarize)):
+        if on and dry_run:
+            raise InputError(f"{flag}: cannot be combined with --dry-run (--dry-run writes nothing)")
+        if on and (workers is not None or scheduler is not None):
+            raise InputError(f"{flag}: runs no jobs, so --workers and --scheduler do not apply")
+        # they read a campaign's job files; a folder that holds none is a mistyped path, not one to make
+        if on and not (out / "jobs").is_dir():
+            raise InputError(f"--output = {out}: no campaign there (no jobs/ folder), nothing for {flag} to "
+                             "read; give the folder that `susp run` wrote for this spec")
     made = not dry_run and not out.exists()
     if made:
         # the runner's first act; done here so a folder that cannot be made is bad input (exit 2)
@@ -112,11 +121,6 @@ def run(
     console = Console(highlight=False)
     if not console.is_terminal:
         console = Console(highlight=False, width=160)
-    for flag, on in (("--collect", collect), ("--resummarize", resummarize)):
-        if on and dry_run:
-            raise InputError(f"{flag}: cannot be combined with --dry-run (--dry-run writes nothing)")
-        if on and (workers is not None or scheduler is not None):
-            raise InputError(f"{flag}: runs no jobs, so --workers and --scheduler do not apply")
     try:
         if dry_run:
             code = runner.dry_run(sweep, out, workers=workers, scheduler=scheduler, console=console)
