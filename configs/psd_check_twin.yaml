@@ -22,3 +22,5 @@ run:
   strain: 6
   transient_strain: 2
   seed: 1
+# one numba thread per job, as the other campaigns here run beside each other on two cores
+execution: {workers: 2, threads_per_worker: 1}
