@@ -15,7 +15,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from susp_cli.commands.options import FLOAT, PATH
+from susp_cli.commands.options import FLOAT, PATH, table_console
 from susp_cli.errors import InputError
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 
@@ -46,7 +46,6 @@ def fit(
     weighted least squares; phi_J = -a/b, with its standard error and the number of flowing
     points used.  Jammed points bound phi_J from above.
     """
-    from rich.console import Console
     from rich.table import Table
 
     from susp_cli.model.fit import add_yu_standish, fit_jamming, yu_standish_deviation, yu_standish_from_endpoints
@@ -79,9 +78,7 @@ def fit(
         ys = yu_standish_from_endpoints(jam, "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))
         fig = jamming_points(jam, ys=ys, ys_label="Yu-Standish (1991)")
 
-    console = Console()
-    if not console.is_terminal:
-        console = Console(width=140)
+    console = table_console(140)
     t = Table(title=f"susp fit {results}: eta_r = (1 - phi/phi_J)^-2 per ({', '.join(comp)})",
               caption=(f"phi_J^0 from the {jam.attrs['low_branch']}, phi_J^mu from the {jam.attrs['high_branch']} "
                        "(stress sigma/sigma0); n = flowing phi values used"),

@@ -67,3 +67,12 @@ SizeUnitOpt = Annotated[Optional[str], typer.Option(
          "and for --lognormal/--normal, default um)")]
 NClassesOpt = Annotated[int, typer.Option("--n-classes", metavar=INTEGER,
                                           help="size classes of --lognormal/--normal, in [2, 200]")]
+
+
+def table_console(width: int = 160):
+    """The rich console every command prints its tables to: the terminal's width in a terminal,
+    ``width`` columns where the output goes to a pipe or a file (rich's 80 would wrap the tables)."""
+    from rich.console import Console
+
+    console = Console(highlight=False)
+    return console if console.is_terminal else Console(highlight=False, width=width)

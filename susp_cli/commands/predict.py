@@ -15,7 +15,7 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
-from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, Eta0Opt, Sigma0Opt, choices
+from susp_cli.commands.options import FLOAT, INTEGER, PATH, TEXT, Eta0Opt, Sigma0Opt, choices, table_console
 from susp_cli.errors import InputError, check_range
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU, YS_CONSTANTS, YS_DEFAULT
 from susp_cli.units import PhysicalUnits, add_physical_variables
@@ -152,10 +152,7 @@ def _attrs(packing, phi_j0, phi_jmu, jamming, ys_constants) -> dict:
 
 
 def _console():
-    from rich.console import Console
-
-    console = Console()
-    return console if console.is_terminal else Console(width=140)
+    return table_console(140)
 
 
 def _fmt_eta(x: float) -> str:

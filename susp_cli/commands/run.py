@@ -13,7 +13,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from susp_cli.commands.options import INTEGER, PATH
+from susp_cli.commands.options import INTEGER, PATH, table_console
 from susp_cli.errors import InputError
 
 HELP = """Run a campaign: every (delta, alpha, phi, stress, realization) of the spec's grid is one job.
@@ -86,8 +86,6 @@ def run(
                               "time series with this version of susp (e.g. after a change of the error "
                               "estimate), rewrite the job files atomically, then rebuild results.nc")] = False,
 ) -> None:
-    from rich.console import Console
-
     from susp_cli.spec import SCHEDULER_RE, load_spec
     from susp_cli.sweep import runner
 
@@ -118,9 +116,7 @@ def run(
             out.mkdir(parents=True)
         except OSError as exc:
             raise InputError(f"--output = {out}: cannot create the folder: {exc.strerror or exc}") from None
-    console = Console(highlight=False)
-    if not console.is_terminal:
-        console = Console(highlight=False, width=160)
+    console = table_console()
     try:
         if dry_run:
             code = runner.dry_run(sweep, out, workers=workers, scheduler=scheduler, console=console)

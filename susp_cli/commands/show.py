@@ -19,7 +19,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from susp_cli.commands.options import TEXT
+from susp_cli.commands.options import TEXT, table_console
 from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
 from susp_cli.schema import NOT_IN_GRID, PSD_VARS, STATUS_VALUES, SUMMARY_VARS, composition_dims, display_units, results_dims
@@ -65,7 +65,7 @@ def show(
         allowed = [v for v in SUMMARY_VARS if v in ds.data_vars]
         raise InputError(f"--var = {var}: not a summary variable of {results}; allowed: {', '.join(allowed)}")
 
-    console = _console()
+    console = table_console()
     attrs = ds.attrs
     console.print(f"[bold]{results}[/bold]: campaign {attrs.get('spec_name', '?')}, written "
                   f"{attrs.get('created', '?')} by susp {attrs.get('code_version', '?')}", soft_wrap=True)
@@ -136,14 +136,6 @@ def show(
                   "draws it and `susp fit` counts it); failed and missing runs are left out.", markup=False)
 
 
-def _console():
-    """Rich console for the tables: 160 columns when not a terminal (a pipe, a file)."""
-    from rich.console import Console
-
-    console = Console(highlight=False)
-    return console if console.is_terminal else Console(highlight=False, width=160)
-
-
 def _show_job(ds, path: str, var: str) -> None:
     """One job's file (``susp simulate`` writes one; a campaign keeps one per job in
     ``jobs/``): its state point, status and every steady-state summary variable
@@ -160,7 +152,7 @@ def _show_job(ds, path: str, var: str) -> None:
     present = [v for v in SUMMARY_VARS if v in ds.data_vars and ds[v].ndim == 0]
     if var not in present:
         raise InputError(f"--var = {var}: not a summary variable of {path}; allowed: {', '.join(present)}")
-    console = _console()
+    console = table_console()
     where = (f"PSD {params.psd.name} (equivalent delta {params.delta:.4g}, alpha {params.alpha:.4g})"
              if params.psd is not None else f"delta {params.delta:g}, alpha {params.alpha:g}")
     console.print(f"{path}: one job, {where}, phi {params.phi:g}, stress {params.stress:g} (sigma/sigma0), "

@@ -67,7 +67,8 @@ _FRACTION_ALIASES = {
     "oversize_percent": "cumulative_retained_percent", "cumulative_oversize_percent": "cumulative_retained_percent",
     "volume_over_percent": "cumulative_retained_percent",
 }
-# the same headers with their words in any order ("Cumulative % passing", "Percent passing")
+# matched by their words in any order ("Cumulative % passing", "Percent passing"); no two aliases
+# of different kinds share their words
 _FRACTION_WORDS = {frozenset(key.split("_")): kind for key, kind in _FRACTION_ALIASES.items()}
 # ISO 9276-1's capital Q3 is the cumulative volume distribution (undersize); lower-case q3 is
 # its density per unit log size, which is not a per-class fraction and stays refused.
@@ -87,8 +88,7 @@ def _fraction_kind(name: str) -> str | None:
     """Which of FRACTION_COLUMNS an export's fraction header is, or None if it is none of them."""
     if _Q3_PERCENT.match(name):
         return "cumulative_percent"
-    key = _header_key(name)
-    return _FRACTION_ALIASES.get(key, _FRACTION_WORDS.get(frozenset(key.split("_"))))
+    return _FRACTION_WORDS.get(frozenset(_header_key(name).split("_")))
 
 
 def normalise_unit(unit: str, where: str) -> str:
@@ -344,8 +344,8 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
         if m:
             kind = "radius" if m.group(1).lower() == "radius" else "diameter"
             size_cols.append((col, kind, m.group(2)))
-        elif _fraction_kind(name) is not None:
-            frac_cols.append((col, _fraction_kind(name)))
+        elif (frac := _fraction_kind(name)) is not None:
+            frac_cols.append((col, frac))
         else:
             other.append(name)
     need = ("columns: diameter_UNIT or radius_UNIT, and one of " + ", ".join(FRACTION_COLUMNS))

@@ -168,11 +168,11 @@ class Plan:
         costliest first, or in the spec's order with ``order="grid"``, or realization by
         realization in the spec's order with ``order="realization"``."""
         todo = [j for j in self.jobs if self.states[j.job_id] != "done"]
-        if self.order == "grid":  # self.jobs is in spec order; sorted() is stable
-            return sorted(todo, key=lambda j: self.states[j.job_id] != "checkpoint")
-        if self.order == "realization":
-            return sorted(todo, key=lambda j: (self.states[j.job_id] != "checkpoint", j.realization))
-        return sorted(todo, key=lambda j: (self.states[j.job_id] != "checkpoint", -self.seconds(j)))
+        # self.jobs is in spec order and sorted() is stable: "grid" keeps it, "realization" keeps it
+        # within each realization
+        then = {"grid": lambda j: 0, "realization": lambda j: j.realization,
+                "cost": lambda j: -self.seconds(j)}[self.order]
+        return sorted(todo, key=lambda j: (self.states[j.job_id] != "checkpoint", then(j)))
 
 
 def _finished_walls(campdir: CampaignDir, jobs: list[Job], states: dict[str, str],
