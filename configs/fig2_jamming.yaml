@@ -3,12 +3,34 @@
 # limit) against alpha at delta 2, 3, 4 (alpha 0.1 to 0.9) and 6 (alpha 0.25,
 # 0.5), fitted by `susp fit` from eta_r(phi) near jamming.
 #
-# Each (delta, alpha, branch) gets its own phi: four values below the
-# Yu-Standish jamming point p (pure values 0.645 frictionless, 0.575
-# frictional; the comment on each line), at p - 0.11, 0.075, 0.05 and 0.03
-# (rounded to 0.005).  With eta_r ~ (1 - phi/phi_J)^-2 that is eta_r ~ 35,
-# 75, 170 and 470 if Yu-Standish is right; if it is 0.03 off either way,
-# three points still flow, and the densest flowing one has eta_r >= 100.
+# Each (delta, alpha, branch) gets its own phi: four values below an
+# estimate p of its jamming point, at p - 0.11, 0.075, 0.05 and 0.03
+# (rounded to 0.005; the comment on each line gives p).  With eta_r =
+# (1 - phi/phi_J)^-2, the paper's fit, that is eta_r ~ 35, 75, 170 and 470
+# if p is right; if it is 0.03 off either way, three points still flow and
+# the densest flowing one has eta_r >= 100.
+#   Frictionless (stress 0): p is Yu-Standish from the pure value 0.645, as
+# the paper finds it close on that branch; the engine is within 0.02 of
+# it at delta 2 (stress 0.1, no contact frictional: eta_r 51 at phi 0.60
+# for alpha 0.25 and 0.5 gives 0.697 and 0.698 against 0.695 and 0.677).
+#   Frictional (stress .inf): Yu-Standish overestimates the mixtures there
+# (the paper says so), and the engine's own runs put them at 40 % of its
+# rise above the pure value: p = 0.575 + 0.4 (YS - 0.575), from the pure
+# value 0.575.  Checked on every frictional point it has run, phi_J from
+# eta_r by the same formula: delta 4, N = 500, stress 100 (frictional
+# fraction 0.97-0.98), phi 0.55, alpha 0.1 / 0.25 / 0.4 / 0.5 / 0.75:
+# 0.590 / 0.619 / 0.623 / 0.618 / 0.602 against p = 0.592 / 0.624 /
+# 0.616 / 0.609 / 0.591; N = 1000 in the frictional
+# limit (configs/claim5.yaml), alpha 0.25 at phi 0.58 and 0.60: 0.619 and
+# 0.625 against 0.624, alpha 0.4 at 0.58: 0.632 against 0.616; delta 2,
+# N = 300, stress 100, phi 0.55, alpha 0.25 and 0.5: 0.583 and 0.581
+# against 0.594 and 0.589; the pure ends: 0.567 to 0.569.  (Yu-Standish
+# itself is 0.06 to 0.08 above at delta 4, alpha 0.25 to 0.5: a grid on
+# it would have put three of four phi of those lines at or past jamming.)
+# At delta 4, alpha 0.25, 0.4 and 0.5, a phi within 0.01 of one of claim
+# 5's (0.58, 0.60) takes claim 5's value: those jobs are the same (same
+# parameters, same seeds, same job id), so copying their job files from
+# docs/data/claim5/jobs/ into this campaign's jobs/ folder saves them.
 # The pure ends run once, at delta 2: at the exact limits alpha 0 and 1 are
 # the same suspension at every delta, and `susp fit` pools them for every
 # delta (README, "susp fit").
@@ -40,47 +62,47 @@ name: fig2_jamming
 system: {n_particles: 1000, min_large_spheres: 10, max_particles: 2500, mu: 1.0}
 grid:
   - {delta: [4], alpha: [0.25], phi: [0.655, 0.69, 0.715, 0.735], stress: [0], realizations: 2}   # Yu-Standish 0.767
-  - {delta: [4], alpha: [0.25], phi: [0.585, 0.62, 0.645, 0.665], stress: [.inf], realizations: 2}   # Yu-Standish 0.697
+  - {delta: [4], alpha: [0.25], phi: [0.515, 0.55, 0.58, 0.6], stress: [.inf], realizations: 2}   # estimate 0.624 (Yu-Standish 0.697); 0.58, 0.60 shared with claim5
   - {delta: [2], alpha: [0, 1], phi: [0.535, 0.57, 0.595, 0.615], stress: [0], realizations: 2}   # monodisperse 0.645
   - {delta: [2], alpha: [0, 1], phi: [0.465, 0.5, 0.525, 0.545], stress: [.inf], realizations: 2}   # monodisperse 0.575
   - {delta: [4], alpha: [0.5], phi: [0.61, 0.645, 0.67, 0.69], stress: [0], realizations: 2}   # Yu-Standish 0.722
-  - {delta: [4], alpha: [0.5], phi: [0.55, 0.585, 0.61, 0.63], stress: [.inf], realizations: 2}   # Yu-Standish 0.659
+  - {delta: [4], alpha: [0.5], phi: [0.5, 0.535, 0.56, 0.58], stress: [.inf], realizations: 2}   # estimate 0.609 (Yu-Standish 0.659); 0.58 shared with claim5
   - {delta: [2], alpha: [0.25], phi: [0.585, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.695
-  - {delta: [2], alpha: [0.25], phi: [0.515, 0.55, 0.575, 0.595], stress: [.inf], realizations: 2}   # Yu-Standish 0.623
+  - {delta: [2], alpha: [0.25], phi: [0.485, 0.52, 0.545, 0.565], stress: [.inf], realizations: 2}   # estimate 0.594 (Yu-Standish 0.623)
   - {delta: [2], alpha: [0.5], phi: [0.565, 0.6, 0.625, 0.645], stress: [0], realizations: 2}   # Yu-Standish 0.677
-  - {delta: [2], alpha: [0.5], phi: [0.5, 0.535, 0.56, 0.58], stress: [.inf], realizations: 2}   # Yu-Standish 0.610
+  - {delta: [2], alpha: [0.5], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.589 (Yu-Standish 0.610)
   - {delta: [3], alpha: [0.25], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
-  - {delta: [3], alpha: [0.25], phi: [0.56, 0.595, 0.62, 0.64], stress: [.inf], realizations: 2}   # Yu-Standish 0.669
+  - {delta: [3], alpha: [0.25], phi: [0.505, 0.54, 0.565, 0.585], stress: [.inf], realizations: 2}   # estimate 0.613 (Yu-Standish 0.669)
   - {delta: [3], alpha: [0.5], phi: [0.595, 0.63, 0.655, 0.675], stress: [0], realizations: 2}   # Yu-Standish 0.705
-  - {delta: [3], alpha: [0.5], phi: [0.53, 0.565, 0.59, 0.61], stress: [.inf], realizations: 2}   # Yu-Standish 0.640
+  - {delta: [3], alpha: [0.5], phi: [0.49, 0.525, 0.55, 0.57], stress: [.inf], realizations: 2}   # estimate 0.601 (Yu-Standish 0.640)
   - {delta: [6], alpha: [0.25], phi: [0.69, 0.725, 0.75, 0.77], stress: [0], realizations: 2}   # Yu-Standish 0.800
-  - {delta: [6], alpha: [0.25], phi: [0.615, 0.65, 0.675, 0.695], stress: [.inf], realizations: 2}   # Yu-Standish 0.725
+  - {delta: [6], alpha: [0.25], phi: [0.525, 0.56, 0.585, 0.605], stress: [.inf], realizations: 2}   # estimate 0.635 (Yu-Standish 0.725)
   - {delta: [6], alpha: [0.5], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.741
-  - {delta: [6], alpha: [0.5], phi: [0.57, 0.605, 0.63, 0.65], stress: [.inf], realizations: 2}   # Yu-Standish 0.680
+  - {delta: [6], alpha: [0.5], phi: [0.505, 0.54, 0.565, 0.585], stress: [.inf], realizations: 2}   # estimate 0.617 (Yu-Standish 0.680)
   - {delta: [4], alpha: [0.1], phi: [0.585, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.694
-  - {delta: [4], alpha: [0.1], phi: [0.51, 0.545, 0.57, 0.59], stress: [.inf], realizations: 2}   # Yu-Standish 0.618
+  - {delta: [4], alpha: [0.1], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.592 (Yu-Standish 0.618)
   - {delta: [4], alpha: [0.4], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
-  - {delta: [4], alpha: [0.4], phi: [0.57, 0.605, 0.63, 0.65], stress: [.inf], realizations: 2}   # Yu-Standish 0.679
+  - {delta: [4], alpha: [0.4], phi: [0.505, 0.54, 0.565, 0.58], stress: [.inf], realizations: 2}   # estimate 0.616 (Yu-Standish 0.679); 0.58 shared with claim5
   - {delta: [4], alpha: [0.75], phi: [0.57, 0.605, 0.63, 0.65], stress: [0], realizations: 2}   # Yu-Standish 0.681
-  - {delta: [4], alpha: [0.75], phi: [0.505, 0.54, 0.565, 0.585], stress: [.inf], realizations: 2}   # Yu-Standish 0.614
+  - {delta: [4], alpha: [0.75], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.591 (Yu-Standish 0.614)
   - {delta: [4], alpha: [0.9], phi: [0.55, 0.585, 0.61, 0.63], stress: [0], realizations: 2}   # Yu-Standish 0.659
-  - {delta: [4], alpha: [0.9], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # Yu-Standish 0.590
+  - {delta: [4], alpha: [0.9], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.581 (Yu-Standish 0.590)
   - {delta: [2], alpha: [0.1], phi: [0.555, 0.59, 0.615, 0.635], stress: [0], realizations: 2}   # Yu-Standish 0.665
-  - {delta: [2], alpha: [0.1], phi: [0.485, 0.52, 0.545, 0.565], stress: [.inf], realizations: 2}   # Yu-Standish 0.593
+  - {delta: [2], alpha: [0.1], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.582 (Yu-Standish 0.593)
   - {delta: [2], alpha: [0.4], phi: [0.575, 0.61, 0.635, 0.655], stress: [0], realizations: 2}   # Yu-Standish 0.684
-  - {delta: [2], alpha: [0.4], phi: [0.505, 0.54, 0.565, 0.585], stress: [.inf], realizations: 2}   # Yu-Standish 0.617
+  - {delta: [2], alpha: [0.4], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.592 (Yu-Standish 0.617)
   - {delta: [2], alpha: [0.75], phi: [0.55, 0.585, 0.61, 0.63], stress: [0], realizations: 2}   # Yu-Standish 0.661
-  - {delta: [2], alpha: [0.75], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # Yu-Standish 0.592
+  - {delta: [2], alpha: [0.75], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.582 (Yu-Standish 0.592)
   - {delta: [2], alpha: [0.9], phi: [0.54, 0.575, 0.6, 0.62], stress: [0], realizations: 2}   # Yu-Standish 0.651
-  - {delta: [2], alpha: [0.9], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # Yu-Standish 0.582
+  - {delta: [2], alpha: [0.9], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.578 (Yu-Standish 0.582)
   - {delta: [3], alpha: [0.1], phi: [0.575, 0.61, 0.635, 0.655], stress: [0], realizations: 2}   # Yu-Standish 0.684
-  - {delta: [3], alpha: [0.1], phi: [0.5, 0.535, 0.56, 0.58], stress: [.inf], realizations: 2}   # Yu-Standish 0.609
+  - {delta: [3], alpha: [0.1], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.589 (Yu-Standish 0.609)
   - {delta: [3], alpha: [0.4], phi: [0.61, 0.645, 0.67, 0.69], stress: [0], realizations: 2}   # Yu-Standish 0.718
-  - {delta: [3], alpha: [0.4], phi: [0.545, 0.58, 0.605, 0.625], stress: [.inf], realizations: 2}   # Yu-Standish 0.655
+  - {delta: [3], alpha: [0.4], phi: [0.495, 0.53, 0.555, 0.575], stress: [.inf], realizations: 2}   # estimate 0.607 (Yu-Standish 0.655)
   - {delta: [3], alpha: [0.75], phi: [0.565, 0.6, 0.625, 0.645], stress: [0], realizations: 2}   # Yu-Standish 0.674
-  - {delta: [3], alpha: [0.75], phi: [0.495, 0.53, 0.555, 0.575], stress: [.inf], realizations: 2}   # Yu-Standish 0.606
+  - {delta: [3], alpha: [0.75], phi: [0.475, 0.51, 0.535, 0.555], stress: [.inf], realizations: 2}   # estimate 0.587 (Yu-Standish 0.606)
   - {delta: [3], alpha: [0.9], phi: [0.545, 0.58, 0.605, 0.625], stress: [0], realizations: 2}   # Yu-Standish 0.656
-  - {delta: [3], alpha: [0.9], phi: [0.475, 0.51, 0.535, 0.555], stress: [.inf], realizations: 2}   # Yu-Standish 0.587
+  - {delta: [3], alpha: [0.9], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.580 (Yu-Standish 0.587)
 # samples every 0.05 strain (80 in the average): the job files stay small enough to ship
 run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25, output_interval: 0.05}
 execution: {workers: 2, threads_per_worker: 1, order: realization}

@@ -255,6 +255,41 @@ def test_issue10_campaign_specs_cover_what_the_issue_asks():
     assert {0.0, math.inf} <= set(c2.grid.stress) and len(c2.grid.stress) >= 10
 
 
+def test_fig2_jamming_phi_follow_the_rule_of_its_header():
+    """Each mixture line of configs/fig2_jamming.yaml climbs to 0.03 below its branch's
+    estimate p of phi_J (frictionless: Yu-Standish from 0.645; frictional: 0.575 + 0.4
+    (Yu-Standish - 0.575), the engine's own frictional points), at p - 0.11, 0.075, 0.05,
+    0.03 rounded to 0.005, a value within 0.01 of claim 5's phi taking claim 5's, and those
+    jobs are claim 5's (same ids), so its finished files serve both campaigns."""
+    import math
+
+    from susp_cli.model.packing import make_packing
+
+    jam, _ = load_spec(CONFIGS / "fig2_jamming.yaml")
+    c5, _ = load_spec(CONFIGS / "claim5.yaml")
+    models = {0.0: make_packing("yu-standish", "0", 0.645), math.inf: make_packing("yu-standish", "mu", 0.575)}
+    shared_phi = set(c5.grid.phi)
+    checked = 0
+    for b in jam.blocks:
+        (d,), (st,) = b.delta, b.stress
+        if set(b.alpha) <= {0.0, 1.0}:
+            continue  # the pure ends: 0.645 and 0.575 themselves
+        (a,) = b.alpha
+        ys = float(models[st].phi_j(d, a))
+        p = ys if st == 0.0 else 0.575 + 0.4 * (ys - 0.575)
+        want = [round(round((p - o) / 0.005) * 0.005, 3) for o in (0.11, 0.075, 0.05, 0.03)]
+        if d == 4.0 and a in c5.grid.alpha and st in c5.grid.stress:
+            for c in shared_phi:
+                i = min(range(4), key=lambda k: abs(want[k] - c))
+                if abs(want[i] - c) <= 0.01 + 1e-9:
+                    want[i] = c
+        assert b.phi == pytest.approx(want, abs=1e-9), (d, a, st)
+        checked += 1
+    assert checked == 40
+    shared = {j.job_id for j in expand(jam)} & {j.job_id for j in expand(c5)}
+    assert len(shared) == 8  # alpha 0.25 at 0.58 and 0.60, alpha 0.4 and 0.5 at 0.58: two realizations each
+
+
 def test_validating_a_spec_does_not_import_numba():
     import subprocess
     import sys
