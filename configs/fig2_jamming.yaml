@@ -29,8 +29,8 @@
 # it would have put three of four phi of those lines at or past jamming.)
 # At delta 4, alpha 0.25, 0.4 and 0.5, a phi within 0.01 of one of claim
 # 5's (0.58, 0.60) takes claim 5's value: those jobs are the same (same
-# parameters, same seeds, same job id), so copying their job files from
-# docs/data/claim5/jobs/ into this campaign's jobs/ folder saves them.
+# parameters, same seeds, same job id): `--reuse-from docs/data/claim5`
+# copies those that finished there instead of running them again.
 # The pure ends run once, at delta 2: at the exact limits alpha 0 and 1 are
 # the same suspension at every delta, and `susp fit` pools them for every
 # delta (README, "susp fit").
@@ -55,7 +55,7 @@
 # every delta, then the rest.  On a cluster, `order: cost` packs the workers
 # better.
 #
-#     susp run configs/fig2_jamming.yaml --output docs/data/fig2_jamming   # the shipped job files
+#     susp run configs/fig2_jamming.yaml --output docs/data/fig2_jamming --reuse-from docs/data/claim5
 #     susp fit docs/data/fig2_jamming/results.nc --output docs/data/fig2_jamming/jamming.nc
 #     susp plot docs/data/fig2_jamming/jamming.nc --kind jamming --results docs/data/fig2_jamming/results.nc --plot fig2ab.png
 name: fig2_jamming

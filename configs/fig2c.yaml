@@ -4,7 +4,7 @@
 # exact limits.  N = 1000, raised to hold at least ten large spheres (2062 at
 # delta 6); two realizations.
 #
-#     susp run configs/fig2c.yaml --output docs/data/fig2c   # the shipped job files
+#     susp run configs/fig2c.yaml --output docs/data/fig2c --reuse-from docs/data/fig2_jamming   # two jobs are its
 #     susp plot docs/data/fig2c/results.nc --kind flow-curve --alpha 0.5 --phi 0.57 --per delta --plot fig2c.png
 name: fig2c
 system: {n_particles: 1000, min_large_spheres: 10, mu: 1.0}

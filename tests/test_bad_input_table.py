@@ -178,6 +178,10 @@ CASES = [
      "--output = typo: no campaign there (no jobs/ folder), nothing for --collect to read"),
     ("run-resummarize-workers", ["run", "good.yaml", "--resummarize", "--workers", "2", "-o", "fresh"],
      "--resummarize: runs no jobs, so --workers and --scheduler do not apply"),
+    ("run-reuse-nowhere", ["run", "good.yaml", "--reuse-from", "typo"],
+     "--reuse-from = typo: no campaign there (no jobs/ folder)"),
+    ("run-reuse-itself", ["run", "good.yaml", "-o", "psdcamp", "--reuse-from", "psdcamp"],
+     "--reuse-from = psdcamp: is the output folder itself"),
     # --- show ------------------------------------------------------------------------------------
     ("show-missing", ["show", "nope.nc"], "nope.nc"),
     ("show-foreign", ["show", "mine.nc"], "mine.nc"),

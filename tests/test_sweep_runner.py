@@ -386,3 +386,47 @@ def test_a_job_failing_on_permissions_counts_as_failed_even_without_its_record(t
         assert set(st) == {"failed"}
         assert "PermissionError" in ds.attrs["failed_jobs"]
         assert set(ds["status"].sel(stress=1.0).values.ravel()) == {"ok"}
+
+
+def test_reuse_from_copies_the_shared_finished_jobs_and_runs_only_the_rest(tmp_path):
+    """Two campaigns whose grids share points (same parameters and seeds, so the same job
+    ids): --reuse-from copies the other's finished files of the shared jobs (byte for byte,
+    not run again), never replaces a file of its own, skips a file that is another job's
+    under the shared name, and --dry-run lists the copies without writing anything."""
+    from susp_cli.sweep.runner import dry_run
+
+    first, first_text = make_spec(stress=(1.0, 10.0), name="first")
+    second, second_text = make_spec(stress=(10.0, 100.0), name="second")
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert run_campaign(first, first_text, a, workers=1, job_fn=FAKE, console=quiet()) == 0
+    shared = {j.job_id for j in expand(first)} & {j.job_id for j in expand(second)}
+    assert len(shared) == 2  # stress 10 at alpha 0 and 0.5
+    # a file under a shared name in the source that is not that job (its params hash elsewhere)
+    other = next(j for j in expand(first) if j.job_id not in shared)
+    bad_id = sorted(shared)[0]
+    good_id = sorted(shared)[1]
+    (a / "jobs" / f"{bad_id}.nc").unlink()
+    import shutil
+    shutil.copyfile(a / "jobs" / f"{other.job_id}.nc", a / "jobs" / f"{bad_id}.nc")
+
+    con = quiet()
+    assert dry_run(second, b, console=con, reuse_from=(a,)) == 0
+    text = con.file.getvalue()
+    assert "to copy from --reuse-from: 1," in text and "to run: 3" in text
+    assert "not reused:" in text and bad_id in text
+    assert not b.exists()  # the dry run wrote nothing
+
+    assert run_campaign(second, second_text, b, workers=1, job_fn=FAKE, reuse_from=(a,), console=quiet()) == 0
+    ran = {i for i, _ in calls(b)}
+    assert ran == {j.job_id for j in expand(second)} - {good_id}  # the copied job did not run
+    assert (b / "jobs" / f"{good_id}.nc").read_bytes() == (a / "jobs" / f"{good_id}.nc").read_bytes()
+    ds = results(b)
+    job = next(j for j in expand(second) if j.job_id == good_id)
+    assert float(ds.sel(**job.point)["eta_r"]) == pytest.approx(fake_eta_r(job.params), rel=1e-12)
+    assert "copied in (not run)" in (b / "run.log").read_text()
+    # a rerun with the source changed replaces nothing of its own
+    mtime = (b / "jobs" / f"{good_id}.nc").stat().st_mtime_ns
+    (a / "jobs" / f"{good_id}.nc").write_bytes(b"not a job file")
+    n = len(calls(b))
+    assert run_campaign(second, second_text, b, workers=1, job_fn=FAKE, reuse_from=(a,), console=quiet()) == 0
+    assert len(calls(b)) == n and (b / "jobs" / f"{good_id}.nc").stat().st_mtime_ns == mtime

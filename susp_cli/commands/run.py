@@ -54,7 +54,9 @@ per job, written atomically; checkpoints; failure records), results.nc (the
 grid, rebuilt from jobs/, read by `susp fit` and `susp show`), run.log and
 the lock file.  Job files from other folders or machines can be copied into
 its jobs/; --collect then rebuilds results.nc from them without running
-anything.
+anything.  --reuse-from FOLDER does that copy itself for another campaign
+whose grid shares points with this one: each job is its parameters and seed,
+so the same job id is the same simulation.
 \b
 Rerunning the same command skips finished jobs and continues checkpointed
 ones; jobs that failed are retried.  One runner per output folder: a second
@@ -85,6 +87,11 @@ def run(
         "--resummarize", help="run nothing: recompute every finished job's steady-state summary from its stored "
                               "time series with this version of susp (e.g. after a change of the error "
                               "estimate), rewrite the job files atomically, then rebuild results.nc")] = False,
+    reuse_from: Annotated[Optional[list[str]], typer.Option(
+        "--reuse-from", metavar=PATH, help="another campaign's output folder (repeat for several): a job of this "
+                                           "spec that finished there (same parameters and seed, so the same job "
+                                           "id) and has no file here is copied into this folder's jobs/ instead "
+                                           "of run; with --dry-run, listed as such")] = None,
 ) -> None:
     from susp_cli.spec import SCHEDULER_RE, load_spec
     from susp_cli.sweep import runner
@@ -109,6 +116,13 @@ def run(
         if on and not (out / "jobs").is_dir():
             raise InputError(f"--output = {out}: no campaign there (no jobs/ folder), nothing for {flag} to "
                              "read; give the folder that `susp run` wrote for this spec")
+    sources = tuple(Path(d) for d in reuse_from or ())
+    for d in sources:
+        if d.resolve() == out.resolve():
+            raise InputError(f"--reuse-from = {d}: is the output folder itself; give another campaign's folder")
+        if not (d / "jobs").is_dir():
+            raise InputError(f"--reuse-from = {d}: no campaign there (no jobs/ folder); give a folder that "
+                             "`susp run` wrote")
     made = not dry_run and not out.exists()
     if made:
         # the runner's first act; done here so a folder that cannot be made is bad input (exit 2)
@@ -119,10 +133,12 @@ def run(
     console = table_console()
     try:
         if dry_run:
-            code = runner.dry_run(sweep, out, workers=workers, scheduler=scheduler, console=console)
+            code = runner.dry_run(sweep, out, workers=workers, scheduler=scheduler, console=console,
+                                  reuse_from=sources)
         else:
             code = runner.run_campaign(sweep, text, out, workers=workers, scheduler=scheduler, console=console,
-                                       run_jobs=not (collect or resummarize), resummarize=resummarize)
+                                       run_jobs=not (collect or resummarize), resummarize=resummarize,
+                                       reuse_from=sources)
     except InputError:
         # refused before any job ran (e.g. no dask for --scheduler): leave no folder of ours behind
         if made:

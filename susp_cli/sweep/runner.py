@@ -43,7 +43,7 @@ from susp_cli.sweep.executors import (DaskExecutor, Executor, JobFn, JobTask, Lo
 from susp_cli.sweep.grid import Job, expand
 from susp_cli.sweep.lock import RunLock
 from susp_cli.sweep.storage import (CampaignDir, JobFileError, SummaryCache, combine, remove_stale_temporaries,
-                                    write_failure)
+                                    reusable_jobs, reuse_jobs, write_failure)
 
 EXIT_OK, EXIT_FAILED, EXIT_SIGINT, EXIT_SIGTERM = 0, 1, 130, 143
 COMBINE_EVERY_S = 300.0
@@ -98,6 +98,7 @@ class RunContext:
     combine_every_s: float             # [s] between interim rebuilds of results.nc
     cost_csv: str | Path | None        # benchmark table of the cost model (None: the shipped one)
     run_jobs: bool = True              # False: --collect, only rebuild results.nc
+    reuse_from: tuple[Path, ...] = ()  # other campaigns' folders whose finished jobs of this spec are copied in
     resummarize: bool = False          # recompute finished jobs' summaries first
     cache: SummaryCache = field(default_factory=SummaryCache)   # job summaries read so far
     failed_now: dict[str, str] = field(default_factory=dict)    # job id -> error, failed in this run
@@ -216,11 +217,14 @@ DRY_RUN_ROWS = 200  # jobs listed one by one by --dry-run (rendering 1e5 rows ta
 
 
 def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, scheduler: str | None = None,
-            console: Console | None = None, cost_csv: str | Path | None = None) -> int:
-    """Print the jobs, which are done, and the cost estimate; start nothing, write nothing."""
+            console: Console | None = None, cost_csv: str | Path | None = None,
+            reuse_from: tuple[Path, ...] = ()) -> int:
+    """Print the jobs, which are done, and the cost estimate; start nothing, write nothing
+    (jobs that ``reuse_from`` would serve are listed as such, not estimated)."""
     console = console or Console(highlight=False)
     workers, scheduler = resolve_execution(spec, workers, scheduler)
     p = plan(spec, output, cost_csv)
+    reused, refused = reusable_jobs(p.jobs, CampaignDir(output), [CampaignDir(d) for d in reuse_from])
     table = Table(title=f"{spec.name}: {len(p.jobs)} jobs -> {output}", title_justify="left")
     # a campaign over PSDs: the PSD's name, then its equivalent bidisperse delta and alpha
     comp = ("psd", "delta_eq", "alpha_eq") if spec.is_psd else ("delta", "alpha")
@@ -228,7 +232,7 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     for col in ("start", "job id", *comp, "phi", "stress", "r", "seed", *sizes, "state", "estimate"):
         table.add_column(col, justify="right" if col not in ("job id", "state", "psd") else "left")
     # in the order the runner starts them (execution.order), the finished ones after
-    todo = p.to_run()
+    todo = [j for j in p.to_run() if j.job_id not in reused]
     start = {j.job_id: k for k, j in enumerate(todo, 1)}
     ordered = todo + [j for j in p.jobs if j.job_id not in start]
     shown = ordered[:DRY_RUN_ROWS]
@@ -240,6 +244,8 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
         state = p.states[j.job_id]
         label = {"done": "done", "checkpoint": "resume (checkpoint)", "failed": "retry (failed before)",
                  "todo": "to run"}[state]
+        if j.job_id in reused:
+            state, label = "done", f"copy from {reused[j.job_id].parent.parent}"
         est = "-" if state == "done" else fmt_duration(p.seconds(j))
         cells = ((j.psd, f"{j.delta:.4g}", f"{j.alpha:.4g}") if spec.is_psd else (f"{j.delta:g}", f"{j.alpha:g}"))
         n = (str(j.params.n_particles),) if spec.is_psd else (
@@ -247,10 +253,15 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
         table.add_row(str(start.get(j.job_id, "-")), j.job_id, *cells, f"{j.phi:g}", f"{j.stress:g}",
                       str(j.realization), str(j.params.seed), *n, label, est)
     console.print(table)
-    counts = {s: sum(1 for v in p.states.values() if v == s) for s in ("done", "checkpoint", "failed", "todo")}
+    states = {jid: "copy" if jid in reused else v for jid, v in p.states.items()}
+    counts = {s: sum(1 for v in states.values() if v == s) for s in ("done", "copy", "checkpoint", "failed", "todo")}
     cpu = sum(p.seconds(j) for j in todo)
-    console.print(f"done: {counts['done']}, to resume from a checkpoint: {counts['checkpoint']}, "
+    console.print(f"done: {counts['done']}, "
+                  + (f"to copy from --reuse-from: {counts['copy']}, " if reuse_from else "")
+                  + f"to resume from a checkpoint: {counts['checkpoint']}, "
                   f"to retry (failed): {counts['failed']}, to run: {counts['todo']}")
+    for line in refused:
+        console.print(line, markup=False)
     console.print(f"cost model: {p.describe_cost()}")
     console.print("start order: checkpointed jobs, then " + {
         "grid": "the spec's order (execution.order: grid)",
@@ -348,7 +359,7 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
                  workers: int | None = None, scheduler: str | None = None, job_fn: JobFn | None = None,
                  console: Console | None = None, poll_s: float = 0.1,
                  combine_every_s: float = COMBINE_EVERY_S, cost_csv: str | Path | None = None,
-                 run_jobs: bool = True, resummarize: bool = False) -> int:
+                 run_jobs: bool = True, resummarize: bool = False, reuse_from: tuple[Path, ...] = ()) -> int:
     """Run (or continue) the campaign of ``spec`` in ``output``; return the exit code.
 
     ``workers``/``scheduler`` override ``spec.execution`` (see
@@ -357,7 +368,10 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
     signature.  ``run_jobs=False`` (``--collect``) runs nothing and only
     rebuilds ``results.nc`` from the job files already in the folder;
     ``resummarize`` first recomputes each finished job file's summary from
-    its time series (:func:`susp_cli.jobrun.refresh_summary`).
+    its time series (:func:`susp_cli.jobrun.refresh_summary`).  ``reuse_from``:
+    other campaigns' output folders; a job of this spec that is finished
+    there and has no file here is copied in (:func:`susp_cli.sweep.storage.reusable_jobs`)
+    instead of run.
     """
     from susp_cli.sweep import executors
 
@@ -378,7 +392,8 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
             log, handler = _logger(campdir)
             ctx = RunContext(spec, spec_text, campdir, log, console, workers=workers, threads=threads,
                              cluster=cluster, job_fn=job_fn, poll_s=poll_s, combine_every_s=combine_every_s,
-                             cost_csv=cost_csv, run_jobs=run_jobs, resummarize=resummarize)
+                             cost_csv=cost_csv, run_jobs=run_jobs, resummarize=resummarize,
+                             reuse_from=tuple(Path(d) for d in reuse_from))
             try:
                 return _run_locked(ctx, lock)
             finally:
@@ -400,6 +415,17 @@ def _run_locked(ctx: RunContext, lock: RunLock) -> int:
     remove_stale_temporaries(campdir.jobs, older_than_s=60)
     # the engine's own temporaries ('.<name>.*.tmp'); an hour old is surely from a dead writer
     remove_stale_temporaries(campdir.jobs, older_than_s=3600, pattern=".*.tmp")
+    if ctx.reuse_from:
+        found, refused = reusable_jobs(expand(spec), campdir, [CampaignDir(d) for d in ctx.reuse_from], ctx.cache)
+        n = reuse_jobs(found, campdir)
+        for line in refused:
+            log.warning(line)
+            console.print(line, markup=False)
+        for jid, src in found.items():
+            log.info("job %s: finished in %s, copied in (not run)", jid, src)
+        msg = f"{spec.name}: {n} finished job(s) copied from {', '.join(map(str, ctx.reuse_from))}"
+        log.info(msg)
+        console.print(msg, markup=False)
     p = plan(spec, campdir.root, ctx.cost_csv, ctx.cache)
     todo = p.to_run()
     n_done = sum(1 for s in p.states.values() if s == "done")

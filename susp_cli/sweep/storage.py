@@ -195,6 +195,58 @@ def _composition_from_params(values: dict, params_json: str | None) -> None:
         values.setdefault("n_large", float(species_counts(p.n_particles, p.alpha, p.delta)[1]))
 
 
+# ----------------------------------------------------------------------------- reuse
+
+
+def reusable_jobs(jobs: "list[Job]", campdir: CampaignDir, sources: "list[CampaignDir]",
+                  cache: "SummaryCache | None" = None) -> tuple[dict[str, Path], list[str]]:
+    """Finished job files of other campaign folders that are jobs of this one.
+
+    A job whose id has no job file (nor checkpoint) here takes the first
+    source holding ``jobs/<id>.nc`` that reads as a finished job (ok or
+    jammed) whose ``params_json`` hashes to that id: the same parameters and
+    seed, so the same simulation.  Returns ``{job id: source file}`` and one
+    line per source file that has the name but cannot serve (unreadable, or
+    another job's parameters).
+    """
+    cache = cache if cache is not None else SummaryCache()
+    found: dict[str, Path] = {}
+    refused: list[str] = []
+    for job in jobs:
+        if campdir.state(job) not in ("todo", "failed"):
+            continue  # finished here, or part-way here (its checkpoint continues)
+        for src in sources:
+            path = src.paths(job.job_id).output
+            if not path.exists():
+                continue
+            try:
+                cache.get(path, job.job_id)
+            except (JobFileError, OSError) as exc:
+                refused.append(f"not reused: {exc}")
+                continue
+            found[job.job_id] = path
+            break
+    return found, refused
+
+
+def reuse_jobs(found: dict[str, Path], campdir: CampaignDir) -> int:
+    """Copy the job files of :func:`reusable_jobs` into this folder's ``jobs/``
+    (atomically; a job file already here is never replaced); return how many."""
+    import shutil
+
+    n = 0
+    for jid, src in found.items():
+        target = campdir.paths(jid).output
+        if target.exists():
+            continue
+        with atomic_path(target) as tmp:
+            shutil.copyfile(src, tmp)
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(campdir.paths(jid).failure)  # this job's earlier failure here is history now
+        n += 1
+    return n
+
+
 # ----------------------------------------------------------------------------- combine
 
 
