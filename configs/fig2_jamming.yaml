@@ -3,16 +3,23 @@
 # limit) against alpha at delta 2, 3, 4 (alpha 0.1 to 0.9) and 6 (alpha 0.25,
 # 0.5), fitted by `susp fit` from eta_r(phi) near jamming.
 #
-# Each (delta, alpha, branch) gets its own phi: four values below an
-# estimate p of its jamming point, at p - 0.11, 0.075, 0.05 and 0.03
-# (rounded to 0.005; the comment on each line gives p).  With eta_r =
-# (1 - phi/phi_J)^-2, the paper's fit, that is eta_r ~ 35, 75, 170 and 470
-# if p is right; if it is 0.03 off either way, three points still flow and
-# the densest flowing one has eta_r >= 100.
+# Each (delta, alpha, branch) gets its own phi, below an estimate p of its
+# jamming point (rounded to 0.005; the comment on each line gives p).  With
+# eta_r = (1 - phi/phi_J)^-2, the paper's fit, p - 0.11, 0.075, 0.05 and
+# 0.03 give eta_r ~ 35, 75, 170 and 470 if p is right; if it is 0.03 off
+# either way, three points still flow and the densest flowing one has
+# eta_r >= 100.
 #   Frictionless (stress 0): p is Yu-Standish from the pure value 0.645, as
-# the paper finds it close on that branch; the engine is within 0.02 of
-# it at delta 2 (stress 0.1, no contact frictional: eta_r 51 at phi 0.60
-# for alpha 0.25 and 0.5 gives 0.697 and 0.698 against 0.695 and 0.677).
+# the paper finds it close on that branch (0.75 at delta 4, alpha 0.25,
+# against Yu-Standish's 0.767), and the engine is within 0.02 of it at
+# delta 2 (stress 0.1, no contact frictional: eta_r 51 at phi 0.60 for
+# alpha 0.25 and 0.5 gives 0.697 and 0.698 against 0.695 and 0.677).  At
+# delta 4 the engine has no point near frictionless jamming yet, and its
+# stress-0.1 runs (eta_r 24-33 at phi 0.58) put the mixtures anywhere from
+# 0.03 to 0.07 below Yu-Standish, so these lines reach lower, in six phi:
+# p - 0.14, 0.11, 0.09, 0.075, 0.05 and 0.03.  Three flow with the densest
+# at eta_r >= 100 whether p is 0.07 too high or 0.03 too low; the extra
+# points are cheap (far from jamming, or jammed: a jammed run stops early).
 #   Frictional (stress .inf): Yu-Standish overestimates the mixtures there
 # (the paper says so), and the engine's own runs put them at 40 % of its
 # rise above the pure value: p = 0.575 + 0.4 (YS - 0.575), from the pure
@@ -61,47 +68,47 @@
 name: fig2_jamming
 system: {n_particles: 1000, min_large_spheres: 10, max_particles: 2500, mu: 1.0}
 grid:
-  - {delta: [4], alpha: [0.25], phi: [0.655, 0.69, 0.715, 0.735], stress: [0], realizations: 2}   # Yu-Standish 0.767
+  - {delta: [4], alpha: [0.25], phi: [0.625, 0.655, 0.675, 0.69, 0.715, 0.735], stress: [0], realizations: 2}   # Yu-Standish 0.767
   - {delta: [4], alpha: [0.25], phi: [0.515, 0.55, 0.58, 0.6], stress: [.inf], realizations: 2}   # estimate 0.624 (Yu-Standish 0.697); 0.58, 0.60 shared with claim5
   - {delta: [2], alpha: [0, 1], phi: [0.535, 0.57, 0.595, 0.615], stress: [0], realizations: 2}   # monodisperse 0.645
   - {delta: [2], alpha: [0, 1], phi: [0.465, 0.5, 0.525, 0.545], stress: [.inf], realizations: 2}   # monodisperse 0.575
-  - {delta: [4], alpha: [0.5], phi: [0.61, 0.645, 0.67, 0.69], stress: [0], realizations: 2}   # Yu-Standish 0.722
+  - {delta: [4], alpha: [0.5], phi: [0.58, 0.61, 0.63, 0.645, 0.67, 0.69], stress: [0], realizations: 2}   # Yu-Standish 0.722
   - {delta: [4], alpha: [0.5], phi: [0.5, 0.535, 0.56, 0.58], stress: [.inf], realizations: 2}   # estimate 0.609 (Yu-Standish 0.659); 0.58 shared with claim5
-  - {delta: [2], alpha: [0.25], phi: [0.585, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.695
+  - {delta: [2], alpha: [0.25], phi: [0.555, 0.585, 0.605, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.695
   - {delta: [2], alpha: [0.25], phi: [0.485, 0.52, 0.545, 0.565], stress: [.inf], realizations: 2}   # estimate 0.594 (Yu-Standish 0.623)
-  - {delta: [2], alpha: [0.5], phi: [0.565, 0.6, 0.625, 0.645], stress: [0], realizations: 2}   # Yu-Standish 0.677
+  - {delta: [2], alpha: [0.5], phi: [0.535, 0.565, 0.585, 0.6, 0.625, 0.645], stress: [0], realizations: 2}   # Yu-Standish 0.677
   - {delta: [2], alpha: [0.5], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.589 (Yu-Standish 0.610)
-  - {delta: [3], alpha: [0.25], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
+  - {delta: [3], alpha: [0.25], phi: [0.6, 0.63, 0.65, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
   - {delta: [3], alpha: [0.25], phi: [0.505, 0.54, 0.565, 0.585], stress: [.inf], realizations: 2}   # estimate 0.613 (Yu-Standish 0.669)
-  - {delta: [3], alpha: [0.5], phi: [0.595, 0.63, 0.655, 0.675], stress: [0], realizations: 2}   # Yu-Standish 0.705
+  - {delta: [3], alpha: [0.5], phi: [0.565, 0.595, 0.615, 0.63, 0.655, 0.675], stress: [0], realizations: 2}   # Yu-Standish 0.705
   - {delta: [3], alpha: [0.5], phi: [0.49, 0.525, 0.55, 0.57], stress: [.inf], realizations: 2}   # estimate 0.601 (Yu-Standish 0.640)
-  - {delta: [6], alpha: [0.25], phi: [0.69, 0.725, 0.75, 0.77], stress: [0], realizations: 2}   # Yu-Standish 0.800
+  - {delta: [6], alpha: [0.25], phi: [0.66, 0.69, 0.71, 0.725, 0.75, 0.77], stress: [0], realizations: 2}   # Yu-Standish 0.800
   - {delta: [6], alpha: [0.25], phi: [0.525, 0.56, 0.585, 0.605], stress: [.inf], realizations: 2}   # estimate 0.635 (Yu-Standish 0.725)
-  - {delta: [6], alpha: [0.5], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.741
+  - {delta: [6], alpha: [0.5], phi: [0.6, 0.63, 0.65, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.741
   - {delta: [6], alpha: [0.5], phi: [0.505, 0.54, 0.565, 0.585], stress: [.inf], realizations: 2}   # estimate 0.617 (Yu-Standish 0.680)
-  - {delta: [4], alpha: [0.1], phi: [0.585, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.694
+  - {delta: [4], alpha: [0.1], phi: [0.555, 0.585, 0.605, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.694
   - {delta: [4], alpha: [0.1], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.592 (Yu-Standish 0.618)
-  - {delta: [4], alpha: [0.4], phi: [0.63, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
+  - {delta: [4], alpha: [0.4], phi: [0.6, 0.63, 0.65, 0.665, 0.69, 0.71], stress: [0], realizations: 2}   # Yu-Standish 0.739
   - {delta: [4], alpha: [0.4], phi: [0.505, 0.54, 0.565, 0.58], stress: [.inf], realizations: 2}   # estimate 0.616 (Yu-Standish 0.679); 0.58 shared with claim5
-  - {delta: [4], alpha: [0.75], phi: [0.57, 0.605, 0.63, 0.65], stress: [0], realizations: 2}   # Yu-Standish 0.681
+  - {delta: [4], alpha: [0.75], phi: [0.54, 0.57, 0.59, 0.605, 0.63, 0.65], stress: [0], realizations: 2}   # Yu-Standish 0.681
   - {delta: [4], alpha: [0.75], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.591 (Yu-Standish 0.614)
-  - {delta: [4], alpha: [0.9], phi: [0.55, 0.585, 0.61, 0.63], stress: [0], realizations: 2}   # Yu-Standish 0.659
+  - {delta: [4], alpha: [0.9], phi: [0.52, 0.55, 0.57, 0.585, 0.61, 0.63], stress: [0], realizations: 2}   # Yu-Standish 0.659
   - {delta: [4], alpha: [0.9], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.581 (Yu-Standish 0.590)
-  - {delta: [2], alpha: [0.1], phi: [0.555, 0.59, 0.615, 0.635], stress: [0], realizations: 2}   # Yu-Standish 0.665
+  - {delta: [2], alpha: [0.1], phi: [0.525, 0.555, 0.575, 0.59, 0.615, 0.635], stress: [0], realizations: 2}   # Yu-Standish 0.665
   - {delta: [2], alpha: [0.1], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.582 (Yu-Standish 0.593)
-  - {delta: [2], alpha: [0.4], phi: [0.575, 0.61, 0.635, 0.655], stress: [0], realizations: 2}   # Yu-Standish 0.684
+  - {delta: [2], alpha: [0.4], phi: [0.545, 0.575, 0.595, 0.61, 0.635, 0.655], stress: [0], realizations: 2}   # Yu-Standish 0.684
   - {delta: [2], alpha: [0.4], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.592 (Yu-Standish 0.617)
-  - {delta: [2], alpha: [0.75], phi: [0.55, 0.585, 0.61, 0.63], stress: [0], realizations: 2}   # Yu-Standish 0.661
+  - {delta: [2], alpha: [0.75], phi: [0.52, 0.55, 0.57, 0.585, 0.61, 0.63], stress: [0], realizations: 2}   # Yu-Standish 0.661
   - {delta: [2], alpha: [0.75], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.582 (Yu-Standish 0.592)
-  - {delta: [2], alpha: [0.9], phi: [0.54, 0.575, 0.6, 0.62], stress: [0], realizations: 2}   # Yu-Standish 0.651
+  - {delta: [2], alpha: [0.9], phi: [0.51, 0.54, 0.56, 0.575, 0.6, 0.62], stress: [0], realizations: 2}   # Yu-Standish 0.651
   - {delta: [2], alpha: [0.9], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.578 (Yu-Standish 0.582)
-  - {delta: [3], alpha: [0.1], phi: [0.575, 0.61, 0.635, 0.655], stress: [0], realizations: 2}   # Yu-Standish 0.684
+  - {delta: [3], alpha: [0.1], phi: [0.545, 0.575, 0.595, 0.61, 0.635, 0.655], stress: [0], realizations: 2}   # Yu-Standish 0.684
   - {delta: [3], alpha: [0.1], phi: [0.48, 0.515, 0.54, 0.56], stress: [.inf], realizations: 2}   # estimate 0.589 (Yu-Standish 0.609)
-  - {delta: [3], alpha: [0.4], phi: [0.61, 0.645, 0.67, 0.69], stress: [0], realizations: 2}   # Yu-Standish 0.718
+  - {delta: [3], alpha: [0.4], phi: [0.58, 0.61, 0.63, 0.645, 0.67, 0.69], stress: [0], realizations: 2}   # Yu-Standish 0.718
   - {delta: [3], alpha: [0.4], phi: [0.495, 0.53, 0.555, 0.575], stress: [.inf], realizations: 2}   # estimate 0.607 (Yu-Standish 0.655)
-  - {delta: [3], alpha: [0.75], phi: [0.565, 0.6, 0.625, 0.645], stress: [0], realizations: 2}   # Yu-Standish 0.674
+  - {delta: [3], alpha: [0.75], phi: [0.535, 0.565, 0.585, 0.6, 0.625, 0.645], stress: [0], realizations: 2}   # Yu-Standish 0.674
   - {delta: [3], alpha: [0.75], phi: [0.475, 0.51, 0.535, 0.555], stress: [.inf], realizations: 2}   # estimate 0.587 (Yu-Standish 0.606)
-  - {delta: [3], alpha: [0.9], phi: [0.545, 0.58, 0.605, 0.625], stress: [0], realizations: 2}   # Yu-Standish 0.656
+  - {delta: [3], alpha: [0.9], phi: [0.515, 0.545, 0.565, 0.58, 0.605, 0.625], stress: [0], realizations: 2}   # Yu-Standish 0.656
   - {delta: [3], alpha: [0.9], phi: [0.47, 0.505, 0.53, 0.55], stress: [.inf], realizations: 2}   # estimate 0.580 (Yu-Standish 0.587)
 # samples every 0.05 strain (80 in the average): the job files stay small enough to ship
 run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25, output_interval: 0.05}

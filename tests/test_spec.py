@@ -257,9 +257,10 @@ def test_issue10_campaign_specs_cover_what_the_issue_asks():
 
 def test_fig2_jamming_phi_follow_the_rule_of_its_header():
     """Each mixture line of configs/fig2_jamming.yaml climbs to 0.03 below its branch's
-    estimate p of phi_J (frictionless: Yu-Standish from 0.645; frictional: 0.575 + 0.4
-    (Yu-Standish - 0.575), the engine's own frictional points), at p - 0.11, 0.075, 0.05,
-    0.03 rounded to 0.005, a value within 0.01 of claim 5's phi taking claim 5's, and those
+    estimate p of phi_J (frictionless: Yu-Standish from 0.645, at p - 0.14, 0.11, 0.09,
+    0.075, 0.05, 0.03; frictional: 0.575 + 0.4 (Yu-Standish - 0.575), the engine's own
+    frictional points, at p - 0.11, 0.075, 0.05, 0.03), rounded to 0.005, a value within
+    0.01 of claim 5's phi taking claim 5's, and those
     jobs are claim 5's (same ids), so its finished files serve both campaigns."""
     import math
 
@@ -277,10 +278,11 @@ def test_fig2_jamming_phi_follow_the_rule_of_its_header():
         (a,) = b.alpha
         ys = float(models[st].phi_j(d, a))
         p = ys if st == 0.0 else 0.575 + 0.4 * (ys - 0.575)
-        want = [round(round((p - o) / 0.005) * 0.005, 3) for o in (0.11, 0.075, 0.05, 0.03)]
+        offsets = (0.14, 0.11, 0.09, 0.075, 0.05, 0.03) if st == 0.0 else (0.11, 0.075, 0.05, 0.03)
+        want = [round(round((p - o) / 0.005) * 0.005, 3) for o in offsets]
         if d == 4.0 and a in c5.grid.alpha and st in c5.grid.stress:
             for c in shared_phi:
-                i = min(range(4), key=lambda k: abs(want[k] - c))
+                i = min(range(len(want)), key=lambda k: abs(want[k] - c))
                 if abs(want[i] - c) <= 0.01 + 1e-9:
                     want[i] = c
         assert b.phi == pytest.approx(want, abs=1e-9), (d, a, st)
