@@ -13,6 +13,7 @@ errors, as in the figures).
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -185,6 +186,7 @@ def main() -> None:
 
     claim5_n1000()
     fig2_n1000()
+    pure_end_order()
 
 
 def claim5_n1000() -> None:
@@ -330,6 +332,51 @@ def fig2_n1000() -> None:
         got = {b: float(jam[f"phi_j{b}"].sel(delta=4.0, alpha=0.25)) for b in ("0", "mu")}
         print("delta 4, alpha 0.25 against the paper's quoted values: " + "; ".join(
             f"phi_J^{b} {got[b]:.3f} (paper about {PAPER_DELTA4_ALPHA025[b]:.2f})" for b in ("0", "mu")))
+
+
+ORDER_HEADER = ("| campaign | N | alpha | phi | stress | seed | status | strain reached | Q6 | "
+                "crystal-like share | bonds per particle |")
+#: a final configuration with more crystal-like particles than this is flagged (a
+#: disordered packing has none to a few per thousand; tests/test_validation_data.py)
+CRYSTAL_SHARE_LIMIT = 0.05
+
+
+def order_rows() -> list[tuple[str, float]]:
+    """Bond-orientational order of the final configuration of every shipped pure-end
+    (monodisperse) job (susp_cli.sim.structure): the markdown rows of the table of
+    docs/validation.md, each with its crystal-like share."""
+    from susp_cli.sim.structure import bond_order
+
+    rows = []
+    for folder in sorted(p for p in DATA.iterdir() if (p / "jobs").is_dir()):
+        found = []
+        for job in sorted((folder / "jobs").glob("*.nc")):
+            with xr.open_dataset(job) as ds:
+                if "final_pos" not in ds or "radius" not in ds:
+                    continue
+                radius = ds["radius"].values
+                if radius.max() != radius.min():
+                    continue  # a mixture: these measures are for the monodisperse ends
+                par = json.loads(ds.attrs["params_json"])
+                bo = bond_order(ds["final_pos"].values, radius, float(ds.attrs["box_length"]),
+                                float(ds.attrs["final_le_offset"]))
+                line = (f"| {folder.name} | {par['n_particles']} | {par['alpha']:g} | {par['phi']:g} | "
+                        f"{par['stress']:g} | {par['seed']} | {ds.attrs['status']} | "
+                        f"{float(ds['strain_reached']):.3g} | {bo.q_global:.3f} | {bo.crystal_fraction:.3f} | "
+                        f"{bo.bonds_per_particle:.1f} |")
+                found.append(((par["alpha"], par["phi"], par["stress"], par["seed"]), line, bo.crystal_fraction))
+        rows += [(line, share) for _, line, share in sorted(found)]
+    return rows
+
+
+def pure_end_order() -> None:
+    """Did the monodisperse runs stay disordered?  Q6 and the crystal-like share of each
+    pure-end job's final configuration."""
+    print("\n## order of the pure ends (final configurations; susp_cli.sim.structure)")
+    print(ORDER_HEADER)
+    print("| --- " * ORDER_HEADER.count(" | ") + "| --- |")
+    for line, _ in order_rows():
+        print(line)
 
 
 if __name__ == "__main__":

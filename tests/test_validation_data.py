@@ -549,3 +549,16 @@ def test_fig2_table_and_claim3_verdicts_of_the_report(fig2):
     rows = vn.fig2_rows(jam, res)
     assert len(rows) > 2  # header, rule, at least one fitted composition
     _assert_in_report(rows + vn.fig2_verdicts(jam))
+
+
+def test_pure_ends_stayed_disordered_and_the_report_lists_them():
+    """Monodisperse spheres can order under shear, which would make a pure end flow where
+    a disordered one jams and bias the fitted pure jamming points: every shipped pure-end
+    job's final configuration has a crystal-like share (susp_cli.sim.structure) below
+    CRYSTAL_SHARE_LIMIT, and docs/validation.md's table of them is the script's, row for row."""
+    vn = _validation_numbers()
+    rows = vn.order_rows()
+    assert len(rows) >= 20  # validation (N = 500) and claim5 (N = 1000) pure ends
+    ordered = [line for line, share in rows if not share < vn.CRYSTAL_SHARE_LIMIT]
+    assert not ordered, ordered
+    _assert_in_report([line for line, _ in rows])
