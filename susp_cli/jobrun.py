@@ -21,7 +21,7 @@ from susp_cli.schema import SUMMARY_VARS, add_history, cf_header, upgrade_datase
 from susp_cli.sim.box import le_offset
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, SimState, summarize
 from susp_cli.sim.observables import PSD_ONLY_FIELDS, series_vars
-from susp_cli.sim.params import SimParams, params_from_json
+from susp_cli.sim.params import SimParams, identity_json, params_from_json
 
 CHECKPOINT_FORMAT = "susp-checkpoint-1"
 
@@ -104,7 +104,13 @@ def inspect_checkpoint(path: Path, params: SimParams) -> tuple[SimState | None, 
         with np.load(path, allow_pickle=False) as z:
             if "format" not in z.files or str(z["format"]) != CHECKPOINT_FORMAT:
                 return None, "not a susp checkpoint"
-            if str(z["params_json"]) != params.model_dump_json():
+            # the same run: equal identities (floats to 10 digits), not equal strings, since a
+            # computed radius may differ in its last bit on the machine that resumes
+            try:
+                same = identity_json(params_from_json(str(z["params_json"]))) == identity_json(params)
+            except ValueError:
+                same = False
+            if not same:
                 return None, "another run's checkpoint (other parameters)"
             # the samples' columns (checkpoints before they were stored: the layout of then, 31 columns)
             fields = tuple(str(f) for f in z["sample_fields"]) if "sample_fields" in z.files else None

@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -150,3 +151,69 @@ def test_shipped_job_files_keep_their_ids_and_their_physics():
         for name, value in LATER_FIELDS_NEUTRAL.items():
             assert getattr(p, name) == value
         assert job_id(p) == path.stem
+    # and every shipped job file of every campaign is filed under the id of its parameters
+    every = sorted((REPO / "docs" / "data").glob("*/jobs/*.nc"))
+    assert len(every) > 50
+    for path in every:
+        with xr.open_dataset(path) as ds:
+            assert job_id(params_from_json(ds.attrs["params_json"])) == path.stem, path
+
+
+def _psd_params():
+    """The parameters of a job of a log-normal PSD campaign (computed radii and fractions)."""
+    spec = parse_spec({"name": "p", "system": {"n_particles": 200, "psd": [{"name": "ln", "lognormal": [10, 0.3],
+                                                                              "n_classes": 40}]},
+                       "grid": {"phi": [0.55], "stress": [100]}, "run": {"strain": 2, "transient_strain": 1}})
+    return expand(spec)[0].params
+
+
+def _nudged(params, field_path, factor):
+    """params with the floats at field_path (a top-level name, or 'psd.radius') moved by
+    ``factor`` relative, or by one unit in the last place when factor is None."""
+    data = params.model_dump(mode="json")
+    def move(x):
+        return float(np.nextafter(x, np.inf)) if factor is None else x * (1 + factor)
+    if field_path.startswith("psd."):
+        key = field_path.split(".", 1)[1]
+        data["psd"][key] = [move(x) for x in data["psd"][key]]
+    else:
+        data[field_path] = move(data[field_path])
+    return SimParams.model_validate(data)
+
+
+@pytest.mark.parametrize("field_path", ["psd.radius", "psd.volume_fraction", "delta", "alpha"])
+def test_a_computed_parameter_off_in_its_last_bit_keeps_the_job_id(field_path):
+    """A log-normal PSD's radii and its equivalent mixture's delta and alpha are
+    computed with exp/log, whose last bits differ between CPUs: the job must keep
+    its id there (or a campaign does not resume on another machine), while a real
+    change of 1e-8 relative is another job."""
+    p = _psd_params()
+    assert job_id(_nudged(p, field_path, None)) == job_id(p)
+    assert job_id(_nudged(p, field_path, 1e-8)) != job_id(p)
+
+
+@settings(max_examples=200, deadline=None)
+@given(x=st.floats(1e-6, 1e6, allow_nan=False), digits=st.integers(1, 10))
+def test_a_typed_value_enters_the_id_as_typed(x, digits):
+    """Rounding to 10 significant digits leaves every value typed with 10 or fewer,
+    so the ids of the job files written before the rounding stand."""
+    from susp_cli.sim.params import identity_json
+
+    typed = float(f"{x:.{digits}g}")
+    p = SimParams(stress=typed)
+    assert json.loads(identity_json(p))["stress"] == typed
+
+
+def test_a_checkpoint_off_in_its_last_bit_resumes(tmp_path):
+    """The checkpoint of a PSD job written on one machine is that job's on another,
+    whose computed radii differ in the last bit; a checkpoint of other physics is refused."""
+    from susp_cli import jobrun
+    from susp_cli.sim import engine
+
+    p = _psd_params()
+    st0 = engine.initial_state(p)
+    ck = tmp_path / "a.ckpt"
+    jobrun.save_checkpoint(ck, p, st0)
+    assert jobrun.inspect_checkpoint(ck, _nudged(p, "psd.radius", None))[0] is not None
+    state, why = jobrun.inspect_checkpoint(ck, _nudged(p, "psd.radius", 1e-6))
+    assert state is None and "another run's checkpoint" in why

@@ -213,6 +213,45 @@ class SimParams(BaseModel):
 LATER_FIELDS_NEUTRAL = {"integrator": "euler", "contact_lever": "radius", "contact_strain_forcing": "contact"}
 
 
+# Parameters that change what a job writes besides its result, not the
+# result itself (the engine's continued run equals an uninterrupted one):
+# leaving them out of the id means changing them never reruns finished jobs.
+NON_IDENTITY_FIELDS = frozenset({"checkpoint_interval", "snapshot_interval"})
+
+# Floats enter a job's identity rounded to this many significant digits.  Values
+# that are computed, not typed (a log-normal PSD's class radii, its equivalent
+# mixture's delta and alpha), differ in their last bits between CPUs and builds
+# of numpy's SIMD exp/log; unrounded, the same job got another id on another
+# machine and a campaign did not resume there.  A typed value has fewer digits,
+# so the rounding leaves it, and the id of every job file written before, as
+# they were.  Two runs that differ by less than 1e-10 relative are the same run.
+IDENTITY_DIGITS = 10
+
+
+def _rounded(value):
+    if isinstance(value, float):
+        return float(f"{value:.{IDENTITY_DIGITS}g}") if math.isfinite(value) else value
+    if isinstance(value, list):
+        return [_rounded(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    return value
+
+
+def identity_json(params: SimParams) -> str:
+    """The canonical JSON of what a run computes: the parameters without
+    NON_IDENTITY_FIELDS, without later fields that hold their neutral value
+    (LATER_FIELDS_NEUTRAL), floats rounded to IDENTITY_DIGITS, sorted keys.
+    Job ids hash it; a checkpoint belongs to a run when the two are equal."""
+    import json
+
+    data = params.model_dump(mode="json", exclude=set(NON_IDENTITY_FIELDS))
+    for name, neutral in LATER_FIELDS_NEUTRAL.items():
+        if data.get(name) == neutral:
+            del data[name]
+    return json.dumps(_rounded(data), sort_keys=True, separators=(",", ":"))
+
+
 def params_from_json(text: str) -> SimParams:
     """SimParams from a job file's ``params_json``; fields it predates take the
     values the engine then used (LATER_FIELDS_NEUTRAL), not today's defaults."""

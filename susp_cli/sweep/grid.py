@@ -12,29 +12,20 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-import json
 from dataclasses import dataclass
 
-from susp_cli.sim.params import LATER_FIELDS_NEUTRAL, SimParams
+from susp_cli.sim.params import NON_IDENTITY_FIELDS, SimParams, identity_json  # noqa: F401  (re-exported)
 from susp_cli.sweep.seeds import realization_seed  # noqa: F401  (the jobs' seeds; re-exported)
 from susp_cli.spec import SweepSpec
-
-# Parameters that change what a job writes besides its result, not the
-# result itself (the engine's continued run equals an uninterrupted one):
-# leaving them out of the id means changing them never reruns finished jobs.
-NON_IDENTITY_FIELDS = frozenset({"checkpoint_interval", "snapshot_interval"})
 
 JOB_ID_LENGTH = 16  # hex digits of sha256: 64 bits, no collision in any feasible campaign
 
 
 def job_id(params: SimParams) -> str:
-    """Stable id of a job: sha256 of its resolved parameters (canonical JSON, sorted keys)."""
-    data = params.model_dump(mode="json", exclude=set(NON_IDENTITY_FIELDS))
-    for name, neutral in LATER_FIELDS_NEUTRAL.items():
-        if data.get(name) == neutral:
-            del data[name]
-    blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(blob.encode()).hexdigest()[:JOB_ID_LENGTH]
+    """Stable id of a job: sha256 of its identity (``identity_json``: the
+    resolved parameters as canonical JSON, floats to 10 significant digits),
+    the same on every machine."""
+    return hashlib.sha256(identity_json(params).encode()).hexdigest()[:JOB_ID_LENGTH]
 
 
 @dataclass(frozen=True)
