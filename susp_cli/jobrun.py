@@ -184,7 +184,8 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
     ds["sample"].attrs.update({"units": "1", "long_name": "index of the strain interval (output_interval)"})
     ds = ds.set_coords(SERIES_COORD)  # the strain of each sample labels the time series
     version = code_version()
-    ds.attrs.update(cf_header("susp simulation job: stress-controlled LF-DEM of a bidisperse suspension",
+    kind = "a polydisperse suspension (a PSD)" if params.psd is not None else "a bidisperse suspension"
+    ds.attrs.update(cf_header(f"susp simulation job: stress-controlled LF-DEM of {kind}",
                               "particle simulation: lubrication + critical-load-model frictional contacts under "
                               "imposed shear stress in a Lees-Edwards box"))
     what = (f"PSD {params.psd.name}" if params.psd is not None

@@ -11,7 +11,10 @@ therefore replaced only if that file carries susp's mark:
 * extended-XYZ snapshots: the ``le_offset=`` key of susp's frame header.
 
 Anything else (a file of the user's, or one this module cannot read) is
-refused before any computation, naming the option.
+refused before any computation, naming the option.  So is a susp NetCDF of
+another kind than the command writes (a prediction over a campaign's
+results.nc, a job file over a jamming fit), and a job file in a campaign's
+``jobs/`` folder, which belongs to ``susp run``: those a command did not write.
 """
 
 from __future__ import annotations
@@ -35,14 +38,37 @@ def figure_metadata(fmt: str) -> dict[str, str]:
     return {}
 
 
-def _netcdf_is_ours(path: Path) -> bool:
+#: the kinds of susp NetCDF, by the start of their title (every writer sets one), and their names
+NETCDF_KINDS = {
+    "susp simulation job": "a simulation job file (susp simulate, susp run)",
+    "susp results": "a campaign's results (susp run)",
+    "susp jamming": "a jamming-point fit (susp fit)",
+    "susp predict": "a model prediction (susp predict)",
+}
+
+
+def _netcdf_title(path: Path) -> str | None:
+    """The global title of the NetCDF at ``path``, or None if it is not a readable NetCDF."""
     import netCDF4
 
     try:
         with netCDF4.Dataset(path) as ds:
-            return str(getattr(ds, "title", "")).startswith("susp")
+            return str(getattr(ds, "title", ""))
     except (OSError, ValueError, RuntimeError):  # not NetCDF, or unreadable
-        return False
+        return None
+
+
+def netcdf_kind(path: str | Path) -> str | None:
+    """Which of NETCDF_KINDS the file at ``path`` is ("susp" for another susp
+    dataset), or None if susp did not write it."""
+    title = _netcdf_title(Path(path))
+    if title is None or not title.startswith("susp"):
+        return None
+    return next((k for k in NETCDF_KINDS if title.startswith(k)), "susp")
+
+
+def _netcdf_is_ours(path: Path) -> bool:
+    return netcdf_kind(path) is not None
 
 
 def _figure_is_ours(path: Path) -> bool:
@@ -87,10 +113,30 @@ def written_by_susp(path: str | Path) -> bool:
     return _figure_is_ours(path)
 
 
-def refuse_foreign(path: str | Path) -> str | None:
-    """Why the existing file at ``path`` must not be replaced, or None if it may be."""
+_RENAME = "it would be overwritten: remove or rename it, or name another file"
+
+
+def refuse_foreign(path: str | Path, kind: str | None = None) -> str | None:
+    """Why the existing file at ``path`` must not be replaced, or None if it may be.
+
+    ``kind`` (a key of NETCDF_KINDS) is what the command writes there: an
+    existing susp NetCDF of another kind is refused too, and so is a job file of
+    a campaign (in ``jobs/`` beside the campaign's results.nc)."""
     path = Path(path)
-    if not path.exists() or path.is_dir() or written_by_susp(path):
+    if not path.exists() or path.is_dir():
         return None
-    return ("exists and was not written by susp; it would be overwritten: "
-            "remove or rename it, or name another file")
+    if path.suffix.lower() == ".nc":
+        have = netcdf_kind(path)
+        if have is None:
+            return "exists and was not written by susp; " + _RENAME
+        campaign = path.parent.parent
+        if have == "susp simulation job" and path.parent.name == "jobs" \
+                and any((campaign / name).exists() for name in ("results.nc", "susp-run.lock")):
+            return f"is a job file of the campaign in {campaign} (susp run writes it); " + _RENAME
+        if kind is not None and have != kind:
+            return (f"holds {NETCDF_KINDS.get(have, 'another susp dataset')}, not "
+                    f"{NETCDF_KINDS[kind].split(' (')[0]}; " + _RENAME)
+        return None
+    if written_by_susp(path):
+        return None
+    return "exists and was not written by susp; " + _RENAME

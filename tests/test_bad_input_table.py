@@ -82,6 +82,10 @@ def userdir(tmp_path, monkeypatch):
     # another campaign's results in a run folder
     (d / "other").mkdir()
     shutil.copy(VALIDATION / "results.nc", d / "other" / "results.nc")
+    # a campaign folder with a finished job file
+    (d / "camp" / "jobs").mkdir(parents=True)
+    shutil.copy(VALIDATION / "results.nc", d / "camp" / "results.nc")
+    shutil.copy(sorted((VALIDATION / "jobs").glob("*.nc"))[0], d / "camp" / "jobs" / "j.nc")
     # a campaign over PSDs whose jobs have not run yet: its results.nc, every point missing
     from susp_cli.spec import load_spec
     from susp_cli.sweep.grid import expand
@@ -128,6 +132,13 @@ CASES = [
      "--lognormal: its equivalent bidisperse mixture (delta 1331"),
     # --- simulate: paths -------------------------------------------------------------------------
     ("sim-output-foreign", SIM + ["--output", "mine.nc"], "--output = mine.nc: exists and was not written by susp"),
+    # a susp file of another kind, or a campaign's job file, is not this command's to replace
+    ("sim-output-over-jamming", SIM + ["--output", "jamming.nc"],
+     "--output = jamming.nc: holds a jamming-point fit (susp fit), not a simulation job file; it would be overwritten"),
+    ("sim-output-over-results", SIM + ["--output", "results.nc"],
+     "--output = results.nc: holds a campaign's results (susp run), not a simulation job file"),
+    ("sim-output-over-campaign-job", SIM + ["--output", "camp/jobs/j.nc"],
+     "--output = camp/jobs/j.nc: is a job file of the campaign in camp (susp run writes it)"),
     ("sim-output-suffix", SIM + ["--output", "o.txt"], "--output = o.txt: the file name must end in .nc"),
     ("sim-output-folder", SIM + ["--output", "sub"], "--output = sub"),
     ("sim-output-nofolder", SIM + ["--output", "nodir/o.nc"], "--output = nodir/o.nc: folder nodir does not exist"),
@@ -196,6 +207,10 @@ CASES = [
     ("fit-jamming-file", ["fit", "jamming.nc"], "jamming.nc"),
     ("fit-output-foreign", ["fit", "results.nc", "--output", "mine.nc"], "--output = mine.nc: exists and was not"),
     ("fit-plot-foreign", ["fit", "results.nc", "--plot", "mine.png"], "--plot = mine.png: exists and was not"),
+    ("fit-output-over-results", ["fit", "results.nc", "--output", "other/results.nc"],
+     "--output = other/results.nc: holds a campaign's results (susp run), not a jamming-point fit"),
+    ("fit-output-over-job", ["fit", "results.nc", "--output", "camp/jobs/j.nc"],
+     "--output = camp/jobs/j.nc: is a job file of the campaign in camp"),
     ("fit-output-suffix", ["fit", "results.nc", "--output", "j.txt"], "--output = j.txt"),
     ("fit-low-stress", ["fit", "results.nc", "--low-stress", "7"], "--low-stress"),
     ("fit-psd-plot", ["fit", "psd_results.nc", "--plot", "f.png"], "--plot: not for psd_results.nc, a campaign over"),
@@ -227,6 +242,12 @@ CASES = [
      "--delta"),
     ("predict-output-foreign", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
                                 "--output", "mine.nc"], "--output = mine.nc: exists and was not written by susp"),
+    ("predict-output-over-results", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
+                                     "--output", "results.nc"],
+     "--output = results.nc: holds a campaign's results (susp run), not a model prediction; it would be overwritten"),
+    ("predict-psd-output-over-jamming", ["predict", "psd", "--lognormal", "10", "0.3", "--phi", "0.5",
+                                         "--output", "jamming.nc"],
+     "--output = jamming.nc: holds a jamming-point fit (susp fit), not a model prediction"),
     ("predict-plot-foreign", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
                               "--plot", "mine.png"], "--plot = mine.png: exists and was not written by susp"),
     ("predict-jamming-foreign", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",

@@ -53,7 +53,7 @@ def fit(
     from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path, open_dataset, write_outputs
 
     if output is not None:
-        check_output_path(output, "--output", (".nc",))
+        check_output_path(output, "--output", (".nc",), kind="susp jamming")
     if plot is not None:
         check_output_path(plot, "--plot", FIGURE_SUFFIXES)
     for name, v in (("--low-stress", low_stress), ("--high-stress", high_stress)):

@@ -108,7 +108,7 @@ def _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_consta
     if ys_constants is not None and packing != "yu-standish":
         raise InputError(f"--ys-constants = {ys_constants}: only used with --packing yu-standish")
     if output is not None:
-        check_output_path(output, "--output", (".nc",))
+        check_output_path(output, "--output", (".nc",), kind="susp predict")
     if plot is not None:
         check_output_path(plot, "--plot", FIGURE_SUFFIXES)
     if output is not None and plot is not None and Path(output).resolve() == Path(plot).resolve():

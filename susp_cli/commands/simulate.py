@@ -183,7 +183,7 @@ def simulate(
         raise InputError(f"--solver = {solver}: {why}")
     from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
 
-    check_output_path(output, "--output", (".nc",))
+    check_output_path(output, "--output", (".nc",), kind="susp simulation job")
     if checkpoint is not None:
         from susp_cli.jobrun import CheckpointRefused, check_job_paths
 

@@ -51,9 +51,10 @@ def open_jamming(path) -> xr.Dataset:
     return ds
 
 
-def check_output_path(path, option: str, suffixes: tuple[str, ...] | None = None) -> Path:
+def check_output_path(path, option: str, suffixes: tuple[str, ...] | None = None, kind: str | None = None) -> Path:
     """Validate an output path before any work: its folder exists and is writable, its suffix
-    is allowed, and an existing file there is one susp wrote (susp_cli.ownership)."""
+    is allowed, and an existing file there is one susp wrote, of the ``kind`` this command
+    writes (a key of susp_cli.ownership.NETCDF_KINDS) when given."""
     p = Path(path)
     if suffixes is not None and p.suffix.lower() not in suffixes:
         raise InputError(f"{option} = {path}: the file name must end in {' or '.join(suffixes)}")
@@ -64,7 +65,7 @@ def check_output_path(path, option: str, suffixes: tuple[str, ...] | None = None
         raise InputError(f"{option} = {path}: folder {parent} is not writable")
     if p.is_dir():
         raise InputError(f"{option} = {path}: is a folder; name a file")
-    why = refuse_foreign(p)
+    why = refuse_foreign(p, kind)
     if why:
         raise InputError(f"{option} = {path}: {why}")
     return p

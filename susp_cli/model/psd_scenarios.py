@@ -122,6 +122,9 @@ def _psd_vars(psd: PSD, prefix: str, what: str) -> tuple[dict, dict]:
 
 def _unit_attrs(a_unit: float, length_unit: str, whose: str) -> dict:
     return {
+        "title": "susp predict: Wyart-Cates model of a particle size distribution",
+        "model": ("eta_r = (1 - phi/phi_m)^-2, phi_m = f phi_J^mu + (1-f) phi_J^0, f = exp(-sigma0_eff/stress), "
+                  "sigma0_eff as in onset_stress"),
         "stress_unit": (f"sigma0 = F0/(6 pi a^2) with a = {a_unit:.6g} {length_unit}, the small radius a_S of "
                         f"the equivalent bidisperse mixture of {whose}"),
         "stress_unit_radius": float(a_unit),
