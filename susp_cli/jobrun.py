@@ -17,7 +17,7 @@ import xarray as xr
 from susp_cli.atomic import atomic_path
 from susp_cli.io.netcdf import write_netcdf
 from susp_cli.provenance import code_version, library_versions
-from susp_cli.schema import SUMMARY_VARS, add_history, cf_header, upgrade_dataset, var_attrs
+from susp_cli.schema import SUMMARY_VARS, add_history, at_limit_units, cf_header, upgrade_dataset, var_attrs
 from susp_cli.sim.box import le_offset
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, SimState, summarize
 from susp_cli.sim.observables import PSD_ONLY_FIELDS, series_vars
@@ -156,14 +156,16 @@ def check_job_paths(params: SimParams, output: Path, checkpoint: Path | None) ->
 def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Dataset:
     """The per-job dataset: steady-state summary, time series, parameters."""
     summ = summarize(params, state)
+    # at stress 0 and inf the force unit is 6 pi a_S^2 sigma (there is no F0): units built on F0 say so
+    unit_of = at_limit_units if params.limit else (lambda u: u)
     data = {}
     for name, (units, long_name) in SUMMARY_VARS.items():
-        data[name] = ((), float(summ[name]), var_attrs(units, long_name))
+        data[name] = ((), float(summ[name]), var_attrs(unit_of(units), long_name))
     data["status"] = ((), state.status, {"long_name": "job status: ok or jammed"})
     S = state.samples
     for k, name in enumerate(SAMPLE_FIELDS):
         units, long_name = SERIES_VARS[name]
-        data[f"ts_{name}"] = (("sample",), S[:, k] if len(S) else np.zeros(0), var_attrs(units, long_name))
+        data[f"ts_{name}"] = (("sample",), S[:, k] if len(S) else np.zeros(0), var_attrs(unit_of(units), long_name))
     data["final_pos"] = (("particle", "xyz"), state.pos.copy(),
                          var_attrs("a_S", "final particle positions in [0, L)^3"))
     data["radius"] = (("particle",), state.radius.copy(), var_attrs("a_S", "particle radius"))
@@ -259,7 +261,7 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
     for name, (units, long_name) in SUMMARY_VARS.items():
         new = float(summ[name])
         if name not in ds:  # a file from before this variable existed
-            ds[name] = ((), new, var_attrs(units, long_name))
+            ds[name] = ((), new, var_attrs(at_limit_units(units) if params.limit else units, long_name))
             changed[name] = (float("nan"), new)
             continue
         old = float(ds[name])

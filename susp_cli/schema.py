@@ -69,7 +69,21 @@ UNIT_DEFINITIONS: dict[str, str] = {
     "a_S^3": "a_S^3 (a_S: small-particle radius)",
     "a_bar = (a_i+a_j)/2": "a_bar = (a_i+a_j)/2",
     "F0/a_S^2": "F0/a_S^2",
+    # a run at stress 0 or inf has no F0: its force unit is 6 pi a_S^2 sigma (see at_limit_units)
+    "sigma": "sigma (the imposed shear stress: a run at stress 0 or inf has no F0)",
+    "sigma/eta0": "sigma/eta0 (a run at stress 0 or inf has no F0)",
+    "eta0/sigma": "eta0/sigma (a run at stress 0 or inf has no F0)",
+    "6 pi sigma": "6 pi sigma (F0/a_S^2 with the force unit 6 pi a_S^2 sigma of a run at stress 0 or inf)",
 }
+# The units of a run at stress 0 or inf, where the engine's force unit is 6 pi a_S^2 sigma
+# (no F0): each unit built on F0 -> the same unit built on the imposed stress sigma.
+AT_LIMIT_UNITS = {"sigma0": "sigma", "F0/(6 pi eta0 a_S^2)": "sigma/eta0", "6 pi eta0 a_S^2/F0": "eta0/sigma",
+                  "F0/a_S^2": "6 pi sigma"}
+
+
+def at_limit_units(units: str) -> str:
+    """The unit that ``units`` (a key of UNIT_DEFINITIONS) becomes in a run at stress 0 or inf."""
+    return AT_LIMIT_UNITS.get(units, units)
 # unit strings of files written before the CF conventions -> the spelling above
 LEGACY_UNITS = {
     "1 (eta/eta0)": "eta/eta0",
@@ -172,6 +186,26 @@ NOT_IN_GRID = "not_in_grid"
 # sweep runner copies exactly these into the results grid; the engine produces them.
 SUMMARY_VARS: dict[str, tuple[str, str]] = summary_vars()
 
+# Summary variables in a unit built on F0: a results grid holds them in that unit,
+# so at stress 0 and inf (no F0) they are NaN there, and the stresses among them
+# are also given per imposed stress, a unit every stress shares (RATIO_VARS).
+F0_UNIT_VARS = tuple(name for name, (units, _) in SUMMARY_VARS.items() if units in AT_LIMIT_UNITS)
+RATIO_OF = {f"{name.removesuffix('_sem')}_over_stress{'_sem' if name.endswith('_sem') else ''}": name
+            for name, (units, _) in SUMMARY_VARS.items() if units == "sigma0"}
+RATIO_VARS: dict[str, tuple[str, str]] = {
+    ratio: ("1", (f"{SUMMARY_VARS[of][1]}, over the imposed shear stress sigma" if not of.endswith("_sem") else
+                  f"standard error of {ratio.removesuffix('_sem')} (block averaging)")
+            + " (the same unit at every stress, 0 and inf included)")
+    for ratio, of in RATIO_OF.items()}
+
+
+def limit_nan_note(long_name: str, name: str) -> str:
+    """A results grid's long_name of an F0-unit variable: NaN at the two limits."""
+    ratio = f"; {name.removesuffix('_sem')}_over_stress holds it per imposed stress" \
+        if f"{name.removesuffix('_sem')}_over_stress" in RATIO_VARS else ""
+    return f"{long_name}; NaN at stress 0 and inf, where there is no F0{ratio}"
+
+
 # The string variables of a results grid besides the summary: name -> long_name.
 RESULT_STRINGS = {
     "status": "job status: " + " / ".join(STATUS_VALUES) + f"; {NOT_IN_GRID}: no job (a point outside the spec's grids)",
@@ -199,6 +233,14 @@ def upgrade_dataset(ds: xr.Dataset) -> xr.Dataset:
         if old + "_sem" in ds.variables and new + "_sem" not in ds.variables:
             names[old + "_sem"] = new + "_sem"
     ds = ds.rename(names) if names else ds
+    if str(ds.attrs.get("limit", "none")) != "none":
+        # a job at stress 0 or inf written before its units said so: the values are per sigma
+        relabel = {UNIT_DEFINITIONS[f0]: UNIT_DEFINITIONS[lim] for f0, lim in AT_LIMIT_UNITS.items()}
+        ds = ds.copy()  # the variables' attributes of the caller's dataset stay as read
+        for name in ds.variables:
+            old = ds[name].attrs.get("unit_definition")
+            if old in relabel:
+                ds[name].attrs["unit_definition"] = relabel[old]
     if "shear_rate" in ds.data_vars:
         rate = ds["shear_rate"]
         if rate.ndim == 0:  # one job's file
@@ -238,7 +280,9 @@ def empty_results(delta, alpha, phi, stress, realizations, attrs: dict | None = 
     coords = results_coords(delta, alpha, phi, stress, realizations)
     shape = tuple(len(coords[d]) for d in DIMS)
     data_vars = {}
-    for name, (units, long_name) in SUMMARY_VARS.items():
+    for name, (units, long_name) in {**SUMMARY_VARS, **RATIO_VARS}.items():
+        if name in F0_UNIT_VARS:
+            long_name = limit_nan_note(long_name, name)
         data_vars[name] = (DIMS, np.full(shape, np.nan), var_attrs(units, long_name))
     for name, long_name in RESULT_STRINGS.items():
         fill = "missing" if name == "status" else ""

@@ -175,3 +175,76 @@ def test_limit_job_file_records_its_force_scale(tmp_path):
         assert "no F0" in ds.attrs["force_scale"] or "has no F0" in ds.attrs["force_scale"]
         assert float(ds["stress_over_kn"]) == pytest.approx(LIMIT_STRESS / (6 * math.pi * float(ds["kn"])))
         assert math.isinf(SimParams.model_validate_json(ds.attrs["params_json"]).stress)
+
+
+def _run_cli(argv):
+    from susp_cli.cli import main
+
+    rc = main([str(a) for a in argv])
+    assert rc in (0, None)
+
+
+def test_a_limit_job_file_gives_its_units_per_imposed_stress(tmp_path):
+    """At stress 0 and inf there is no F0: the engine's force unit is 6 pi a_S^2 sigma,
+    so rates are in sigma/eta0 (the rate is then 1/eta_r), stresses in sigma, times in
+    eta0/sigma, k_n in 6 pi sigma; a finite-stress job keeps its F0-based units."""
+    import xarray as xr
+
+    from susp_cli.schema import UNIT_DEFINITIONS, upgrade_dataset
+
+    common = ["--delta", 2, "--alpha", 0.5, "--phi", 0.45, "--n-particles", 40, "--strain", 0.1,
+              "--transient-strain", 0.02]
+    want_limit = {"shear_rate": "sigma/eta0", "N1": "sigma", "N1_sem": "sigma", "pressure": "sigma",
+                  "ts_N1": "sigma", "ts_shear_rate": "sigma/eta0", "ts_time": "eta0/sigma", "kn": "6 pi sigma"}
+    want_finite = {"shear_rate": "F0/(6 pi eta0 a_S^2)", "N1": "sigma0", "ts_time": "6 pi eta0 a_S^2/F0",
+                   "kn": "F0/a_S^2"}
+    for stress, want in (("inf", want_limit), ("0", want_limit), ("10", want_finite)):
+        out = tmp_path / f"s{stress}.nc"
+        _run_cli(["simulate", *common, "--stress", stress, "--output", out])
+        with xr.open_dataset(out) as ds:
+            for name, unit in want.items():
+                assert ds[name].attrs["unit_definition"] == UNIT_DEFINITIONS[unit], (stress, name)
+            if stress != "10":  # the rate in sigma/eta0 is 1/eta_r
+                assert float(ds["shear_rate"]) * float(ds["eta_r"]) == pytest.approx(1.0, rel=1e-9)
+                # a file written before the labels: read as today's
+                old = ds.copy()
+                for name, unit in want_finite.items():
+                    old[name].attrs["unit_definition"] = UNIT_DEFINITIONS[unit]
+                up = upgrade_dataset(old)
+                for name, unit in want.items():
+                    assert up[name].attrs["unit_definition"] == UNIT_DEFINITIONS[unit], name
+                assert old["N1"].attrs["unit_definition"] == UNIT_DEFINITIONS["sigma0"]  # the input is not changed
+
+
+def test_a_results_grid_holds_no_f0_unit_at_the_limits(tmp_path):
+    """results.nc has one unit per variable over the stress axis: the F0-unit variables
+    are NaN at stress 0 and inf, and N1, N2 and pressure per imposed stress are there at
+    every stress (the job's value over the stress; at a limit, the job's value)."""
+    import xarray as xr
+
+    spec = tmp_path / "lim.yaml"
+    spec.write_text("name: lim\nsystem: {n_particles: 40}\n"
+                    "grid: {delta: [2], alpha: [0.5], phi: [0.45], stress: [0, 10, .inf]}\n"
+                    "run: {strain: 0.1, transient_strain: 0.02, seed: 3}\n")
+    from susp_cli.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["run", str(spec), "-o", str(tmp_path / "out"), "--workers", "1"])
+    assert exc.value.code == 0
+    from susp_cli.schema import F0_UNIT_VARS
+
+    with xr.open_dataset(tmp_path / "out" / "results.nc") as ds:
+        jobs = {float(s): xr.open_dataset(tmp_path / "out" / "jobs" / f"{ds['job_id'].sel(stress=s).item()}.nc")
+                for s in ds["stress"].values}
+        for s, job in jobs.items():
+            pt = dict(stress=s, delta=2.0, alpha=0.5, phi=0.45, realization=0)
+            limit = s == 0 or math.isinf(s)
+            for name in F0_UNIT_VARS:
+                got = float(ds[name].sel(**pt))
+                assert (math.isnan(got) if limit else got == float(job[name])), (s, name)
+            for name in ("N1", "N2", "pressure"):
+                ratio = float(ds[f"{name}_over_stress"].sel(**pt))
+                assert ratio == pytest.approx(float(job[name]) / (1.0 if limit else s), rel=1e-12), (s, name)
+            assert float(ds["eta_r"].sel(**pt)) == float(job["eta_r"])
+            job.close()
+        assert "NaN at stress 0 and inf" in ds["N1"].attrs["long_name"]

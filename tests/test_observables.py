@@ -95,14 +95,18 @@ def test_every_entry_is_in_the_job_file_and_results_nc_with_its_units(tmp_path):
             for name in names:
                 want = schema.var_attrs(o.units, schema.SUMMARY_VARS[name][1])
                 assert job[name].dims == () and job[name].attrs == want, name
-                assert res[name].dims == schema.DIMS and res[name].attrs == want, name
+                in_res = want if name not in schema.F0_UNIT_VARS else {  # NaN at the limits: it says so
+                    **want, "long_name": schema.limit_nan_note(want["long_name"], name)}
+                assert res[name].dims == schema.DIMS and res[name].attrs == in_res, name
                 point = res[name].sel(**jobs[0].point).values
                 assert point == job[name].values or (np.isnan(point) and np.isnan(job[name].values)), name
         # nothing in the files that the table does not declare
         summary = {v for v in job.data_vars if job[v].dims == () and v != "status"}
         assert summary == set(schema.SUMMARY_VARS)
         assert {v[3:] for v in job.variables if v.startswith("ts_")} == set(sample_fields())
-        assert set(res.data_vars) == set(schema.SUMMARY_VARS) | set(schema.RESULT_STRINGS)
+        assert set(res.data_vars) == set(schema.SUMMARY_VARS) | set(schema.RESULT_STRINGS) | set(schema.RATIO_VARS)
+        # the stresses per imposed stress: every summary stress, nothing else
+        assert {"N1_over_stress", "N2_over_stress_sem", "pressure_over_stress"} <= set(schema.RATIO_VARS)
 
 
 EDITED_TABLE = textwrap.dedent("""\

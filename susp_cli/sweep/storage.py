@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import socket
 import sys
@@ -279,7 +280,8 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
     be read is moved aside to ``<id>.nc.corrupt`` (so the next run redoes the
     job) and its point is ``missing``.
     """
-    from susp_cli.schema import NOT_IN_GRID, RESULT_STRINGS, SUMMARY_VARS, add_history, empty_psd_results, empty_results, results_dims
+    from susp_cli.schema import (F0_UNIT_VARS, NOT_IN_GRID, RATIO_OF, RATIO_VARS, RESULT_STRINGS, SUMMARY_VARS,
+                                 add_history, empty_psd_results, empty_results, results_dims)
 
     cache = cache or SummaryCache()
     g = spec.grid
@@ -296,7 +298,7 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
         return str(v) if d == "psd" else int(v) if d == "realization" else float(v)
 
     index = {d: {key(d, v): i for i, v in enumerate(ds[d].values)} for d in dims}
-    arrays = {name: ds[name].values for name in list(SUMMARY_VARS) + list(RESULT_STRINGS)}
+    arrays = {name: ds[name].values for name in list(SUMMARY_VARS) + list(RATIO_VARS) + list(RESULT_STRINGS)}
     if spec.grid_blocks is not None:  # the union of the grids: a point is missing only if a job is there
         arrays["status"][...] = NOT_IN_GRID
     counts = {"ok": 0, "jammed": 0, "failed": 0, "missing": 0}
@@ -320,6 +322,15 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
                 status = summary.status
                 for name, value in summary.values.items():
                     arrays[name][idx] = value
+                # a run at stress 0 or inf has its stresses in units of sigma, there being no F0
+                stress = float(pt["stress"])
+                limit = stress == 0.0 or math.isinf(stress)
+                for ratio, of in RATIO_OF.items():
+                    value = summary.values.get(of, math.nan)
+                    arrays[ratio][idx] = value if limit else value / stress
+                if limit:
+                    for name in F0_UNIT_VARS:
+                        arrays[name][idx] = math.nan
                 if summary.code_version:
                     job_versions.add(summary.code_version)
                     arrays["code_version"][idx] = summary.code_version
