@@ -59,6 +59,8 @@ PSDS = {
     "single.csv": "diameter_um,volume_fraction\n2,1\n4,0\n",
     "many.csv": "diameter_um,volume_fraction\n" + "".join(f"{1 + i},{1 / 201!r}\n" for i in range(201)),
     "nounit.csv": "diameter,volume_fraction\n2,0.5\n4,0.5\n",
+    "tiny.csv": "diameter_um,volume_percent\n1e-300,50\n20,50\n",
+    "atoms.csv": "diameter_m,volume_percent\n1e-160,50\n2e-160,50\n",
 }
 
 
@@ -242,6 +244,17 @@ CASES = [
      "--delta"),
     ("predict-output-foreign", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
                                 "--output", "mine.nc"], "--output = mine.nc: exists and was not written by susp"),
+    # sizes no suspension has: their powers leave floating point (a traceback or NaN before)
+    ("predict-psd-lognormal-tiny", ["predict", "psd", "--lognormal", "1e-120", "0.3", "--phi", "0.55"],
+     "--lognormal 1e-120 0.3 (um): radius 1.52415e-121 um is outside [1e-06, 1e+07] um (1 pm to 10 m)"),
+    ("predict-psd-lognormal-huge", ["predict", "psd", "--lognormal", "1e120", "0.3", "--phi", "0.55"],
+     "--lognormal 1e+120 0.3 (um): radius 1.52415e+119 um is outside"),
+    ("predict-psd-csv-tiny-class", ["predict", "psd", "--psd", "tiny.csv", "--phi", "0.55"],
+     "--psd = tiny.csv: radius 5e-301 um is outside [1e-06, 1e+07] um"),
+    ("predict-psd-csv-atoms", ["predict", "psd", "--psd", "atoms.csv", "--phi", "0.55"],
+     "--psd = atoms.csv: radius 5e-161 m is outside [1e-12, 10] m"),
+    ("sim-psd-lognormal-tiny", ["simulate", "--lognormal", "1e-200", "0.1", "--phi", "0.5", "--n-particles", "300",
+                                "--strain", "0.01"], "--lognormal 1e-200 0.1 (um): radius"),
     ("predict-output-over-results", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
                                      "--output", "results.nc"],
      "--output = results.nc: holds a campaign's results (susp run), not a model prediction; it would be overwritten"),

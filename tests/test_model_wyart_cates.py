@@ -32,6 +32,18 @@ def test_frictional_fraction_limits_are_exact():
     assert np.all(np.diff(frictional_fraction(s, 0.2)) > 0)
 
 
+def test_the_limits_hold_where_the_onset_itself_is_zero_or_infinite():
+    """A size ratio of 1e300 puts the mixture's onset at 0 (sigma0_eff = 1/(delta(1-alpha))^2
+    underflows): no overflow, f still 0 at stress 0 and 1 at inf, and eta_r a number."""
+    with np.errstate(all="raise"):
+        s0 = sigma0_eff(np.array([1e300, 1e200, 1e100]), 0.5)
+        f = frictional_fraction(np.array([0.0, 1.0, np.inf]), np.array([0.0, 0.0, np.inf]))
+    assert np.all(np.isfinite(s0)) and s0[0] == 0.0 and s0[2] == pytest.approx(4e-200)
+    assert f.tolist() == [0.0, 1.0, 1.0]
+    eta = MODEL.evaluate(1e300, 0.5, 0.5, np.array([0.0, 1.0, np.inf])).eta_r
+    assert np.all(np.isfinite(eta)) and np.all(eta > 1)
+
+
 def test_phi_m_limits():
     assert float(phi_m(0.7, 0.6, 0.0)) == 0.7
     assert float(phi_m(0.7, 0.6, 1.0)) == 0.6

@@ -48,6 +48,9 @@ import numpy as np
 from susp_cli.errors import InputError
 
 MAX_CLASSES = 200
+# the radii [m] a PSD may hold: far wider than any suspension's (nanoparticles to boulders); outside,
+# a size is a typo, and its powers (the moments take a^3 and a^4) leave floating point
+RADIUS_RANGE_M = (1e-12, 10.0)
 SUM_TOL = 1e-6  # |sum of the volume fractions - 1| allowed
 
 # metres per unit, for converting one PSD into another's unit (--add)
@@ -166,6 +169,12 @@ class PSD:
         if not np.all(np.isfinite(r)) or np.any(r <= 0):
             bad = r[~(np.isfinite(r) & (r > 0))][0]
             raise InputError(f"{where}: size {bad:g} {length_unit}: sizes must be positive and finite")
+        if length_unit in LENGTH_UNITS:
+            lo, hi = (v / LENGTH_UNITS[length_unit] for v in RADIUS_RANGE_M)
+            out = r[(r < lo) | (r > hi)]
+            if out.size:
+                raise InputError(f"{where}: radius {out[0]:g} {length_unit} is outside [{lo:g}, {hi:g}] "
+                                 f"{length_unit} (1 pm to 10 m): no suspension has such particles")
         if not np.all(np.isfinite(w)) or np.any(w < 0):
             bad = w[~(np.isfinite(w) & (w >= 0))][0]
             raise InputError(f"{where}: volume fraction {bad:g}: fractions must be >= 0 and finite")
@@ -443,7 +452,8 @@ def lognormal_psd(d50: float, sigma_ln: float, n_classes: int = 100, size_unit: 
     x = np.diff(norm.cdf(z))
     d = d50 * np.exp(sigma_ln * 0.5 * (z[1:] + z[:-1]))
     return PSD.from_classes(d / 2.0, x / x.sum(), unit,
-                            source=f"log-normal D50 = {d50:g} {unit}, sigma_ln = {sigma_ln:g}")
+                            source=f"log-normal D50 = {d50:g} {unit}, sigma_ln = {sigma_ln:g}",
+                            where=f"{option} {d50:g} {sigma_ln:g} ({unit})")
 
 
 def normal_psd(mean: float, sd: float, n_classes: int = 100, size_unit: str | None = None,
@@ -469,7 +479,8 @@ def normal_psd(mean: float, sd: float, n_classes: int = 100, size_unit: str | No
     x = np.diff(dist.cdf(edges))
     d = 0.5 * (edges[1:] + edges[:-1])
     return PSD.from_classes(d / 2.0, x / x.sum(), unit,
-                            source=f"truncated normal mean = {mean:g} {unit}, sd = {sd:g}")
+                            source=f"truncated normal mean = {mean:g} {unit}, sd = {sd:g}",
+                            where=f"{option} {mean:g} {sd:g} ({unit})")
 
 
 def _check_n(n_classes: int) -> None:

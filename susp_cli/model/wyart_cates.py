@@ -27,7 +27,9 @@ def sigma0_eff(delta, alpha) -> np.ndarray:
     """Onset stress of friction for the mixture [sigma0]: ``1/(alpha + (1-alpha) delta)^2``."""
     delta = np.asarray(delta, dtype=float)
     alpha = np.asarray(alpha, dtype=float)
-    return 1.0 / (alpha + (1.0 - alpha) * delta) ** 2
+    # (1/x)^2, not 1/x^2: x^2 overflows beyond delta ~ 1e154, where the onset tends to 0 as it should
+    with np.errstate(under="ignore"):
+        return (1.0 / (alpha + (1.0 - alpha) * delta)) ** 2
 
 
 def frictional_fraction(stress, sigma0) -> np.ndarray:
@@ -37,9 +39,11 @@ def frictional_fraction(stress, sigma0) -> np.ndarray:
     """
     stress = np.asarray(stress, dtype=float)
     sigma0 = np.asarray(sigma0, dtype=float)
-    with np.errstate(divide="ignore"):
-        # sigma0/0 = inf -> exp(-inf) = 0; sigma0/inf = 0 -> exp(0) = 1: both limits are exact.
-        return np.exp(-sigma0 / stress)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # sigma0/0 = inf -> exp(-inf) = 0; sigma0/inf = 0 -> exp(0) = 1: both limits are exact,
+        # also where the onset sigma0 itself is 0 or inf (0/0, inf/inf)
+        f = np.exp(-sigma0 / stress)
+    return np.where(stress == 0.0, 0.0, np.where(np.isinf(stress), 1.0, f))
 
 
 def phi_m(phi_j0, phi_jmu, f) -> np.ndarray:
