@@ -215,6 +215,9 @@ CASES = [
      "--output = camp/jobs/j.nc: is a job file of the campaign in camp"),
     ("fit-output-suffix", ["fit", "results.nc", "--output", "j.txt"], "--output = j.txt"),
     ("fit-low-stress", ["fit", "results.nc", "--low-stress", "7"], "--low-stress"),
+    ("fit-branches-swapped", ["fit", "results.nc", "--low-stress", "100", "--high-stress", "0.1"],
+     "--low-stress = 100: the frictionless branch (--low-stress, here 100) must not be at a higher stress than the "
+     "frictional one (--high-stress, here 0.1); results.nc has stresses 0.1, 1, 10, 100"),
     ("fit-psd-plot", ["fit", "psd_results.nc", "--plot", "f.png"], "--plot: not for psd_results.nc, a campaign over"),
     ("fit-psd-nothing", ["fit", "psd_results.nc"], "psd_results.nc: nothing to fit: no (psd) has two flowing"),
     # --- plot ------------------------------------------------------------------------------------

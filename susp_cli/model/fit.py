@@ -202,6 +202,11 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
         raise InputError(f"{source}: has no stress values")
     s_lo = _pick_stress(stresses, low_stress, "--low-stress", lowest=True)
     s_hi = _pick_stress(stresses, high_stress, "--high-stress", lowest=False)
+    if s_lo > s_hi:  # swapped: the frictionless branch is never above the frictional one (one stress may be both)
+        given, value = ("--low-stress", low_stress) if low_stress is not None else ("--high-stress", high_stress)
+        raise InputError(f"{given} = {value:g}: the frictionless branch (--low-stress, here {s_lo:g}) must not be "
+                         f"at a higher stress than the frictional one (--high-stress, here {s_hi:g}); {source} "
+                         f"has stresses {', '.join(f'{v:g}' for v in stresses)}")
     mean, sem = realization_mean(ds)
     comp = composition_dims(ds)
     out = jamming_for(ds, attrs={
