@@ -191,6 +191,8 @@ CASES = [
      "--output = typo: no campaign there (no jobs/ folder), nothing for --collect to read"),
     ("run-resummarize-workers", ["run", "good.yaml", "--resummarize", "--workers", "2", "-o", "fresh"],
      "--resummarize: runs no jobs, so --workers and --scheduler do not apply"),
+    ("run-dry-run-other-campaign", ["run", "good.yaml", "-o", "other", "--dry-run"],
+     "--output = other: holds the results.nc of campaign 'validation', not 'g'; refusing to replace it"),
     ("run-reuse-nowhere", ["run", "good.yaml", "--reuse-from", "typo"],
      "--reuse-from = typo: no campaign there (no jobs/ folder)"),
     ("run-reuse-itself", ["run", "good.yaml", "-o", "psdcamp", "--reuse-from", "psdcamp"],

@@ -139,3 +139,18 @@ def test_a_read_only_folder_is_refused_before_any_work(argv, option, tmp_path, m
     finally:
         os.chmod(tmp_path / "ro", 0o755)
     assert code == 2 and err.startswith(f"Error: {option} = ro/out") and "not writable" in err, err
+
+
+def test_a_checkpoint_in_a_read_only_folder_is_refused_before_any_work(tmp_path, monkeypatch, capsys):
+    """The first checkpoint save comes --checkpoint-interval strain into the run (hours at
+    the default 0.5): a folder it cannot write is refused at the start, as --output is.
+    (The folder is read-only through os.access, since root writes anywhere.)"""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "ro").mkdir()
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, *a, **k: False if Path(p).name == "ro" and mode & os.W_OK
+                        else real(p, mode, *a, **k))
+    before = folder_hash(tmp_path)
+    code, _, err = run(SIM + ["-o", "out.nc", "--checkpoint", "ro/x.ckpt"], capsys)
+    assert code == 2 and err.strip() == "Error: --checkpoint = ro/x.ckpt: folder ro is not writable", err
+    assert folder_hash(tmp_path) == before

@@ -7,6 +7,7 @@ truth); the sweep runner calls the same :func:`susp_cli.jobrun.run_job`.
 from __future__ import annotations
 
 import math
+import os
 import re
 from pathlib import Path
 from typing import Annotated, Literal, Optional, get_args, get_origin
@@ -189,6 +190,8 @@ def simulate(
 
         if not checkpoint.parent.exists():
             raise InputError(f"--checkpoint = {checkpoint}: folder {checkpoint.parent} does not exist")
+        if not os.access(checkpoint.parent, os.W_OK):  # found only at the first save otherwise, maybe hours in
+            raise InputError(f"--checkpoint = {checkpoint}: folder {checkpoint.parent} is not writable")
         try:
             check_job_paths(params, output, checkpoint)
         except CheckpointRefused as exc:

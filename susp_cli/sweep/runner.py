@@ -223,6 +223,8 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     (jobs that ``reuse_from`` would serve are listed as such, not estimated)."""
     console = console or Console(highlight=False)
     workers, scheduler = resolve_execution(spec, workers, scheduler)
+    # what the real run would refuse, the dry run refuses too
+    check_results_owner(output, spec)
     p = plan(spec, output, cost_csv)
     reused, refused = reusable_jobs(p.jobs, CampaignDir(output), [CampaignDir(d) for d in reuse_from])
     table = Table(title=f"{spec.name}: {len(p.jobs)} jobs -> {output}", title_justify="left")
@@ -334,12 +336,13 @@ def make_executor(n_jobs: int, *, workers: int | None, threads: int | None, sche
     return LocalPoolExecutor(w, t, job_fn=job_fn), notes
 
 
-def check_results_owner(campdir: CampaignDir, spec: SweepSpec, option: str) -> None:
+def check_results_owner(output: str | Path, spec: SweepSpec) -> None:
     """Refuse a folder whose results.nc another campaign (another spec name) or
-    another program wrote: ``susp run`` would replace it."""
+    another program wrote: ``susp run`` would replace it.  ``output`` as the user gave it."""
     import xarray as xr
 
-    path = campdir.results
+    option = "--output" if Path(output) != default_output(spec) else "output folder"
+    path = CampaignDir(output).results
     if not path.exists():
         return
     try:
@@ -348,10 +351,10 @@ def check_results_owner(campdir: CampaignDir, spec: SweepSpec, option: str) -> N
     except Exception:  # noqa: BLE001 - any unreadable file is not ours to replace
         owner = None
     if owner is None:
-        raise InputError(f"{option} = {campdir.root}: holds a {path.name} that susp run did not write; "
+        raise InputError(f"{option} = {output}: holds a {path.name} that susp run did not write; "
                          "refusing to replace it: choose another folder")
     if owner != spec.name:
-        raise InputError(f"{option} = {campdir.root}: holds the results.nc of campaign {owner!r}, not "
+        raise InputError(f"{option} = {output}: holds the results.nc of campaign {owner!r}, not "
                          f"{spec.name!r}; refusing to replace it: choose another folder")
 
 
@@ -382,7 +385,7 @@ def run_campaign(spec: SweepSpec, spec_text: str, output: str | Path | None = No
     job_fn = job_fn if job_fn is not None else executors.DEFAULT_JOB_FN  # looked up now: tests may swap it
     threads = spec.execution.threads_per_worker
     campdir = CampaignDir(output)
-    check_results_owner(campdir, spec, "--output" if output != default_output(spec) else "output folder")
+    check_results_owner(output, spec)
     # Reach the cluster before touching the folder: a wrong address writes nothing.
     cluster = DaskExecutor(scheduler, job_fn=job_fn, threads=threads, option=option) \
         if scheduler and run_jobs else None
