@@ -260,6 +260,17 @@ CASES = [
      "--psd = atoms.csv: radius 5e-161 m is outside [1e-12, 10] m"),
     ("sim-psd-lognormal-tiny", ["simulate", "--lognormal", "1e-200", "0.1", "--phi", "0.5", "--n-particles", "300",
                                 "--strain", "0.01"], "--lognormal 1e-200 0.1 (um): radius"),
+    # options that another option makes moot are refused when typed, not ignored
+    ("predict-fitted-phi-j0", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
+                               "--packing", "fitted", "--jamming", "jamming.nc", "--phi-j0", "0.6"],
+     "--phi-j0 = 0.6: not used with --packing fitted, whose jamming points (the pure ends included) come from "
+     "--jamming"),
+    ("predict-fitted-phi-jmu", ["predict", "fines", "--delta", "4", "--packing", "fitted", "--jamming", "jamming.nc",
+                                "--phi-jmu", "0.55"], "--phi-jmu = 0.55: not used with --packing fitted"),
+    ("predict-psd-file-n-classes", ["predict", "psd", "--psd", "neg.csv", "--n-classes", "5", "--phi", "0.5"],
+     "--n-classes = 5: only with --lognormal or --normal; --psd = neg.csv has its own size classes"),
+    ("sim-n-classes-without-psd", SIM + ["--n-classes", "5"],
+     "--n-classes = 5: only with --lognormal or --normal (the classes of a size distribution)"),
     ("predict-output-over-results", ["predict", "flow-curve", "--alpha", "0.5", "--phi", "0.5", "--stress", "1",
                                      "--output", "results.nc"],
      "--output = results.nc: holds a campaign's results (susp run), not a model prediction; it would be overwritten"),

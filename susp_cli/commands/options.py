@@ -65,8 +65,10 @@ SizeUnitOpt = Annotated[Optional[str], typer.Option(
     "--size-unit", metavar=TEXT,
     help="length unit of the sizes: nm, um, mm, cm or m (for a CSV whose size column states none, "
          "and for --lognormal/--normal, default um)")]
-NClassesOpt = Annotated[int, typer.Option("--n-classes", metavar=INTEGER,
-                                          help="size classes of --lognormal/--normal, in [2, 200]")]
+# None: not given (a PSD file has its own classes), shown as its default
+N_CLASSES_DEFAULT = 100
+NClassesOpt = Annotated[Optional[int], typer.Option("--n-classes", metavar=INTEGER, show_default=str(N_CLASSES_DEFAULT),
+                                                    help="size classes of --lognormal/--normal, in [2, 200]")]
 
 
 def table_console(width: int = 160):

@@ -31,12 +31,13 @@ StressOpt = Annotated[Optional[list[float]], typer.Option("--stress", metavar=FL
 # the addition scenarios default to the frictional limit (the paper's Fig. 3)
 AdditionStressOpt = Annotated[Optional[list[float]], typer.Option("--stress", metavar=FLOAT, help=STRESS_HELP,
                                                                   show_default="inf")]
-PhiJ0Opt = Annotated[float, typer.Option(
-    "--phi-j0", metavar=FLOAT,
+# None: not given (--packing fitted takes no pure values), shown as the default it stands for
+PhiJ0Opt = Annotated[Optional[float], typer.Option(
+    "--phi-j0", metavar=FLOAT, show_default=f"{DEFAULT_PHI_J0:g}",
     help="frictionless jamming point of monodisperse spheres (as reported by "
          "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
-PhiJmuOpt = Annotated[float, typer.Option(
-    "--phi-jmu", metavar=FLOAT,
+PhiJmuOpt = Annotated[Optional[float], typer.Option(
+    "--phi-jmu", metavar=FLOAT, show_default=f"{DEFAULT_PHI_JMU:g}",
     help="frictional (mu = 1) jamming point of monodisperse spheres (as reported by "
          "Mari et al. 2014 and Singh et al. 2018); the pure-species value of the packing model")]
 PackingOpt = Annotated[str, typer.Option(
@@ -85,10 +86,18 @@ def stress_grid(stresses: list[float], stress_range, n_stress: int) -> list[floa
 
 def _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output, plot,
                      sigma0_pa=None, eta0_pa_s=None, default_stress=(math.inf,)):
-    """Check every common option; returns (sorted stresses, PhysicalUnits)."""
+    """Check every common option; returns (sorted stresses, PhysicalUnits, phi_j0, phi_jmu), the
+    monodisperse jamming points as given or their defaults."""
     from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path
     from susp_cli.model.packing import get_packing
 
+    if packing == "fitted":
+        for option, value in (("--phi-j0", phi_j0), ("--phi-jmu", phi_jmu)):
+            if value is not None:
+                raise InputError(f"{option} = {value}: not used with --packing fitted, whose jamming points "
+                                 "(the pure ends included) come from --jamming")
+    phi_j0 = DEFAULT_PHI_J0 if phi_j0 is None else phi_j0
+    phi_jmu = DEFAULT_PHI_JMU if phi_jmu is None else phi_jmu
     check_range("--delta", delta, 1.0, math.inf, hi_open=True)
     stresses = list(default_stress) if not stress else list(stress)
     for s in stresses:
@@ -114,7 +123,7 @@ def _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_consta
     if output is not None and plot is not None and Path(output).resolve() == Path(plot).resolve():
         raise InputError(f"--plot = {plot}: same file as --output")
     units = PhysicalUnits.from_options(sigma0_pa, eta0_pa_s)
-    return sorted(set(float(s) for s in stresses)), units
+    return sorted(set(float(s) for s in stresses)), units, phi_j0, phi_jmu
 
 
 def build_model(packing: str, phi_j0: float, phi_jmu: float, jamming: str | None = None,
@@ -192,7 +201,7 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
     from susp_cli.model.packing import FittedPacking
     from susp_cli.model.scenarios import PATHS, path_summary, predict_addition
 
-    stresses, units = _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
+    stresses, units, phi_j0, phi_jmu = _validate_common(delta, stress, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
                                        plot, sigma0_pa, eta0_pa_s)
     p0s = list(DEFAULT_PHI_INIT) if not phi_init else list(phi_init)
     for p in p0s:
@@ -267,7 +276,7 @@ def _addition(scenario: str, delta, phi_init, stress, phi_j0, phi_jmu, packing, 
 
 
 def fines(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: AdditionStressOpt = None,
-          phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
+          phi_j0: PhiJ0Opt = None, phi_jmu: PhiJmuOpt = None,
           packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
           path: PathOpt = "fixed-liquid", n_alpha: NAlphaOpt = 201, output: OutputOpt = None,
           plot: PlotOpt = None, sigma0_pa: Sigma0Opt = None,
@@ -282,7 +291,7 @@ def fines(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: AdditionSt
 
 
 def coarse(delta: DeltaOpt = 4.0, phi_init: PhiInitOpt = None, stress: AdditionStressOpt = None,
-           phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
+           phi_j0: PhiJ0Opt = None, phi_jmu: PhiJmuOpt = None,
            packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
            path: PathOpt = "fixed-liquid", n_alpha: NAlphaOpt = 201, output: OutputOpt = None,
            plot: PlotOpt = None, sigma0_pa: Sigma0Opt = None,
@@ -310,7 +319,7 @@ def flow_curve(
              "with neither this nor --stress: 0.01 to 1000 plus the limits 0 and inf")] = None,
     n_stress: Annotated[int, typer.Option("--n-stress", metavar=INTEGER,
                                           help="number of stresses in --stress-range, in [2, 10000]")] = 50,
-    phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
+    phi_j0: PhiJ0Opt = None, phi_jmu: PhiJmuOpt = None,
     packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
     output: OutputOpt = None, plot: PlotOpt = None, sigma0_pa: Sigma0Opt = None, eta0_pa_s: Eta0Opt = None,
 ) -> None:
@@ -323,7 +332,7 @@ def flow_curve(
     from susp_cli.model.scenarios import predict_flow_curve
 
     listed = list(stress) if stress else []
-    stresses, units = _validate_common(delta, listed, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
+    stresses, units, phi_j0, phi_jmu = _validate_common(delta, listed, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
                                        plot, sigma0_pa, eta0_pa_s, default_stress=())
     if not alpha:
         raise InputError("--alpha: required (small-particle fraction of the solids, in [0, 1]; repeatable)")

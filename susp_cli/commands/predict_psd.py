@@ -15,13 +15,12 @@ import numpy as np
 import typer
 
 from susp_cli.commands.options import (FLOAT, INTEGER, PATH, Eta0Opt, LognormalOpt, NClassesOpt, NormalOpt, PsdOpt, Sigma0Opt,
-                                      SizeUnitOpt)
+                                      N_CLASSES_DEFAULT, SizeUnitOpt)
 from susp_cli.commands.predict import (DEFAULT_PHI_INIT, EXTRA_COMMANDS, MAX_POINTS, JammingOpt, OutputOpt,
                                        PackingOpt, PathOpt, PhiInitOpt, PhiJ0Opt, PhiJmuOpt, PlotOpt, StressOpt,
                                        YSOpt, _attrs, _console, _fmt_at, _fmt_eta, _fmt_stress, _validate_common,
                                        _write_outputs, build_model, stress_grid)
 from susp_cli.errors import InputError, check_range
-from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 from susp_cli.model.psd import mass_fraction_of_phi, phi_of_mass_fraction
 from susp_cli.units import add_physical_variables
 
@@ -38,14 +37,18 @@ def _load(psd, lognormal, normal, size_unit, n_classes, option="--psd"):
         raise InputError(("--psd: required, or --lognormal D50 SIGMA_LN or --normal MEAN SD" if not given else
                           f"{given[1]}: give one of --psd, --lognormal, --normal, not several"))
     if psd is not None:
+        if n_classes is not None:  # a file has its own classes
+            raise InputError(f"--n-classes = {n_classes}: only with --lognormal or --normal; {option} = {psd} has "
+                             "its own size classes")
         return read_psd_csv(psd, size_unit, option)
+    n_classes = N_CLASSES_DEFAULT if n_classes is None else n_classes
     if lognormal is not None:
         return lognormal_psd(*lognormal, n_classes=n_classes, size_unit=size_unit)
     return normal_psd(*normal, n_classes=n_classes, size_unit=size_unit)
 
 
 def psd(psd: PsdOpt = None, lognormal: LognormalOpt = None, normal: NormalOpt = None,
-        size_unit: SizeUnitOpt = None, n_classes: NClassesOpt = 100,
+        size_unit: SizeUnitOpt = None, n_classes: NClassesOpt = None,
         phi: Annotated[Optional[list[float]], typer.Option(
             "--phi", metavar=FLOAT, help="solids volume fraction, in (0, 1); repeat for several "
                                          "(required without --add)")] = None,
@@ -64,7 +67,7 @@ def psd(psd: PsdOpt = None, lognormal: LognormalOpt = None, normal: NormalOpt = 
                  "0.01 to 1000 plus the limits 0 and inf (with --add: inf)")] = None,
         n_stress: Annotated[int, typer.Option("--n-stress", metavar=INTEGER,
                                               help="number of stresses in --stress-range, in [2, 10000]")] = 50,
-        phi_j0: PhiJ0Opt = DEFAULT_PHI_J0, phi_jmu: PhiJmuOpt = DEFAULT_PHI_JMU,
+        phi_j0: PhiJ0Opt = None, phi_jmu: PhiJmuOpt = None,
         packing: PackingOpt = "yu-standish", jamming: JammingOpt = None, ys_constants: YSOpt = None,
         add: Annotated[Optional[str], typer.Option(
             "--add", metavar=PATH, help="CSV of a second powder (fine or coarse) mixed into the first; "
@@ -86,7 +89,7 @@ def psd(psd: PsdOpt = None, lognormal: LognormalOpt = None, normal: NormalOpt = 
 
     listed = list(stress) if stress else []
     default = (math.inf,) if add is not None and stress_range is None else ()
-    stresses, units = _validate_common(1.0, listed, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
+    stresses, units, phi_j0, phi_jmu = _validate_common(1.0, listed, phi_j0, phi_jmu, packing, jamming, ys_constants, output,
                                        plot, sigma0_pa, eta0_pa_s, default_stress=default)
     stresses = stress_grid(stresses, stress_range, n_stress)
     if add is None:

@@ -71,7 +71,7 @@ def simulate(
     lognormal: LognormalOpt = None,
     normal: NormalOpt = None,
     size_unit: SizeUnitOpt = None,
-    n_classes: NClassesOpt = 100,
+    n_classes: NClassesOpt = None,
     phi: Annotated[float, _opt("phi")] = F["phi"].default,
     stress: Annotated[float, _opt("stress")] = F["stress"].default,
     n_particles: Annotated[int, _opt("n_particles")] = F["n_particles"].default,
@@ -127,6 +127,9 @@ def simulate(
 
     from susp_cli.jobrun import run_job
 
+    if psd is None and lognormal is None and normal is None and n_classes is not None:
+        raise InputError(f"--n-classes = {n_classes}: only with --lognormal or --normal (the classes of a "
+                         "size distribution)")
     if psd is not None or lognormal is not None or normal is not None:
         # a polydisperse suspension: delta and alpha are its equivalent bidisperse mixture's
         from susp_cli.commands.predict_psd import _given, _load
@@ -137,7 +140,8 @@ def simulate(
         if given:
             raise InputError(f"{given}: not with a size distribution (--psd, --lognormal, --normal), which "
                              "sets the sizes")
-        check_range("--n-classes", n_classes, 2, 200)
+        if n_classes is not None:
+            check_range("--n-classes", n_classes, 2, 200)
         point = psd_state_point(_load(psd, lognormal, normal, size_unit, n_classes))
         delta, alpha, psd_params = point["delta"], point["alpha"], point.get("psd")
         from susp_cli.spec import psd_point_refusal
