@@ -230,6 +230,25 @@ def test_fitted_pure_ends_are_one_monodisperse_packing():
     assert not m.mirrored and float(m.phi_j(4.0, 0.0)) == pytest.approx(0.63)
 
 
+def test_a_mirrored_end_says_when_it_is_an_approximation():
+    """At a finite stress (0.1, 100) the all-large suspension is at delta^2 times the stress
+    of the all-small one in its own units: the mirrored end is then an approximation, and
+    the model says so; at the exact limits (or where the file does not say) it is exact."""
+    alpha = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+    j0 = np.array([np.nan, 0.72, 0.74, 0.71, 0.66])
+    for low, high, approx in ((0.1, 100.0, True), (0.0, np.inf, False), (None, None, False)):
+        ds = _jamming(alpha, j0, j0)
+        if low is not None:
+            ds = ds.assign_attrs(low_stress=low, high_stress=high)
+        for branch, stress in (("0", low), ("mu", high)):
+            m = FittedPacking.for_branch(branch, 0.0, jamming=ds, source="jam.nc")
+            assert m.mirrored == {4.0: "alpha 0 from alpha 1"}
+            text = m.describe()
+            assert ("an approximation at this branch's stress" in text) == approx, text
+            if approx:
+                assert f"delta^2 x {stress:g}" in text
+
+
 def test_fitted_needs_the_variables():
     ds = _jamming([0.0, 1.0], [0.64, 0.64], [0.58, 0.58]).drop_vars("phi_jmu")
     with pytest.raises(InputError, match="lacks variable phi_jmu"):

@@ -274,17 +274,19 @@ class FittedPacking(PackingModel):
     the finite fitted values at that delta.  NaN entries (failed fits) are
     skipped.
 
-    The two ends alpha = 0 and alpha = 1 are the same monodisperse packing
-    scaled by delta, and a jamming point does not depend on the particle
-    size: where one end is fitted and the other is not, the other takes its
-    value (listed in ``mirrored``).  This matters in practice: at alpha = 0
-    the stresses in sigma0 = F0/(6 pi a_S^2) are delta^2 times larger in the
-    large particles' own units, so a campaign's "frictionless" stress is often
-    not frictionless there, and alpha = 0 is better left out of the fit.
+    At the exact limits (stress 0 and inf) the two ends alpha = 0 and
+    alpha = 1 are the same monodisperse packing scaled by delta, and a jamming
+    point does not depend on the particle size: where one end is fitted and
+    the other is not, the other takes its value (listed in ``mirrored``).  At a
+    finite stress ``branch_stress`` [sigma0] that is an approximation, which
+    :meth:`describe` states: alpha = 0 there is all-large spheres at delta^2
+    times that stress in their own units, so more frictional (close at a
+    high stress, where both ends are nearly fully frictional; poor at a low
+    one).
     """
 
     def __init__(self, knots: dict[float, tuple[np.ndarray, np.ndarray]], source: str = "jamming file",
-                 variable: str = "phi_j"):
+                 variable: str = "phi_j", branch_stress: float | None = None):
         from scipy.interpolate import PchipInterpolator
 
         self.source = source
@@ -292,6 +294,7 @@ class FittedPacking(PackingModel):
         self.knots = {}
         self._interp = {}
         self.mirrored: dict[float, str] = {}
+        self.branch_stress = branch_stress
         for delta, (alpha, phi) in knots.items():
             alpha = np.asarray(alpha, dtype=float)
             phi = np.asarray(phi, dtype=float)
@@ -324,7 +327,9 @@ class FittedPacking(PackingModel):
         alpha = np.asarray(ds["alpha"].values, dtype=float)
         knots = {float(d): (alpha, np.asarray(da.sel(delta=d).values, dtype=float))
                  for d in ds["delta"].values}
-        return cls(knots, source=source, variable=variable)
+        stress = ds.attrs.get("low_stress" if variable == "phi_j0" else "high_stress")  # as `susp fit` records it
+        return cls(knots, source=source, variable=variable,
+                   branch_stress=None if stress is None else float(stress))
 
     @classmethod
     def for_branch(cls, branch: str, phi_pure: float, jamming=None, source: str | None = None,
@@ -376,5 +381,11 @@ class FittedPacking(PackingModel):
         return out
 
     def describe(self) -> str:
-        mirror = "".join(f"; delta {d:g}: {m} (same monodisperse packing)" for d, m in sorted(self.mirrored.items()))
+        s = self.branch_stress
+        if s is None or s == 0.0 or math.isinf(s):
+            why = "same monodisperse packing"
+        else:  # a finite stress is delta^2 times larger in the large spheres' own units
+            why = (f"same monodisperse packing at the exact limits; an approximation at this branch's stress "
+                   f"{s:g}, which the large spheres feel as delta^2 x {s:g}")
+        mirror = "".join(f"; delta {d:g}: {m} ({why})" for d, m in sorted(self.mirrored.items()))
         return f"fitted ({self.variable} from {self.source}, PCHIP in alpha{mirror})"
