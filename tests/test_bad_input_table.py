@@ -60,6 +60,9 @@ PSDS = {
     "many.csv": "diameter_um,volume_fraction\n" + "".join(f"{1 + i},{1 / 201!r}\n" for i in range(201)),
     "nounit.csv": "diameter,volume_fraction\n2,0.5\n4,0.5\n",
     "tiny.csv": "diameter_um,volume_percent\n1e-300,50\n20,50\n",
+    "total.csv": "diameter_um,volume_percent\n10,50\n20,50\nTotal,100\n",
+    "blank.csv": "diameter_um,volume_percent\n10,50\n20,\n",
+    "twofrac.csv": "Size (um),Volume (%),Cumulative (%)\n10,50,50\n20,50,100\n",
     "atoms.csv": "diameter_m,volume_percent\n1e-160,50\n2e-160,50\n",
 }
 
@@ -256,6 +259,14 @@ CASES = [
      "--lognormal 1e+120 0.3 (um): radius 1.52415e+119 um is outside"),
     ("predict-psd-csv-tiny-class", ["predict", "psd", "--psd", "tiny.csv", "--phi", "0.55"],
      "--psd = tiny.csv: radius 5e-301 um is outside [1e-06, 1e+07] um"),
+    # an export's extra rows and columns: where they are
+    ("predict-psd-csv-total-row", ["predict", "psd", "--psd", "total.csv", "--phi", "0.55"],
+     "--psd = total.csv: data row 3, column 'diameter_um': 'Total', not a number"),
+    ("predict-psd-csv-blank-cell", ["predict", "psd", "--psd", "blank.csv", "--phi", "0.55"],
+     "--psd = blank.csv: data row 2, column 'volume_percent': an empty cell"),
+    ("predict-psd-csv-two-fractions", ["predict", "psd", "--psd", "twofrac.csv", "--phi", "0.55"],
+     "--psd = twofrac.csv: needs exactly one size and one fraction column, found 'Size (um)', 'Volume (%)', "
+     "'Cumulative (%)'"),
     ("predict-psd-csv-atoms", ["predict", "psd", "--psd", "atoms.csv", "--phi", "0.55"],
      "--psd = atoms.csv: radius 5e-161 m is outside [1e-12, 10] m"),
     ("sim-psd-lognormal-tiny", ["simulate", "--lognormal", "1e-200", "0.1", "--phi", "0.5", "--n-particles", "300",

@@ -361,7 +361,9 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
     if other:
         raise InputError(f"{where}: unknown column {other[0]!r} ({need})")
     if len(size_cols) != 1 or len(frac_cols) != 1:
-        raise InputError(f"{where}: needs exactly one size and one fraction column ({need})")
+        found = ", ".join(repr(str(c)) for c, *_ in size_cols + frac_cols) or "none"
+        raise InputError(f"{where}: needs exactly one size and one fraction column, found {found} ({need}); "
+                         "keep one of each")
     col, kind, header_unit = size_cols[0]
     unit = None
     if header_unit:
@@ -373,17 +375,24 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
         unit = given
     if unit is None:
         raise InputError(f"{where}: column {col!r} states no unit; name it like {kind}_um or give {unit_option}")
-    try:
-        size = np.asarray(df[col].to_numpy(), dtype=float)
-        value = np.asarray(df[frac_cols[0][0]].to_numpy(), dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: a value that is not a number ({need})") from None
+    import pandas as pd
+
+    cols = (col, frac_cols[0][0])
+    numbers = {c: pd.to_numeric(df[c], errors="coerce") for c in cols}
+    for c in cols:  # the first cell that is empty or no number, by its line in the file
+        bad = numbers[c].isna().to_numpy()
+        if bad.any():
+            k = int(np.argmax(bad))
+            cell = df[c].iloc[k]
+            what = "an empty cell" if pd.isna(cell) or not str(cell).strip() else f"{str(cell).strip()!r}, not a number"
+            raise InputError(f"{where}: data row {k + 1}, column {str(c)!r}: {what} (every row is a size class: "
+                             "remove totals and blank cells)")
+    size = numbers[col].to_numpy(dtype=float)
+    value = numbers[frac_cols[0][0]].to_numpy(dtype=float)
     if size.size > MAX_CLASSES:
         raise InputError(f"{where}: {size.size} size classes; at most {MAX_CLASSES} allowed")
     if size.size < 2:
         raise InputError(f"{where}: {size.size} size class(es); a PSD needs at least 2")
-    if np.isnan(size).any() or np.isnan(value).any():
-        raise InputError(f"{where}: an empty or non-numeric cell ({need})")
     radius = size / 2.0 if kind == "diameter" else size
     if np.any(~np.isfinite(radius)) or np.any(radius <= 0):
         bad = size[~(np.isfinite(radius) & (radius > 0))][0]
