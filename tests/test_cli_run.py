@@ -362,3 +362,24 @@ def test_dry_run_of_a_large_grid_lists_the_first_jobs_and_counts_all(tmp_path, m
     assert "to run: 270" in r.stdout
     assert runner.DRY_RUN_ROWS < 270
     assert " ".join(r.stdout.split()).count(f"the first {runner.DRY_RUN_ROWS} of 270 jobs") == 1
+
+
+def test_show_gives_a_jammed_runs_own_values_where_they_have_them(capsys):
+    """A jammed point has no mean, but a variable its jammed runs do have (the strain they
+    reached, N, the creep viscosity) is shown beside the word; eta_r (inf) is not."""
+    import math
+
+    path = Path(__file__).resolve().parent.parent / "docs" / "data" / "claim5" / "results.nc"
+    with xr.open_dataset(path) as ds:
+        pt = dict(delta=4.0, alpha=0.0, phi=0.58, stress=100.0)
+        want = [float(v) for v, st in zip(ds["strain_reached"].sel(**pt).values, ds["status"].sel(**pt).values)
+                if str(st) == "jammed" and math.isfinite(v)]
+    assert len(want) == 2
+    assert exit_code(["show", str(path), "--var", "strain_reached"]) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if "│     0 │ 0.58 │" in line)
+    assert f"jammed: {want[0]:.3g}, {want[1]:.3g}" in row, row
+    assert exit_code(["show", str(path)]) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if "│     0 │ 0.58 │" in line)
+    assert "jammed:" not in row and "jammed" in row, row

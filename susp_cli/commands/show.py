@@ -20,16 +20,20 @@ import numpy as np
 import typer
 
 from susp_cli.commands.options import TEXT, table_console
-from susp_cli.analysis import realization_stats
+from susp_cli.analysis import job_status, realization_stats
 from susp_cli.errors import InputError
 from susp_cli.schema import NOT_IN_GRID, PSD_VARS, STATUS_VALUES, SUMMARY_VARS, composition_dims, display_units, results_dims
 
 
-def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total: int) -> str:
-    """One table cell from :func:`susp_cli.analysis.realization_stats` of a state point."""
+def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total: int,
+          jammed_values: tuple[float, ...] = ()) -> str:
+    """One table cell from :func:`susp_cli.analysis.realization_stats` of a state point;
+    ``jammed_values``: the variable in its jammed runs, shown where finite (eta_r_creep, N)."""
     if n_jammed:
         # any jammed realization makes the point jammed (as plot and fit count it)
-        return "jammed" if n_jammed == n_total else f"jammed ({n_jammed} of {n_total} runs)"
+        text = "jammed" if n_jammed == n_total else f"jammed ({n_jammed} of {n_total} runs)"
+        shown = [f"{v:.3g}" for v in jammed_values if math.isfinite(v)]
+        return text + (": " + ", ".join(shown) if shown else "")
     if n_total == 0:
         return ""  # not a job: outside the spec's grids
     if n == 0:
@@ -125,9 +129,12 @@ def show(
         pt = st.sel(dict(zip(comp + ("phi",), where)))
         if int(pt["n_total"].sum()) == 0:
             continue  # no grid of the spec runs this (composition, phi)
+        at = ds.sel(dict(zip(comp + ("phi",), where)))
+        jam = job_status(at) == "jammed"
         cells = [_cell(float(pt["mean"].sel(stress=s)), float(pt["sem"].sel(stress=s)),
                        int(pt["n"].sel(stress=s)), int(pt["n_jammed"].sel(stress=s)),
-                       int(pt["n_failed"].sel(stress=s)), int(pt["n_total"].sel(stress=s)))
+                       int(pt["n_failed"].sel(stress=s)), int(pt["n_total"].sel(stress=s)),
+                       tuple(float(v) for v in at[var].sel(stress=s).values[jam.sel(stress=s).values]))
                  for s in stresses]
         table.add_row(*(str(v) if isinstance(v, str) else f"{v:g}" for v in where), *cells)
     console.print(table)
