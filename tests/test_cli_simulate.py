@@ -137,3 +137,16 @@ def test_show_of_a_jammed_jobs_file_says_why_it_jammed(capsys):
     assert code == 0 and f"status: jammed ({reason})" in " ".join(stdout.split())
     eta = next(ln for ln in stdout.splitlines() if ln.startswith("│ eta_r "))
     assert [c.strip() for c in eta.strip("│").split("│")][1] == "inf"
+
+
+def test_a_run_too_short_for_an_error_bar_says_so_instead_of_nan(tmp_path, capsys):
+    """One sample past the transient has no blocking error: the summary line says why, not '+- nan'."""
+    out = tmp_path / "one.nc"
+    code, stdout, _ = run(["simulate", "--delta", "2", "--alpha", "0.5", "--phi", "0.45", "--n-particles", "40",
+                           "--strain", "0.01", "--transient-strain", "0", "--output-interval", "0.01",
+                           "-o", str(out)], capsys)
+    assert code == 0
+    with xr.open_dataset(out) as ds:
+        assert not float(ds["eta_r_sem"]) == float(ds["eta_r_sem"])  # NaN: a single sample
+    line = next(ln for ln in stdout.splitlines() if ln.startswith("eta_r = "))
+    assert "nan" not in line and "no error bar: too few samples" in line, line

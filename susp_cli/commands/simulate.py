@@ -260,7 +260,9 @@ def simulate(
     eta = float(ds["eta_r"])
     sem = float(ds["eta_r_sem"])
     status = str(ds["status"].values)
-    print(f"eta_r = {eta:.4g} +- {sem:.2g} (standard error), status {status}, strain {float(ds['strain_reached']):.3g}, "
+    err = (f"+- {sem:.2g} (standard error)" if math.isfinite(sem) else
+           "(no error bar: too few samples past the transient; lower --output-interval or run longer)")
+    print(f"eta_r = {eta:.4g} {err}, status {status}, strain {float(ds['strain_reached']):.3g}, "
           f"kn {float(ds['kn']):.3g}, max overlap {100 * float(ds['max_overlap']):.1f} % "
           f"(mean {100 * float(ds['mean_max_overlap']):.1f} %), contacts {100 * float(ds['eta_r_contact']) / eta:.0f} % "
           f"of eta_r, frictional {100 * float(ds['frictional_fraction']):.1f} %, wall {float(ds['wall_time']):.1f} s"
