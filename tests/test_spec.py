@@ -415,3 +415,21 @@ def test_min_particles_for_large_is_the_smallest_n():
 
     check()
     assert min_particles_for_large(10, 0.0, 4.0) == 10 and min_particles_for_large(10, 1.0, 4.0) == 1
+
+
+def test_a_yaml_merge_key_brings_shared_settings_and_a_key_written_beside_it_wins(tmp_path):
+    """`<<: *anchor` (YAML's merge key) shares settings between sections or specs; it was
+    refused with PyYAML's 'could not determine a constructor'.  A key written beside it
+    overrides what it brings; a key written twice is still refused."""
+    from susp_cli.spec import load_spec
+
+    p = tmp_path / "m.yaml"
+    p.write_text("name: m\ngrid: {delta: [2], alpha: [0.5], phi: [0.4], stress: [10]}\n"
+                 "system: {n_particles: 60}\n"
+                 "run:\n  <<: {strain: 0.05, transient_strain: 0, seed: 4}\n  seed: 3\n")
+    spec, _ = load_spec(p)
+    assert (spec.run.strain, spec.run.transient_strain, spec.run.seed) == (0.05, 0, 3)
+    p.write_text("name: m\ngrid: {delta: [2], alpha: [0.5], phi: [0.4], stress: [10]}\n"
+                 "run:\n  <<: {strain: 0.05, transient_strain: 0}\n  seed: 3\n  seed: 5\n")
+    with pytest.raises(InputError, match="key 'seed' appears twice in one mapping"):
+        load_spec(p)
