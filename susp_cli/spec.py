@@ -736,6 +736,11 @@ def _message(err: dict) -> str:
         return f"{path}: missing{desc}"
     value = err.get("input")
     allowed = _allowed(loc)
+    if typ == "string_type" and isinstance(value, (bool, int, float)):
+        # YAML reads 2024, 1e3 or yes as a number or a boolean, not as the text typed
+        kind = "a true/false" if isinstance(value, bool) else "a number"
+        return f"{path} = {_fmt(value)}: must be text, and YAML reads this as {kind}: put it in quotes " \
+               f"(\"{_fmt(value)}\")"
     if typ in ("model_type", "model_attributes_type", "dict_type"):
         model, _ = _field_at(loc)
         keys = f" with keys {', '.join(k for k in model.model_fields if k not in HIDDEN_FIELDS)}" if model is not None else ""

@@ -37,6 +37,7 @@ SPECS = {
     "smallbox.yaml": "name: g\ngrid: {delta: [4], alpha: [0.5], phi: [0.4], stress: [10]}\n"
                      "system: {n_particles: 50}\n",
     "list.yaml": "- 1\n- 2\n",
+    "numname.yaml": "name: 2024\n" + GRID,
     "badyaml.yaml": "name: g\ngrid: {delta: [2\n",
     "unknown.yaml": "name: g\n" + GRID + "run: {strian: 3}\n",
     # campaigns over PSDs (system.psd)
@@ -169,6 +170,8 @@ CASES = [
     ("run-not-mapping", ["run", "list.yaml"], "list.yaml: a run spec must be a YAML mapping"),
     ("run-bad-yaml", ["run", "badyaml.yaml"], "badyaml.yaml: not valid YAML at line"),
     ("run-duplicate-key", ["run", "dupkey.yaml"], "key 'name' appears twice"),
+    ("run-name-a-number", ["run", "numname.yaml"],
+     "numname.yaml: name = 2024: must be text, and YAML reads this as a number: put it in quotes (\"2024\")"),
     ("run-overflow", ["run", "huge.yaml"], "1e400: too large for a number"),
     ("run-tiny-stress", ["run", "tiny_stress.yaml"], "grid.stress[0] = 1e-09: must be 0, inf, or a number in"),
     ("run-bool-int", ["run", "boolreal.yaml"], "grid.realizations = True: must be an integer in [1, 1000]"),
