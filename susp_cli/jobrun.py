@@ -153,19 +153,23 @@ def check_job_paths(params: SimParams, output: Path, checkpoint: Path | None) ->
     return state
 
 
+def _job_attrs(params: SimParams, units: str, long_name: str) -> dict:
+    """A job variable's attributes: at stress 0 and inf the force unit is 6 pi a_S^2 sigma
+    (there is no F0), so units built on F0 are given in that of the imposed stress."""
+    return var_attrs(at_limit_units(units) if params.limit else units, long_name)
+
+
 def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Dataset:
     """The per-job dataset: steady-state summary, time series, parameters."""
     summ = summarize(params, state)
-    # at stress 0 and inf the force unit is 6 pi a_S^2 sigma (there is no F0): units built on F0 say so
-    unit_of = at_limit_units if params.limit else (lambda u: u)
     data = {}
     for name, (units, long_name) in SUMMARY_VARS.items():
-        data[name] = ((), float(summ[name]), var_attrs(unit_of(units), long_name))
+        data[name] = ((), float(summ[name]), _job_attrs(params, units, long_name))
     data["status"] = ((), state.status, {"long_name": "job status: ok or jammed"})
     S = state.samples
     for k, name in enumerate(SAMPLE_FIELDS):
         units, long_name = SERIES_VARS[name]
-        data[f"ts_{name}"] = (("sample",), S[:, k] if len(S) else np.zeros(0), var_attrs(unit_of(units), long_name))
+        data[f"ts_{name}"] = (("sample",), S[:, k] if len(S) else np.zeros(0), _job_attrs(params, units, long_name))
     data["final_pos"] = (("particle", "xyz"), state.pos.copy(),
                          var_attrs("a_S", "final particle positions in [0, L)^3"))
     data["radius"] = (("particle",), state.radius.copy(), var_attrs("a_S", "particle radius"))
@@ -261,7 +265,7 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
     for name, (units, long_name) in SUMMARY_VARS.items():
         new = float(summ[name])
         if name not in ds:  # a file from before this variable existed
-            ds[name] = ((), new, var_attrs(at_limit_units(units) if params.limit else units, long_name))
+            ds[name] = ((), new, _job_attrs(params, units, long_name))
             changed[name] = (float("nan"), new)
             continue
         old = float(ds[name])

@@ -84,6 +84,8 @@ AT_LIMIT_UNITS = {"sigma0": "sigma", "F0/(6 pi eta0 a_S^2)": "sigma/eta0", "6 pi
 def at_limit_units(units: str) -> str:
     """The unit that ``units`` (a key of UNIT_DEFINITIONS) becomes in a run at stress 0 or inf."""
     return AT_LIMIT_UNITS.get(units, units)
+
+
 # unit strings of files written before the CF conventions -> the spelling above
 LEGACY_UNITS = {
     "1 (eta/eta0)": "eta/eta0",

@@ -44,6 +44,7 @@ from susp_cli import __version__
 from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
 from susp_cli.schema import check_results, composition_dims, jamming_for
+from susp_cli.sim.params import limit_of
 
 
 @dataclass(frozen=True)
@@ -147,7 +148,7 @@ def pooled_monodisperse(ds: xr.Dataset, stress: float) -> tuple[np.ndarray, np.n
     dataset's phi (mean inf where any pooled run jammed), or None where the
     branch is a finite stress or the dataset has no pure end.
     """
-    if not (stress == 0.0 or math.isinf(stress)) or "alpha" not in ds.dims or "delta" not in ds.dims:
+    if limit_of(stress) is None or "alpha" not in ds.dims or "delta" not in ds.dims:
         return None
     ends = [a for a in ds["alpha"].values if float(a) in (0.0, 1.0)]
     if not ends:
@@ -179,7 +180,7 @@ LOW_BRANCH_MAX_FRICTIONAL = 0.05
 
 def branch_kind(stress: float, limit: str) -> str:
     """What a fit branch stands for, as written to jamming.nc."""
-    if stress == 0.0 or np.isinf(stress):
+    if limit_of(stress) is not None:
         return f"exact {limit} limit (stress {stress:g})"
     return f"finite stress {stress:g} standing in for the {limit} limit"
 

@@ -381,8 +381,10 @@ class FittedPacking(PackingModel):
         return out
 
     def describe(self) -> str:
+        from susp_cli.sim.params import limit_of
+
         s = self.branch_stress
-        if s is None or s == 0.0 or math.isinf(s):
+        if s is None or limit_of(s) is not None:
             why = "same monodisperse packing"
         else:  # a finite stress is delta^2 times larger in the large spheres' own units
             why = (f"same monodisperse packing at the exact limits; an approximation at this branch's stress "

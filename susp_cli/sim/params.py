@@ -76,6 +76,15 @@ class PsdParams(BaseModel):
         return self
 
 
+def limit_of(stress: float) -> str | None:
+    """Which exact limit a stress [sigma0] is: "frictionless" (0), "frictional" (inf), or None (finite)."""
+    if stress == 0.0:
+        return "frictionless"
+    if math.isinf(stress):
+        return "frictional"
+    return None
+
+
 class SimParams(BaseModel):
     """One state point and realization, plus the numerics to simulate it."""
 
@@ -159,11 +168,7 @@ class SimParams(BaseModel):
     @property
     def limit(self) -> str | None:
         """"frictionless" at stress 0, "frictional" at stress inf, None at a finite stress."""
-        if self.stress == 0.0:
-            return "frictionless"
-        if math.isinf(self.stress):
-            return "frictional"
-        return None
+        return limit_of(self.stress)
 
     @property
     def stress_sim(self) -> float:

@@ -280,6 +280,7 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
     be read is moved aside to ``<id>.nc.corrupt`` (so the next run redoes the
     job) and its point is ``missing``.
     """
+    from susp_cli.sim.params import limit_of
     from susp_cli.schema import (F0_UNIT_VARS, NOT_IN_GRID, RATIO_OF, RATIO_VARS, RESULT_STRINGS, SUMMARY_VARS,
                                  add_history, empty_psd_results, empty_results, results_dims)
 
@@ -324,7 +325,7 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
                     arrays[name][idx] = value
                 # a run at stress 0 or inf has its stresses in units of sigma, there being no F0
                 stress = float(pt["stress"])
-                limit = stress == 0.0 or math.isinf(stress)
+                limit = limit_of(stress) is not None
                 for ratio, of in RATIO_OF.items():
                     value = summary.values.get(of, math.nan)
                     arrays[ratio][idx] = value if limit else value / stress
