@@ -133,15 +133,12 @@ def simulate(
     if psd is not None or lognormal is not None or normal is not None:
         # a polydisperse suspension: delta and alpha are its equivalent bidisperse mixture's
         from susp_cli.commands.predict_psd import _given, _load
-        from susp_cli.errors import check_range
         from susp_cli.sim.polydisperse import psd_state_point
 
         given = "--delta" if delta is not None else "--alpha" if alpha is not None else None
         if given:
             raise InputError(f"{given}: not with a size distribution (--psd, --lognormal, --normal), which "
                              "sets the sizes")
-        if n_classes is not None:
-            check_range("--n-classes", n_classes, 2, 200)
         point = psd_state_point(_load(psd, lognormal, normal, size_unit, n_classes))
         delta, alpha, psd_params = point["delta"], point["alpha"], point.get("psd")
         from susp_cli.spec import psd_point_refusal
