@@ -1435,6 +1435,17 @@ def _mean_se(x: np.ndarray) -> tuple[float, float]:
     return float(x.mean()), (float(x.std(ddof=1) / math.sqrt(len(x))) if len(x) > 1 else np.nan)
 
 
+def _p_two_sided(z: float, n: int) -> float:
+    """Two-sided p of a mean ``z`` standard errors from zero, the error estimated
+    from ``n`` values: Student's t with n - 1 degrees of freedom (the paired
+    t-test).  With six pairs 2 s.e. is p = 0.10, not the normal 0.046: the
+    issue's 2-s.e. line is a prompt to look, and this says how surprising the
+    lean is."""
+    from scipy.stats import t
+
+    return float(2 * t.sf(abs(z), n - 1)) if n > 1 and np.isfinite(z) else np.nan
+
+
 def pooled_over_n(rows: list[dict], quantity: str = "eta_r") -> list[dict]:
     """Per (stress, strain, LF_DEM code): the per-seed relative differences
     susp/LF_DEM - 1 of ``quantity`` pooled over every N that has pairs, with
@@ -1454,18 +1465,20 @@ def pooled_over_n(rows: list[dict], quantity: str = "eta_r") -> list[dict]:
                     "n": " ".join(f"{r['n']}" for r in group),
                     "n_pairs": len(rel), "rel_diff": mean, "rel_diff_se": se,
                     "z": mean / se if se and np.isfinite(se) else np.nan})
+        out[-1]["p_t"] = _p_two_sided(out[-1]["z"], len(rel))
     return out
 
 
 def markdown_pooled_table(pooled: list[dict]) -> str:
     """The pooled-over-N table of docs/validation.md, from ``pooled_over_n``."""
-    lines = ["| stress | LF_DEM | N | pairs | susp/LF_DEM - 1 | z |", "| --- | --- | --- | --- | --- | --- |"]
+    lines = ["| stress | LF_DEM | N | pairs | susp/LF_DEM - 1 | z | p (t-test) |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in pooled:
         if r["lfdem_variant"] == "lfdem_rt":
             continue
         lines.append(f"| {r['stress']:g} | {VARIANT_NAMES[r['lfdem_variant']]} | {r['n'].replace(' ', ', ')} | "
                      f"{r['n_pairs']} | {100 * r['rel_diff']:+.1f} +- {100 * r['rel_diff_se']:.1f} % | "
-                     f"{r['z']:.2f} |")
+                     f"{r['z']:.2f} | {r['p_t']:.2f} |")
     return "\n".join(lines)
 
 
@@ -1509,6 +1522,7 @@ def paired_rows(runs: list[dict]) -> list[dict]:
                     row["rel_per_seed"] = rel
                     row["rel_diff"], row["rel_diff_se"] = _mean_se(rel)
                     row["significant"] = bool(np.isfinite(row["z"]) and abs(row["z"]) > 2)
+                    row["p_t"] = _p_two_sided(row["z"], len(seeds))
                     # the same error from the runs' own blocking errors: with few seeds the spread
                     # of the pairs estimates it poorly (a 6-strain N 500 run decorrelates from its
                     # partner after about 0.3 strain, so pairing removes little variance)
@@ -1528,15 +1542,34 @@ VARIANT_NAMES = {"lfdem": "as published", "lfdem_keep": "springs kept", "lfdem_r
 def markdown_eta_table(rows: list[dict], n: int = 500) -> str:
     """The steady-state eta_r table of docs/validation.md, from ``paired_rows``
     (tests/test_lfdem_compare_data.py checks the docs against it)."""
-    lines = ["| stress | LF_DEM | seeds | susp | LF_DEM | susp - LF_DEM | z (z from the runs' errors) |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| stress | LF_DEM | seeds | susp | LF_DEM | susp - LF_DEM | z (z from the runs' errors) | p (t-test) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         if r["quantity"] != "eta_r" or r["n"] != n or "diff" not in r or r["lfdem_variant"] == "lfdem_rt":
             continue
         lines.append(f"| {r['stress']:g} | {VARIANT_NAMES[r['lfdem_variant']]} | {r['n_pairs']} | "
                      f"{r['susp_mean']:.1f} | {r['lfdem_mean']:.1f} | {r['diff']:+.1f} +- {r['diff_se']:.1f} "
-                     f"({100 * r['rel_diff']:+.1f} %) | {r['z']:.2f} ({r['z_within']:.2f}) |")
+                     f"({100 * r['rel_diff']:+.1f} %) | {r['z']:.2f} ({r['z_within']:.2f}) | {r['p_t']:.2f} |")
     return "\n".join(lines)
+
+
+DOC_TABLE_MARKS = {500: "*N = 500:*", 1000: "*N = 1000*", "pooled": "*Pooled over N*"}
+
+
+def splice_doc_tables(text: str, rows: list[dict]) -> str:
+    """``text`` (docs/validation.md) with the first markdown table after each of
+    ``DOC_TABLE_MARKS`` replaced by this report's: the doc's tables are the
+    harness's, never retyped (tests/test_lfdem_compare_data.py checks them)."""
+    import re
+
+    tables = {500: markdown_eta_table(rows, 500), 1000: markdown_eta_table(rows, 1000),
+              "pooled": markdown_pooled_table(pooled_over_n(rows))}
+    start = text.index("### Where it stands")
+    for key, mark in DOC_TABLE_MARKS.items():
+        i = text.index(mark, start)
+        m = re.compile(r"(?m)^\|.*\n(?:\|.*\n)*").search(text, i)
+        text = text[:m.start()] + tables[key] + "\n" + text[m.end():]
+    return text
 
 
 def do_report(args) -> list[dict]:
@@ -1562,7 +1595,7 @@ def do_report(args) -> list[dict]:
               f"{r['z']:6.2f} {r['rel_diff']:8.1%} {r['diff_se_within']:9.3g} {r['z_within']:6.2f}")
     # CSV
     fields = ["n", "stress", "strain", "lfdem_variant", "quantity", "n_pairs", "seeds", "susp_mean", "susp_se",
-              "lfdem_mean", "lfdem_se", "diff", "diff_se", "z", "significant", "rel_diff", "rel_diff_se",
+              "lfdem_mean", "lfdem_se", "diff", "diff_se", "z", "p_t", "significant", "rel_diff", "rel_diff_se",
               "diff_se_within", "z_within",
               "susp_mean_all", "susp_n_all", "lfdem_mean_all", "lfdem_n_all", "per_seed"]
     from susp_cli.atomic import atomic_path
@@ -1657,6 +1690,9 @@ def main(argv=None) -> int:
                     help="lfdem: dashpot = lubrication at contact (susp's model); lfdem_rt: LF_DEM's default "
                          "contact_relaxation_time 1e-3")
     ap.add_argument("--report", action="store_true", help="only tabulate the finished runs")
+    ap.add_argument("--update-doc", metavar="MD", default=None,
+                    help="with --report: write its three eta_r tables into this markdown file "
+                         "(docs/validation.md), in place of those after their headings")
     ap.add_argument("--check", action="store_true", help="step-by-step comparison of the first --check-strain")
     ap.add_argument("--check-strain", type=float, default=0.2)
     ap.add_argument("--dense-check", action="store_true",
@@ -1692,8 +1728,18 @@ def main(argv=None) -> int:
     # OMP_NUM_THREADS=1; the limit keeps LF_DEM on one thread
     for v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "OMP_THREAD_LIMIT"):
         os.environ.setdefault(v, "1")
+    if args.update_doc and not args.report:
+        ap.error("--update-doc goes with --report")
     if args.report:
-        do_report(args)
+        rows = do_report(args)
+        if args.update_doc and rows:
+            from susp_cli.atomic import atomic_path
+
+            doc = Path(args.update_doc)
+            text = splice_doc_tables(doc.read_text(), rows)
+            with atomic_path(doc) as tmp:
+                Path(tmp).write_text(text)
+            print("tables written into", doc)
         return 0
     if args.check:
         do_check(args)

@@ -51,7 +51,8 @@ def _doc_tables() -> dict[int, list[tuple]]:
     text = (ROOT / "docs" / "validation.md").read_text()
     section = text[text.index("### Where it stands"):text.index("**2. The same state gives the same stress**")]
     pat = re.compile(r"^\| (\d+) \| (as published|springs kept) \| (\d+) \| ([\d.]+) \| ([\d.]+) \| "
-                     r"([+-][\d.]+) \+- ([\d.]+|nan) \(([+-]?[\d.]+) %\) \| ([+-]?[\d.]+|nan) \(([+-]?[\d.]+)\) \|$", re.M)
+                     r"([+-][\d.]+) \+- ([\d.]+|nan) \(([+-]?[\d.]+) %\) \| ([+-]?[\d.]+|nan) \(([+-]?[\d.]+)\) \| "
+                     r"([\d.]+|nan) \|$", re.M)
     marks = list(re.finditer(r"^\*N = (\d+)", section, re.M))
     tables = {}
     for k, m in enumerate(marks):
@@ -78,12 +79,12 @@ def test_doc_table_is_the_shipped_runs(eta_rows, n):
     table = _doc_tables()[n]
     shown = {(float(row[0]), VARIANTS[row[1]]) for row in table}
     assert shown == {(k[1], k[2]) for k in eta_rows if k[0] == n and k[2] in VARIANTS.values()}
-    for stress, variant, seeds, susp, lf, diff, se, rel, z, z_run in table:
+    for stress, variant, seeds, susp, lf, diff, se, rel, z, z_run, p in table:
         r = eta_rows[(n, float(stress), VARIANTS[variant])]
         assert r["n_pairs"] == int(seeds), (stress, variant)
         for shown, value in ((susp, r["susp_mean"]), (lf, r["lfdem_mean"]), (diff, r["diff"]),
                              (se, r["diff_se"]), (rel, 100 * r["rel_diff"]), (z, r["z"]),
-                             (z_run, r["z_within"])):
+                             (z_run, r["z_within"]), (p, r["p_t"])):
             assert _rounds_to(shown, value), (stress, variant, shown, value)
 
 
@@ -93,18 +94,19 @@ def test_pooled_table_is_the_shipped_runs(harness, rows):
     text = (ROOT / "docs" / "validation.md").read_text()
     section = text[text.index("*Pooled over N*"):text.index("**2. The same state gives the same stress**")]
     pat = re.compile(r"^\| (\d+) \| (as published|springs kept) \| ([\d, ]+) \| (\d+) \| "
-                     r"([+-][\d.]+) \+- ([\d.]+) % \| ([+-]?[\d.]+) \|$", re.M)
+                     r"([+-][\d.]+) \+- ([\d.]+) % \| ([+-]?[\d.]+) \| ([\d.]+) \|$", re.M)
     table = pat.findall(section)
     assert table, "the pooled table of docs/validation.md was not found"
     pooled = {(r["stress"], r["lfdem_variant"]): r
               for r in harness.pooled_over_n(rows)
               if r["strain"] == 6.0 and r["lfdem_variant"] in VARIANTS.values()}
     assert {(float(row[0]), VARIANTS[row[1]]) for row in table} == set(pooled)
-    for stress, variant, ns, pairs, rel, se, z in table:
+    for stress, variant, ns, pairs, rel, se, z, p in table:
         r = pooled[(float(stress), VARIANTS[variant])]
         assert ns.replace(" ", "").split(",") == r["n"].split()
         assert int(pairs) == r["n_pairs"]
-        for shown, value in ((rel, 100 * r["rel_diff"]), (se, 100 * r["rel_diff_se"]), (z, r["z"])):
+        for shown, value in ((rel, 100 * r["rel_diff"]), (se, 100 * r["rel_diff_se"]), (z, r["z"]),
+                             (p, r["p_t"])):
             assert _rounds_to(shown, value), (stress, variant, shown, value)
 
 
@@ -123,6 +125,44 @@ def test_pooled_over_n_is_the_per_seed_differences(harness, runs, rows):
         assert len(rel) == r["n_pairs"]
         assert r["rel_diff"] == pytest.approx(rel.mean(), rel=1e-12)
         assert r["rel_diff_se"] == pytest.approx(rel.std(ddof=1) / np.sqrt(len(rel)), rel=1e-12)
+
+
+def test_p_is_the_paired_t_test(harness, runs, eta_rows):
+    """Brute force: each state point's p is scipy's paired t-test (ttest_rel) of
+    the two codes' per-seed eta_r, and the pooled p is the one-sample t-test of
+    the per-seed relative differences."""
+    from scipy.stats import ttest_1samp, ttest_rel
+
+    checked = 0
+    for (n, stress, lc), r in eta_rows.items():
+        if r["n_pairs"] < 2:
+            continue
+        by = {}
+        for run in runs:
+            if run["n"] == n and run["stress"] == stress and run["strain"] == 6.0 and run["code"] in ("susp", lc):
+                by.setdefault(run["seed"], {})[run["code"]] = run["eta_r"]
+        pairs = [(v["susp"], v[lc]) for v in by.values() if len(v) == 2]
+        a, b = np.array(pairs).T
+        assert r["p_t"] == pytest.approx(ttest_rel(a, b).pvalue, rel=1e-9), (n, stress, lc)
+        checked += 1
+    assert checked >= 8
+    for r in harness.pooled_over_n(harness.paired_rows(runs)):
+        rel = np.concatenate([x["rel_per_seed"] for x in harness.paired_rows(runs)
+                              if x["quantity"] == "eta_r" and x["stress"] == r["stress"]
+                              and x["strain"] == r["strain"] and x["lfdem_variant"] == r["lfdem_variant"]
+                              and "rel_per_seed" in x])
+        assert r["p_t"] == pytest.approx(ttest_1samp(rel, 0.0).pvalue, rel=1e-9)
+
+
+def test_splice_doc_tables_round_trips(harness, rows):
+    """--report --update-doc writes the tables the doc already has (the doc is
+    the harness's output), and replaces a stale table."""
+    text = (ROOT / "docs" / "validation.md").read_text()
+    assert harness.splice_doc_tables(text, rows) == text
+    stale = text.replace("| --- | --- | --- | --- | --- | --- | --- | --- |\n| 1 |",
+                         "| --- | --- | --- | --- | --- | --- | --- | --- |\n| 7 |", 1)
+    assert stale != text
+    assert harness.splice_doc_tables(stale, rows) == text
 
 
 def test_verdict_no_eta_difference_beyond_two_standard_errors(eta_rows):
