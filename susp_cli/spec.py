@@ -82,7 +82,8 @@ NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 def _valid_name(v: str) -> str:
     """A campaign's or a PSD's name: it names folders and coordinate labels."""
     if not NAME_RE.match(v):
-        raise ValueError("must start with a letter or digit and hold only letters, digits, '.', '_', '-'")
+        raise ValueError("must start with a letter or digit and hold only letters, digits, '.', '_', '-' "
+                         "(ASCII: A-Z, a-z, 0-9)")
     return v
 
 
@@ -749,6 +750,18 @@ def _message(err: dict) -> str:
         return f"{path}: must not be empty; {allowed}"
     if typ == "finite_number" and allowed:
         return f"{path} = {_fmt(value)}: {allowed}"
+    if typ in ("string_too_short", "string_too_long"):
+        # the field's description says what the text means, not how long it may be
+        _, info = _field_at(loc)
+        lo = next((m.min_length for m in info.metadata if isinstance(m, at.MinLen)), 0) if info else 0
+        hi = next((m.max_length for m in info.metadata if isinstance(m, at.MaxLen)), None) if info else None
+        most = f"at most {hi} characters" if hi is not None else ""
+        if not value and lo <= 1:
+            size = "must not be empty" + (f" and hold {most}" if most else "")
+        else:
+            size = f"has {len(value)} characters; must hold {lo} to {hi}" if most else \
+                f"has {len(value)} characters; must hold at least {lo}"
+        return f"{path} = {_fmt(value)}: {size}" + (f"; {allowed}" if allowed else "")
     if typ == "value_error":
         text = msg.removeprefix("Value error, ")
         return f"{path} = {_fmt(value)}: {text}"

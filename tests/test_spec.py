@@ -151,6 +151,26 @@ def test_a_bad_spec_gets_an_error_naming_its_yaml_path(data, expected):
     assert "\n" not in msg
 
 
+PSD_BASE = {"name": "t", "system": {"n_particles": 300, "psd": [{"name": "a", "lognormal": [10, 0.2]}]},
+            "grid": {"phi": [0.4], "stress": [10]}}
+
+
+@pytest.mark.parametrize("data,expected", [
+    (with_("name", "a" * 101), "name = '" + "a" * 101 + "': has 101 characters; must hold 1 to 100"),
+    (with_("name", ""), "name = '': must not be empty and hold at most 100 characters"),
+    ({**PSD_BASE, "system": {"psd": [{"name": "b" * 65, "lognormal": [10, 0.2]}]}},
+     "system.psd[0].name = '" + "b" * 65 + "': has 65 characters; must hold 1 to 64"),
+    ({**PSD_BASE, "system": {"psd": [{"name": "a", "file": ""}]}}, "system.psd[0].file = '': must not be empty"),
+    # the rule is ASCII: a letter such as u-umlaut is refused, and the line says why
+    (with_("name", "Kalkstein-\u00fc"), "only letters, digits, '.', '_', '-' (ASCII: A-Z, a-z, 0-9)"),
+], ids=["name-long", "name-empty", "psd-name-long", "psd-file-empty", "name-non-ascii"])
+def test_a_text_of_the_wrong_length_is_told_its_length_and_the_limits(data, expected):
+    """A name or path that is too long or empty: the line says so and gives the limits (it used to
+    repeat only the field's description, which names the allowed characters, not the length)."""
+    msg = str(pytest.raises(InputError, parse_spec, data, "spec.yaml").value)
+    assert msg.startswith("spec.yaml: ") and expected in msg and "\n" not in msg, msg
+
+
 def test_several_errors_are_all_named_on_one_line():
     d = with_("grid.alpha", [2.0])
     d["grid"]["phi"] = [0.9]
