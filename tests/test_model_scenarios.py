@@ -129,3 +129,15 @@ def test_path_summary():
     assert row["reduction"] > 10
     lo, hi = row["alpha_flow"]
     assert lo == 0 and np.isposinf(eta[ds["alpha"].values > hi]).all()
+
+
+@pytest.mark.parametrize("scenario", ["fines", "coarse"])
+@pytest.mark.parametrize("path", ["constant-phi", "fixed-liquid", "replace-liquid"])
+def test_a_monodisperse_path_has_its_lowest_eta_r_at_its_start_not_where_round_off_puts_it(scenario, path):
+    """At delta 1 both species are one suspension: along constant-phi eta_r is flat (to 1e-14,
+    Yu-Standish's round-off), so the lowest point is the start with no reduction, where the table
+    used to report a minimum at alpha 0.34 for fines. The other paths only raise phi."""
+    ds = predict_addition(MODEL, scenario, 1.0, [0.5], [0.0, 1.0, np.inf], path=path)
+    start = 0.0 if scenario == "fines" else 1.0
+    for row in path_summary(ds):
+        assert row["alpha_min"] == start and row["phi_min"] == 0.5 and row["reduction"] == 1.0, row

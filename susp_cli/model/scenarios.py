@@ -163,6 +163,10 @@ def predict_flow_curve(model: WyartCates, delta: float, alpha: Sequence[float], 
     return ds
 
 
+# eta_r values within this relative distance of the lowest count as the lowest (round-off, not physics)
+MIN_TIE_RTOL = 1e-9
+
+
 def path_summary(ds: xr.Dataset) -> list[dict]:
     """Per (phi_init, stress) of an addition dataset: the start, the flowing minimum, the flowing range.
 
@@ -184,7 +188,11 @@ def path_summary(ds: xr.Dataset) -> list[dict]:
             flows = np.isfinite(eta)
             row = {"phi_init": float(p0), "stress": float(s), "eta_start": float(eta[start])}
             if flows.any():
-                k = int(np.nanargmin(np.where(flows, eta, np.nan)))
+                # the first point along the path (from its start) at the lowest eta_r: on a flat
+                # stretch, such as any path at delta 1, round-off (1e-14) must not pick a minimum
+                low = np.nanmin(np.where(flows, eta, np.nan))
+                at_min = np.flatnonzero(flows & (eta <= low * (1 + MIN_TIE_RTOL)))
+                k = int(at_min[0] if start == 0 else at_min[-1])
                 with np.errstate(divide="ignore", invalid="ignore"):
                     row.update(eta_min=float(eta[k]), alpha_min=float(alpha[k]), phi_min=float(phi[k]),
                                reduction=float(eta[start] / eta[k]),
