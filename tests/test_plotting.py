@@ -5,6 +5,8 @@ standard error over realizations computed here independently, every jammed
 (selected) point must appear as one marker, missing points must be gaps.
 """
 
+import math
+
 import numpy as np
 import pytest
 from matplotlib.collections import EllipseCollection
@@ -496,3 +498,19 @@ def test_flow_curve_draws_the_exact_limits_as_plateaus_at_the_axis_ends():
         assert (round(pos[math.inf], 9), 30.0 * a) in found
     labels = [t.get_text() for t in ax.get_xticklabels()]
     assert "$0$" in labels and r"$\infty$" in labels
+
+
+@pytest.mark.parametrize("stress", [[1.0, 10.0, 100.0], [0.0, math.inf], [0.0, 1.0, math.inf]],
+                         ids=["finite", "limits", "both"])
+def test_a_flow_curve_where_every_point_jammed_is_drawn_not_a_traceback(stress):
+    """A phi where every run jammed (the pure ends at phi 0.6 of configs/claim5.yaml) has only
+    jammed markers: the log axis had no data range and kept the linear default (-0.055, 0.055),
+    and the head-room for the markers took a power of a negative number ("Axis limits cannot be
+    NaN or Inf", a traceback).  Now the figure is drawn, the markers on a finite log axis."""
+    ds = empty_results([4.0], [0.0, 0.5, 1.0], [0.6], stress, 2)
+    ds["eta_r"][:] = math.inf
+    ds["status"][:] = "jammed"
+    ax = flow_curves(ds, delta=4.0, phi=0.6).axes[0]
+    lo, hi = ax.get_ylim()
+    assert ax.get_yscale() == "log" and 0 < lo < hi < math.inf
+    assert len(jammed_x(ax)) == 3 * len(stress)

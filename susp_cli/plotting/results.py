@@ -189,6 +189,10 @@ def _finish(ax: Axes, any_jammed: bool = False, n_real: tuple[int, int] | None =
         lo, hi = ax.get_ylim()
         frac = (1 - JAMMED_Y) + JAMMED_STEP * max(stack.values()) + 0.02
         if ax.get_yscale() == "log":
+            if not 0 < lo < hi < math.inf:
+                # nothing but jammed markers on the axis (every point jammed): no data range to
+                # keep, and the linear default (-0.055, 0.055) has no logarithm; eta_r >= 1
+                lo, hi = 1.0, 10.0
             ax.set_ylim(lo, hi * (hi / lo) ** (frac / (1 - frac)))
         else:
             ax.set_ylim(lo, hi + (hi - lo) * frac / (1 - frac))
