@@ -202,7 +202,7 @@ SystemSpec = create_model(
         0, ge=0, le=100000,
         description="at least this many large spheres in every box with any [1], in [0, 100000]: a (delta, "
                     "alpha) point whose n_particles (or n_particles_by_delta) holds fewer gets the smallest N "
-                    "that holds them (alpha = 1, all small, keeps its N); 0: off. N of each job is in "
+                    "that holds them (alpha = 1, all small, and delta = 1, one size, keep their N); 0: off. N of each job is in "
                     "results.nc (n_particles, n_large) and in --dry-run")),
     max_particles=(Optional[Annotated[(int, *SimParams.model_fields["n_particles"].metadata)]], Field(
         None,
@@ -541,7 +541,8 @@ class SweepSpec(_Section):
         """Number of particles N [1] used at size ratio ``delta`` (and, with
         system.min_large_spheres, small-particle fraction ``alpha``)."""
         n = int(self.system.n_particles_by_delta.get(delta, self.system.n_particles))
-        if alpha is not None and self.system.min_large_spheres:
+        # at delta 1 the "large" spheres are the small ones: no environment of a large sphere to sample
+        if alpha is not None and self.system.min_large_spheres and delta != 1.0:
             need = min_particles_for_large(self.system.min_large_spheres, alpha, delta)
             if self.system.max_particles is not None:
                 need = min(need, self.system.max_particles)

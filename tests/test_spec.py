@@ -382,6 +382,10 @@ def test_min_large_spheres_raises_n_only_where_a_box_holds_too_few():
             assert species_counts(n - 1, j.alpha, j.delta)[1] < 10  # the smallest N that does
     by = {(j.delta, j.alpha): j.params.n_particles for j in jobs}
     assert by[(4.0, 0.9)] > by[(2.0, 0.9)] > 500 and by[(4.0, 0.25)] == 500
+    # at delta 1 there is one size: N stays (alpha 0.99 would otherwise ask for about 1000)
+    d1 = with_("grid", {"delta": [1], "alpha": [0.5, 0.99], "phi": [0.5], "stress": [10]})
+    d1["system"] = {"n_particles": 100, "min_large_spheres": 10}
+    assert {j.params.n_particles for j in expand(parse_spec(d1))} == {100}
     # off by default: the same jobs (ids) as a spec without the key, for every grid point
     assert [j.job_id for j in expand(parse_spec({**d, "system": {"n_particles": 500, "min_large_spheres": 0}}))] \
         == [j.job_id for j in expand(parse_spec({**d, "system": {"n_particles": 500}}))]
