@@ -212,6 +212,39 @@ def test_fitted_skips_nan_knots_and_refuses_outside_range():
         m.phi_j(2.0, 0.5)
 
 
+def test_fitted_refuses_to_interpolate_over_a_failed_fit_its_bound_contradicts():
+    """A composition whose every phi jammed has no fit, only a bound (phi_j0_bound, as
+    `susp fit` writes it): the curve through its neighbours must not pass above it.  Where
+    it does, predictions between those neighbours are refused; elsewhere they stand, and a
+    bound the curve respects changes nothing."""
+    alpha = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+    j0 = np.array([0.64, 0.72, np.nan, 0.71, 0.64])
+    ds = _jamming(alpha, j0, j0)
+    bound = np.array([np.inf, np.inf, 0.60, np.inf, np.inf])  # alpha 0.5: jammed from phi 0.60 on
+    ds["phi_j0_bound"] = (("delta", "alpha"), bound[None, :])
+    m = FittedPacking.for_branch("0", 0.0, jamming=ds, source="jam.nc")
+    with pytest.raises(InputError, match=r"^alpha = 0.4: phi_j0 at delta = 4 is not known between the fitted "
+                                         r"alphas 0.25 and 0.75 in jam.nc: the fit at alpha 0.5 failed with phi 0.6 "
+                                         r"already jammed"):
+        m.phi_j(4.0, [0.1, 0.4])
+    assert float(m.phi_j(4.0, 0.25)) == pytest.approx(0.72) and float(m.phi_j(4.0, 0.9)) < 0.71
+    # the bound above the curve: no contradiction, the same values as without it
+    ds["phi_j0_bound"].values[0, 2] = 0.75
+    m2 = FittedPacking.for_branch("0", 0.0, jamming=ds)
+    plain = FittedPacking.for_branch("0", 0.0, jamming=_jamming(alpha, j0, j0))
+    fine = np.linspace(0, 1, 41)
+    np.testing.assert_array_equal(m2.phi_j(4.0, fine), plain.phi_j(4.0, fine))
+
+
+def test_fitted_with_one_alpha_answers_there_only():
+    alpha = np.array([0.25, 0.5, 0.75])
+    j0 = np.array([np.nan, 0.70, np.nan])
+    m = FittedPacking.for_branch("0", 0.0, jamming=_jamming(alpha, j0, j0), source="jam.nc")
+    assert float(m.phi_j(4.0, 0.5)) == 0.70
+    with pytest.raises(InputError, match=r"phi_j0 at delta = 4: only alpha 0.5 is fitted; cannot interpolate"):
+        m.phi_j(4.0, 0.4)
+
+
 def test_fitted_pure_ends_are_one_monodisperse_packing():
     """A missing alpha = 0 (or 1) takes the other end's value: the same packing, scaled."""
     alpha = np.array([0.0, 0.25, 0.5, 0.75, 1.0])

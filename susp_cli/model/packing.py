@@ -272,7 +272,11 @@ class FittedPacking(PackingModel):
     ``phi_jmu`` over ``(delta, alpha)``).  Only the deltas in the file are
     available (no interpolation in delta); alpha must lie within the range of
     the finite fitted values at that delta.  NaN entries (failed fits) are
-    skipped.
+    skipped, but not a failed fit's upper bound (``<variable>_bound``: the
+    smallest phi that jammed there): where the curve through its neighbours
+    passes above it, the interval between those neighbours is refused, as
+    the simulations there contradict it.  A delta with one fitted alpha
+    answers at that alpha only.
 
     At the exact limits (stress 0 and inf) the two ends alpha = 0 and
     alpha = 1 are the same monodisperse packing scaled by delta, and a jamming
@@ -286,7 +290,10 @@ class FittedPacking(PackingModel):
     """
 
     def __init__(self, knots: dict[float, tuple[np.ndarray, np.ndarray]], source: str = "jamming file",
-                 variable: str = "phi_j", branch_stress: float | None = None):
+                 variable: str = "phi_j", branch_stress: float | None = None,
+                 bounds: dict[float, tuple[np.ndarray, np.ndarray]] | None = None):
+        """``knots``: per delta, (alpha, phi_J) [1], NaN where a fit failed; ``bounds``: per
+        delta, (alpha, upper bound on phi_J) [1] (inf or NaN: none), as ``susp fit`` writes them."""
         from scipy.interpolate import PchipInterpolator
 
         self.source = source
@@ -295,9 +302,14 @@ class FittedPacking(PackingModel):
         self._interp = {}
         self.mirrored: dict[float, str] = {}
         self.branch_stress = branch_stress
+        # per delta: (left knot, right knot, failed alpha, its bound, the curve there) where the
+        # curve through the knots passes above a failed fit's jammed bound
+        self.contradicted: dict[float, list[tuple[float, float, float, float, float]]] = {}
         for delta, (alpha, phi) in knots.items():
             alpha = np.asarray(alpha, dtype=float)
             phi = np.asarray(phi, dtype=float)
+            failed = ~np.isfinite(phi) & np.isfinite(alpha)
+            failed_alpha = alpha[failed]
             ok = np.isfinite(alpha) & np.isfinite(phi)
             alpha, phi = alpha[ok], phi[ok]
             has0, has1 = bool(np.any(alpha == 0.0)), bool(np.any(alpha == 1.0))
@@ -312,6 +324,23 @@ class FittedPacking(PackingModel):
             self.knots[float(delta)] = (alpha, phi)
             if len(alpha) >= 2:
                 self._interp[float(delta)] = PchipInterpolator(alpha, phi, extrapolate=False)
+                self.contradicted[float(delta)] = self._contradictions(
+                    float(delta), alpha, failed_alpha, None if bounds is None else bounds.get(delta))
+
+    def _contradictions(self, delta, alpha, failed_alpha, bound) -> list:
+        if bound is None:
+            return []
+        b_alpha, b_value = (np.asarray(v, dtype=float) for v in bound)
+        out = []
+        for w in failed_alpha:
+            hit = np.flatnonzero(np.isclose(b_alpha, w, rtol=0, atol=1e-12))
+            if not hit.size or not np.isfinite(b_value[hit[0]]) or not alpha[0] < w < alpha[-1]:
+                continue
+            value = float(self._interp[delta](w))
+            if value > b_value[hit[0]] + 1e-9:
+                k = int(np.searchsorted(alpha, w))
+                out.append((float(alpha[k - 1]), float(alpha[k]), float(w), float(b_value[hit[0]]), value))
+        return out
 
     @classmethod
     def from_dataset(cls, ds, variable: str, source: str = "jamming file") -> "FittedPacking":
@@ -327,9 +356,14 @@ class FittedPacking(PackingModel):
         alpha = np.asarray(ds["alpha"].values, dtype=float)
         knots = {float(d): (alpha, np.asarray(da.sel(delta=d).values, dtype=float))
                  for d in ds["delta"].values}
+        bounds = None
+        if variable + "_bound" in ds.data_vars:  # `susp fit`: the smallest jammed phi per composition
+            db = ds[variable + "_bound"].transpose("delta", "alpha")
+            bounds = {float(d): (alpha, np.asarray(db.sel(delta=d).values, dtype=float))
+                      for d in ds["delta"].values}
         stress = ds.attrs.get("low_stress" if variable == "phi_j0" else "high_stress")  # as `susp fit` records it
         return cls(knots, source=source, variable=variable,
-                   branch_stress=None if stress is None else float(stress))
+                   branch_stress=None if stress is None else float(stress), bounds=bounds)
 
     @classmethod
     def for_branch(cls, branch: str, phi_pure: float, jamming=None, source: str | None = None,
@@ -365,18 +399,30 @@ class FittedPacking(PackingModel):
         out = np.empty(delta_b.shape)
         for d in np.unique(delta_b):
             key = self._delta_key(float(d))
-            a_knots, _ = self.knots[key]
-            if key not in self._interp:
-                raise InputError(f"{self.source}: {self.variable} at delta = {key:g} has fewer than two "
-                                 f"fitted alphas; cannot interpolate (--packing fitted)")
+            a_knots, p_knots = self.knots[key]
             sel = delta_b == d
             a = alpha_b[sel]
-            lo, hi = a_knots[0], a_knots[-1]
             tol = 1e-9
+            if key not in self._interp:
+                if len(a_knots) == 1 and np.all(np.abs(a - a_knots[0]) <= tol):
+                    out[sel] = p_knots[0]  # asked at the one fitted composition itself
+                    continue
+                only = f"only alpha {a_knots[0]:g} is fitted" if len(a_knots) else "no alpha is fitted"
+                raise InputError(f"{self.source}: {self.variable} at delta = {key:g}: {only}; cannot "
+                                 f"interpolate in alpha (--packing fitted)")
+            lo, hi = a_knots[0], a_knots[-1]
             bad = (a < lo - tol) | (a > hi + tol) | ~np.isfinite(a)
             if bad.any():
                 raise InputError(f"alpha = {a[bad][0]:g}: outside the fitted range [{lo:g}, {hi:g}] of "
                                  f"{self.variable} at delta = {key:g} in {self.source} (--packing fitted)")
+            for left, right, w, bound, value in self.contradicted.get(key, []):
+                inside = (a > left + tol) & (a < right - tol)
+                if inside.any():
+                    raise InputError(
+                        f"alpha = {a[inside][0]:g}: {self.variable} at delta = {key:g} is not known between the "
+                        f"fitted alphas {left:g} and {right:g} in {self.source}: the fit at alpha {w:g} failed "
+                        f"with phi {bound:g} already jammed, and the curve through its neighbours gives "
+                        f"{value:.4f} there (--packing fitted; rerun alpha {w:g} at lower phi and fit again)")
             out[sel] = self._interp[key](np.clip(a, lo, hi))
         return out
 
