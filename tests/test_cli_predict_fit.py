@@ -122,6 +122,25 @@ def test_fit_then_predict_with_fitted_packing(tmp_path, results_file, capsys):
         assert ds.attrs["packing"] == "fitted" and ds.attrs["jamming_file"] == str(jam)
 
 
+def test_show_of_a_jamming_file_is_fits_table_and_of_a_prediction_names_it(tmp_path, results_file, capsys):
+    """`susp show jamming.nc` prints the table `susp fit` printed when it wrote the file
+    (it said the file "lacks dimensions phi, stress"); a prediction is named as one."""
+    jam = tmp_path / "jamming.nc"
+    code, fitted, err = run(["fit", results_file, "--output", jam], capsys)
+    assert code == 0, err
+    code, shown, err = run(["show", jam], capsys)
+    assert code == 0, err
+
+    def rows(text):  # the table's body: everything but its title line and the output note
+        return [line for line in text.splitlines() if line.startswith(("│", "┃", "delta "))]
+    assert rows(shown) and rows(shown) == rows(fitted)
+    pred = tmp_path / "fc.nc"
+    assert run(["predict", "flow-curve", "--alpha", 0.5, "--phi", 0.5, "--output", pred], capsys)[0] == 0
+    code, _, err = run(["show", pred], capsys)
+    assert code == 2 and err.count("\n") == 1
+    assert f"RESULTS = {pred}: a model prediction (susp predict)" in err and "susp plot" in err
+
+
 def test_fit_gives_yu_standish_from_the_fitted_pure_ends(tmp_path, results_file, capsys):
     """jamming.nc and the table hold Yu-Standish from each delta's fitted alpha 0 and 1
     (the reference of Fig. 2), and the printed mean deviation over the mixtures is

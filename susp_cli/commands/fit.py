@@ -46,9 +46,7 @@ def fit(
     weighted least squares; phi_J = -a/b, with its standard error and the number of flowing
     points used.  Jammed points bound phi_J from above.
     """
-    from rich.table import Table
-
-    from susp_cli.model.fit import add_yu_standish, fit_jamming, yu_standish_deviation, yu_standish_from_endpoints
+    from susp_cli.model.fit import add_yu_standish, fit_jamming, yu_standish_from_endpoints
     from susp_cli.schema import composition_dims
     from susp_cli.model.io import FIGURE_SUFFIXES, check_output_path, open_dataset, write_outputs
 
@@ -79,8 +77,25 @@ def fit(
         fig = jamming_points(jam, ys=ys, ys_label="Yu-Standish (1991)")
 
     console = table_console(140)
-    t = Table(title=f"susp fit {results}: eta_r = (1 - phi/phi_J)^-2 per ({', '.join(comp)})",
-              caption=(f"phi_J^0 from the {jam.attrs['low_branch']}, phi_J^mu from the {jam.attrs['high_branch']} "
+    print_jamming(jam, console, f"susp fit {results}")
+    write_outputs(jam, output, fig, plot, console)
+
+
+def print_jamming(jam, console, title: str) -> None:
+    """The table of a jamming dataset (``susp fit``'s output): phi_J^0, phi_J^mu with their
+    errors, the flowing points used, Yu-Standish where present and the fits' notes.  One
+    home for it: `susp fit` prints it, and `susp show jamming.nc` reprints it."""
+    from rich.table import Table
+
+    from susp_cli.model.fit import branch_kind, yu_standish_deviation
+    from susp_cli.schema import composition_dims
+
+    comp = composition_dims(jam)
+    # a file of an older susp has the branch stresses but not their names
+    low = jam.attrs.get("low_branch") or branch_kind(float(jam.attrs.get("low_stress", "nan")), "frictionless")
+    high = jam.attrs.get("high_branch") or branch_kind(float(jam.attrs.get("high_stress", "nan")), "frictional")
+    t = Table(title=f"{title}: eta_r = (1 - phi/phi_J)^-2 per ({', '.join(comp)})",
+              caption=(f"phi_J^0 from the {low}, phi_J^mu from the {high} "
                        "(stress sigma/sigma0); n = flowing phi values used"),
               title_justify="left", caption_justify="left")
     # a PSD: its name, then its equivalent bidisperse mixture's delta and alpha (for reference)
@@ -109,7 +124,6 @@ def fit(
     for (d, branch), (dev, n) in yu_standish_deviation(jam).items():
         if n:
             console.print(f"delta {d:g}, phi_J^{branch}: mean |fit - Yu-Standish| over {n} mixtures = {dev:.3f}")
-    write_outputs(jam, output, fig, plot, console)
 
 
 def register(app: typer.Typer) -> None:

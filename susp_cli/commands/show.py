@@ -22,6 +22,7 @@ import typer
 from susp_cli.commands.options import TEXT, table_console
 from susp_cli.analysis import job_status, realization_stats
 from susp_cli.errors import InputError
+from susp_cli.ownership import NETCDF_KINDS, netcdf_kind
 from susp_cli.schema import NOT_IN_GRID, PSD_VARS, STATUS_VALUES, SUMMARY_VARS, composition_dims, display_units, results_dims
 
 
@@ -45,8 +46,9 @@ def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total
 
 
 def show(
-    results: Annotated[str, typer.Argument(help="results.nc of a campaign (written by `susp run`), or one "
-                                                "job's file (`susp simulate`, a campaign's jobs/)",
+    results: Annotated[str, typer.Argument(help="results.nc of a campaign (written by `susp run`), one "
+                                                "job's file (`susp simulate`, a campaign's jobs/), or a "
+                                                "jamming.nc (`susp fit`)",
                                            show_default=False, metavar="RESULTS")],
     var: Annotated[str, typer.Option("--var", metavar=TEXT, help="summary variable to tabulate, e.g. "
                                                                  "shear_rate, eta_r_contact_LS, "
@@ -54,13 +56,22 @@ def show(
 ) -> None:
     """Summarise a campaign's results.nc: grid, status counts, and --var (eta_r) with its standard error
     over realizations, per (delta, alpha, phi) or (psd, phi) and stress.  Given one job's file: its
-    state point, status and every steady-state variable with its error, --var first."""
+    state point, status and every steady-state variable with its error, --var first.  Given a jamming.nc:
+    the table `susp fit` printed when it wrote it."""
     from rich.table import Table
 
     from susp_cli.model.io import open_dataset
     from susp_cli.schema import check_results
 
     ds = open_dataset(results, "RESULTS", "a results.nc written by `susp run`")
+    kind = netcdf_kind(results)
+    if kind == "susp jamming":  # susp fit's output: its table again
+        from susp_cli.commands.fit import print_jamming
+
+        return print_jamming(ds, table_console(140), str(results))
+    if kind == "susp predict":
+        raise InputError(f"RESULTS = {results}: {NETCDF_KINDS[kind]}, not a campaign's results or a job file; "
+                         f"`susp plot {results}` draws it")
     if "params_json" in ds.attrs and not set(results_dims(ds)) <= set(ds.dims):
         return _show_job(ds, results, var)  # one job's file (susp simulate, a campaign's jobs/)
     check_results(ds, f"RESULTS = {results}", required=("eta_r", "status"))
