@@ -144,7 +144,7 @@ EDITED_TABLE = textwrap.dedent("""\
     # the same mean computed here from the job file's own series
     strain = job["ts_strain"].values
     dt = np.diff(np.concatenate([[0.0], job["ts_time"].values]))
-    sel = strain > jobs[0].params.transient_strain + 1e-12
+    sel = np.concatenate([[0.0], strain[:-1]]) >= jobs[0].params.transient_strain - 1e-9  # samples that start past it
     mean = float(np.sum(job["ts_sigma_xy"].values[sel] * dt[sel]) / dt[sel].sum())
     print(json.dumps({
         "sample_fields": list(engine.SAMPLE_FIELDS),
@@ -280,3 +280,33 @@ def test_sample_integrals_divide_like_the_engine():
     row = observables.sample_row(observables.SampleIntegrals(acc, layout, S, 1.0, 48))
     assert np.isinf(row["eta_r"]) and np.isnan(row["eta_r_hydro"]) and np.isnan(row["eta_r_hydro_SS"])
     assert set(row) == set(engine.SAMPLE_FIELDS)
+
+
+def test_the_steady_state_starts_with_the_first_sample_after_the_transient():
+    """A sample ends at the first step past its boundary, a little beyond it: the
+    one that ends at the transient (strain 0.04 + a step) is transient, not steady.
+    It used to be averaged in, and it is the sample right after the last stiffness
+    change (kn is steered until the transient's end), where the stress can
+    overshoot: 5 % of eta_r in a shipped claim5 job."""
+    from susp_cli.sim.engine import SimState, summarize
+    from susp_cli.sim.params import SimParams
+
+    p = SimParams(delta=1.5, alpha=0.5, phi=0.3, stress=2.0, n_particles=48, strain=0.08, transient_strain=0.04,
+                  seed=1, output_interval=0.01)
+    col = engine.SAMPLE_FIELDS.index
+    ends = 0.01 * np.arange(1, 9) + 3e-5  # each sample overshoots its boundary by a step
+    dt = np.full(8, 0.01)
+    dt[3] = 0.5  # the sample from 0.03 to 0.04: slow, as right after a kn step
+    S = np.ones((8, len(engine.SAMPLE_FIELDS)))
+    S[:, col("strain")] = ends
+    S[:, col("time")] = np.cumsum(dt)
+    dg = np.diff(np.r_[0.0, ends])
+    S[:, col("eta_r")] = p.stress * dt / dg
+    st = SimState(pos=np.zeros((48, 3)), radius=np.ones(48), species=np.zeros(48), L=10.0, strain=ends[-1],
+                  samples=S, status="ok")
+    summ = summarize(p, st)
+    assert summ["eta_r"] == pytest.approx(p.stress * dt[4:].sum() / dg[4:].sum(), rel=1e-12)
+    assert summ["eta_r_std"] == pytest.approx(np.std(S[4:, col("eta_r")]), rel=1e-12)
+    np.testing.assert_array_equal(observables.steady_samples(ends, 0.04), [False] * 4 + [True] * 4)
+    # a transient of 0 keeps every sample
+    assert observables.steady_samples(ends, 0.0).all()

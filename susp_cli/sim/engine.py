@@ -659,7 +659,7 @@ class Simulation:
             t = s.samples[:, col("time")]
             dt = np.diff(np.concatenate([[0.0], t]))
             dg = np.diff(np.concatenate([[0.0], s.samples[:, col("strain")]]))
-            sel = s.samples[:, col("strain")] > self.p.transient_strain
+            sel = observables.steady_samples(s.samples[:, col("strain")], self.p.transient_strain)
             if sel.any() and dg[sel].sum() > 0:
                 eta_mean = self.stress * dt[sel].sum() / dg[sel].sum()
         # the pace check's outlook: at the pace of the last tenth to fifth of a

@@ -189,6 +189,20 @@ class SteadyState:
         return float(np.sum(self.series(name) * self.weights(kind)) / (self.G if kind == "strain" else self.T))
 
 
+def steady_samples(strain_end: np.ndarray, transient_strain: float) -> np.ndarray:
+    """The samples of the steady state: those that start at or past ``transient_strain``.
+
+    A sample starts where the one before it ended (the first at 0) and ends at
+    the first step past its nominal boundary, so its end overshoots that
+    boundary by up to a step's strain: the end alone cannot tell the sample
+    that ends at the transient from the first one after it.  1e-9 absorbs the
+    round-off of a boundary that is the transient itself.
+    """
+    strain_end = np.asarray(strain_end, float)
+    start = np.concatenate([[0.0], strain_end[:-1]])
+    return start >= transient_strain - 1e-9
+
+
 def _frictional_fraction(c: SteadyState) -> float:
     # per sample nfric/ncon; weighted by contacts x time
     classes = [k for k, _ in SCHEMES[scheme_of(c.state)]]
@@ -398,8 +412,8 @@ def steady_summary(params, state, blocking_sem: Callable[[np.ndarray, np.ndarray
 
     Every value is NaN unless set: ``final`` values always; when the run has
     samples, a jammed run gets its ``jammed`` values, a flowing one the steady
-    state of the samples past ``params.transient_strain`` (all of them if none
-    is past it) and the block-averaged standard errors.
+    state of the samples past ``params.transient_strain`` (:func:`steady_samples`;
+    all of them if none is past it) and the block-averaged standard errors.
     """
     table = _table(table)
     out = dict.fromkeys(summary_vars(table), math.nan)
@@ -418,7 +432,7 @@ def steady_summary(params, state, blocking_sem: Callable[[np.ndarray, np.ndarray
             if o.jammed is not None:
                 out[o.name] = o.jammed(c)
         return out
-    sel = c.column("strain") > params.transient_strain + 1e-12
+    sel = steady_samples(c.column("strain"), params.transient_strain)
     if not sel.any():
         sel = np.ones(len(S), bool)
     c.sel = sel
