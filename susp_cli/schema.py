@@ -252,7 +252,11 @@ def upgrade_dataset(ds: xr.Dataset) -> xr.Dataset:
         elif "status" in ds.data_vars:  # a results grid
             jammed = ds["status"].astype(str) == "jammed"
             if bool(jammed.any()):
-                ds = ds.assign(shear_rate=rate.where(~jammed, 0.0).assign_attrs(rate.attrs))
+                zero = 0.0
+                if "stress" in ds.coords:  # at stress 0 and inf the grid's rate (an F0 unit) is NaN (F0_UNIT_VARS)
+                    stress = ds["stress"]
+                    zero = xr.where((stress > 0) & np.isfinite(stress), 0.0, np.nan)
+                ds = ds.assign(shear_rate=rate.where(~jammed, zero).assign_attrs(rate.attrs))
     return ds
 # What `susp fit` needs from a results file.
 FIT_REQUIRED = ("eta_r",)

@@ -219,6 +219,29 @@ def test_a_jammed_run_of_before_reads_with_shear_rate_zero(tmp_path):
     assert list(up["shear_rate"].values) == [0.5, 0.0] and up["shear_rate"].attrs == attrs
 
 
+def test_a_jammed_point_of_a_results_grid_reads_nan_rate_at_the_limits():
+    """results.nc holds shear_rate (an F0 unit) as NaN at stress 0 and inf, jammed or not;
+    read back, a jammed point stays NaN there and is 0 only at a finite stress (it was
+    read as 0 at the limits too, a number in a unit that does not exist there)."""
+    import numpy as np
+    import xarray as xr
+
+    from susp_cli.schema import upgrade_dataset
+
+    attrs = {"units": "1", "unit_definition": "F0/(6 pi eta0 a_S^2)", "long_name": "steady-state mean shear rate"}
+    stress = [0.0, 10.0, np.inf]
+    grid = xr.Dataset({"shear_rate": (("phi", "stress"), [[np.nan, 0.0, np.nan], [np.nan, 0.2, np.nan]], attrs),
+                       "status": (("phi", "stress"), [["jammed"] * 3, ["ok"] * 3])},
+                      coords={"phi": [0.6, 0.5], "stress": stress})
+    up = upgrade_dataset(grid)
+    assert up["shear_rate"].dims == ("phi", "stress") and up["shear_rate"].attrs == attrs
+    np.testing.assert_array_equal(up["shear_rate"].values, [[np.nan, 0.0, np.nan], [np.nan, 0.2, np.nan]])
+    # an old grid whose jammed finite-stress point held the creep's rate still reads 0 there
+    old = grid.copy(deep=True)
+    old["shear_rate"][0, 1] = 0.0917
+    assert float(upgrade_dataset(old)["shear_rate"][0, 1]) == 0.0
+
+
 def test_results_carry_n_and_the_large_spheres_also_for_job_files_from_before(tmp_path):
     """results.nc gives each point's N and number of large spheres; a job file
     written before they were summary variables gets them from its parameters
