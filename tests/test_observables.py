@@ -310,3 +310,12 @@ def test_the_steady_state_starts_with_the_first_sample_after_the_transient():
     np.testing.assert_array_equal(observables.steady_samples(ends, 0.04), [False] * 4 + [True] * 4)
     # a transient of 0 keeps every sample
     assert observables.steady_samples(ends, 0.0).all()
+
+
+def test_eta_r_std_says_it_is_the_spread_of_the_samples():
+    """eta_r_std is np.std of the steady-state samples ts_eta_r, each a mean over one
+    output_interval of strain (0.01): far narrower than the spread of the per-step values
+    that LF_DEM writes, which its long name ('the instantaneous eta_r') promised."""
+    units, long_name = summary_vars()["eta_r_std"]
+    assert "instantaneous eta_r in" not in long_name
+    assert "samples" in long_name and "output_interval" in long_name

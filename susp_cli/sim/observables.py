@@ -291,7 +291,8 @@ def _default_table() -> list[Observable]:
                    sample=lambda v: v.stress * v.t / v.g if v.g > 0 else math.inf,
                    steady=lambda c: c.params.stress_sim * c.T / c.G, sem="strain", jammed=lambda c: math.inf,
                    ts_long_name="relative viscosity sigma/(eta0 shear_rate) over the sample"),
-        Observable("eta_r_std", ETA, "standard deviation of the instantaneous eta_r in steady state",
+        Observable("eta_r_std", ETA, "standard deviation of the steady-state samples of eta_r (ts_eta_r: each "
+                                     "a mean over one output_interval of strain, not an instantaneous value)",
                    steady=lambda c: float(np.std(c.series("eta_r"))) if len(c.series("eta_r")) > 1 else math.nan),
         Observable("eta_r_solvent", ETA, "solvent contribution to eta_r (= 1)", steady=lambda c: 1.0),
         Observable("eta_r_hydro", ETA,
