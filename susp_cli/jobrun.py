@@ -259,7 +259,9 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
                      kn=float(ds["kn"]), samples=samples, max_overlap=float(ds["max_overlap"]),
                      status=str(np.asarray(ds["status"].values).item()),
                      alpha_realized=float(ds["alpha_realized"]), phi_realized=float(ds["phi_realized"]),
-                     wall_time=float(ds["wall_time"]))
+                     wall_time=float(ds["wall_time"]),
+                     # a final value, not in the series: NaN where the file predates it (jam_reason has it)
+                     jam_creep_eta_r=float(ds["eta_r_creep"]) if "eta_r_creep" in ds else float("nan"))
     summ = summarize(params, state)
     changed = {}
     for name, (units, long_name) in SUMMARY_VARS.items():

@@ -288,3 +288,25 @@ def test_mean_largest_overlap_is_a_time_mean():
     got = st.samples[0, COL("mean_max_overlap")]
     assert got == pytest.approx(np.sum(ov * dt) / np.sum(dt), rel=1e-10)
     assert abs(got - ov.mean()) > 1e-6 * got  # and the two weightings do differ here
+
+
+def test_a_refreshed_jammed_job_file_keeps_its_creep_viscosity(tmp_path):
+    """refresh_summary (susp run --resummarize) recomputes a job file's summary from its
+    series and final values; eta_r_creep is a final value of a jammed run, not in the
+    series, and was rewritten as NaN."""
+    import xarray as xr
+
+    from susp_cli.jobrun import job_dataset, refresh_summary, write_dataset
+    from susp_cli.sim.engine import SimState
+
+    p = small()
+    S = np.ones((2, len(SAMPLE_FIELDS)))
+    S[:, COL("strain")] = [0.01, 0.02]
+    S[:, COL("time")] = [0.001, 0.002]
+    st = SimState(pos=np.zeros((60, 3)), radius=np.ones(60), species=np.zeros(60), L=10.0, strain=0.021,
+                  step=30000, samples=S, status="jammed", jam_creep_eta_r=2.5e6)
+    path = tmp_path / "jammed.nc"
+    write_dataset(job_dataset(p, st, "test"), path)
+    assert refresh_summary(path) == {}
+    with xr.open_dataset(path) as ds:
+        assert float(ds["eta_r_creep"]) == 2.5e6 and math.isinf(float(ds["eta_r"]))
