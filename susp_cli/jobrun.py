@@ -190,8 +190,7 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
     ds["sample"].attrs.update({"units": "1", "long_name": "index of the strain interval (output_interval)"})
     ds = ds.set_coords(SERIES_COORD)  # the strain of each sample labels the time series
     version = code_version()
-    kind = "a polydisperse suspension (a PSD)" if params.psd is not None else "a bidisperse suspension"
-    ds.attrs.update(cf_header(f"susp simulation job: stress-controlled LF-DEM of {kind}",
+    ds.attrs.update(cf_header(job_title(params),
                               "particle simulation: lubrication + critical-load-model frictional contacts under "
                               "imposed shear stress in a Lees-Edwards box"))
     what = (f"PSD {params.psd.name}" if params.psd is not None
@@ -229,6 +228,12 @@ def job_dataset(params: SimParams, state: SimState, solver_name: str) -> xr.Data
         "final_le_offset": le_offset(state.strain, state.L),
     })
     return ds
+
+
+def job_title(params) -> str:
+    """The global title of a job file (its kind for ``ownership.netcdf_kind``, then what it holds)."""
+    kind = "a polydisperse suspension (a PSD)" if params.psd is not None else "a bidisperse suspension"
+    return f"susp simulation job: stress-controlled LF-DEM of {kind}"
 
 
 def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
@@ -274,10 +279,17 @@ def refresh_summary(path: str | Path) -> dict[str, tuple[float, float]]:
         if not (old == new or (np.isnan(old) and np.isnan(new))):
             ds[name] = ds[name].copy(data=new)
             changed[name] = (old, new)
+    # a PSD job written by a build that titled every job bidisperse (the summary's units and
+    # names come from params, so the title is the one label that could be stale)
+    retitled = ds.attrs.get("title") != job_title(params)
+    if retitled:
+        ds.attrs["title"] = job_title(params)
+        add_history(ds.attrs, "title corrected to what the job's parameters say it holds")
     if changed:
         ds.attrs["summary_code_version"] = code_version()
         add_history(ds.attrs, "steady-state summary recomputed from the time series (" +
                     ", ".join(sorted(changed)) + ")")
+    if changed or retitled:
         write_dataset(ds, path)
     return changed
 

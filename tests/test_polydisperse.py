@@ -219,6 +219,14 @@ def test_psd_run_records_its_draw(psd_run, tmp_path):
     assert refresh_summary(path) == {}
     with xr.open_dataset(path) as back:
         assert float(back["eta_r_contact_MC"]) == sm["eta_r_contact_MC"]
+        assert "polydisperse" in back.attrs["title"]
+    # a file of the build that titled every job bidisperse: the refresh corrects the title alone
+    ds.attrs["title"] = "susp simulation job: stress-controlled LF-DEM of a bidisperse suspension"
+    write_dataset(ds, path)
+    assert refresh_summary(path) == {}
+    with xr.open_dataset(path) as back:
+        assert back.attrs["title"] == "susp simulation job: stress-controlled LF-DEM of a polydisperse suspension (a PSD)"
+        assert "title corrected" in back.attrs["history"]
 
 
 def test_psd_params_round_trip_and_bidisperse_ids_unchanged():
