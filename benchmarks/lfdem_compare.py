@@ -1553,10 +1553,12 @@ def markdown_eta_table(rows: list[dict], n: int = 500) -> str:
     return "\n".join(lines)
 
 
-DOC_TABLE_MARKS = {500: "*N = 500:*", 1000: "*N = 1000*", "pooled": "*Pooled over N*"}
+DOC_TABLE_MARKS = {500: "*N = 500:*", 1000: "*N = 1000*", "pooled": "*Pooled over N*",
+                   "hydro": "*Hydrodynamic part*"}
 
 
-def splice_doc_tables(text: str, rows: list[dict]) -> str:
+def splice_doc_tables(text: str, rows: list[dict], runs: list[dict] | None = None,
+                      typo: float | None = None) -> str:
     """``text`` (docs/validation.md) with the first markdown table after each of
     ``DOC_TABLE_MARKS`` replaced by this report's: the doc's tables are the
     harness's, never retyped (tests/test_lfdem_compare_data.py checks them)."""
@@ -1564,12 +1566,77 @@ def splice_doc_tables(text: str, rows: list[dict]) -> str:
 
     tables = {500: markdown_eta_table(rows, 500), 1000: markdown_eta_table(rows, 1000),
               "pooled": markdown_pooled_table(pooled_over_n(rows))}
+    if runs is not None and typo is not None:
+        tables["hydro"] = markdown_hydro_table(hydro_residuals(runs, typo))
     start = text.index("### Where it stands")
     for key, mark in DOC_TABLE_MARKS.items():
+        if key not in tables:
+            continue
         i = text.index(mark, start)
         m = re.compile(r"(?m)^\|.*\n(?:\|.*\n)*").search(text, i)
         text = text[:m.start()] + tables[key] + "\n" + text[m.end():]
     return text
+
+
+def yh_typo_share(out: Path) -> float | None:
+    """Mean of LF_DEM's (springs kept) hydrodynamic part over that of the same
+    binary with its Y^H typo corrected, minus 1, over the states of
+    check/parts.json (--parts-check): what the typo alone does to LF_DEM's
+    booking of the hydrodynamic part (about -2.4 %)."""
+    path = Path(out) / "check" / "parts.json"
+    if not path.exists():
+        return None
+    rows = [r for r in json.loads(path.read_text()).values() if "lfdem_keep" in r and "lfdem_keep_yh" in r]
+    if not rows:
+        return None
+    return float(np.mean([r["lfdem_keep"]["hydro"] / r["lfdem_keep_yh"]["hydro"] - 1 for r in rows]))
+
+
+def hydro_residuals(runs: list[dict], typo: float, code: str = "lfdem_keep") -> list[dict]:
+    """The hydrodynamic part in LF_DEM's booking, per (N, stress), once what is
+    known is taken out: the per-seed log ratio susp/LF_DEM of it, less LF_DEM's
+    Y^H typo (``typo``, from :func:`yh_typo_share`), and less the share that
+    follows the pair's eta_r difference (within either code, a run with a
+    higher eta_r has a higher hydrodynamic part: the slope ``b`` of
+    ln hydro on ln eta_r, fitted over both codes' runs about their means).
+    Mean and standard error over the seeds, both before and after the eta_r
+    term."""
+    by: dict = {}
+    for r in runs:
+        if r["code"] in ("susp", code):
+            by.setdefault((r["n"], r["stress"], r["strain"]), {}).setdefault(r["seed"], {})[r["code"]] = r
+    out = []
+    for (n, stress, strain), seeds in sorted(by.items()):
+        pairs = [v for _, v in sorted(seeds.items()) if len(v) == 2]
+        if len(pairs) < 3:
+            continue
+        xs, ys = [], []
+        for c, key in (("susp", "eta_r_hydro_lfbook"), (code, "eta_r_hydro")):
+            e = np.log([p[c]["eta_r"] for p in pairs])
+            h = np.log([p[c][key] for p in pairs])
+            xs.append(e - e.mean())
+            ys.append(h - h.mean())
+        x, y = np.concatenate(xs), np.concatenate(ys)
+        slope = float(x @ y / (x @ x))
+        d_eta = np.log([p["susp"]["eta_r"] / p[code]["eta_r"] for p in pairs])
+        d_hydro = np.log([p["susp"]["eta_r_hydro_lfbook"] / p[code]["eta_r_hydro"] for p in pairs]) + math.log1p(typo)
+        rest = d_hydro - slope * d_eta
+        (m1, e1), (m2, e2) = _mean_se(d_hydro), _mean_se(rest)
+        out.append({"n": n, "stress": stress, "strain": strain, "n_pairs": len(pairs), "slope": slope,
+                    "after_typo": m1, "after_typo_se": e1, "after_eta": m2, "after_eta_se": e2,
+                    "z": m2 / e2 if e2 > 0 else np.nan})
+    return out
+
+
+def markdown_hydro_table(hydro: list[dict]) -> str:
+    """The table of :func:`hydro_residuals` (docs/validation.md, "Hydrodynamic part")."""
+    lines = ["| N | stress | pairs | less the typo | slope | less the eta_r term too | z |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for h in hydro:
+        lines.append(f"| {h['n']} | {h['stress']:g} | {h['n_pairs']} | {100 * h['after_typo']:+.2f} +- "
+                     f"{100 * h['after_typo_se']:.2f} % | {h['slope']:.2f} | {100 * h['after_eta']:+.2f} +- "
+                     f"{100 * h['after_eta_se']:.2f} % | {h['z']:.2f} |")
+    return "\n".join(lines)
 
 
 def do_report(args) -> list[dict]:
@@ -1584,6 +1651,11 @@ def do_report(args) -> list[dict]:
     pooled = pooled_over_n(rows)
     if pooled:
         print(f"eta_r, per-seed relative differences pooled over N:\n{markdown_pooled_table(pooled)}\n")
+    typo = yh_typo_share(out)
+    if typo is not None:
+        print(f"hydrodynamic part in LF_DEM's booking, springs kept (its Y^H typo: {100 * typo:+.2f} % of it, "
+              f"check/parts.json): ln(susp/LF_DEM) less the typo, then less slope x ln(eta_r ratio)")
+        print(markdown_hydro_table(hydro_residuals(runs, typo)) + "\n")
     # table
     print(f"\n{'N':>5} {'stress':>7} {'LF_DEM':>9} {'quantity':>22} {'n':>2} {'susp':>10} {'LF_DEM':>10} "
           f"{'diff':>10} {'+-se':>9} {'z':>6} {'rel':>8} {'+-se_run':>9} {'z_run':>6}")
@@ -1736,7 +1808,7 @@ def main(argv=None) -> int:
             from susp_cli.atomic import atomic_path
 
             doc = Path(args.update_doc)
-            text = splice_doc_tables(doc.read_text(), rows)
+            text = splice_doc_tables(doc.read_text(), rows, load_runs(Path(args.out)), yh_typo_share(Path(args.out)))
             with atomic_path(doc) as tmp:
                 Path(tmp).write_text(text)
             print("tables written into", doc)

@@ -159,10 +159,44 @@ def test_splice_doc_tables_round_trips(harness, rows):
     the harness's output), and replaces a stale table."""
     text = (ROOT / "docs" / "validation.md").read_text()
     assert harness.splice_doc_tables(text, rows) == text
+    runs = harness.load_runs(harness.DEFAULT_OUT)
+    typo = harness.yh_typo_share(harness.DEFAULT_OUT)
+    assert harness.splice_doc_tables(text, rows, runs, typo) == text  # the hydrodynamic table too
     stale = text.replace("| --- | --- | --- | --- | --- | --- | --- | --- |\n| 1 |",
                          "| --- | --- | --- | --- | --- | --- | --- | --- |\n| 7 |", 1)
     assert stale != text
     assert harness.splice_doc_tables(stale, rows) == text
+
+
+def test_hydro_part_differs_by_lfdem_typo_and_the_eta_lean_only(harness, runs):
+    """The hydrodynamic part in LF_DEM's booking is higher in susp by 2 to 6.5 % at
+    some points, beyond 2 s.e.: LF_DEM's Y^H typo (measured state by state in
+    check/parts.json) and, within either code, a run's hydrodynamic part rising
+    with its eta_r.  With both taken out, no point is beyond 2 s.e.; with the
+    typo left in, some are (so the check can fail)."""
+    typo = harness.yh_typo_share(harness.DEFAULT_OUT)
+    assert -0.035 < typo < -0.015
+    rows = harness.hydro_residuals(runs, typo)
+    assert len(rows) >= 7
+    for r in rows:
+        assert abs(r["z"]) <= 2.0, r
+    raw = harness.hydro_residuals(runs, 0.0)
+    assert max(abs(r["after_eta"] / r["after_eta_se"]) for r in raw) > 2.0
+    # brute force at one point: the slope and the mean, by hand
+    pick = next(r for r in rows if r["n"] == 1000 and r["stress"] == 10.0)
+    by = {}
+    for run in runs:
+        if run["n"] == 1000 and run["stress"] == 10.0 and run["strain"] == 6.0:
+            by.setdefault(run["seed"], {})[run["code"]] = run
+    pairs = [v for v in by.values() if "susp" in v and "lfdem_keep" in v]
+    es = np.log([p["susp"]["eta_r"] for p in pairs]); hs = np.log([p["susp"]["eta_r_hydro_lfbook"] for p in pairs])
+    el = np.log([p["lfdem_keep"]["eta_r"] for p in pairs]); hl = np.log([p["lfdem_keep"]["eta_r_hydro"] for p in pairs])
+    x = np.r_[es - es.mean(), el - el.mean()]
+    y = np.r_[hs - hs.mean(), hl - hl.mean()]
+    slope = np.polyfit(x, y, 1)[0]
+    assert pick["slope"] == pytest.approx(slope, rel=1e-9)
+    rest = (hs - hl + np.log1p(typo)) - slope * (es - el)
+    assert pick["after_eta"] == pytest.approx(rest.mean(), rel=1e-9)
 
 
 def test_verdict_no_eta_difference_beyond_two_standard_errors(eta_rows):
