@@ -1469,6 +1469,19 @@ def pooled_over_n(rows: list[dict], quantity: str = "eta_r") -> list[dict]:
     return out
 
 
+def pooled_over_everything(rows: list[dict], code: str = "lfdem_keep") -> dict | None:
+    """The per-seed relative differences of eta_r against ``code`` at strain 6,
+    every stress and N together: is there one lean common to all of them?"""
+    rel = [r["rel_per_seed"] for r in rows if r["quantity"] == "eta_r" and r["lfdem_variant"] == code
+           and r["strain"] == 6.0 and "rel_per_seed" in r]
+    if not rel:
+        return None
+    rel = np.concatenate(rel)
+    mean, se = _mean_se(rel)
+    z = mean / se if se and np.isfinite(se) else np.nan
+    return {"n_pairs": len(rel), "rel_diff": mean, "rel_diff_se": se, "z": z, "p_t": _p_two_sided(z, len(rel))}
+
+
 def markdown_pooled_table(pooled: list[dict]) -> str:
     """The pooled-over-N table of docs/validation.md, from ``pooled_over_n``."""
     lines = ["| stress | LF_DEM | N | pairs | susp/LF_DEM - 1 | z | p (t-test) |",
@@ -1651,6 +1664,10 @@ def do_report(args) -> list[dict]:
     pooled = pooled_over_n(rows)
     if pooled:
         print(f"eta_r, per-seed relative differences pooled over N:\n{markdown_pooled_table(pooled)}\n")
+    allp = pooled_over_everything(rows)
+    if allp:
+        print(f"every springs-kept pair, all stresses and N: susp/LF_DEM - 1 = {100 * allp['rel_diff']:+.1f} +- "
+              f"{100 * allp['rel_diff_se']:.1f} % ({allp['n_pairs']} pairs, z {allp['z']:.2f}, p {allp['p_t']:.2f})\n")
     typo = yh_typo_share(out)
     if typo is not None:
         print(f"hydrodynamic part in LF_DEM's booking, springs kept (its Y^H typo: {100 * typo:+.2f} % of it, "

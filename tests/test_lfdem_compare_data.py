@@ -154,6 +154,19 @@ def test_p_is_the_paired_t_test(harness, runs, eta_rows):
         assert r["p_t"] == pytest.approx(ttest_1samp(rel, 0.0).pvalue, rel=1e-9)
 
 
+def test_pooled_over_everything_is_every_pair(harness, runs, rows):
+    """Brute force: one mean and error over every springs-kept pair at strain 6."""
+    by = {}
+    for run in runs:
+        if run["strain"] == 6.0 and run["code"] in ("susp", "lfdem_keep"):
+            by.setdefault((run["n"], run["stress"], run["seed"]), {})[run["code"]] = run["eta_r"]
+    rel = np.array([v["susp"] / v["lfdem_keep"] - 1 for v in by.values() if len(v) == 2])
+    r = harness.pooled_over_everything(rows)
+    assert r["n_pairs"] == len(rel) >= 54
+    assert r["rel_diff"] == pytest.approx(rel.mean(), rel=1e-12)
+    assert r["rel_diff_se"] == pytest.approx(rel.std(ddof=1) / np.sqrt(len(rel)), rel=1e-12)
+
+
 def test_splice_doc_tables_round_trips(harness, rows):
     """--report --update-doc writes the tables the doc already has (the doc is
     the harness's output), and replaces a stale table."""
