@@ -58,13 +58,17 @@ def _netcdf_title(path: Path) -> str | None:
         return None
 
 
-def netcdf_kind(path: str | Path) -> str | None:
-    """Which of NETCDF_KINDS the file at ``path`` is ("susp" for another susp
-    dataset), or None if susp did not write it."""
-    title = _netcdf_title(Path(path))
+def kind_of_title(title: str | None) -> str | None:
+    """Which of NETCDF_KINDS a dataset with this global title is ("susp" for
+    another susp dataset), or None if susp did not write it."""
     if title is None or not title.startswith("susp"):
         return None
     return next((k for k in NETCDF_KINDS if title.startswith(k)), "susp")
+
+
+def netcdf_kind(path: str | Path) -> str | None:
+    """Which of NETCDF_KINDS the file at ``path`` is (:func:`kind_of_title`)."""
+    return kind_of_title(_netcdf_title(Path(path)))
 
 
 def _netcdf_is_ours(path: Path) -> bool:

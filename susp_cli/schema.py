@@ -254,8 +254,10 @@ def upgrade_dataset(ds: xr.Dataset) -> xr.Dataset:
             if bool(jammed.any()):
                 zero = 0.0
                 if "stress" in ds.coords:  # at stress 0 and inf the grid's rate (an F0 unit) is NaN (F0_UNIT_VARS)
+                    from susp_cli.sim.params import limit_of
+
                     stress = ds["stress"]
-                    zero = xr.where((stress > 0) & np.isfinite(stress), 0.0, np.nan)
+                    zero = stress.copy(data=[np.nan if limit_of(float(v)) else 0.0 for v in stress.values])
                 ds = ds.assign(shear_rate=rate.where(~jammed, zero).assign_attrs(rate.attrs))
     return ds
 # What `susp fit` needs from a results file.

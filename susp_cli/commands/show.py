@@ -22,7 +22,7 @@ import typer
 from susp_cli.commands.options import TEXT, table_console
 from susp_cli.analysis import job_status, realization_stats
 from susp_cli.errors import InputError
-from susp_cli.ownership import NETCDF_KINDS, netcdf_kind
+from susp_cli.ownership import NETCDF_KINDS, kind_of_title
 from susp_cli.schema import NOT_IN_GRID, PSD_VARS, STATUS_VALUES, SUMMARY_VARS, composition_dims, display_units, results_dims
 
 
@@ -64,7 +64,7 @@ def show(
     from susp_cli.schema import check_results
 
     ds = open_dataset(results, "RESULTS", "a results.nc written by `susp run`")
-    kind = netcdf_kind(results)
+    kind = kind_of_title(ds.attrs.get("title"))  # the file is open: its title, not a second read
     if kind == "susp jamming":  # susp fit's output: its table again
         from susp_cli.commands.fit import print_jamming
 

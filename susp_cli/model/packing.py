@@ -291,9 +291,10 @@ class FittedPacking(PackingModel):
 
     def __init__(self, knots: dict[float, tuple[np.ndarray, np.ndarray]], source: str = "jamming file",
                  variable: str = "phi_j", branch_stress: float | None = None,
-                 bounds: dict[float, tuple[np.ndarray, np.ndarray]] | None = None):
+                 bounds: dict[float, np.ndarray] | None = None):
         """``knots``: per delta, (alpha, phi_J) [1], NaN where a fit failed; ``bounds``: per
-        delta, (alpha, upper bound on phi_J) [1] (inf or NaN: none), as ``susp fit`` writes them."""
+        delta, the upper bound on phi_J [1] at the same alphas (inf or NaN: none), as ``susp fit``
+        writes them."""
         from scipy.interpolate import PchipInterpolator
 
         self.source = source
@@ -308,8 +309,10 @@ class FittedPacking(PackingModel):
         for delta, (alpha, phi) in knots.items():
             alpha = np.asarray(alpha, dtype=float)
             phi = np.asarray(phi, dtype=float)
-            failed = ~np.isfinite(phi) & np.isfinite(alpha)
-            failed_alpha = alpha[failed]
+            bound = np.full_like(phi, np.nan) if bounds is None else np.asarray(bounds[delta], dtype=float)
+            # failed fits with a jammed bound: (alpha, bound)
+            failed = [(float(w), float(b)) for w, p, b in zip(alpha, phi, bound)
+                      if np.isfinite(w) and not np.isfinite(p) and np.isfinite(b)]
             ok = np.isfinite(alpha) & np.isfinite(phi)
             alpha, phi = alpha[ok], phi[ok]
             has0, has1 = bool(np.any(alpha == 0.0)), bool(np.any(alpha == 1.0))
@@ -324,23 +327,11 @@ class FittedPacking(PackingModel):
             self.knots[float(delta)] = (alpha, phi)
             if len(alpha) >= 2:
                 self._interp[float(delta)] = PchipInterpolator(alpha, phi, extrapolate=False)
-                self.contradicted[float(delta)] = self._contradictions(
-                    float(delta), alpha, failed_alpha, None if bounds is None else bounds.get(delta))
-
-    def _contradictions(self, delta, alpha, failed_alpha, bound) -> list:
-        if bound is None:
-            return []
-        b_alpha, b_value = (np.asarray(v, dtype=float) for v in bound)
-        out = []
-        for w in failed_alpha:
-            hit = np.flatnonzero(np.isclose(b_alpha, w, rtol=0, atol=1e-12))
-            if not hit.size or not np.isfinite(b_value[hit[0]]) or not alpha[0] < w < alpha[-1]:
-                continue
-            value = float(self._interp[delta](w))
-            if value > b_value[hit[0]] + 1e-9:
-                k = int(np.searchsorted(alpha, w))
-                out.append((float(alpha[k - 1]), float(alpha[k]), float(w), float(b_value[hit[0]]), value))
-        return out
+                curve = self._interp[float(delta)]
+                self.contradicted[float(delta)] = [
+                    (float(alpha[k - 1]), float(alpha[k]), w, b, float(curve(w)))
+                    for w, b in failed if alpha[0] < w < alpha[-1] and float(curve(w)) > b + 1e-9
+                    for k in [int(np.searchsorted(alpha, w))]]
 
     @classmethod
     def from_dataset(cls, ds, variable: str, source: str = "jamming file") -> "FittedPacking":
@@ -359,8 +350,7 @@ class FittedPacking(PackingModel):
         bounds = None
         if variable + "_bound" in ds.data_vars:  # `susp fit`: the smallest jammed phi per composition
             db = ds[variable + "_bound"].transpose("delta", "alpha")
-            bounds = {float(d): (alpha, np.asarray(db.sel(delta=d).values, dtype=float))
-                      for d in ds["delta"].values}
+            bounds = {float(d): np.asarray(db.sel(delta=d).values, dtype=float) for d in ds["delta"].values}
         stress = ds.attrs.get("low_stress" if variable == "phi_j0" else "high_stress")  # as `susp fit` records it
         return cls(knots, source=source, variable=variable,
                    branch_stress=None if stress is None else float(stress), bounds=bounds)
