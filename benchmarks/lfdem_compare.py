@@ -1549,6 +1549,51 @@ def paired_rows(runs: list[dict]) -> list[dict]:
     return rows
 
 
+def strain_unit_rows(runs: list[dict], code: str = "lfdem_keep", quantity: str = "eta_r") -> list[dict]:
+    """Per (N, stress) of the strain-6 runs: over the paired seeds, the mean
+    and standard error of susp/LF_DEM - 1 of ``quantity`` averaged over each
+    unit of strain (samples with k < strain <= k + 1, as the steady-state
+    mean selects them).  Both codes start from the same packing, so the first
+    unit is a dynamical comparison of the two codes on the same
+    configurations; where the error jumps, the trajectories have parted and
+    the pairs are independent samples from then on."""
+    by: dict = {}
+    for r in runs:
+        if r["code"] in ("susp", code) and r["strain"] == 6.0 and "series" in r:
+            by.setdefault((r["n"], r["stress"]), {}).setdefault(r["seed"], {})[r["code"]] = r
+    out = []
+    for (n, stress), seeds in sorted(by.items()):
+        pairs = [v for _, v in sorted(seeds.items()) if len(v) == 2]
+        if len(pairs) < 2:
+            continue
+        units = []
+        for k in range(6):
+            rel = []
+            for p in pairs:
+                m = []
+                for c in ("susp", code):
+                    g = np.asarray(p[c]["series"]["strain"], float)
+                    v = np.asarray(p[c]["series"][quantity], float)
+                    sel = (g > k + 1e-9) & (g <= k + 1 + 1e-9) & np.isfinite(v)
+                    m.append(v[sel].mean() if sel.any() else np.nan)
+                rel.append(m[0] / m[1] - 1.0)
+            mean, se = _mean_se(np.asarray(rel, float))
+            units.append({"from": k, "to": k + 1, "rel_diff": mean, "rel_diff_se": se})
+        out.append({"n": n, "stress": stress, "lfdem_variant": code, "quantity": quantity,
+                    "n_pairs": len(pairs), "units": units})
+    return out
+
+
+def markdown_strain_unit_table(units: list[dict]) -> str:
+    """The table of :func:`strain_unit_rows` (docs/validation.md, "Per unit of strain")."""
+    lines = ["| N | stress | pairs | " + " | ".join(f"strain {k}-{k + 1}" for k in range(6)) + " |",
+             "| --- | --- | --- |" + " --- |" * 6]
+    for u in units:
+        cells = " | ".join(f"{100 * c['rel_diff']:+.1f} +- {100 * c['rel_diff_se']:.1f}" for c in u["units"])
+        lines.append(f"| {u['n']} | {u['stress']:g} | {u['n_pairs']} | {cells} |")
+    return "\n".join(lines)
+
+
 VARIANT_NAMES = {"lfdem": "as published", "lfdem_keep": "springs kept", "lfdem_rt": "default dashpot"}
 
 
@@ -1567,7 +1612,7 @@ def markdown_eta_table(rows: list[dict], n: int = 500) -> str:
 
 
 DOC_TABLE_MARKS = {500: "*N = 500:*", 1000: "*N = 1000*", "pooled": "*Pooled over N*",
-                   "hydro": "*Hydrodynamic part*"}
+                   "units": "*Per unit of strain*", "hydro": "*Hydrodynamic part*"}
 
 
 def splice_doc_tables(text: str, rows: list[dict], runs: list[dict] | None = None,
@@ -1579,6 +1624,8 @@ def splice_doc_tables(text: str, rows: list[dict], runs: list[dict] | None = Non
 
     tables = {500: markdown_eta_table(rows, 500), 1000: markdown_eta_table(rows, 1000),
               "pooled": markdown_pooled_table(pooled_over_n(rows))}
+    if runs is not None:
+        tables["units"] = markdown_strain_unit_table(strain_unit_rows(runs))
     if runs is not None and typo is not None:
         tables["hydro"] = markdown_hydro_table(hydro_residuals(runs, typo))
     start = text.index("### Where it stands")
@@ -1668,6 +1715,11 @@ def do_report(args) -> list[dict]:
     if allp:
         print(f"every springs-kept pair, all stresses and N: susp/LF_DEM - 1 = {100 * allp['rel_diff']:+.1f} +- "
               f"{100 * allp['rel_diff_se']:.1f} % ({allp['n_pairs']} pairs, z {allp['z']:.2f}, p {allp['p_t']:.2f})\n")
+    units = strain_unit_rows(runs)
+    if units:
+        print("eta_r per unit of strain, springs kept: susp/LF_DEM - 1 (%) over the paired seeds, from the "
+              "common packing at strain 0")
+        print(markdown_strain_unit_table(units) + "\n")
     typo = yh_typo_share(out)
     if typo is not None:
         print(f"hydrodynamic part in LF_DEM's booking, springs kept (its Y^H typo: {100 * typo:+.2f} % of it, "

@@ -179,6 +179,43 @@ def test_splice_doc_tables_round_trips(harness, rows):
                          "| --- | --- | --- | --- | --- | --- | --- | --- |\n| 7 |", 1)
     assert stale != text
     assert harness.splice_doc_tables(stale, rows) == text
+    stale_units = text.replace("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n| 500 | 1 |",
+                               "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n| 500 | 7 |", 1)
+    assert stale_units != text  # the per-unit-of-strain table is there, and replaced when stale
+    assert harness.splice_doc_tables(stale_units, rows, runs, typo) == text
+
+
+def test_first_unit_of_strain_agrees_then_the_trajectories_part(harness, runs):
+    """From the common packing the two codes agree over the first unit of
+    strain at every state point (within 2 %, the same dynamics on the same
+    configurations), and the pairs' spread then grows several-fold: past
+    about one strain the runs are independent samples, so pairing cannot
+    take out the steady state's run-to-run spread.  Brute force at one point:
+    the unit means recomputed sample by sample."""
+    units = harness.strain_unit_rows(runs)
+    assert len(units) >= 8
+    for u in units:
+        first, later = u["units"][0], u["units"][2:]
+        assert abs(first["rel_diff"]) < 0.02, u
+        assert first["rel_diff_se"] < 0.4 * np.median([c["rel_diff_se"] for c in later]), u
+    pick = next(u for u in units if u["n"] == 1000 and u["stress"] == 10.0)
+    by = {}
+    for run in runs:
+        if run["n"] == 1000 and run["stress"] == 10.0 and run["strain"] == 6.0:
+            by.setdefault(run["seed"], {})[run["code"]] = run
+    pairs = [v for v in by.values() if "susp" in v and "lfdem_keep" in v]
+    assert pick["n_pairs"] == len(pairs)
+    for k in (0, 3):
+        rel = []
+        for v in pairs:
+            means = []
+            for c in ("susp", "lfdem_keep"):
+                vals = [e for g, e in zip(v[c]["series"]["strain"], v[c]["series"]["eta_r"])
+                        if k < g - 1e-9 and g <= k + 1 + 1e-9 and e is not None]
+                means.append(sum(vals) / len(vals))
+            rel.append(means[0] / means[1] - 1)
+        assert pick["units"][k]["rel_diff"] == pytest.approx(np.mean(rel), rel=1e-9)
+        assert pick["units"][k]["rel_diff_se"] == pytest.approx(np.std(rel, ddof=1) / np.sqrt(len(rel)), rel=1e-9)
 
 
 def test_hydro_part_differs_by_lfdem_typo_and_the_eta_lean_only(harness, runs):
