@@ -218,6 +218,26 @@ def test_first_unit_of_strain_agrees_then_the_trajectories_part(harness, runs):
         assert pick["units"][k]["rel_diff_se"] == pytest.approx(np.std(rel, ddof=1) / np.sqrt(len(rel)), rel=1e-9)
 
 
+def test_stress10_windows_do_not_drift(harness):
+    """N = 1000, stress 10, windows from susp's states (seeds 2 and 3, the
+    pairs with the largest steady-state differences): LF_DEM/susp - 1 per
+    fifth of a window stays at its start's booking (about -1.6 %), with no
+    drift from the first fifth to the last: LF_DEM keeps susp's ensemble
+    (docs/validation.md, "Stress 10")."""
+    fifths = []
+    for f in sorted((Path(harness.DEFAULT_OUT) / "check").glob("windows_N1000_S10_seed*_w0.5.json")):
+        for r in harness.window_pairs(json.loads(f.read_text()), "lfdem_keep"):
+            fifths.append([lf / su - 1 for su, lf in r["fifths"]])
+    fifths = np.asarray(fifths)
+    assert fifths.shape == (8, 5)
+    mean = fifths.mean(axis=0)
+    assert np.all(np.abs(mean) < 0.03), mean
+    drift = fifths[:, -1] - fifths[:, 0]
+    se = drift.std(ddof=1) / np.sqrt(len(drift))
+    assert abs(drift.mean()) < 2 * se + 0.005, (drift.mean(), se)
+    assert abs(drift.mean()) < 0.02
+
+
 def test_hydro_part_differs_by_lfdem_typo_and_the_eta_lean_only(harness, runs):
     """The hydrodynamic part in LF_DEM's booking is higher in susp by 2 to 6.5 % at
     some points, beyond 2 s.e.: LF_DEM's Y^H typo (measured state by state in
