@@ -185,6 +185,15 @@ def test_splice_doc_tables_round_trips(harness, rows):
     assert harness.splice_doc_tables(stale_units, rows, runs, typo) == text
 
 
+def _pairs_at(runs, n: int, stress: float) -> list[dict]:
+    """The strain-6 runs of (n, stress) that have both codes, as {code: run} per seed."""
+    by = {}
+    for run in runs:
+        if run["n"] == n and run["stress"] == stress and run["strain"] == 6.0:
+            by.setdefault(run["seed"], {})[run["code"]] = run
+    return [v for _, v in sorted(by.items()) if "susp" in v and "lfdem_keep" in v]
+
+
 def test_first_unit_of_strain_agrees_then_the_trajectories_part(harness, runs):
     """From the common packing the two codes agree over the first unit of
     strain at every state point (within 2 %, the same dynamics on the same
@@ -199,11 +208,7 @@ def test_first_unit_of_strain_agrees_then_the_trajectories_part(harness, runs):
         assert abs(first["rel_diff"]) < 0.02, u
         assert first["rel_diff_se"] < 0.4 * np.median([c["rel_diff_se"] for c in later]), u
     pick = next(u for u in units if u["n"] == 1000 and u["stress"] == 10.0)
-    by = {}
-    for run in runs:
-        if run["n"] == 1000 and run["stress"] == 10.0 and run["strain"] == 6.0:
-            by.setdefault(run["seed"], {})[run["code"]] = run
-    pairs = [v for v in by.values() if "susp" in v and "lfdem_keep" in v]
+    pairs = _pairs_at(runs, 1000, 10.0)
     assert pick["n_pairs"] == len(pairs)
     for k in (0, 3):
         rel = []
@@ -254,11 +259,7 @@ def test_hydro_part_differs_by_lfdem_typo_and_the_eta_lean_only(harness, runs):
     assert max(abs(r["after_eta"] / r["after_eta_se"]) for r in raw) > 2.0
     # brute force at one point: the slope and the mean, by hand
     pick = next(r for r in rows if r["n"] == 1000 and r["stress"] == 10.0)
-    by = {}
-    for run in runs:
-        if run["n"] == 1000 and run["stress"] == 10.0 and run["strain"] == 6.0:
-            by.setdefault(run["seed"], {})[run["code"]] = run
-    pairs = [v for v in by.values() if "susp" in v and "lfdem_keep" in v]
+    pairs = _pairs_at(runs, 1000, 10.0)
     es = np.log([p["susp"]["eta_r"] for p in pairs]); hs = np.log([p["susp"]["eta_r_hydro_lfbook"] for p in pairs])
     el = np.log([p["lfdem_keep"]["eta_r"] for p in pairs]); hl = np.log([p["lfdem_keep"]["eta_r_hydro"] for p in pairs])
     x = np.r_[es - es.mean(), el - el.mean()]
