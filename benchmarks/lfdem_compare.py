@@ -1549,6 +1549,28 @@ def paired_rows(runs: list[dict]) -> list[dict]:
     return rows
 
 
+def paired_runs(runs: list[dict], code: str = "lfdem_keep") -> dict:
+    """Per (N, stress, strain): the seeds that have runs of both susp and
+    ``code``, in seed order, each as {code: run}."""
+    by: dict = {}
+    for r in runs:
+        if r["code"] in ("susp", code):
+            by.setdefault((r["n"], r["stress"], r["strain"]), {}).setdefault(r["seed"], {})[r["code"]] = r
+    return {key: [v for _, v in sorted(seeds.items()) if len(v) == 2] for key, seeds in sorted(by.items())}
+
+
+def _unit_means(run: dict, quantity: str, units: int = 6) -> np.ndarray:
+    """Mean of ``quantity`` over each unit of strain k < strain <= k + 1 (nan where none)."""
+    g = np.asarray(run["series"]["strain"], float)
+    v = np.asarray(run["series"][quantity], float)
+    out = np.full(units, np.nan)
+    for k in range(units):
+        sel = (g > k + 1e-9) & (g <= k + 1 + 1e-9) & np.isfinite(v)
+        if sel.any():
+            out[k] = v[sel].mean()
+    return out
+
+
 def strain_unit_rows(runs: list[dict], code: str = "lfdem_keep", quantity: str = "eta_r") -> list[dict]:
     """Per (N, stress) of the strain-6 runs: over the paired seeds, the mean
     and standard error of susp/LF_DEM - 1 of ``quantity`` averaged over each
@@ -1557,27 +1579,15 @@ def strain_unit_rows(runs: list[dict], code: str = "lfdem_keep", quantity: str =
     unit is a dynamical comparison of the two codes on the same
     configurations; where the error jumps, the trajectories have parted and
     the pairs are independent samples from then on."""
-    by: dict = {}
-    for r in runs:
-        if r["code"] in ("susp", code) and r["strain"] == 6.0 and "series" in r:
-            by.setdefault((r["n"], r["stress"]), {}).setdefault(r["seed"], {})[r["code"]] = r
     out = []
-    for (n, stress), seeds in sorted(by.items()):
-        pairs = [v for _, v in sorted(seeds.items()) if len(v) == 2]
-        if len(pairs) < 2:
+    for (n, stress, strain), pairs in paired_runs(runs, code).items():
+        pairs = [p for p in pairs if "series" in p["susp"] and "series" in p[code]]
+        if strain != 6.0 or len(pairs) < 2:
             continue
+        rel = np.array([_unit_means(p["susp"], quantity) / _unit_means(p[code], quantity) - 1.0 for p in pairs])
         units = []
-        for k in range(6):
-            rel = []
-            for p in pairs:
-                m = []
-                for c in ("susp", code):
-                    g = np.asarray(p[c]["series"]["strain"], float)
-                    v = np.asarray(p[c]["series"][quantity], float)
-                    sel = (g > k + 1e-9) & (g <= k + 1 + 1e-9) & np.isfinite(v)
-                    m.append(v[sel].mean() if sel.any() else np.nan)
-                rel.append(m[0] / m[1] - 1.0)
-            mean, se = _mean_se(np.asarray(rel, float))
+        for k in range(rel.shape[1]):
+            mean, se = _mean_se(rel[:, k])
             units.append({"from": k, "to": k + 1, "rel_diff": mean, "rel_diff_se": se})
         out.append({"n": n, "stress": stress, "lfdem_variant": code, "quantity": quantity,
                     "n_pairs": len(pairs), "units": units})
@@ -1661,13 +1671,8 @@ def hydro_residuals(runs: list[dict], typo: float, code: str = "lfdem_keep") -> 
     ln hydro on ln eta_r, fitted over both codes' runs about their means).
     Mean and standard error over the seeds, both before and after the eta_r
     term."""
-    by: dict = {}
-    for r in runs:
-        if r["code"] in ("susp", code):
-            by.setdefault((r["n"], r["stress"], r["strain"]), {}).setdefault(r["seed"], {})[r["code"]] = r
     out = []
-    for (n, stress, strain), seeds in sorted(by.items()):
-        pairs = [v for _, v in sorted(seeds.items()) if len(v) == 2]
+    for (n, stress, strain), pairs in paired_runs(runs, code).items():
         if len(pairs) < 3:
             continue
         xs, ys = [], []

@@ -186,7 +186,8 @@ def test_splice_doc_tables_round_trips(harness, rows):
 
 
 def _pairs_at(runs, n: int, stress: float) -> list[dict]:
-    """The strain-6 runs of (n, stress) that have both codes, as {code: run} per seed."""
+    """The strain-6 runs of (n, stress) that have both codes, as {code: run} per seed, by hand
+    (not the harness's ``paired_runs``, which the checks below test)."""
     by = {}
     for run in runs:
         if run["n"] == n and run["stress"] == stress and run["strain"] == 6.0:
