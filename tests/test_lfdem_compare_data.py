@@ -283,12 +283,11 @@ def test_verdict_no_eta_difference_beyond_two_standard_errors(eta_rows):
 
 
 def test_verdict_at_n1000_where_the_readme_says_settled(harness, eta_rows, rows):
-    """The README's "settled" and "no difference established" at N = 1000:
-    stresses 10, 100 and 1885 (eleven, six and six pairs or more) are within
-    2 s.e. of the paired difference, and so is every stress pooled over both
-    N.  Stress 1 at N = 1000 (2.07 s.e. over six pairs) is the README's one
-    "no verdict yet" and is not asserted here."""
-    for stress, pairs in ((10.0, 11), (100.0, 6), (1885.0, 6)):
+    """The README's verdict at N = 1000: stresses 1, 10, 100 and 1885 (twelve,
+    eleven, six and six pairs or more) are within 2 s.e. of the paired
+    difference, and so is every stress pooled over both N.  (Stress 1 stood
+    at 2.07 s.e. after six pairs; seeds 7-12 settled it.)"""
+    for stress, pairs in ((1.0, 12), (10.0, 11), (100.0, 6), (1885.0, 6)):
         r = eta_rows[(1000, stress, "lfdem_keep")]
         assert r["n_pairs"] >= pairs, (stress, r["n_pairs"])
         assert abs(r["z"]) <= 2.0, (stress, r["z"])
