@@ -170,7 +170,11 @@ def test_export_spellings_read_as_the_plain_csv(tmp_path_factory, data):
     # words in another order, and ISO 9276's cumulative Q3
     reordered = read_psd_csv(write(tmp, "Diameter (um),Cumulative % passing\n" + rows(d, passing), "words.csv"))
     q3 = read_psd_csv(write(tmp, "Size (um)\tQ3 [%]\n" + rows(d, passing, "\t"), "q3.txt"))
-    for other in (under, over, coarse_first, reordered, q3):
+    # a sieve analysis (aggregates, sand): aperture sizes, coarsest sieve first, percent passing
+    sieve = read_psd_csv(write(tmp, "Sieve size (um);% passing\n" + rows(d[::-1], passing[::-1], ";", ","),
+                               "sieve.csv"))
+    aperture = read_psd_csv(write(tmp, "Aperture (um),Passing (%)\n" + rows(d, passing), "aperture.csv"))
+    for other in (under, over, coarse_first, reordered, q3, sieve, aperture):
         np.testing.assert_allclose(other.radius, cum.radius, rtol=1e-12)
         np.testing.assert_allclose(other.x, cum.x, rtol=1e-9, atol=1e-12)
 
@@ -196,8 +200,9 @@ BAD = [
     ("Size (um);Volume (%)\n1,5;50\n3;50\n", None),  # decimal comma in one row only: read
     ("diameter_um,Oversize (%)\n1,100\n2,40\n3,60\n4,0\n", "(percent retained) rises from 40 to 60"),
     ("diameter_um,Oversize (%)\n1,100\n2,40\n4,1\n", "must start <= 100 and end at 0"),
-    ("diameter_um,Volume density (%)\n1,50\n2,50\n", "unknown column 'Volume density (%)'"),
-    ("diameter_um,q3 (%)\n1,50\n2,50\n", "unknown column 'q3 (%)'"),
+    ("diameter_um,Volume density (%)\n1,50\n2,50\n", "'Volume density (%)' is a volume density (q3"),
+    ("diameter_um,q3 (%)\n1,50\n2,50\n", "'q3 (%)' is a volume density (q3"),
+    ("diameter_um,q3lg\n1,50\n2,50\n", "'q3lg' is a volume density (q3"),
     ("diameter_um;volume_percent\n1;50\n2;40\n", "sum to 0.9"),
     ("diameter_um,volume_fraction\n-1,0.5\n2,0.5\n", "sizes must be positive"),
     ("diameter_um,volume_fraction\n0,0.5\n2,0.5\n", "sizes must be positive"),

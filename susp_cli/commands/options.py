@@ -53,7 +53,8 @@ PsdOpt = Annotated[Optional[str], typer.Option(
     "--psd", metavar=PATH,
     help="CSV of size classes: a column diameter_UNIT or radius_UNIT (e.g. diameter_um) and one of "
          "volume_fraction, volume_percent, cumulative_percent (passing), cumulative_retained_percent; "
-         "instrument headers such as 'Size (µm)', 'Volume (%)', 'Undersize (%)' read too; fields separated by "
+         "instrument headers such as 'Size (µm)', 'Volume (%)', 'Undersize (%)', 'Sieve size (mm)', '% passing' "
+         "read too; fields separated by "
          "commas, or by ';' or tabs (then a decimal comma is allowed); '#' starts a comment")]
 LognormalOpt = Annotated[Optional[tuple[float, float]], typer.Option(
     "--lognormal", metavar=FLOAT,

@@ -11,7 +11,8 @@ fraction of the solids ``x`` [1] in that class (sum 1).  It comes from
   than, each size; ascending to 100) or ``cumulative_retained_percent``
   (coarser than each size; descending to 0).  Lines starting with ``#`` are
   comments.  Instrument spellings are read too: ``Size (µm)`` (a diameter),
-  ``Volume (%)``, ``Undersize (%)`` / ``Passing (%)``, ``Oversize (%)``; fields
+  ``Volume (%)``, ``Undersize (%)`` / ``Passing (%)``, ``Oversize (%)``, a sieve
+  analysis's ``Sieve size (mm)`` / ``Aperture (mm)`` (read as a diameter); fields
   separated by commas, or by ``;`` or tabs with a decimal comma or point;
   UTF-8, UTF-16 with its byte-order mark, or Windows-1252;
 * a log-normal (:func:`lognormal_psd`) or a truncated normal
@@ -76,8 +77,10 @@ _FRACTION_WORDS = {frozenset(key.split("_")): kind for key, kind in _FRACTION_AL
 # ISO 9276-1's capital Q3 is the cumulative volume distribution (undersize); lower-case q3 is
 # its density per unit log size, which is not a per-class fraction and stays refused.
 _Q3_PERCENT = re.compile(r"^\s*Q3\s*[\(\[]?\s*%\s*[\)\]]?\s*$")
-# "size" in a particle-sizing export is the equivalent-sphere diameter
-_SIZE_HEADER = re.compile(r"^\s*(diameter|radius|size|particle\s+size|particle\s+diameter|size\s+classes)"
+# "size" in a particle-sizing export is the equivalent-sphere diameter; a sieve analysis (aggregates,
+# sand) heads its sizes by the sieve's aperture, read as the diameter of the grains that just pass it
+_SIZE_HEADER = re.compile(r"^\s*(diameter|radius|size|particle\s+size|particle\s+diameter|size\s+classes"
+                          r"|sieve|sieve\s+size|sieve\s+opening|aperture|aperture\s+size)"
                           r"\s*(?:[_\s]\s*|\(\s*|\[\s*)?([^\s\)\]]*)\s*[\)\]]?\s*$", re.IGNORECASE)
 
 
@@ -359,6 +362,12 @@ def read_psd_csv(path: str, size_unit: str | None = None, option: str = "--psd",
             other.append(name)
     need = ("columns: diameter_UNIT or radius_UNIT, and one of " + ", ".join(FRACTION_COLUMNS))
     if other:
+        if re.search(r"density|\bq3\b|q3lg", other[0], re.IGNORECASE):
+            # a density q3 (percent per unit of log size) sums to 100 only on one class width: refuse, and say
+            # which column of the same export to use instead
+            raise InputError(f"{where}: column {other[0]!r} is a volume density (q3, per unit of log size), not "
+                             "a fraction per class; export the per-class 'Volume In (%)' or the cumulative "
+                             "'Undersize (%)' / 'Q3 (%)' column instead")
         raise InputError(f"{where}: unknown column {other[0]!r} ({need})")
     if len(size_cols) != 1 or len(frac_cols) != 1:
         found = ", ".join(repr(str(c)) for c, *_ in size_cols + frac_cols) or "none"
