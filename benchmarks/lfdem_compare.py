@@ -1571,14 +1571,21 @@ def _unit_means(run: dict, quantity: str, units: int = 6) -> np.ndarray:
     return out
 
 
-def strain_unit_rows(runs: list[dict], code: str = "lfdem_keep", quantity: str = "eta_r") -> list[dict]:
+def strain_unit_rows(runs: list[dict], code: str = "lfdem_keep", quantity: str = "eta_r",
+                     typo: float | None = None) -> list[dict]:
     """Per (N, stress) of the strain-6 runs: over the paired seeds, the mean
     and standard error of susp/LF_DEM - 1 of ``quantity`` averaged over each
     unit of strain (samples with k < strain <= k + 1, as the steady-state
     mean selects them).  Both codes start from the same packing, so the first
     unit is a dynamical comparison of the two codes on the same
     configurations; where the error jumps, the trajectories have parted and
-    the pairs are independent samples from then on."""
+    the pairs are independent samples from then on.
+
+    With ``typo`` (LF_DEM's Y^H typo as a share of its hydrodynamic part,
+    :func:`yh_typo_share`) and ``quantity`` eta_r, each row also has the first
+    unit with LF_DEM's eta_r corrected for it: its hydrodynamic part over
+    that unit, a share ``hydro_share`` of its eta_r, divided by 1 + typo
+    (``first_unit_less_typo``, mean and standard error over the pairs)."""
     out = []
     for (n, stress, strain), pairs in paired_runs(runs, code).items():
         pairs = [p for p in pairs if "series" in p["susp"] and "series" in p[code]]
@@ -1589,8 +1596,16 @@ def strain_unit_rows(runs: list[dict], code: str = "lfdem_keep", quantity: str =
         for k in range(rel.shape[1]):
             mean, se = _mean_se(rel[:, k])
             units.append({"from": k, "to": k + 1, "rel_diff": mean, "rel_diff_se": se})
-        out.append({"n": n, "stress": stress, "lfdem_variant": code, "quantity": quantity,
-                    "n_pairs": len(pairs), "units": units})
+        row = {"n": n, "stress": stress, "lfdem_variant": code, "quantity": quantity,
+               "n_pairs": len(pairs), "units": units}
+        if typo is not None and quantity == "eta_r":
+            share = np.array([_unit_means(p[code], "eta_r_hydro")[0] / _unit_means(p[code], "eta_r")[0]
+                              for p in pairs])
+            # LF_DEM's eta_r with its hydrodynamic part booked right: eta (1 + h (1/(1 + typo) - 1))
+            fixed = (rel[:, 0] + 1.0) / (1.0 + share * (1.0 / (1.0 + typo) - 1.0)) - 1.0
+            row["hydro_share"] = float(share.mean())
+            row["first_unit_less_typo"], row["first_unit_less_typo_se"] = _mean_se(fixed)
+        out.append(row)
     return out
 
 
@@ -1601,6 +1616,21 @@ def markdown_strain_unit_table(units: list[dict]) -> str:
     for u in units:
         cells = " | ".join(f"{100 * c['rel_diff']:+.1f} +- {100 * c['rel_diff_se']:.1f}" for c in u["units"])
         lines.append(f"| {u['n']} | {u['stress']:g} | {u['n_pairs']} | {cells} |")
+    return "\n".join(lines)
+
+
+def markdown_first_unit_typo_table(units: list[dict]) -> str:
+    """The first unit of :func:`strain_unit_rows` before and after LF_DEM's Y^H
+    typo is taken out of its eta_r (docs/validation.md, stress 1)."""
+    lines = ["| N | stress | pairs | strain 0-1 | hydrodynamic share of LF_DEM's eta_r | less the typo |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for u in units:
+        if "first_unit_less_typo" not in u:
+            continue
+        c = u["units"][0]
+        lines.append(f"| {u['n']} | {u['stress']:g} | {u['n_pairs']} | {100 * c['rel_diff']:+.2f} +- "
+                     f"{100 * c['rel_diff_se']:.2f} % | {100 * u['hydro_share']:.1f} % | "
+                     f"{100 * u['first_unit_less_typo']:+.2f} +- {100 * u['first_unit_less_typo_se']:.2f} % |")
     return "\n".join(lines)
 
 
@@ -1622,7 +1652,8 @@ def markdown_eta_table(rows: list[dict], n: int = 500) -> str:
 
 
 DOC_TABLE_MARKS = {500: "*N = 500:*", 1000: "*N = 1000*", "pooled": "*Pooled over N*",
-                   "units": "*Per unit of strain*", "hydro": "*Hydrodynamic part*"}
+                   "units": "*Per unit of strain*", "hydro": "*Hydrodynamic part*",
+                   "first_unit": "*First unit, less the typo*"}
 
 
 def splice_doc_tables(text: str, rows: list[dict], runs: list[dict] | None = None,
@@ -1638,6 +1669,7 @@ def splice_doc_tables(text: str, rows: list[dict], runs: list[dict] | None = Non
         tables["units"] = markdown_strain_unit_table(strain_unit_rows(runs))
     if runs is not None and typo is not None:
         tables["hydro"] = markdown_hydro_table(hydro_residuals(runs, typo))
+        tables["first_unit"] = markdown_first_unit_typo_table(strain_unit_rows(runs, typo=typo))
     start = text.index("### Where it stands")
     for key, mark in DOC_TABLE_MARKS.items():
         if key not in tables:
@@ -1720,12 +1752,16 @@ def do_report(args) -> list[dict]:
     if allp:
         print(f"every springs-kept pair, all stresses and N: susp/LF_DEM - 1 = {100 * allp['rel_diff']:+.1f} +- "
               f"{100 * allp['rel_diff_se']:.1f} % ({allp['n_pairs']} pairs, z {allp['z']:.2f}, p {allp['p_t']:.2f})\n")
-    units = strain_unit_rows(runs)
+    typo = yh_typo_share(out)
+    units = strain_unit_rows(runs, typo=typo)
     if units:
         print("eta_r per unit of strain, springs kept: susp/LF_DEM - 1 (%) over the paired seeds, from the "
               "common packing at strain 0")
         print(markdown_strain_unit_table(units) + "\n")
-    typo = yh_typo_share(out)
+        if typo is not None:
+            print(f"strain 0-1 with LF_DEM's hydrodynamic part corrected for its Y^H typo ({100 * typo:+.2f} % "
+                  "of that part, check/parts.json): its share of LF_DEM's eta_r over the unit, and what is left")
+            print(markdown_first_unit_typo_table(units) + "\n")
     if typo is not None:
         print(f"hydrodynamic part in LF_DEM's booking, springs kept (its Y^H typo: {100 * typo:+.2f} % of it, "
               f"check/parts.json): ln(susp/LF_DEM) less the typo, then less slope x ln(eta_r ratio)")

@@ -355,3 +355,32 @@ def test_susp_commit_dirty_only_for_engine_changes(tmp_path, harness):
     assert mod._susp_commit(tmp_path) == clean
     (tmp_path / "engine.py").write_text("x = 2\n")
     assert mod._susp_commit(tmp_path) == clean + "-dirty"
+
+
+def test_first_unit_lean_at_n1000_stress1_is_lfdem_typo(harness, runs):
+    """docs/validation.md, stress 1: the first unit of strain at N = 1000 leans
+    +0.4 % (2 s.e.), and LF_DEM's Y^H typo, scaled by the hydrodynamic share
+    of its eta_r over that unit, accounts for it (within 1 s.e. once taken
+    out).  Brute force: the share and the corrected mean recomputed by hand
+    from the series."""
+    typo = harness.yh_typo_share(harness.DEFAULT_OUT)
+    units = harness.strain_unit_rows(runs, typo=typo)
+    pick = next(u for u in units if u["n"] == 1000 and u["stress"] == 1.0)
+    raw = pick["units"][0]
+    assert raw["rel_diff"] / raw["rel_diff_se"] > 1.5
+    assert abs(pick["first_unit_less_typo"]) < pick["first_unit_less_typo_se"]
+    shares, fixed = [], []
+    for v in _pairs_at(runs, 1000, 1.0):
+        means = {}
+        for c in ("susp", "lfdem_keep"):
+            ser = v[c]["series"]
+            sel = [i for i, g in enumerate(ser["strain"]) if 1e-9 < g <= 1 + 1e-9 and ser["eta_r"][i] is not None]
+            means[c] = np.mean([ser["eta_r"][i] for i in sel])
+            if c == "lfdem_keep":
+                hydro = np.mean([ser["eta_r_hydro"][i] for i in sel])
+        share = hydro / means["lfdem_keep"]
+        shares.append(share)
+        lf_fixed = means["lfdem_keep"] - hydro + hydro / (1 + typo)
+        fixed.append(means["susp"] / lf_fixed - 1)
+    assert pick["hydro_share"] == pytest.approx(np.mean(shares), rel=1e-9)
+    assert pick["first_unit_less_typo"] == pytest.approx(np.mean(fixed), rel=1e-9, abs=1e-12)
