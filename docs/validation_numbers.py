@@ -200,6 +200,35 @@ def claim5_n1000() -> None:
     res = xr.open_dataset(path).load()
     for line in claim5_rows(res):
         print(line)
+    print()
+    for line in realization_spread_rows(res):
+        print(line)
+
+
+SPREAD_HEADER = ("| points with two flowing realizations | mean z^2 | largest abs z | chi^2 p | "
+                 "spread over the runs' own errors, rms |")
+
+
+def realization_spread_rows(res: xr.Dataset) -> list[str]:
+    """Whether the jobs' own (blocking) errors cover the spread between realizations: at each
+    point where both realizations flowed, z = (eta_0 - eta_1) / sqrt(sem_0^2 + sem_1^2).  Were
+    the errors right, z would be standard normal: mean z^2 about 1, and sum z^2 chi^2 with one
+    degree of freedom per point (p its upper tail).  The last column, sqrt(mean z^2), is by
+    how much the blocking errors understate the spread between packings."""
+    from scipy.stats import chi2
+
+    ok = (res["status"].astype(str) == "ok") & np.isfinite(res["eta_r"])
+    both = ok.sum("realization") == 2
+    eta, sem = res["eta_r"].where(both), res["eta_r_sem"].where(both)
+    z = (eta.isel(realization=0) - eta.isel(realization=1)) / np.hypot(sem.isel(realization=0),
+                                                                      sem.isel(realization=1))
+    z = z.values[np.isfinite(z.values)]
+    rows = [SPREAD_HEADER, "| --- " * SPREAD_HEADER.count(" | ") + "| --- |"]
+    if z.size:
+        z2 = float(np.mean(z**2))
+        rows.append(f"| {z.size} | {z2:.2f} | {np.max(np.abs(z)):.2f} | {chi2.sf(np.sum(z**2), z.size):.1g} | "
+                    f"{math.sqrt(z2):.2f} |")
+    return rows
 
 
 CLAIM5_HEADER = ("| alpha | phi | stress | realization | status | strain reached | eta_r (jammed: creep eta_r "

@@ -467,7 +467,7 @@ def test_claim5_pure_ends_jam(claim5):
 
 def test_claim5_mixture_flows_where_ends_jam(claim5):
     """Claim 5, second half: at each (phi, stress) of the frictional branch where both pure
-    ends jammed, some mixture (alpha 0.25, 0.4 or 0.5) flows in every finished realization:
+    ends jammed, every mixture (alpha 0.25, 0.4 and 0.5) flows in every finished realization:
     status ok (the run reached its strain) with a finite eta_r."""
     pure = {}
     for phi, stress, alpha, done in _claim5_cells(claim5, pure=True):
@@ -483,7 +483,7 @@ def test_claim5_mixture_flows_where_ends_jam(claim5):
                 flowing.append(bool(np.all(done == "ok")) and bool(np.isfinite(eta).any()))
         if not flowing:
             continue
-        assert any(flowing), (phi, stress)
+        assert all(flowing), (phi, stress, flowing)
         checked += 1
     if not checked:
         pytest.skip("not measured yet: both pure ends and a mixture at one (phi, stress) of configs/claim5.yaml")
@@ -496,6 +496,17 @@ def test_claim5_table_of_the_report_has_every_finished_run(claim5):
     rows = _validation_numbers().claim5_rows(claim5)
     assert len(rows) > 2  # header, rule, at least one run
     _assert_in_report(rows)
+    # and the table of how far the runs' own errors cover the spread between realizations
+    _assert_in_report(_validation_numbers().realization_spread_rows(claim5))
+
+
+def test_claim5_verdict_rests_on_both_realizations(claim5):
+    """The claims table says claim 5 holds at every (phi, stress) of configs/claim5.yaml with
+    two realizations: every point of the spec (delta 4; alpha 0, 0.25, 0.4, 0.5, 1; phi
+    0.58, 0.60; stress 100 and inf) has both finished (ok or jammed)."""
+    st = claim5["status"].sel(delta=4.0, phi=[0.58, 0.6], stress=[100.0, np.inf]).values.astype(str)
+    assert claim5.sizes["realization"] == 2 and claim5.sizes["alpha"] == 5
+    assert np.isin(st, ["ok", "jammed"]).all(), st
 
 
 def _validation_numbers():
