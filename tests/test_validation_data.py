@@ -489,6 +489,23 @@ def test_claim5_mixture_flows_where_ends_jam(claim5):
         pytest.skip("not measured yet: both pure ends and a mixture at one (phi, stress) of configs/claim5.yaml")
 
 
+def test_claim5_nothing_flows_at_phi_065(claim5):
+    """Claim 5, last part: at phi >= 0.65 on the frictional branch (stress 100 and the exact
+    frictional limit) nothing flows: every finished run there, the mixtures near the minimum
+    of eta_r(alpha) included, is jammed by the engine's test well short of its strain."""
+    dense = claim5["phi"].values[claim5["phi"].values >= 0.65 - 1e-9]
+    if not dense.size:
+        pytest.skip("not measured yet: phi >= 0.65 (configs/claim5.yaml)")
+    sel = claim5.sel(phi=dense, stress=claim5["stress"].values[claim5["stress"].values >= 100])
+    st = sel["status"].values.astype(str)
+    done = np.isin(st, ["ok", "jammed"])
+    if not done.any():
+        pytest.skip("not measured yet: a finished run at phi >= 0.65 (configs/claim5.yaml)")
+    assert np.all(st[done] == "jammed"), st
+    assert np.all(np.isinf(sel["eta_r"].values[done]))
+    assert np.nanmax(sel["strain_reached"].values[done]) < 1.0
+
+
 def test_claim5_table_of_the_report_has_every_finished_run(claim5):
     """docs/validation.md's claim-5 table is docs/validation_numbers.py's, row for row: every
     finished run of docs/data/claim5 is in it with its status, strain, eta_r (or the creep
