@@ -263,12 +263,14 @@ def test_issue10_campaign_specs_cover_what_the_issue_asks():
             assert n_large >= 10 or n == jam.system.max_particles or a == 1.0, (d, a, n, n_large)
     assert not any(a in (0.0, 1.0) for d, a, _ in branches if d != 2.0)  # the pure ends once
     c5, _ = load_spec(CONFIGS / "claim5.yaml")
-    assert c5.grid.delta == [4.0] and c5.grid.phi == [0.58, 0.60] and c5.grid.stress == [100.0, math.inf]
+    assert c5.grid.delta == [4.0] and c5.grid.phi == [0.58, 0.60, 0.65] and c5.grid.stress == [100.0, math.inf]
     assert c5.grid.alpha == [0.0, 0.25, 0.4, 0.5, 1.0]
-    # every combination runs (the lines only set the order: pure ends first)
+    # every combination of the issue's points runs (the lines only set the order: pure ends first),
+    # and the claim's "nothing flows at phi >= 0.65" adds the mixtures at 0.65
     points = {(j.delta, j.alpha, j.phi, j.stress, j.realization) for j in expand(c5)}
-    assert points == set(itertools.product([4.0], [0.0, 0.25, 0.4, 0.5, 1.0], [0.58, 0.60],
-                                           [100.0, math.inf], range(2)))
+    assert points == (set(itertools.product([4.0], [0.0, 0.25, 0.4, 0.5, 1.0], [0.58, 0.60],
+                                            [100.0, math.inf], range(2)))
+                      | set(itertools.product([4.0], [0.25, 0.4, 0.5], [0.65], [100.0, math.inf], range(2))))
     assert [j.alpha for j in expand(c5)][:16] == [0.0] * 8 + [1.0] * 8
     c2, _ = load_spec(CONFIGS / "fig2c.yaml")
     assert c2.grid.alpha == [0.5] and c2.grid.phi == [0.57] and c2.grid.delta == [2.0, 3.0, 4.0, 6.0]
