@@ -582,6 +582,8 @@ class Simulation:
         t_wall0 = _time.perf_counter() - s.wall_time
         t_last = -1e9
         ck_next = (math.floor(s.strain / p.checkpoint_interval + 1e-9) + 1) * p.checkpoint_interval
+        # a resumed run starts at its checkpoint's step: the step schedule goes on as uninterrupted
+        ck_step = s.step
         sn_next = None
         if p.snapshot_interval:
             sn_next = (math.floor(s.strain / p.snapshot_interval + 1e-9) + 1) * p.snapshot_interval
@@ -630,7 +632,8 @@ class Simulation:
                 if sn_next is not None and snapshot is not None and s.strain >= sn_next:
                     snapshot(s)
                     sn_next = (math.floor(s.strain / p.snapshot_interval + 1e-9) + 1) * p.snapshot_interval
-                if s.strain >= ck_next and s.strain < p.strain and s.status == "running":
+                if ((s.strain >= ck_next or s.step - ck_step >= p.checkpoint_steps)
+                        and s.strain < p.strain and s.status == "running"):
                     if checkpoint is not None:
                         s.wall_time = _time.perf_counter() - t_wall0
                         checkpoint(s)
@@ -640,6 +643,7 @@ class Simulation:
                     self.solver.forget_ordering()
                     self._install_pairs()
                     ck_next = (math.floor(s.strain / p.checkpoint_interval + 1e-9) + 1) * p.checkpoint_interval
+                    ck_step = s.step
             now = _time.perf_counter()
             if progress is not None and now - t_last >= progress_every:
                 t_last = now

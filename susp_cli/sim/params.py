@@ -154,6 +154,10 @@ class SimParams(BaseModel):
     snapshot_interval: Optional[float] = Field(None, gt=0.0,
                                                description="strain between configuration snapshots [1]; None: none")
     checkpoint_interval: float = Field(0.5, gt=0.0, description="strain between checkpoints [1]")
+    checkpoint_steps: int = Field(50_000, ge=1,
+                                  description="also checkpoint at the first sample boundary this many steps after "
+                                              "the last checkpoint [1]: a creeping run, whose strain checkpoints "
+                                              "are hours apart, loses little when stopped")
     max_steps: int = Field(50_000_000, ge=1, description="hard cap on the number of time steps [1]")
     jam_strain_window: float = Field(0.02, gt=0.0,
                                      description="jamming test: strain the suspension must advance [1] while the "
@@ -221,7 +225,7 @@ LATER_FIELDS_NEUTRAL = {"integrator": "euler", "contact_lever": "radius", "conta
 # Parameters that change what a job writes besides its result, not the
 # result itself (the engine's continued run equals an uninterrupted one):
 # leaving them out of the id means changing them never reruns finished jobs.
-NON_IDENTITY_FIELDS = frozenset({"checkpoint_interval", "snapshot_interval"})
+NON_IDENTITY_FIELDS = frozenset({"checkpoint_interval", "checkpoint_steps", "snapshot_interval"})
 
 # Floats enter a job's identity rounded to this many significant digits.  Values
 # that are computed, not typed (a log-normal PSD's class radii, its equivalent
