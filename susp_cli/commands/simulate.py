@@ -104,9 +104,10 @@ def simulate(
                                      "(.png, .pdf or .svg)")] = None,
     snapshot_png: Annotated[Optional[Path], typer.Option("--snapshot-png", hidden=True)] = None,  # old --plot
     checkpoint: Annotated[Optional[Path], typer.Option(
-        metavar=PATH, help="checkpoint file: saved every --checkpoint-interval strain; an existing one is "
-                           "continued")] = None,
+        metavar=PATH, help="checkpoint file: saved every --checkpoint-interval strain (and --checkpoint-steps steps); "
+                           "an existing one is continued")] = None,
     checkpoint_interval: Annotated[float, _opt("checkpoint_interval")] = F["checkpoint_interval"].default,
+    checkpoint_steps: Annotated[int, _opt("checkpoint_steps")] = F["checkpoint_steps"].default,
     solver: Annotated[str, typer.Option(metavar=TEXT, help="sparse solver backend: auto, pardiso, cholespy, "
                                                            "superlu, ...")] = "auto",
     output: Annotated[Path, typer.Option("--output", "-o", metavar=PATH,
@@ -169,7 +170,8 @@ def simulate(
                                  lub_max_gap=lub_max_gap,
                                  lub_regularization=lub_regularization, neighbor_skin=neighbor_skin,
                                  max_steps=max_steps, jam_eta_r=jam_eta_r, jam_strain_window=jam_strain_window,
-                                 snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval)
+                                 snapshot_interval=snapshot_interval, checkpoint_interval=checkpoint_interval,
+                                 checkpoint_steps=checkpoint_steps)
     if psd_params is None:
         from susp_cli.sim.composition import box_too_small
 
