@@ -77,26 +77,28 @@ def test_size_ratio_one_rheology_independent_of_alpha():
     assert res[0.3]["eta_r_hydro_LS"] > 0
 
 
-def test_checkpoint_resume_equals_uninterrupted(tmp_path):
-    p = small(strain=0.15, checkpoint_interval=0.05)
+def _killed_then_resumed(p: SimParams, tmp_path, kill_at: int = 2) -> list[tuple]:
+    """Run ``p`` to the end, and again killed right after its ``kill_at``-th
+    checkpoint, then resumed from it: the resumed run must equal the full
+    one bit for bit.  Returns (step, strain, strain of the last sample) of
+    each checkpoint the killed run saved."""
+    from susp_cli import jobrun
+
     full = run_job(p, tmp_path / "full.nc")
 
     class Killed(Exception):
         pass
 
-    # interrupt after the first checkpoint has been written
-    ck = tmp_path / "job.ckpt"
-    from susp_cli import jobrun
-
-    calls = {"n": 0}
+    saved = []
     real_save = jobrun.save_checkpoint
 
     def save_then_die(path, params, state):
         real_save(path, params, state)
-        calls["n"] += 1
-        if calls["n"] == 2:
+        saved.append((state.step, state.strain, float(state.samples[-1, COL("strain")])))
+        if len(saved) == kill_at:
             raise Killed
 
+    ck = tmp_path / "job.ckpt"
     jobrun.save_checkpoint = save_then_die
     try:
         with pytest.raises(Killed):
@@ -109,6 +111,11 @@ def test_checkpoint_resume_equals_uninterrupted(tmp_path):
     for name in ("ts_eta_r", "ts_strain", "ts_time", "ts_eta_r_contact", "final_pos"):
         assert np.array_equal(full[name].values, resumed[name].values, equal_nan=True), name
     assert float(full["eta_r"]) == float(resumed["eta_r"])
+    return saved
+
+
+def test_checkpoint_resume_equals_uninterrupted(tmp_path):
+    _killed_then_resumed(small(strain=0.15, checkpoint_interval=0.05), tmp_path)
 
 
 def test_step_checkpoints_of_a_slow_run_resume_bit_for_bit(tmp_path):
@@ -116,44 +123,18 @@ def test_step_checkpoints_of_a_slow_run_resume_bit_for_bit(tmp_path):
     checkpointed at the first sample boundary ``checkpoint_steps`` after the
     last checkpoint; killed after such a checkpoint, it resumes there and ends
     bit for bit as the uninterrupted run, and the job id does not depend on it."""
-    from susp_cli import jobrun
     from susp_cli.sweep.grid import job_id
 
     probe = run_job(small(strain=0.1, checkpoint_interval=10.0), tmp_path / "probe.nc")
     every = max(1, int(probe["n_steps"]) // 4)
     p = small(strain=0.1, checkpoint_interval=10.0, checkpoint_steps=every)
     assert job_id(p) == job_id(small(strain=0.1, checkpoint_interval=10.0))
-    full = run_job(p, tmp_path / "full.nc")
-
-    class Killed(Exception):
-        pass
-
-    saved = []
-    real_save = jobrun.save_checkpoint
-
-    def save_then_die(path, params, state):
-        real_save(path, params, state)
-        saved.append((state.step, state.strain, float(state.samples[-1, COL("strain")])))
-        if len(saved) == 2:
-            raise Killed
-
-    ck = tmp_path / "job.ckpt"
-    jobrun.save_checkpoint = save_then_die
-    try:
-        with pytest.raises(Killed):
-            run_job(p, tmp_path / "resumed.nc", checkpoint=ck)
-    finally:
-        jobrun.save_checkpoint = real_save
+    saved = _killed_then_resumed(p, tmp_path)
     # both by steps (no strain checkpoint before 10), each at a sample boundary: the last
     # sample closed at the checkpoint's strain (nothing half-accumulated is lost)
     assert saved[0][0] >= every and saved[1][0] - saved[0][0] >= every
     for _, strain, last_sample in saved:
         assert strain < 0.1 and last_sample == strain
-    resumed = run_job(p, tmp_path / "resumed.nc", checkpoint=ck)
-    assert not ck.exists()
-    for name in ("ts_eta_r", "ts_strain", "ts_time", "ts_eta_r_contact", "final_pos"):
-        assert np.array_equal(full[name].values, resumed[name].values, equal_nan=True), name
-    assert float(full["eta_r"]) == float(resumed["eta_r"])
 
 
 def test_checkpoint_of_other_params_is_not_used(tmp_path):
