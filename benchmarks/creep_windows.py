@@ -11,7 +11,6 @@ claim 5 at phi 0.65 (docs/validation.md, "Fig. 2 and claim 5 at N = 1000").
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 import time
@@ -22,13 +21,13 @@ def main(argv: list[str]) -> None:
 
     from susp_cli.jobrun import load_checkpoint
     from susp_cli.sim.engine import Simulation
-    from susp_cli.sim.params import SimParams
+    from susp_cli.sim.params import params_from_json
 
     path = argv[0]
     windows = int(argv[1]) if len(argv) > 1 else 6
     steps = int(argv[2]) if len(argv) > 2 else 5000
-    with np.load(path) as z:
-        params = SimParams(**json.loads(str(z["params_json"])))
+    with np.load(path) as z:  # as the job file's reader does: fields the checkpoint predates keep their old values
+        params = params_from_json(str(z["params_json"]))
     state = load_checkpoint(path, params)
     if state is None:
         sys.exit(f"{path}: not a checkpoint of these parameters")

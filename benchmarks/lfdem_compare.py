@@ -1591,7 +1591,8 @@ def strain_unit_rows(runs: list[dict], code: str = "lfdem_keep", quantity: str =
         pairs = [p for p in pairs if "series" in p["susp"] and "series" in p[code]]
         if strain != 6.0 or len(pairs) < 2:
             continue
-        rel = np.array([_unit_means(p["susp"], quantity) / _unit_means(p[code], quantity) - 1.0 for p in pairs])
+        other = [_unit_means(p[code], quantity) for p in pairs]
+        rel = np.array([_unit_means(p["susp"], quantity) / o - 1.0 for p, o in zip(pairs, other)])
         units = []
         for k in range(rel.shape[1]):
             mean, se = _mean_se(rel[:, k])
@@ -1599,8 +1600,7 @@ def strain_unit_rows(runs: list[dict], code: str = "lfdem_keep", quantity: str =
         row = {"n": n, "stress": stress, "lfdem_variant": code, "quantity": quantity,
                "n_pairs": len(pairs), "units": units}
         if typo is not None and quantity == "eta_r":
-            share = np.array([_unit_means(p[code], "eta_r_hydro")[0] / _unit_means(p[code], "eta_r")[0]
-                              for p in pairs])
+            share = np.array([_unit_means(p[code], "eta_r_hydro")[0] / o[0] for p, o in zip(pairs, other)])
             # LF_DEM's eta_r with its hydrodynamic part booked right: eta (1 + h (1/(1 + typo) - 1))
             fixed = (rel[:, 0] + 1.0) / (1.0 + share * (1.0 / (1.0 + typo) - 1.0)) - 1.0
             row["hydro_share"] = float(share.mean())
@@ -1666,10 +1666,11 @@ def splice_doc_tables(text: str, rows: list[dict], runs: list[dict] | None = Non
     tables = {500: markdown_eta_table(rows, 500), 1000: markdown_eta_table(rows, 1000),
               "pooled": markdown_pooled_table(pooled_over_n(rows))}
     if runs is not None:
-        tables["units"] = markdown_strain_unit_table(strain_unit_rows(runs))
+        units = strain_unit_rows(runs, typo=typo)
+        tables["units"] = markdown_strain_unit_table(units)
     if runs is not None and typo is not None:
         tables["hydro"] = markdown_hydro_table(hydro_residuals(runs, typo))
-        tables["first_unit"] = markdown_first_unit_typo_table(strain_unit_rows(runs, typo=typo))
+        tables["first_unit"] = markdown_first_unit_typo_table(units)
     start = text.index("### Where it stands")
     for key, mark in DOC_TABLE_MARKS.items():
         if key not in tables:
