@@ -336,3 +336,37 @@ def test_a_refreshed_jammed_job_file_keeps_its_creep_viscosity(tmp_path):
     assert refresh_summary(path) == {}
     with xr.open_dataset(path) as ds:
         assert float(ds["eta_r_creep"]) == 2.5e6 and math.isinf(float(ds["eta_r"]))
+
+
+@pytest.mark.parametrize("after_steps", [None, 30])
+def test_stiffness_is_steered_after_some_steps_even_before_a_quarter_of_the_transient(monkeypatch, after_steps):
+    """The automatic k_n is steered from a quarter of the transient strain, or
+    from KN_STEER_AFTER_STEPS steps on if that comes first (a creeping run near
+    jamming would otherwise keep its start-up stiffness for 1e5 steps and more).
+    Before either, every sample runs at the start-up k_n; after, each sample
+    multiplies it by sqrt(mean_max_overlap / target) clipped to [0.8, 1.5]."""
+    from susp_cli.sim import engine
+
+    if after_steps is not None:
+        monkeypatch.setattr(engine, "KN_STEER_AFTER_STEPS", after_steps)
+    p = small(stress=50.0, phi=0.55, strain=0.3, transient_strain=0.28, output_interval=0.005, kn=None)
+    quarter = 0.25 * p.transient_strain
+    st = Simulation(p).run()
+    strain, kn, ov = (st.samples[:, COL(k)] for k in ("strain", "kn", "mean_max_overlap"))
+    steps = np.cumsum(st.samples[:, COL("n_steps")])
+    kn0 = engine.initial_kn(p)
+    assert kn[0] == kn0
+    early = strain < quarter
+    assert early.sum() >= 5 and ov[early].max() > 0
+    steered = [i for i in range(len(kn) - 1) if (strain[i] >= quarter or steps[i] >= engine.KN_STEER_AFTER_STEPS)
+               and strain[i] < p.transient_strain]
+    for i in range(len(kn) - 1):
+        if i in steered:
+            want = max(0.5 * kn0, kn[i] * min(1.5, max(0.8, math.sqrt(ov[i] / p.target_overlap))))
+            assert kn[i + 1] == pytest.approx(want, rel=1e-12), i
+        else:
+            assert kn[i + 1] == kn[i], i
+    if after_steps is None:
+        assert (kn[early] == kn0).all()  # 50,000 steps are far off: the strain clock decides
+    else:
+        assert (kn[early] != kn0).any()  # steered before the quarter, by the step clock

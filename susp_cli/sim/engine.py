@@ -134,6 +134,15 @@ class StallError(RuntimeError):
 
 
 STALL_CHECK_STEPS = 10_000  # steps between two checks of the run's pace
+# The automatic k_n is steered once a quarter of the transient strain has passed,
+# or once the run has taken this many steps if that comes first: a run creeping
+# near jamming (1e-6 strain per step) would otherwise spend 1e5 steps and more at
+# its start-up stiffness, its overlaps far above target_overlap, before the strain
+# clock lets it stiffen.  By then its contacts have long formed (it creeps on
+# them).  Of the automatic-k_n job files shipped before this rule, one only ran
+# that many steps short of the quarter (a jammed N = 300 run at delta 2 of the
+# pre-2026-12-21 engine); the others are what the rule would have run too.
+KN_STEER_AFTER_STEPS = 50_000
 
 
 def pace(step: int, strain: float, mark_step: int, mark_strain: float, target: float) -> tuple[float, float]:
@@ -547,9 +556,11 @@ class Simulation:
         s.samples = np.vstack([s.samples, np.array([[row[k] for k in SAMPLE_FIELDS]])])
         # automatic stiffness: steer the overlap to its target during the transient
         # only (averages are then taken at fixed parameters), after the start-up
-        # quarter of it when contacts are still forming; never below half the
-        # initial estimate, which is calibrated on LF_DEM practice (1e4 at stress 100)
-        if (not self.kn_fixed and 0.25 * p.transient_strain <= s.strain < p.transient_strain
+        # quarter of it when contacts are still forming (or KN_STEER_AFTER_STEPS
+        # steps, for a creeping run); never below half the initial estimate, which
+        # is calibrated on LF_DEM practice (1e4 at stress 100)
+        started = 0.25 * p.transient_strain <= s.strain or s.step >= KN_STEER_AFTER_STEPS
+        if (not self.kn_fixed and started and s.strain < p.transient_strain
                 and row["mean_max_overlap"] > 0):
             factor = math.sqrt(row["mean_max_overlap"] / p.target_overlap)
             s.kn = max(0.5 * initial_kn(p), s.kn * min(1.5, max(0.8, factor)))
