@@ -339,15 +339,19 @@ def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
         atomic_to_netcdf(ds, path)
     bigger, _ = make_spec(alpha=(0.0, 0.5, 1.0), stress=(1.0,), realizations=2)
     p = plan(bigger, out)
-    model = p.cost.job_seconds(60, 0.5, p.jobs[0].params.disp_max)
-    assert p.scale == pytest.approx(20.0 / model)
+
+    def model(j):  # the cost model at the job's state point
+        return p.cost.job_seconds(60, 0.5, j.params.disp_max, (j.delta, j.alpha, j.phi, j.stress))
+
+    first = {j.alpha: j for j in p.jobs if j.realization == 0}
+    assert p.scale == pytest.approx(float(np.median([10.0 / model(first[0.0]), 30.0 / model(first[0.5])])))
     est = {(j.alpha, j.realization): p.seconds(j) for j in p.jobs}
     assert est[(0.0, 1)] == pytest.approx(10.0) and est[(0.5, 1)] == pytest.approx(30.0)
-    assert est[(1.0, 0)] == pytest.approx(20.0) and est[(1.0, 1)] == pytest.approx(20.0)
+    assert est[(1.0, 0)] == pytest.approx(p.scale * model(first[1.0])) == est[(1.0, 1)]
     assert "calibrated by the 2 finished job(s)" in p.describe_cost()
-    # an empty folder: the benchmark model alone
+    # an empty folder: the cost model alone
     fresh = plan(bigger, tmp_path / "fresh")
-    assert fresh.scale == 1.0 and fresh.seconds(p.jobs[0]) == pytest.approx(model)
+    assert fresh.scale == 1.0 and fresh.seconds(first[1.0]) == pytest.approx(model(first[1.0]))
     # steps per strain scale as 1/disp_max: a job at half the step costs twice as much
     assert p.cost.job_seconds(60, 0.5, 0.5 * p.cost.disp_max) == pytest.approx(2 * p.cost.job_seconds(60, 0.5))
 

@@ -11,8 +11,18 @@ from ``benchmarks/results/engine.csv`` by ``python benchmarks/cost_model.py``),
 so an installed wheel has it without the repository's ``benchmarks/``.  A CSV
 written by ``benchmarks/engine.py`` can be given instead; without any usable
 data a placeholder is used (the constants below, the one place they live).
-The estimate ignores the dependence on phi and stress (dense and frictional
-states take more steps per strain): treat it as an order of magnitude.
+The benchmark knows N only.  Near jamming a job costs far more per strain
+(the step follows the fastest non-affine velocity, which grows with eta_r),
+and in a mixture the step is set on the small spheres while the large ones
+move faster.  So the model also carries a state factor (:class:`StateFactor`),
+fitted by ``benchmarks/cost_model.py`` to the wall times of the campaign job
+files shipped in ``docs/data/``: wall per strain ~ eta_r^b1 (a_V/a_min)^b2,
+with eta_r the Wyart-Cates prediction of ``susp predict`` (its default
+packing) at the job's state point and a_V/a_min the volume-mean radius over
+the smallest; a job the model calls jammed costs what the shipped jammed jobs
+took.  Fitted to 80 jobs it is within a factor 1.9 rms of their times (the
+N-only model: 2.4, and 3 to 5 times too low on claim 5's dense points):
+still an order of magnitude, as the predicted eta_r is.
 ``susp run --dry-run`` calibrates it by the finished jobs of the output folder
 (``runner.Plan``), and the ETA of a run by the jobs finished and running in it
 (``display.CampaignProgress``).
@@ -21,6 +31,7 @@ states take more steps per strain): treat it as an order of magnitude.
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 from dataclasses import asdict, dataclass
@@ -45,6 +56,100 @@ def packaged_model_path():
     return resources.files("susp_cli") / "data" / "cost_model.json"
 
 
+# The state factor's prediction of eta_r: the Wyart-Cates model with
+# `susp predict`'s default packing (Yu-Standish from 0.64 / 0.58); a predicted
+# eta_r above STATE_ETA_CAP counts as the cap (no shipped job flowed above ~1e3).
+STATE_ETA_CAP = 1e3
+
+
+@functools.lru_cache(maxsize=1)
+def _default_wyart_cates():
+    from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU, YS_DEFAULT, make_packing
+    from susp_cli.model.wyart_cates import WyartCates
+
+    return WyartCates(make_packing("yu-standish", "0", DEFAULT_PHI_J0, constants=YS_DEFAULT),
+                      make_packing("yu-standish", "mu", DEFAULT_PHI_JMU, constants=YS_DEFAULT))
+
+
+@functools.lru_cache(maxsize=65536)
+def state_features(delta: float, alpha: float, phi: float, stress: float) -> tuple[float, float]:
+    """``(eta_r, a_V / a_min)`` of a state point for the state factor: the
+    predicted eta_r [1] (inf when the model says jammed; capped at
+    STATE_ETA_CAP otherwise) and the volume-mean radius over the smallest [1]
+    (``alpha + (1 - alpha) delta`` for a mixture, 1 for a pure suspension)."""
+    eta = float(_default_wyart_cates().evaluate(delta, alpha, phi, stress).eta_r)
+    if math.isfinite(eta):
+        eta = min(eta, STATE_ETA_CAP)
+    size = alpha + (1.0 - alpha) * delta if 0.0 < alpha < 1.0 else 1.0
+    return eta, size
+
+
+@dataclass(frozen=True)
+class StateFactor:
+    """How a job's state point scales the N-only model.
+
+    A flowing job costs ``seconds_per_strain(N) * strain * exp(log_scale) *
+    eta_r^eta_exponent * (a_V/a_min)^size_exponent`` (:func:`state_features`);
+    one the model calls jammed costs ``seconds_per_strain(N) * jammed_strain``
+    whatever its target strain (jammed runs end early).  Fitted to measured
+    campaign jobs, so ``log_scale`` also holds their speed against the
+    benchmark's (two jobs sharing a machine, denser contact networks).
+    """
+
+    log_scale: float
+    eta_exponent: float
+    size_exponent: float
+    jammed_strain: float  # wall of a jammed job / seconds_per_strain(N) [1]
+    source: str
+
+    def flowing_factor(self, eta_r: float, size: float) -> float:
+        return math.exp(self.log_scale + self.eta_exponent * math.log(eta_r)
+                        + self.size_exponent * math.log(size))
+
+
+@dataclass(frozen=True)
+class MeasuredJob:
+    """One finished job for :func:`fit_state_factor`: its state point, size, and cost."""
+
+    delta: float
+    alpha: float
+    phi: float
+    stress: float
+    n_particles: int
+    strain: float      # strain reached [1]
+    disp_max: float    # its step [a_S]
+    wall: float        # wall time [s]
+    jammed: bool
+
+
+def fit_state_factor(jobs: list[MeasuredJob], base: "CostModel", source: str) -> StateFactor | None:
+    """Least squares in log of wall / (seconds_per_strain(N) * strain) over the
+    flowing jobs the model predicts flowing, against log eta_r and log a_V/a_min;
+    the jammed cost is the median over the jammed jobs.  None with fewer than
+    four flowing jobs or no jammed one."""
+    import numpy as np
+
+    rows, jammed = [], []
+    for j in jobs:
+        unit = base.seconds_per_strain(j.n_particles)
+        if j.jammed:
+            jammed.append(j.wall / unit)
+            continue
+        eta, size = state_features(j.delta, j.alpha, j.phi, j.stress)
+        if not math.isfinite(eta) or j.strain <= 0 or j.wall <= 0:
+            continue  # flowed where the model says jammed: no eta_r to fit it by
+        per_strain = j.wall / (unit * j.strain * base.disp_max / j.disp_max)
+        rows.append((math.log(eta), math.log(size), math.log(per_strain)))
+    if len(rows) < 4 or not jammed:
+        return None
+    a = np.array(rows)
+    design = np.column_stack([np.ones(len(a)), a[:, 0], a[:, 1]])
+    coef, *_ = np.linalg.lstsq(design, a[:, 2], rcond=None)
+    rms = float(np.exp(np.sqrt(np.mean((a[:, 2] - design @ coef) ** 2))))
+    return StateFactor(float(coef[0]), float(coef[1]), float(coef[2]), float(np.median(jammed)),
+                       f"{source}: {len(rows)} flowing and {len(jammed)} jammed jobs, rms factor {rms:.2f}")
+
+
 @dataclass(frozen=True)
 class CostModel:
     """Seconds per unit strain as a function of N: measured points and a power law beyond them."""
@@ -54,6 +159,7 @@ class CostModel:
     exponent: float
     source: str
     disp_max: float = MODEL_DISP_MAX  # the step of s_per_strain [a_S] (steps per strain scale as 1/disp_max)
+    state: StateFactor | None = None  # None: the N-only benchmark model
 
     def seconds_per_strain(self, n_particles: int) -> float:
         """Wall seconds per unit strain [s] of one job with ``n_particles`` particles."""
@@ -70,16 +176,27 @@ class CostModel:
                 return math.exp(ys[i] + t * (ys[i + 1] - ys[i]))
         raise AssertionError("unreachable")
 
-    def job_seconds(self, n_particles: int, strain: float, disp_max: float | None = None) -> float:
+    def job_seconds(self, n_particles: int, strain: float, disp_max: float | None = None,
+                    point: tuple[float, float, float, float] | None = None) -> float:
         """Estimated wall time [s] of one job run to ``strain`` with step ``disp_max``
-        (default: the benchmark's)."""
+        (default: the benchmark's), at the state point ``(delta, alpha, phi, stress)``
+        if given and the model has a state factor (else at the benchmark's)."""
         steps = self.disp_max / disp_max if disp_max else 1.0
-        return self.seconds_per_strain(n_particles) * strain * steps
+        unit = self.seconds_per_strain(n_particles)
+        if self.state is None or point is None:
+            return unit * strain * steps
+        eta, size = state_features(*point)
+        if not math.isfinite(eta):
+            return unit * self.state.jammed_strain
+        return unit * strain * steps * self.state.flowing_factor(eta, size)
 
     def to_json(self) -> str:
         """The model as the JSON of ``susp_cli/data/cost_model.json`` (``source`` is where it came from)."""
         d = {"schema": COST_MODEL_SCHEMA, **asdict(self)}
-        d["units"] = {"n": "1 (particles)", "s_per_strain": "s per unit strain", "disp_max": "a_S"}
+        if self.state is None:
+            del d["state"]
+        d["units"] = {"n": "1 (particles)", "s_per_strain": "s per unit strain", "disp_max": "a_S",
+                      "state.jammed_strain": "1 (wall of a jammed job / s_per_strain)"}
         return json.dumps(d, indent=1) + "\n"
 
     @classmethod
@@ -95,7 +212,14 @@ class CostModel:
         if not n or len(n) != len(s) or list(n) != sorted(set(n)) or not all(map(math.isfinite, values)) \
                 or min(n + s) <= 0 or disp_max <= 0:
             raise ValueError("n and s_per_strain must be positive, n ascending and of equal length")
-        return cls(n, s, exponent, f"{where} ({d.get('source', '?')})", disp_max)
+        state = None
+        if d.get("state") is not None:
+            st = d["state"]
+            vals = tuple(float(st[k]) for k in ("log_scale", "eta_exponent", "size_exponent", "jammed_strain"))
+            if not all(map(math.isfinite, vals)) or vals[3] <= 0:
+                raise ValueError("state: its coefficients must be finite and jammed_strain positive")
+            state = StateFactor(*vals, str(st.get("source", "?")))
+        return cls(n, s, exponent, f"{where} ({d.get('source', '?')})", disp_max, state)
 
 
 def placeholder_model() -> CostModel:
@@ -164,3 +288,10 @@ def load_cost_model(path: str | Path | None = None) -> CostModel:
     if model is None:
         return placeholder_model()
     return CostModel(model.n, model.s_per_strain, model.exponent, f"{path} ({model.source})", model.disp_max)
+
+
+def describe_model(model: CostModel) -> str:
+    """One line on what the model is: its source and, if it has one, its state factor."""
+    if model.state is None:
+        return model.source
+    return f"{model.source}; state factor from {model.state.source}"

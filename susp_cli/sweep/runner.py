@@ -36,7 +36,7 @@ from rich.table import Table
 from susp_cli.errors import InputError
 from susp_cli.sim.composition import species_counts
 from susp_cli.spec import SweepSpec
-from susp_cli.sweep.cost import CostModel, load_cost_model
+from susp_cli.sweep.cost import CostModel, describe_model, load_cost_model
 from susp_cli.sweep.display import CampaignProgress, Display, fmt_duration, fmt_eta_r
 from susp_cli.sweep.executors import (DaskExecutor, Executor, JobFn, JobTask, LocalPoolExecutor, WorkerLost,
                                       plan_local)
@@ -129,9 +129,9 @@ class Plan:
     ``measured``: wall times [s] of the finished (status ok) jobs in the
     folder.  They calibrate the estimate of the others: a job whose state
     point already ran in another realization costs the median of those runs;
-    any other job costs the benchmark model times the median ratio of measured
-    to modelled time over the finished jobs (the model knows only N, not
-    that dense or frictional states take more steps per strain).
+    any other job costs the cost model (N and, with its state factor, the
+    predicted eta_r and size ratio of the point) times the median ratio of
+    measured to modelled time over the finished jobs.
     """
 
     jobs: list[Job]
@@ -151,7 +151,8 @@ class Plan:
         self.by_point = {k: float(np.median(v)) for k, v in walls.items()}
 
     def _model(self, job: Job) -> float:
-        return self.cost.job_seconds(job.params.n_particles, job.params.strain, job.params.disp_max)
+        return self.cost.job_seconds(job.params.n_particles, job.params.strain, job.params.disp_max,
+                                     (job.delta, job.alpha, job.phi, job.stress))
 
     def seconds(self, job: Job) -> float:
         """Estimated wall time [s] of ``job`` (see the class docstring)."""
@@ -160,8 +161,8 @@ class Plan:
 
     def describe_cost(self) -> str:
         if not self.measured:
-            return self.cost.source
-        return (f"{self.cost.source}, calibrated by the {len(self.measured)} finished job(s) in this folder "
+            return describe_model(self.cost)
+        return (f"{describe_model(self.cost)}, calibrated by the {len(self.measured)} finished job(s) in this folder "
                 f"(x{self.scale:.3g}; a point that ran in another realization costs what that run took)")
 
     def to_run(self) -> list[Job]:
