@@ -251,6 +251,8 @@ def claim5_rows(res: xr.Dataset) -> list[str]:
                     creep = float(pt["eta_r_creep"]) if "eta_r_creep" in pt else math.nan
                     if status == "jammed" and np.isfinite(creep):
                         eta = f"creep {creep:.2g}"
+                    elif status == "jammed" and np.isinf(creep):  # held the stress: no strain in a pace window
+                        eta = "creep inf (no strain in 10,000 steps)"
                     elif status == "jammed":  # a job file from before eta_r_creep: the number of its reason
                         job = DATA / "claim5" / "jobs" / f"{pt['job_id'].values}.nc"
                         with xr.open_dataset(job) as jf:
