@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import sys
 from pathlib import Path
 
@@ -29,9 +30,10 @@ from susp_cli.atomic import atomic_path  # noqa: E402
 from susp_cli.sweep.cost import MeasuredJob, fit_cost_model, fit_state_factor  # noqa: E402
 
 
-def measured_jobs(patterns: list[str]) -> list[MeasuredJob]:
+def measured_jobs(patterns: list[str], paths: list[str] | None = None) -> list[MeasuredJob]:
     """The finished (ok or jammed) automatic-k_n job files matched by ``patterns``
-    (globs, relative to the current directory), as the state factor's fit reads them."""
+    (globs, relative to the current directory), as the state factor's fit reads them;
+    ``paths``, if given, gets the path of each one used."""
     import glob
     import math
 
@@ -53,6 +55,8 @@ def measured_jobs(patterns: list[str]) -> list[MeasuredJob]:
         stress = math.inf if p.stress is None else float(p.stress)
         out.append(MeasuredJob(p.delta, p.alpha, p.phi, stress, p.n_particles, strain, p.disp_max, wall,
                                status == "jammed"))
+        if paths is not None:
+            paths.append(path)
     return out
 
 
@@ -67,7 +71,8 @@ def main(argv=None) -> int:
     if model is None:
         print(f"--csv = {args.csv}: no usable rows (n_particles, s_per_strain) in it", file=sys.stderr)
         return 2
-    jobs = measured_jobs(args.jobs)
+    used: list[str] = []
+    jobs = measured_jobs(args.jobs, used)
     where = ", ".join(sorted({str(Path(p).relative_to(ROOT)) if Path(p).is_relative_to(ROOT) else p
                               for p in args.jobs}))
     state = fit_state_factor(jobs, model, f"job files {where}")
@@ -75,8 +80,16 @@ def main(argv=None) -> int:
         print(f"--jobs: {len(jobs)} usable job file(s), too few for a state factor (4 flowing and 1 jammed); "
               "the model knows N only", file=sys.stderr)
     model = dataclasses.replace(model, state=state)
+    text = model.to_json()
+    if state is not None:
+        # the files it was fitted on, so that a test can refit exactly those
+        # (campaigns that add job files later leave the shipped model as it was)
+        d = json.loads(text)
+        d["state"]["job_files"] = sorted(str(Path(p).resolve().relative_to(ROOT)) if Path(p).resolve()
+                                         .is_relative_to(ROOT) else str(p) for p in used)
+        text = json.dumps(d, indent=1) + "\n"
     with atomic_path(args.out) as tmp:
-        tmp.write_text(model.to_json(), encoding="utf-8")
+        tmp.write_text(text, encoding="utf-8")
     print(f"wrote {args.out}: {model.source}")
     if model.state is not None:
         s = model.state

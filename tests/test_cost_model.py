@@ -85,14 +85,21 @@ def test_a_model_file_with_and_without_state_factor_loads(tmp_path):
 
 def test_the_shipped_model_is_the_fit_of_the_shipped_job_files():
     """susp_cli/data/cost_model.json's state factor is what benchmarks/cost_model.py
-    fits from docs/data/*/jobs (rerun it when campaigns add jobs)."""
+    fits from the job files it names (all shipped in docs/data/; job files that
+    campaigns add later do not change it until the script is rerun)."""
+    from susp_cli.sweep.cost import packaged_model_path
+
     sys.path.insert(0, str(REPO / "benchmarks"))
     try:
         from cost_model import measured_jobs
     finally:
         sys.path.pop(0)
     shipped = load_cost_model()
-    jobs = measured_jobs([str(REPO / "docs" / "data" / "*" / "jobs" / "*.nc")])
+    files = json.loads(packaged_model_path().read_text())["state"]["job_files"]
+    assert len(files) > 50 and all(f.startswith("docs/data/") for f in files)
+    used: list[str] = []
+    jobs = measured_jobs([str(REPO / f) for f in files], used)
+    assert len(used) == len(files)  # every one still there and readable
     fit = fit_state_factor(jobs, dataclasses.replace(shipped, state=None), "x")
     assert shipped.state is not None and fit is not None
     for key in ("log_scale", "eta_exponent", "size_exponent", "jammed_strain"):

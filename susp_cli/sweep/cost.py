@@ -20,8 +20,9 @@ files shipped in ``docs/data/``: wall per strain ~ eta_r^b1 (a_V/a_min)^b2,
 with eta_r the Wyart-Cates prediction of ``susp predict`` (its default
 packing) at the job's state point and a_V/a_min the volume-mean radius over
 the smallest; a job the model calls jammed costs what the shipped jammed jobs
-took.  Fitted to 80 jobs it is within a factor 1.9 rms of their times (the
-N-only model: 2.4, and 3 to 5 times too low on claim 5's dense points):
+took.  Over the 84 flowing jobs it was fitted to it is within a factor 2.0
+rms of their times (the N-only model: 2.7 about its median, which is itself
+1.9 times too low, and 3 to 5 times too low on claim 5's dense points):
 still an order of magnitude, as the predicted eta_r is.
 ``susp run --dry-run`` calibrates it by the finished jobs of the output folder
 (``runner.Plan``), and the ETA of a run by the jobs finished and running in it
