@@ -370,3 +370,29 @@ def test_stiffness_is_steered_after_some_steps_even_before_a_quarter_of_the_tran
         assert (kn[early] == kn0).all()  # 50,000 steps are far off: the strain clock decides
     else:
         assert (kn[early] != kn0).any()  # steered before the quarter, by the step clock
+
+
+def test_a_run_that_jams_while_its_stiffness_is_steered_records_the_stiffness_it_used(monkeypatch):
+    """The stiffness steered at each sample's close is the next sample's: a run that
+    jams during the transient keeps the k_n its last steps ran at (it was steered
+    once more at the close of its last sample, after the end, and the job file
+    recorded that never-used value); its summary's kn and stress_over_kn are those
+    of its last sample."""
+    from susp_cli.sim import engine
+
+    monkeypatch.setattr(engine, "KN_STEER_AFTER_STEPS", 1)  # the step clock from the start
+    p = small(stress=50.0, phi=0.55, strain=2.0, transient_strain=1.0, output_interval=0.002, kn=None,
+              target_overlap=1e-4, jam_eta_r=10.5)  # overlaps far above target: k_n rises every sample
+    st = Simulation(p).run()
+    assert st.status == "jammed"
+    kn_rows = st.samples[:, COL("kn")]
+    assert len(kn_rows) >= 3 and kn_rows[-1] > kn_rows[0]  # it was steered while it ran
+    assert st.kn == kn_rows[-1]
+    out = summarize(p, st)
+    assert out["kn"] == kn_rows[-1]
+    assert out["stress_over_kn"] == pytest.approx(p.stress_sim / (6 * math.pi * kn_rows[-1]), rel=1e-12)
+    # a job file written before (its state's kn steered after the end) reads the used one too
+    import dataclasses
+
+    stale = dataclasses.replace(st, kn=1.5 * st.kn)
+    assert summarize(p, stale)["kn"] == kn_rows[-1]

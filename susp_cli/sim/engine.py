@@ -560,7 +560,8 @@ class Simulation:
         # steps, for a creeping run); never below half the initial estimate, which
         # is calibrated on LF_DEM practice (1e4 at stress 100)
         started = 0.25 * p.transient_strain <= s.strain or s.step >= KN_STEER_AFTER_STEPS
-        if (not self.kn_fixed and started and s.strain < p.transient_strain
+        # not at the close of a run that has ended (jammed): no step would use it
+        if (not self.kn_fixed and started and s.strain < p.transient_strain and s.status == "running"
                 and row["mean_max_overlap"] > 0):
             factor = math.sqrt(row["mean_max_overlap"] / p.target_overlap)
             s.kn = max(0.5 * initial_kn(p), s.kn * min(1.5, max(0.8, factor)))

@@ -263,6 +263,19 @@ def _class_entries(kind: str, what: str, sem: bool, schemes=("SL",)) -> list[Obs
     return out
 
 
+def _kn_used_last(s) -> float:
+    """The stiffness the run's last steps used [F0/a_S^2].  Job files of runs that
+    jammed during the transient until 2026-12-24 hold a kn steered at the close of
+    their last sample, after the run had ended, which no step used: where the
+    samples account for every step, the last one's kn is the one used; where
+    steps came after the last stored sample (a final sample without strain is
+    not stored), they ran at the state's kn."""
+    fields = sample_fields()
+    if len(s.samples) and s.samples[:, fields.index("n_steps")].sum() >= s.step:
+        return float(s.samples[-1, fields.index("kn")])
+    return float(s.kn)
+
+
 def _contact_count_entries(schemes=("SL",)) -> list[Observable]:
     return [Observable(f"contacts_{k}", "1", f"mean number of {CLASS_LONG[k]} contacts"
                        + ("" if scheme == "SL" else " (polydisperse runs; NaN in bidisperse ones)"),
@@ -328,12 +341,12 @@ def _default_table() -> list[Observable]:
                    sample=lambda v: v.per_time("overlap_sum"), steady="time"),
         Observable("kn", "F0/a_S^2", "normal contact stiffness used (force = kn * a_bar * overlap); at stress 0 "
                                      "and inf, where there is no F0, the force unit is 6 pi a_S^2 sigma instead",
-                   sample=lambda v: v.state.kn, final=lambda p, s: s.kn),
+                   sample=lambda v: v.state.kn, final=lambda p, s: _kn_used_last(s)),
         Observable("n_steps", "1", "number of time steps", sample=lambda v: v.raw("steps"),
                    final=lambda p, s: float(s.step), ts_long_name="time steps in the sample"),
         Observable("stress_over_kn", "1", "imposed shear stress over the normal stiffness, sigma/k_n: the force "
                                           "scale of the run (the only one at stress 0 and inf; overlaps grow with it)",
-                   final=lambda p, s: p.stress_sim / (6.0 * math.pi * s.kn)),
+                   final=lambda p, s: p.stress_sim / (6.0 * math.pi * _kn_used_last(s))),
         Observable("alpha_realized", "1", "realised small-particle volume fraction of the solids",
                    final=lambda p, s: s.alpha_realized),
         Observable("n_particles", "1", "number of particles N in the box", final=lambda p, s: float(len(s.radius))),
