@@ -356,6 +356,35 @@ def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
     assert p.cost.job_seconds(60, 0.5, 0.5 * p.cost.disp_max) == pytest.approx(2 * p.cost.job_seconds(60, 0.5))
 
 
+def test_a_point_that_jammed_costs_its_other_realizations_what_the_jam_took(tmp_path):
+    """A jammed run stops early: the other realizations of its point cost what it
+    took, not a flowing run's time; the scale (measured over modelled) comes from
+    the flowing runs alone."""
+    from susp_cli.sweep.runner import plan
+    from susp_cli.sweep.storage import CampaignDir, atomic_to_netcdf
+
+    spec, text = make_spec(alpha=(0.5,), phi=(0.3, 0.65), stress=(1.0,), realizations=1)
+    out = tmp_path / "c"
+    assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
+    campdir = CampaignDir(out)
+    jobs = {j.phi: j for j in expand(spec)}
+    for phi, wall in ((0.3, 40.0), (0.65, 7.0)):
+        path = campdir.paths(jobs[phi].job_id).output
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+        assert str(ds.attrs["status"]) == ("jammed" if phi >= 0.6 else "ok")
+        ds["wall_time"] = ds["wall_time"].copy(data=wall)
+        atomic_to_netcdf(ds, path)
+    bigger, _ = make_spec(alpha=(0.5,), phi=(0.3, 0.65), stress=(1.0,), realizations=2)
+    p = plan(bigger, out)
+    again = {j.phi: j for j in p.jobs if j.realization == 1}
+    assert p.seconds(again[0.65]) == pytest.approx(7.0) and p.seconds(again[0.3]) == pytest.approx(40.0)
+    flowing = jobs[0.3]
+    model = p.cost.job_seconds(60, 0.5, flowing.params.disp_max,
+                               (flowing.delta, flowing.alpha, flowing.phi, flowing.stress))
+    assert p.scale == pytest.approx(40.0 / model)  # the jammed run is not in it
+
+
 def test_corrupt_job_files_found_on_a_rerun_are_recomputed_in_that_run(tmp_path):
     """A finished campaign whose job file got corrupted: the rerun does not say
     'all done', it recomputes that job in the same run and ends with every

@@ -139,6 +139,10 @@ class Plan:
     cost: CostModel
     measured: dict[str, float] = field(default_factory=dict)
     order: str = "cost"         # spec's execution.order: "cost" (costliest first), "grid" or "realization"
+    # wall times [s] of the folder's jammed jobs: a point that jammed in one realization
+    # costs what that run took in the others (they stop early too); not in the scale,
+    # which compares flowing runs with the model's flowing cost
+    jammed: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         by_id = {j.job_id: j for j in self.jobs}
@@ -147,6 +151,8 @@ class Plan:
             job = by_id[jid]
             ratios.append(wall / self._model(job))
             walls.setdefault(_point_key(job), []).append(wall)
+        for jid, wall in self.jammed.items():
+            walls.setdefault(_point_key(by_id[jid]), []).append(wall)
         self.scale = float(np.median(ratios)) if ratios else 1.0
         self.by_point = {k: float(np.median(v)) for k, v in walls.items()}
 
@@ -178,11 +184,11 @@ class Plan:
 
 
 def _finished_walls(campdir: CampaignDir, jobs: list[Job], states: dict[str, str],
-                    cache: SummaryCache) -> dict[str, float]:
-    """Wall times [s] of the folder's finished, flowing jobs; a job whose file
-    cannot be read is set back to "todo" in ``states`` (``cache`` keeps what was
-    read for the combine step)."""
-    out = {}
+                    cache: SummaryCache) -> tuple[dict[str, float], dict[str, float]]:
+    """Wall times [s] of the folder's finished jobs, flowing and jammed; a job
+    whose file cannot be read is set back to "todo" in ``states`` (``cache``
+    keeps what was read for the combine step)."""
+    out, jammed = {}, {}
     for job in jobs:
         if states[job.job_id] != "done":
             continue
@@ -194,9 +200,9 @@ def _finished_walls(campdir: CampaignDir, jobs: list[Job], states: dict[str, str
             states[job.job_id] = "todo"
             continue
         wall = summary.values.get("wall_time", math.nan)
-        if summary.status == "ok" and math.isfinite(wall) and wall > 0:
-            out[job.job_id] = wall
-    return out
+        if summary.status in ("ok", "jammed") and math.isfinite(wall) and wall > 0:
+            (out if summary.status == "ok" else jammed)[job.job_id] = wall
+    return out, jammed
 
 
 def plan(spec: SweepSpec, output: str | Path, cost_csv: str | Path | None = None,
@@ -207,8 +213,8 @@ def plan(spec: SweepSpec, output: str | Path, cost_csv: str | Path | None = None
     campdir = CampaignDir(output)
     jobs = expand(spec)
     states = {j.job_id: campdir.state(j) for j in jobs}
-    walls = _finished_walls(campdir, jobs, states, cache if cache is not None else SummaryCache())
-    return Plan(jobs, states, load_cost_model(cost_csv), walls, order=spec.execution.order)
+    walls, jammed = _finished_walls(campdir, jobs, states, cache if cache is not None else SummaryCache())
+    return Plan(jobs, states, load_cost_model(cost_csv), walls, order=spec.execution.order, jammed=jammed)
 
 
 # ----------------------------------------------------------------------------- dry run
