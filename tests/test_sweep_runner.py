@@ -320,23 +320,31 @@ def test_cost_model_reads_the_benchmark_and_follows_its_power_law(tmp_path):
     assert p.seconds_per_strain(1000) > 2 * p.seconds_per_strain(500)  # grows faster than N
 
 
-def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
-    """A point that ran in another realization costs what that run took; a new point costs
-    the benchmark model scaled by the median measured/modelled ratio of the finished jobs."""
-    from susp_cli.sweep.runner import plan
+def _ran_with_walls(tmp_path, spec, text, key: str, walls: dict):
+    """Run ``spec`` with the fake job into ``tmp_path / "c"`` and set the wall time of
+    the job whose ``key`` attribute (alpha, phi, ...) is each key of ``walls``."""
     from susp_cli.sweep.storage import CampaignDir, atomic_to_netcdf
 
-    spec, text = make_spec(alpha=(0.0, 0.5), stress=(1.0,), realizations=1)
     out = tmp_path / "c"
     assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
     campdir = CampaignDir(out)
-    jobs = {j.alpha: j for j in expand(spec)}
-    for alpha, wall in ((0.0, 10.0), (0.5, 30.0)):
-        path = campdir.paths(jobs[alpha].job_id).output
+    jobs = {getattr(j, key): j for j in expand(spec)}
+    for value, wall in walls.items():
+        path = campdir.paths(jobs[value].job_id).output
         with xr.open_dataset(path) as ds:
             ds = ds.load()
         ds["wall_time"] = ds["wall_time"].copy(data=wall)
         atomic_to_netcdf(ds, path)
+    return out, jobs
+
+
+def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
+    """A point that ran in another realization costs what that run took; a new point costs
+    the benchmark model scaled by the median measured/modelled ratio of the finished jobs."""
+    from susp_cli.sweep.runner import plan
+
+    spec, text = make_spec(alpha=(0.0, 0.5), stress=(1.0,), realizations=1)
+    out, jobs = _ran_with_walls(tmp_path, spec, text, "alpha", {0.0: 10.0, 0.5: 30.0})
     bigger, _ = make_spec(alpha=(0.0, 0.5, 1.0), stress=(1.0,), realizations=2)
     p = plan(bigger, out)
 
@@ -361,20 +369,11 @@ def test_a_point_that_jammed_costs_its_other_realizations_what_the_jam_took(tmp_
     took, not a flowing run's time; the scale (measured over modelled) comes from
     the flowing runs alone."""
     from susp_cli.sweep.runner import plan
-    from susp_cli.sweep.storage import CampaignDir, atomic_to_netcdf
 
     spec, text = make_spec(alpha=(0.5,), phi=(0.3, 0.65), stress=(1.0,), realizations=1)
-    out = tmp_path / "c"
-    assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
-    campdir = CampaignDir(out)
-    jobs = {j.phi: j for j in expand(spec)}
-    for phi, wall in ((0.3, 40.0), (0.65, 7.0)):
-        path = campdir.paths(jobs[phi].job_id).output
-        with xr.open_dataset(path) as ds:
-            ds = ds.load()
-        assert str(ds.attrs["status"]) == ("jammed" if phi >= 0.6 else "ok")
-        ds["wall_time"] = ds["wall_time"].copy(data=wall)
-        atomic_to_netcdf(ds, path)
+    out, jobs = _ran_with_walls(tmp_path, spec, text, "phi", {0.3: 40.0, 0.65: 7.0})
+    status = results(out)["status"].squeeze()
+    assert [str(status.sel(phi=phi).values) for phi in (0.3, 0.65)] == ["ok", "jammed"]
     bigger, _ = make_spec(alpha=(0.5,), phi=(0.3, 0.65), stress=(1.0,), realizations=2)
     p = plan(bigger, out)
     again = {j.phi: j for j in p.jobs if j.realization == 1}
