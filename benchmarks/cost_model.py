@@ -30,6 +30,12 @@ from susp_cli.atomic import atomic_path  # noqa: E402
 from susp_cli.sweep.cost import MeasuredJob, fit_cost_model, fit_state_factor  # noqa: E402
 
 
+def _relative(path: str) -> str:
+    """``path`` relative to the repository if it lies in it (globs too), else as given."""
+    full = Path(path).resolve()
+    return str(full.relative_to(ROOT)) if full.is_relative_to(ROOT) else str(path)
+
+
 def measured_jobs(patterns: list[str], paths: list[str] | None = None) -> list[MeasuredJob]:
     """The finished (ok or jammed) automatic-k_n job files matched by ``patterns``
     (globs, relative to the current directory), as the state factor's fit reads them;
@@ -73,8 +79,7 @@ def main(argv=None) -> int:
         return 2
     used: list[str] = []
     jobs = measured_jobs(args.jobs, used)
-    where = ", ".join(sorted({str(Path(p).relative_to(ROOT)) if Path(p).is_relative_to(ROOT) else p
-                              for p in args.jobs}))
+    where = ", ".join(sorted({_relative(p) for p in args.jobs}))
     state = fit_state_factor(jobs, model, f"job files {where}")
     if state is None:
         print(f"--jobs: {len(jobs)} usable job file(s), too few for a state factor (4 flowing and 1 jammed); "
@@ -85,8 +90,7 @@ def main(argv=None) -> int:
         # the files it was fitted on, so that a test can refit exactly those
         # (campaigns that add job files later leave the shipped model as it was)
         d = json.loads(text)
-        d["state"]["job_files"] = sorted(str(Path(p).resolve().relative_to(ROOT)) if Path(p).resolve()
-                                         .is_relative_to(ROOT) else str(p) for p in used)
+        d["state"]["job_files"] = sorted(_relative(p) for p in used)
         text = json.dumps(d, indent=1) + "\n"
     with atomic_path(args.out) as tmp:
         tmp.write_text(text, encoding="utf-8")

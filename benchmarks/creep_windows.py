@@ -46,7 +46,7 @@ def main(argv: list[str]) -> None:
             super().step()
             s = self.s
             if not mark:
-                mark.update(g=s.strain, t=s.time, w=time.perf_counter(), n=0, kn=s.kn)
+                mark.update(g=s.strain, t=s.time, w=time.perf_counter(), n=0)
             if (s.step - start) % steps == 0:
                 gained, dt = s.strain - mark["g"], s.time - mark["t"]
                 eta = self.stress * dt / gained if gained > 0 else float("inf")
@@ -60,7 +60,7 @@ def main(argv: list[str]) -> None:
         def _check_jammed(self):
             return not as_run and super()._check_jammed()
 
-    if as_run:  # nor can the pace check: to it, every pace reaches the target at once
+    if as_run:  # nor can the pace check (inline in run()): to it, every pace reaches the target at once
         from susp_cli.sim import engine
 
         engine.pace = lambda step, strain, step0, strain0, target: (0.0, 0)

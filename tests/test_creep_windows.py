@@ -20,15 +20,17 @@ REPO = Path(__file__).resolve().parents[1]
 SCRIPT = REPO / "benchmarks" / "creep_windows.py"
 
 
-def _checkpoint(tmp_path, **kw) -> Path:
-    p = SimParams(delta=1.4, alpha=0.5, phi=0.55, stress=50.0, n_particles=60, seed=3, strain=2.0,
-                  transient_strain=1.0, output_interval=0.002, **kw)
+def _checkpoint(tmp_path, **overrides) -> tuple[Path, SimParams]:
+    """A checkpoint after 30 steps of a small dense run (and its parameters)."""
+    kw = dict(delta=1.4, alpha=0.5, phi=0.55, stress=50.0, n_particles=60, seed=3, strain=2.0,
+              transient_strain=1.0, output_interval=0.002)
+    p = SimParams(**{**kw, **overrides})
     sim = Simulation(p)
     for _ in range(30):
         sim.step()
     path = tmp_path / "job.ckpt"
     save_checkpoint(path, p, sim.s)
-    return path
+    return path, p
 
 
 def _lines(path: Path, *args) -> list[str]:
@@ -41,7 +43,7 @@ def _lines(path: Path, *args) -> list[str]:
 
 
 def test_plain_windows_step_at_fixed_stiffness_and_as_run_steers_it(tmp_path):
-    path = _checkpoint(tmp_path)
+    path, _ = _checkpoint(tmp_path)
     plain = _lines(path, "3", "40")
     assert len(plain) == 4 and "(as run)" not in plain[0]
     kns = {re.search(r"k_n ([0-9.e+]+),", line).group(1) for line in plain[1:]}
@@ -64,17 +66,10 @@ def test_as_run_steers_the_stiffness_and_is_not_ended_by_the_jam_tests(tmp_path)
     sample, and with jam_eta_r at 10.5 the solvent-strain jam test would end
     this dense run within its first windows: --as-run goes on through all of
     them, k_n changing; the plain windows keep it."""
-    p = SimParams(delta=1.4, alpha=0.5, phi=0.55, stress=50.0, n_particles=60, seed=3, strain=2.0,
-                  transient_strain=0.08, output_interval=0.002, jam_eta_r=10.5)
-    sim = Simulation(p)
-    for _ in range(30):
-        sim.step()
-    path = tmp_path / "dense.ckpt"
-    save_checkpoint(path, p, sim.s)
-    assert Simulation(p, state=sim.s).run().status == "jammed"  # what the run itself does
     from susp_cli.jobrun import load_checkpoint
 
-    assert load_checkpoint(path, p) is not None
+    path, p = _checkpoint(tmp_path, transient_strain=0.08, jam_eta_r=10.5)
+    assert Simulation(p, state=load_checkpoint(path, p)).run().status == "jammed"  # what the run itself does
     as_run = _lines(path, "3", "40", "--as-run")
     plain = _lines(path, "3", "40")
     kn = lambda lines: [float(re.search(r"k_n ([0-9.e+]+)", x).group(1)) for x in lines]  # noqa: E731
