@@ -298,6 +298,31 @@ def test_collect_builds_results_from_gathered_job_files_and_runs_nothing(spec_fi
     assert r.returncode == 2 and "--collect" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_collect_names_job_files_that_are_not_jobs_of_the_spec(spec_file, reference, tmp_path):
+    """A job file whose id the spec does not expand to (another spec's, or one run under a
+    default the spec no longer holds) is left out of results.nc, and the runner says so
+    instead of dropping it silently; the file itself stays untouched."""
+    import shutil
+
+    out = tmp_path / "mixed"
+    (out / "jobs").mkdir(parents=True)
+    mine, other = sorted((reference / "jobs").glob("*.nc"))[:2]
+    shutil.copy(mine, out / "jobs" / mine.name)
+    stranger = out / "jobs" / "0123456789abcdef.nc"
+    shutil.copy(other, stranger)
+    before = stranger.read_bytes()
+    r = susp("run", str(spec_file), "--output", str(out), "--collect")
+    assert r.returncode == 0, r.stdout + r.stderr
+    line = next(x for x in r.stdout.splitlines() if "not jobs of this spec" in x)
+    assert "1 job file(s)" in line and stranger.name in line, line
+    assert "not jobs of this spec" in (out / "run.log").read_text()
+    got = load(out / "results.nc")
+    assert set(got["job_id"].values.ravel()[got["status"].values.ravel() == "ok"]) == {mine.stem}
+    assert stranger.read_bytes() == before
+    r = susp("run", str(spec_file), "--output", str(out / "clean"), "--collect")
+    assert "not jobs of this spec" not in r.stdout
+
+
 def test_resummarize_recomputes_job_summaries_from_their_time_series(spec_file, reference, tmp_path):
     """A job file whose summary is stale (here: an error bar set to 0 and a variable dropped, as
     in a file from an older version) gets it back from its own time series; nothing runs and

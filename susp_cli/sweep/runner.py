@@ -442,6 +442,13 @@ def _run_locked(ctx: RunContext, lock: RunLock) -> int:
     n_ckpt = sum(1 for s in p.states.values() if s == "checkpoint")
     log.info("campaign %s: %d jobs, %d done, %d to run (%d from checkpoints), output %s",
              spec.name, len(p.jobs), n_done, len(todo), n_ckpt, campdir.root)
+    foreign = campdir.foreign_job_files(j.job_id for j in p.jobs)
+    if foreign:
+        msg = (f"{spec.name}: {len(foreign)} job file(s) in {campdir.jobs} are not jobs of this spec "
+               f"(e.g. {foreign[0].name}: run with other parameters, or with a default the spec does not "
+               "pin; `susp show` that file lists them): left out of results.nc")
+        log.warning(msg)
+        console.print(msg, markup=False)
     if ctx.resummarize:
         _resummarize(p, campdir, log, console)
         ctx.cache = SummaryCache()  # the job files were rewritten: read them afresh

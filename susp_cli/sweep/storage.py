@@ -106,6 +106,19 @@ class CampaignDir:
             return "failed"
         return "todo"
 
+    def foreign_job_files(self, job_ids) -> list[Path]:
+        """Finished job files (``jobs/<id>.nc``) whose id is none of ``job_ids``.
+
+        A job's id hashes every parameter it was run with, so such a file is
+        a job of another spec, or of one the spec no longer expands to (a
+        default changed since, and the spec does not pin the old value).
+        ``results.nc`` leaves it out.
+        """
+        ids = set(job_ids)
+        if not self.jobs.is_dir():
+            return []
+        return sorted(f for f in self.jobs.glob("*.nc") if not f.name.startswith(".") and f.stem not in ids)
+
 
 def write_failure(path: str | Path, error: str, traceback_text: str, *, job_id: str, point: dict,
                   params_json: str, **extra) -> None:
