@@ -16,8 +16,11 @@ system:
   # left out: at delta 4 it needs ~1200 particles, of which only ~2 would be
   # large, so neither the box rule nor the statistics allow it here.
   n_particles: 500
-  # lever arms at the radii, as these jobs were run (the default is now the contact point)
+  # lever arms at the radii and the strain forcing of overlapping pairs at
+  # contact, as these jobs were run before 2026-12-21 (the defaults are now
+  # contact_point and separation): keeps the shipped jobs' ids
   contact_lever: radius
+  contact_strain_forcing: contact
   mu: 1.0                         # the paper's friction coefficient
 grid:
   delta: [4]

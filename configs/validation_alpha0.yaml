@@ -4,7 +4,7 @@
 # (eta_r(alpha 0, stress) = eta_r(alpha 1, 16 x stress)), a check of the
 # engine as much as of the paper's claims.
 name: validation
-system: {n_particles: 500, mu: 1.0, contact_lever: radius}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius, contact_strain_forcing: contact}
 grid:
   delta: [4]
   alpha: [0.0]

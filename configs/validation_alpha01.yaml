@@ -2,7 +2,7 @@
 # ids): alpha 0.1 at phi 0.50 on both branches, so that with phi 0.55 it has
 # two flowing points per branch for the jamming fits.
 name: validation
-system: {n_particles: 500, mu: 1.0, contact_lever: radius}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius, contact_strain_forcing: contact}
 grid:
   delta: [4]
   alpha: [0.1]

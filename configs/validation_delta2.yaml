@@ -10,8 +10,11 @@ system:
   # delta 2: a large pair reaches half as far as at delta 4, so 300 particles
   # pass the engine's box rule at every alpha and phi here, and jobs are cheaper.
   n_particles: 300
-  # lever arms at the radii, as these jobs were run (the default is now the contact point)
+  # lever arms at the radii and the strain forcing of overlapping pairs at
+  # contact, as these jobs were run before 2026-12-21 (the defaults are now
+  # contact_point and separation): keeps the shipped jobs' ids
   contact_lever: radius
+  contact_strain_forcing: contact
   mu: 1.0
 grid:
   delta: [2]

@@ -3,7 +3,7 @@
 # and at the minimum of eta_r(alpha): the paper's claim that the pure
 # suspensions jam there while the mixture flows.
 name: validation
-system: {n_particles: 500, mu: 1.0, contact_lever: radius}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius, contact_strain_forcing: contact}
 grid:
   delta: [4]
   alpha: [0.0, 0.4, 1.0]

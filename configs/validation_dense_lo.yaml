@@ -3,7 +3,7 @@
 # to 1, a third and nearer point below phi_J^0 for the frictionless fits
 # (phi 0.50 and 0.55 alone sit far below it and fix it only loosely).
 name: validation
-system: {n_particles: 500, mu: 1.0, contact_lever: radius}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius, contact_strain_forcing: contact}
 grid:
   delta: [4]
   alpha: [0.25, 0.4, 0.5, 0.75, 1.0]

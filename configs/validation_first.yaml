@@ -5,7 +5,7 @@
 # 0.25 to 1: the points behind the stress-100 minimum in alpha, the LL/LS/SS
 # split and the thickening ratio.
 name: validation
-system: {n_particles: 500, mu: 1.0, contact_lever: radius}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius, contact_strain_forcing: contact}
 grid:
   delta: [4]
   alpha: [0.25, 0.4, 0.5, 0.75, 1.0]

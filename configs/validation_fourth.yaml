@@ -3,7 +3,7 @@
 # alpha 0.25 to 1: with phi 0.55, two flowing points per branch for the
 # jamming fits phi_J^0(alpha) and phi_J^mu(alpha).
 name: validation
-system: {n_particles: 500, mu: 1.0, contact_lever: radius}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius, contact_strain_forcing: contact}
 grid:
   delta: [4]
   alpha: [0.25, 0.4, 0.5, 0.75, 1.0]

@@ -3,7 +3,7 @@
 # alpha 0.1, the large-particle-rich side of the minimum in alpha, where LL
 # contacts should dominate.
 name: validation
-system: {n_particles: 500, mu: 1.0, contact_lever: radius}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius, contact_strain_forcing: contact}
 grid:
   delta: [4]
   alpha: [0.1]

@@ -3,7 +3,7 @@
 # so that the eta_r(alpha) curves and the contact shares of the claims table
 # carry an error bar from two configurations.
 name: validation
-system: {n_particles: 500, mu: 1.0, contact_lever: radius}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius, contact_strain_forcing: contact}
 grid:
   delta: [4]
   alpha: [0.0, 0.1, 0.25, 0.4, 0.5, 0.75, 1.0]

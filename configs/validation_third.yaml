@@ -2,7 +2,7 @@
 # ids): realization 0 at phi 0.55 across the thickening onset (stress 1 and 10)
 # for alpha 0.25 to 1, where the onset stress sigma0(alpha) is read off.
 name: validation
-system: {n_particles: 500, mu: 1.0, contact_lever: radius}
+system: {n_particles: 500, mu: 1.0, contact_lever: radius, contact_strain_forcing: contact}
 grid:
   delta: [4]
   alpha: [0.25, 0.4, 0.5, 0.75, 1.0]

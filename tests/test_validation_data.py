@@ -424,6 +424,32 @@ def test_block_specs_are_parts_of_the_campaign_spec():
         assert ids <= full, path.name
 
 
+# The spec that each shipped folder's job files were run from (README and
+# docs/validation.md give the commands).
+SPEC_OF_FOLDER = {"validation": "validation.yaml", "validation_delta2": "validation_delta2.yaml",
+                  "claim5": "claim5.yaml", "fig2_jamming": "fig2_jamming.yaml", "fig2c": "fig2c.yaml",
+                  "psd_check": "psd_check.yaml", "psd_check_twin": "psd_check_twin.yaml"}
+
+
+def test_every_shipped_job_file_is_a_job_of_its_folders_spec():
+    """Each docs/data/<folder>/jobs/<id>.nc is a job of the spec that folder was run from
+    (same id): from a fresh clone `susp run <spec> --output <folder>` resumes the campaign
+    and --collect rebuilds results.nc from every shipped file.  A default changed since
+    a job ran changes the ids its spec expands to unless the spec pins the old value, as
+    configs/validation*.yaml pin the contact model of their pre-2026-12-21 runs."""
+    from susp_cli.spec import load_spec
+    from susp_cli.sweep.grid import expand
+
+    configs = DATA.parents[1] / "configs"
+    folders = sorted(d.parent.name for d in DATA.glob("*/jobs") if any(d.glob("*.nc")))
+    assert {"validation", "validation_delta2", "claim5"} <= set(folders)
+    for name in folders:
+        assert name in SPEC_OF_FOLDER, f"docs/data/{name}: which spec ran it? add it to SPEC_OF_FOLDER"
+        ids = {j.job_id for j in expand(load_spec(configs / SPEC_OF_FOLDER[name])[0])}
+        files = {f.stem for f in (DATA / name / "jobs").glob("*.nc")}
+        assert files <= ids, f"docs/data/{name}: {sorted(files - ids)[:3]} not jobs of {SPEC_OF_FOLDER[name]}"
+
+
 # ----------------------------------------------------------------- claim 5 campaign
 
 
