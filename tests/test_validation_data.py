@@ -424,6 +424,26 @@ def test_block_specs_are_parts_of_the_campaign_spec():
         assert ids <= full, path.name
 
 
+def test_make_validation_figures_may_replace_every_shipped_figure():
+    """docs/make_validation_figures.sh remakes each figure of docs/validation.md in place;
+    the CLI replaces only files that carry susp's mark (README, "Nothing lost"), so every
+    shipped figure the script writes must carry it, or the script stops on a fresh clone."""
+    import re
+
+    from susp_cli.ownership import written_by_susp
+
+    root = DATA.parents[1]
+    script = (root / "docs" / "make_validation_figures.sh").read_text()
+    folder = re.search(r"^F=(\S+)$", script, re.M).group(1)
+    targets = re.findall(r"(?:-o|--output|--plot) \$F/(\S+\.png)", script)
+    assert len(targets) >= 12
+    for name in targets:
+        path = root / folder / name
+        assert not path.exists() or written_by_susp(path), f"{path}: not marked as susp's; remake it"
+    for path in (root / "docs" / "figures").glob("*.png"):  # docs/figures/make_model_figures.py
+        assert written_by_susp(path), path
+
+
 # The spec that each shipped folder's job files were run from (README and
 # docs/validation.md give the commands).
 SPEC_OF_FOLDER = {"validation": "validation.yaml", "validation_delta2": "validation_delta2.yaml",

@@ -21,6 +21,7 @@ import xarray as xr
 from susp_cli.cli import main
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 from susp_cli.model.packing import YuStandish
+from susp_cli.ownership import figure_metadata
 from susp_cli.plotting.model import addition_figure
 from susp_cli.plotting.results import jamming_points, yu_standish_from_endpoints
 from susp_cli.schema import empty_results
@@ -59,7 +60,8 @@ def run(argv):
 
 
 def save(fig, name):
-    fig.savefig(HERE / name, dpi=DPI, bbox_inches="tight", pil_kwargs={"optimize": True})
+    fig.savefig(HERE / name, dpi=DPI, bbox_inches="tight", pil_kwargs={"optimize": True},
+                metadata=figure_metadata("png"))  # susp's mark: the CLI may replace the file
 
 
 if __name__ == "__main__":
