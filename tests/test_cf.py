@@ -141,7 +141,9 @@ def test_fit_and_predict_outputs_are_cf(model_files, kind):
 def test_a_file_from_before_the_conventions_is_cf_once_written_again(tmp_path):
     """Old files (units like '1 (eta/eta0)', int64, variable-length strings, _FillValue on
     coordinates) load as before and come out CF-valid, names and values unchanged."""
-    old = DATA / "validation" / "results.nc"
+    # docs/data/validation/results.nc as shipped until 2026-12-24 (written 2026-12-14, before
+    # the conventions; the shipped one has since been rebuilt by --resummarize)
+    old = Path(__file__).resolve().parent / "data" / "results_before_conventions.nc"
     before = cf_problems(old)
     assert before["errors"], "the shipped file predates the conventions (else this test tests nothing)"
     with xr.open_dataset(old) as ds:
