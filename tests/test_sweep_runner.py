@@ -119,6 +119,33 @@ def test_rerun_skips_finished_jobs_retries_failed_ones_and_continues_checkpointe
     assert "(from its checkpoint)" in (out / "run.log").read_text()
 
 
+def test_a_submit_to_a_pool_broken_by_a_dead_worker_fails_like_its_jobs_and_does_not_raise(tmp_path):
+    """When a worker dies between the runner's looks, the next submit meets a broken pool:
+    it must hand back a handle that fails as WorkerLost (the runner then restarts the pool
+    and requeues the job), not raise out of the runner; after restart() jobs run again."""
+    from susp_cli.sweep.executors import LocalPoolExecutor, WorkerLost
+    from susp_cli.sweep.runner import _task
+    from susp_cli.sweep.storage import CampaignDir
+
+    spec, _ = make_spec(alpha=(0.0,), stress=(1.0, CRASH_STRESS))
+    campdir = CampaignDir(tmp_path / "out")
+    campdir.create()
+    ok, crash = sorted(expand(spec), key=lambda j: j.stress)
+    ex = LocalPoolExecutor(1, 1, job_fn=FAKE)
+    try:
+        dead = ex.submit(_task(crash, campdir))
+        with pytest.raises(WorkerLost):
+            ex.result(dead)
+        handle = ex.submit(_task(ok, campdir))  # the pool is broken now
+        assert ex.done(handle)
+        with pytest.raises(WorkerLost):
+            ex.result(handle)
+        ex.restart()
+        assert ex.result(ex.submit(_task(ok, campdir)))["ok"]
+    finally:
+        ex.close()
+
+
 def test_failed_and_crashed_jobs_are_recorded_the_others_finish_exit_code_1(tmp_path):
     # One job raises, one kills its worker process; the third must still finish.
     spec, text = make_spec(alpha=(0.0,), stress=(1.0, FAIL_STRESS, CRASH_STRESS))

@@ -29,7 +29,7 @@ import socket
 import time
 import traceback
 import uuid
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from multiprocessing import get_context
@@ -306,7 +306,15 @@ class LocalPoolExecutor(Executor):
         return self.workers
 
     def submit(self, task: JobTask):
-        handle = self._pool.submit(execute_job, task, self.job_fn, None, None)
+        try:
+            handle = self._pool.submit(execute_job, task, self.job_fn, None, None)
+        except BrokenProcessPool as exc:
+            # a worker died since the last look: hand back a handle that fails the same
+            # way as the running jobs' will, so the runner restarts the pool and
+            # requeues this job (never started, so not charged) instead of crashing
+            handle = Future()
+            handle.set_exception(exc)
+            return handle
         self._seen.update(getattr(self._pool, "_processes", None) or {})
         return handle
 
