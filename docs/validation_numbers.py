@@ -346,6 +346,39 @@ def fig2_verdicts(jam: xr.Dataset) -> list[str]:
     return lines
 
 
+#: the window of the fit-window check: the law is fitted through this many densest flowing phi
+FIG2_WINDOW = 3
+WINDOW_HEADER = ("| delta | alpha | branch | phi_J, all flowing phi (n) | phi_J, the 3 densest | "
+                 "densest minus all |")
+
+
+def fig2_window_rows(res: xr.Dataset) -> list[str]:
+    """How much each Fig. 2 jamming point depends on the points far from jamming:
+    ``susp fit`` through all flowing phi against ``susp fit --densest 3``, for every
+    (delta, alpha, branch) fitted through more than three points (pure ends: their
+    pooled fit, once)."""
+    from susp_cli.model.fit import fit_jamming
+
+    full, fits = fit_jamming(res, source="results.nc")
+    _, near = fit_jamming(res, source="results.nc", densest=FIG2_WINDOW)
+    rows = [WINDOW_HEADER, "| --- " * WINDOW_HEADER.count(" | ") + "| --- |"]
+    pure_done = set()
+    for (branch, d, a), bf in fits.items():
+        if not bf.npoints > FIG2_WINDOW:
+            continue
+        if a in (0.0, 1.0):  # one pooled fit, written at every delta's ends
+            if branch in pure_done:
+                continue
+            pure_done.add(branch)
+            d_cell, a_cell = "any", "0 and 1"
+        else:
+            d_cell, a_cell = f"{d:g}", f"{a:g}"
+        nb = near[(branch, d, a)]
+        rows.append(f"| {d_cell} | {a_cell} | phi_J^{branch} | {bf.phi_j:.3f} +- {bf.err:.3f} ({bf.npoints}) | "
+                    f"{nb.phi_j:.3f} +- {nb.err:.3f} | {nb.phi_j - bf.phi_j:+.3f} |")
+    return rows
+
+
 def fig2_n1000() -> None:
     """The Fig. 2 table (configs/fig2_jamming.yaml) and claim 3's numbers from it."""
     folder = DATA / "fig2_jamming"
@@ -358,6 +391,9 @@ def fig2_n1000() -> None:
     for line in fig2_rows(jam, res):
         print(line)
     for line in fig2_verdicts(jam):
+        print(line)
+    print(f"\nfit window (susp fit against susp fit --densest {FIG2_WINDOW}):")
+    for line in fig2_window_rows(res):
         print(line)
     if 4.0 in jam["delta"].values and 0.25 in jam["alpha"].values:
         got = {b: float(jam[f"phi_j{b}"].sel(delta=4.0, alpha=0.25)) for b in ("0", "mu")}

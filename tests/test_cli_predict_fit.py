@@ -122,6 +122,16 @@ def test_fit_then_predict_with_fitted_packing(tmp_path, results_file, capsys):
         assert ds.attrs["packing"] == "fitted" and ds.attrs["jamming_file"] == str(jam)
 
 
+def test_fit_densest_uses_that_many_points_per_branch(tmp_path, results_file, capsys):
+    jam = tmp_path / "jamming.nc"
+    code, stdout, err = run(["fit", results_file, "--densest", 3, "--output", jam], capsys)
+    assert code == 0, err
+    with xr.open_dataset(jam) as ds:
+        assert ds.attrs["fit_points"] == "the 3 densest flowing phi"
+        n = np.concatenate([ds["phi_j0_npoints"].values.ravel(), ds["phi_jmu_npoints"].values.ravel()])
+        assert n.max() == 3 and n.min() >= 2
+
+
 def test_show_of_a_jamming_file_is_fits_table_and_of_a_prediction_names_it(tmp_path, results_file, capsys):
     """`susp show jamming.nc` prints the table `susp fit` printed when it wrote the file
     (it said the file "lacks dimensions phi, stress"); a prediction is named as one."""
@@ -237,7 +247,7 @@ def test_fitted_file_not_covering_the_request(tmp_path, results_file, capsys):
     assert not (tmp_path / "o.nc").exists()
 
 
-@pytest.mark.parametrize("case", ["missing", "not-netcdf", "no-eta", "bad-low-stress", "empty"])
+@pytest.mark.parametrize("case", ["missing", "not-netcdf", "no-eta", "bad-low-stress", "empty", "densest"])
 def test_bad_fit_input(case, tmp_path, results_file, capsys):
     out, png = tmp_path / "jam.nc", tmp_path / "jam.png"
     src = tmp_path / "in.nc"
@@ -255,6 +265,10 @@ def test_bad_fit_input(case, tmp_path, results_file, capsys):
         src = results_file
         extra = ["--low-stress", 3]
         message = "--low-stress = 3: not a stress in the results file (has 0.01, 1, 100)"
+    elif case == "densest":
+        src = results_file
+        extra = ["--densest", 1]
+        message = "--densest = 1: must be an integer >= 2"
     else:
         from susp_cli.schema import empty_results
 

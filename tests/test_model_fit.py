@@ -124,6 +124,40 @@ def test_jammed_points_bound_phi_j_from_above():
     assert bf2.phi_j == pytest.approx(0.63) and bf2.note == "ok" and bf2.jammed_bound == 0.64
 
 
+def test_densest_fits_only_the_points_nearest_jamming():
+    """``densest=K`` fits the K flowing points of largest phi: where the far points
+    follow another law the full fit is pulled off and the window is not; a jammed
+    point is not a flowing one (the window does not count it) but still bounds phi_J."""
+    phi = np.array([0.40, 0.45, 0.50, 0.55, 0.58, 0.60, 0.62, 0.64])
+    eta = (1 - phi / 0.63) ** -2
+    eta[:3] *= 1.6  # far from jamming the law fails (here: eta_r too large)
+    eta[-1] = np.inf
+    near = fit_branch(phi, eta, densest=3)
+    assert near.phi_j == pytest.approx(0.63, abs=1e-12) and near.npoints == 3 and near.jammed_bound == 0.64
+    full = fit_branch(phi, eta)
+    assert full.npoints == 7 and abs(full.phi_j - 0.63) > 5e-3
+    # a window as wide as the flowing points (or wider) is the full fit
+    for k in (7, 20):
+        assert fit_branch(phi, eta, densest=k).phi_j == full.phi_j
+    # the window is by phi, not by order in the arrays
+    order = np.random.default_rng(0).permutation(len(phi))
+    assert fit_branch(phi[order], eta[order], densest=3).phi_j == pytest.approx(0.63, abs=1e-12)
+
+
+def test_fit_jamming_densest_is_recorded_and_refuses_fewer_than_two():
+    ds = synthetic(4, noise=0.0)
+    jam, fits = fit_jamming(ds, densest=3)
+    assert jam.attrs["fit_points"] == "the 3 densest flowing phi"
+    assert fit_jamming(ds)[0].attrs["fit_points"] == "all flowing phi"
+    # noise-free data on the law: the window recovers the same phi_J through fewer points
+    for (branch, d, a), bf in fits.items():
+        if d == 4.0 and a == 0.5:
+            assert bf.npoints == 3
+            assert bf.phi_j == pytest.approx(true_phi_j(branch, d, a), abs=2e-3)
+    with pytest.raises(ValueError, match="densest = 1"):
+        fit_jamming(ds, densest=1)
+
+
 def test_fewer_than_two_flowing_points_is_nan_with_reason():
     ds = synthetic(3, noise=1e-12)
     # leave only one flowing phi at (delta 2, alpha 0) on the high-stress branch

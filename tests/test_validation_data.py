@@ -625,6 +625,16 @@ def test_fig2_table_and_claim3_verdicts_of_the_report(fig2):
     _assert_in_report(rows + vn.fig2_verdicts(jam))
 
 
+def test_fig2_fit_window_rows_of_the_report(fig2):
+    """The report's "fit window" table (each Fig. 2 jamming point through all its flowing phi
+    and through the three densest only, `susp fit --densest 3`) is the script's, row for row."""
+    vn = _validation_numbers()
+    _, res = fig2
+    rows = vn.fig2_window_rows(res)
+    assert len(rows) > 2
+    _assert_in_report(rows)
+
+
 def test_pure_ends_stayed_disordered_and_the_report_lists_them():
     """Monodisperse spheres can order under shear, which would make a pure end flow where
     a disordered one jams and bias the fitted pure jamming points: every shipped pure-end

@@ -15,7 +15,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from susp_cli.commands.options import FLOAT, PATH, table_console
+from susp_cli.commands.options import FLOAT, INTEGER, PATH, table_console
 from susp_cli.errors import InputError
 from susp_cli.model.packing import DEFAULT_PHI_J0, DEFAULT_PHI_JMU
 
@@ -38,6 +38,10 @@ def fit(
         "--high-stress", metavar=FLOAT,
         help="stress of the frictional branch (sigma/sigma0, one of the file's stresses; "
              "default the highest: inf, the exact frictional limit, when the file has it)")] = None,
+    densest: Annotated[Optional[int], typer.Option(
+        "--densest", metavar=INTEGER,
+        help="fit each branch through only its K densest flowing phi (K >= 2; default all): the law "
+             "holds near jamming, so this shows how much phi_J depends on the points far from it")] = None,
 ) -> None:
     """Fit the jamming points phi_J^0 (low stress) and phi_J^mu (high stress) per (delta, alpha)
     (per psd for a campaign over size distributions).
@@ -54,6 +58,8 @@ def fit(
         check_output_path(output, "--output", (".nc",), kind="susp jamming")
     if plot is not None:
         check_output_path(plot, "--plot", FIGURE_SUFFIXES)
+    if densest is not None and densest < 2:
+        raise InputError(f"--densest = {densest}: must be an integer >= 2 (a line needs two points)")
     for name, v in (("--low-stress", low_stress), ("--high-stress", high_stress)):
         if v is not None and (math.isnan(v) or v < 0):
             raise InputError(f"{name} = {v}: must be in [0, inf] and one of the results file's stresses")
@@ -64,7 +70,8 @@ def fit(
     if plot is not None and comp == ("psd",):
         raise InputError(f"--plot: not for {results}, a campaign over PSDs (the figure is phi_J against alpha per "
                          "delta); the table and --output give phi_J per psd, `susp plot --kind eta-phi` the data")
-    jam, fits = fit_jamming(ds, low_stress=low_stress, high_stress=high_stress, source=str(results))
+    jam, fits = fit_jamming(ds, low_stress=low_stress, high_stress=high_stress, source=str(results),
+                            densest=densest)
     # the reference of the paper's Fig. 2: Yu-Standish from the fitted pure ends (the
     # monodisperse defaults where neither end is fitted), in the table and in jamming.nc
     jam = add_yu_standish(jam, "1991", fallback=(DEFAULT_PHI_J0, DEFAULT_PHI_JMU))

@@ -12,7 +12,8 @@ the layout from ``schema.composition_dims``):
    realization jammed (eta_r = inf or status "jammed") has an infinite mean:
    it is a jammed point.  Failed and missing points (NaN) are left out;
 3. fit ``eta_r = (1 - phi/phi_J)^-2`` by weighted least squares of the line
-   ``eta_r^-1/2 = a + b phi`` through the flowing points; phi_J = -a/b is
+   ``eta_r^-1/2 = a + b phi`` through the flowing points (or only the K
+   densest of them: ``susp fit --densest K``); phi_J = -a/b is
    where the line reaches zero, its standard error follows from the
    covariance of (a, b).  Weights are 1/var(eta_r^-1/2), propagated from the
    standard error of the realization mean (the larger of the spread between
@@ -82,18 +83,32 @@ def wls_line(x, y, sigma=None) -> tuple[np.ndarray, np.ndarray]:
     return coef, cov
 
 
-def fit_branch(phi, eta_mean, eta_sem=None) -> BranchFit:
+def fit_points(phi, eta_mean, densest: int | None = None) -> np.ndarray:
+    """Mask of the points a branch fit uses: the flowing ones (finite eta_r > 0),
+    or only the ``densest`` of them with the largest phi."""
+    phi = np.asarray(phi, dtype=float)
+    eta = np.asarray(eta_mean, dtype=float)
+    flowing = np.isfinite(eta) & (eta > 0) & np.isfinite(phi)
+    if densest is not None and flowing.sum() > densest:
+        flowing &= phi >= np.sort(phi[flowing])[-densest]
+    return flowing
+
+
+def fit_branch(phi, eta_mean, eta_sem=None, densest: int | None = None) -> BranchFit:
     """Fit ``eta_r = (1 - phi/phi_J)^-2`` to one branch.
 
     ``phi`` [1]; ``eta_mean`` [1] realization means (inf: jammed, NaN: no
-    data); ``eta_sem`` [1] their standard errors (NaN or None: unknown).
+    data); ``eta_sem`` [1] their standard errors (NaN or None: unknown);
+    ``densest``: fit only the ``densest`` flowing points of largest phi (None:
+    all of them).  The law holds near jamming; far from it eta_r^-1/2 bends,
+    so comparing the two says how much phi_J depends on the fit's window.
     """
     phi = np.asarray(phi, dtype=float)
     eta = np.asarray(eta_mean, dtype=float)
     sem = np.full_like(eta, np.nan) if eta_sem is None else np.asarray(eta_sem, dtype=float)
     jammed = np.isposinf(eta)
     jammed_bound = float(phi[jammed].min()) if jammed.any() else math.inf
-    flowing = np.isfinite(eta) & (eta > 0) & np.isfinite(phi)
+    flowing = fit_points(phi, eta, densest)
     n = int(flowing.sum())
     if n < 2:
         return BranchFit(math.nan, math.nan, n, jammed_bound,
@@ -186,7 +201,7 @@ def branch_kind(stress: float, limit: str) -> str:
 
 
 def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: float | None = None,
-                source: str = "results file") -> tuple[xr.Dataset, dict]:
+                source: str = "results file", densest: int | None = None) -> tuple[xr.Dataset, dict]:
     """phi_J^0 and phi_J^mu per (delta, alpha) of a results dataset.
 
     Returns the jamming dataset (``schema.empty_jamming`` plus
@@ -196,7 +211,12 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
     ``low_stress``/``high_stress`` [sigma0]: branches to use (default the
     lowest/highest stress in the data: the exact limits 0 and inf when the
     file has them; the attributes ``low_branch``/``high_branch`` say which).
+    ``densest``: fit each branch through its ``densest`` flowing phi of
+    largest phi only (:func:`fit_branch`; None: all flowing points; the
+    attribute ``fit_points`` says which).
     """
+    if densest is not None and densest < 2:
+        raise ValueError(f"densest = {densest}: must be an integer >= 2 (a line needs two points)")
     check_results(ds, source=source)
     stresses = np.asarray(ds["stress"].values, dtype=float)
     if len(stresses) == 0:
@@ -220,6 +240,7 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
         "low_branch": branch_kind(s_lo, "frictionless"),
         "high_branch": branch_kind(s_hi, "frictional"),
         "stress_unit": "sigma0 = F0/(6 pi a_S^2)",
+        "fit_points": "all flowing phi" if densest is None else f"the {densest} densest flowing phi",
         "susp_version": __version__,
     })
     shape = tuple(out.sizes[c] for c in comp)
@@ -247,7 +268,8 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
         alpha_index = comp.index("alpha") if "alpha" in comp else None
         for ij in np.ndindex(*shape):
             is_pure = pure is not None and float(out["alpha"].values[ij[alpha_index]]) in (0.0, 1.0)
-            bf = fit_branch(phi, pure[0], pure[1]) if is_pure else fit_branch(phi, m[ij], e[ij])
+            bf = (fit_branch(phi, pure[0], pure[1], densest) if is_pure
+                  else fit_branch(phi, m[ij], e[ij], densest))
             where = tuple(out[c].values[k] for c, k in zip(comp, ij))
             fits[(branch, *(v if isinstance(v, str) else float(v) for v in where))] = bf
             out[key].values[ij] = bf.phi_j
@@ -258,7 +280,7 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
             bounds[branch][ij] = bf.jammed_bound
             if fv_all is not None:
                 fv = fv_all[ij]
-                used = np.isfinite(m[ij]) & np.isfinite(fv)
+                used = fit_points(phi, m[ij], densest) & np.isfinite(fv)
                 if used.any():
                     fric_used[branch][ij] = float(np.mean(fv[used]))
                 if branch == "0" and np.isfinite(bf.phi_j) and fric_used[branch][ij] > LOW_BRANCH_MAX_FRICTIONAL:
