@@ -11,16 +11,16 @@ name: psd-check-twin
 system:
   n_particles: 1000
 
+# Two grid lines, run in this order (execution.order: grid) so that the pairs
+# with the PSD's finished runs come first: phi 0.55, then 0.58; the cheap
+# frictionless limit before the frictional ones.  The same 12 jobs as one grid.
 grid:
-  delta: [1.8414]
-  alpha: [0.2877]
-  phi: [0.55, 0.58]
-  stress: [0, 100, .inf]
-  realizations: 2
+  - {delta: [1.8414], alpha: [0.2877], phi: [0.55], stress: [0, .inf, 100], realizations: 2}
+  - {delta: [1.8414], alpha: [0.2877], phi: [0.58], stress: [0, .inf, 100], realizations: 2}
 
 run:
   strain: 6
   transient_strain: 2
   seed: 1
 # one numba thread per job, as the other campaigns here run beside each other on two cores
-execution: {workers: 2, threads_per_worker: 1}
+execution: {workers: 2, threads_per_worker: 1, order: grid}
