@@ -298,6 +298,51 @@ def test_jamming_points_errorbars_gaps_and_model_curves():
     assert all(ln.get_linestyle() == "--" for ln in models)
 
 
+def test_jamming_points_draw_pooled_pure_ends_once_and_join_only_fitted_mixtures():
+    """At an exact limit `susp fit` pools the pure ends over every delta (attribute
+    phi_j*_monodisperse): the figure draws that one fit once, a delta with no mixture
+    fitted gets no line of its own (two ends joined straight would read as a measured
+    phi_J(alpha)) but still its legend entry, and a panel whose model took its pure
+    values from elsewhere says so."""
+    from susp_cli.plotting.results import POOLED_GID
+
+    jam = make_jamming()
+    a = jam["alpha"].values
+    for var in ("phi_j0", "phi_jmu"):
+        for d in (2.0, 4.0):
+            jam[var].loc[dict(delta=d, alpha=0.0)] = jam[var].loc[dict(delta=d, alpha=1.0)] = 0.65
+    jam.attrs["phi_j0_monodisperse"] = "pooled"
+    jam["phi_j0"].loc[dict(delta=2.0)] = np.where((a > 0) & (a < 1), np.nan, 0.65)  # delta 2: ends only
+    jam["phi_jmu"].loc[dict(alpha=[0.0, 1.0])] = np.nan  # no pure end on the frictional branch
+
+    def ys(delta, alpha):
+        return 0.65 + 0 * alpha, 0.58 + 0 * alpha
+
+    fig = jamming_points(jam, ys=ys)
+    ax0, ax1 = fig.axes
+    b0 = errorbars(ax0)
+    assert "$\\Delta = 2$" not in b0  # nothing of delta 2's own on the frictionless panel
+    x, _, _ = b0["$\\Delta = 4$"]
+    np.testing.assert_array_equal(x, a)  # delta 4's line runs through its mixtures to the ends
+    pooled = [c for c in ax0.containers if isinstance(c, ErrorbarContainer) and c.lines[0].get_gid() == POOLED_GID]
+    assert len(pooled) == 1
+    np.testing.assert_array_equal(pooled[0].lines[0].get_xdata(), [0.0, 1.0])
+    assert not [c for c in ax1.containers if isinstance(c, ErrorbarContainer) and c.lines[0].get_gid() == POOLED_GID]
+    # the legend names both deltas, the pooled ends, and which panel's model has unfitted ends
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "$\\Delta = 2$" in labels and "$\\Delta = 4$" in labels
+    assert any("pooled" in lab for lab in labels)
+    assert [lab for lab in labels if "not fitted" in lab] == ["(b) model's pure ends: $\\phi_J^\\mu$ = 0.58, not fitted"]
+    # delta 2 on the frictional panel has mixtures: its line is drawn there
+    assert errorbars(ax1)["$\\Delta = 2$"][0].size == 3
+    # per-delta pure ends (a finite-stress branch, nothing pooled) with no mixture: markers, no line
+    own = make_jamming()
+    own["phi_j0"].loc[dict(delta=2.0, alpha=[0.25, 0.5, 0.75])] = np.nan
+    line = {c.get_label(): c.lines[0] for c in jamming_points(own, ys=ys).axes[0].containers
+            if isinstance(c, ErrorbarContainer)}
+    assert line["$\\Delta = 2$"].get_linestyle() == "None" and line["$\\Delta = 4$"].get_linestyle() == "-"
+
+
 def test_default_yu_standish_uses_the_fitted_pure_values():
     jam = make_jamming()
     ys = yu_standish_from_endpoints(jam)

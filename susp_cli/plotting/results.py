@@ -55,6 +55,7 @@ STRESS_LABEL, ETA_LABEL, ALPHA_LABEL = LABELS["stress"], LABELS["eta_r"], LABELS
 JAMMED_GID = "jammed"
 #: gid of the open circles over the jamming points that `susp fit` flagged.
 FLAGGED_GID = "flagged"
+POOLED_GID = "pooled-pure-ends"  # the one pooled fit of the pure ends at an exact limit
 JAMMED_Y = 0.965  # axes fraction of the jammed markers: just under the top edge
 JAMMED_STEP = 0.045  # axes fraction between jammed markers of several series at one x
 PAIRS = (("LL", "#0072B2", "s"), ("LS", "#009E73", "o"), ("SS", "#E69F00", "D"))
@@ -512,7 +513,9 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     jammed.  ``delta`` restricts the plot to one size ratio.  Fits that
     ``susp fit`` flagged (``phi_j*_note`` other than "ok") get an open
     circle; each panel's title names the stress branch of the fit
-    (``phi_j*_stress``).  ``susp fit --plot`` and ``susp plot --kind
+    (``phi_j*_stress``).  Pure ends that ``susp fit`` pooled over every delta
+    (attribute ``phi_j*_monodisperse``) are drawn once, as dark squares; a
+    solid line joins a delta's fits only where a mixture was fitted.  ``susp fit --plot`` and ``susp plot --kind
     jamming`` both draw this figure.
     """
     for need in ("delta", "alpha"):
@@ -536,16 +539,26 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     drawn = flagged_any = False
     for j, (d, c) in enumerate(zip(deltas, colors)):
         model = ys(float(d), fine)
+        if j == 0:
+            model_end = [float(np.asarray(m, dtype=float)[0]) for m in model]  # at alpha = fine[0] = 0
         for k, (ax, var) in enumerate(zip(axes, ("phi_j0", "phi_jmu"))):
             y = np.asarray(jam[var].sel(delta=d).values, dtype=float)
             e_name = f"{var}_err"
             e = (np.asarray(jam[e_name].sel(delta=d).values, dtype=float) if e_name in jam
                  else np.full_like(y, np.nan))
             ok = np.isfinite(y)
+            mixture = ok & (alpha > 0) & (alpha < 1)
+            # pure ends pooled over every delta (`susp fit` at an exact limit) are one fit,
+            # drawn once below; a delta with no mixture fitted has nothing of its own here
+            if f"{var}_monodisperse" in jam.attrs and not mixture.any():
+                ok = np.zeros_like(ok)
             if ok.any():
                 drawn = True
+                # the solid line runs through alpha only where a mixture was fitted: two pure
+                # ends joined straight would read as a measured phi_J(alpha)
                 ax.errorbar(alpha[ok], y[ok], yerr=np.where(np.isfinite(e[ok]), e[ok], 0.0), color=c,
-                            marker="o", capsize=2, elinewidth=0.8, label=value_label("delta", d), zorder=3)
+                            marker="o", capsize=2, elinewidth=0.8, label=value_label("delta", d), zorder=3,
+                            ls="-" if mixture.any() else "")
                 if f"{var}_note" in jam:
                     # fits that `susp fit` flagged (clipped to a jammed point, partly frictional branch...)
                     flagged = ok & (np.asarray(jam[f"{var}_note"].sel(delta=d).values).astype(str) != "ok")
@@ -563,6 +576,27 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
                     _overlay_sampled(ax, results, float(results["delta"].values[hit[0]]),
                                      float(stresses.min() if k == 0 else stresses.max()), c,
                                      shift=0.012 * (j - 0.5 * (len(deltas) - 1)))
+    unfitted_ends = []  # legend notes: panels whose model took its pure values from elsewhere
+    for k, (var, tag) in enumerate(zip(("phi_j0", "phi_jmu"), ("a", "b"))):
+        ends = np.isclose(alpha, 0.0) | np.isclose(alpha, 1.0)
+        fitted_ends = np.isfinite(np.asarray(jam[var].sel(delta=deltas).values, dtype=float)[..., ends])
+        if not fitted_ends.any() and np.isfinite(model_end[k]):
+            # then not this campaign's value (e.g. `susp fit`'s monodisperse default)
+            unfitted_ends.append(f"({tag}) model's pure ends: ${SYMBOLS[var]}$ = {model_end[k]:.2f}, not fitted")
+    pooled_any = False
+    for ax, var in zip(axes, ("phi_j0", "phi_jmu")):
+        if f"{var}_monodisperse" not in jam.attrs:
+            continue
+        ends = [a for a in (0.0, 1.0) if np.isclose(alpha, a).any()]
+        at = [int(np.argmin(np.abs(alpha - a))) for a in ends]
+        y = np.asarray(jam[var].sel(delta=deltas[0]).values, dtype=float)[at]
+        e = (np.asarray(jam[f"{var}_err"].sel(delta=deltas[0]).values, dtype=float)[at] if f"{var}_err" in jam
+             else np.full(len(at), np.nan))
+        ok = np.isfinite(y)
+        if ok.any():
+            drawn = pooled_any = True
+            ax.errorbar(np.asarray(ends)[ok], y[ok], yerr=np.where(np.isfinite(e[ok]), e[ok], 0.0), color="0.15",
+                        ls="", marker="s", ms=4, capsize=2, elinewidth=0.8, gid=POOLED_GID, zorder=5)
     if not drawn:
         raise InputError("jamming dataset: no finite phi_j0 or phi_jmu to plot")
     for ax, var, tag in zip(axes, ("phi_j0", "phi_jmu"), ("(a) frictionless", "(b) frictional")):
@@ -576,13 +610,21 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
             title += f", {value_label('stress', branch[0])}"
         ax.set_title(title, loc="left")
     # one legend for both panels, below them
-    by_label = {}
+    drawn_as = {}
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels()):
-            by_label.setdefault(lab, h)
-    handles, labels = list(by_label.values()), list(by_label)
+            drawn_as.setdefault(lab, h)
+    # every delta in order, also one drawn only as its model curve (no mixture fitted yet)
+    labels = [value_label("delta", d) for d in deltas]
+    handles = [drawn_as.get(lab, Line2D([], [], color=c, marker="o", ms=3.5)) for lab, c in zip(labels, colors)]
     handles += [Line2D([], [], color="0.3", marker="o", ms=3.5), Line2D([], [], color="0.3", ls="--", lw=1.0)]
     labels += ["simulation (fit, ± s.e.)", f"{ys_label} model"]
+    if pooled_any:
+        handles.append(Line2D([], [], ls="", marker="s", ms=4, color="0.15"))
+        labels.append("pure ends: one fit, runs pooled over delta")
+    for note in unfitted_ends:
+        handles.append(Line2D([], [], ls="", marker=""))
+        labels.append(note)
     if flagged_any:
         handles.append(Line2D([], [], ls="", marker="o", ms=6.5, mfc="white", mec="0.3", mew=1.2))
         labels.append("flagged fit (see phi_j*_note)")
