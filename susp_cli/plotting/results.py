@@ -515,8 +515,8 @@ def jamming_points(jam: xr.Dataset, *, ys: YS | None = None, results: xr.Dataset
     circle; each panel's title names the stress branch of the fit
     (``phi_j*_stress``).  Pure ends that ``susp fit`` pooled over every delta
     (attribute ``phi_j*_monodisperse``) are drawn once, as dark squares; a
-    solid line joins a delta's fits only where a mixture was fitted.  ``susp fit --plot`` and ``susp plot --kind
-    jamming`` both draw this figure.
+    solid line joins a delta's fits only where a mixture was fitted.  ``susp
+    fit --plot`` and ``susp plot --kind jamming`` both draw this figure.
     """
     for need in ("delta", "alpha"):
         if need not in jam.dims:
