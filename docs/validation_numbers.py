@@ -187,6 +187,7 @@ def main() -> None:
     claim5_n1000()
     fig2_n1000()
     pure_end_order()
+    fig2_stationarity()
 
 
 def claim5_n1000() -> None:
@@ -402,7 +403,7 @@ def fig2_n1000() -> None:
 
 
 ORDER_HEADER = ("| campaign | N | alpha | phi | stress | seed | status | strain reached | Q6 | "
-                "crystal-like share | bonds per particle |")
+                "crystal-like share | bonds per particle | layer order y (spacing) | layer order z |")
 #: a final configuration with more crystal-like particles than this is flagged (a
 #: disordered packing has none to a few per thousand; tests/test_validation_data.py)
 CRYSTAL_SHARE_LIMIT = 0.05
@@ -427,13 +428,114 @@ def order_rows() -> list[tuple[str, float]]:
                 par = json.loads(ds.attrs["params_json"])
                 bo = bond_order(ds["final_pos"].values, radius, float(ds.attrs["box_length"]),
                                 float(ds.attrs["final_le_offset"]))
+                ly, lz = species_layering(ds, radius > 0)
                 line = (f"| {folder.name} | {par['n_particles']} | {par['alpha']:g} | {par['phi']:g} | "
                         f"{par['stress']:g} | {par['seed']} | {ds.attrs['status']} | "
                         f"{float(ds['strain_reached']):.3g} | {bo.q_global:.3f} | {bo.crystal_fraction:.3f} | "
-                        f"{bo.bonds_per_particle:.1f} |")
+                        f"{bo.bonds_per_particle:.1f} | {ly.order:.3f} ({ly.spacing:.2f}) | {lz.order:.3f} |")
                 found.append(((par["alpha"], par["phi"], par["stress"], par["seed"]), line, bo.crystal_fraction))
         rows += [(line, share) for _, line, share in sorted(found)]
     return rows
+
+
+def species_layering(ds: xr.Dataset, sel: np.ndarray):
+    """Layer order (susp_cli.sim.structure.layering) of the final centres ``sel`` of a job
+    file along the gradient y and the vorticity z, over spacings down to their radius."""
+    from susp_cli.sim.structure import layering
+
+    pos = ds["final_pos"].values[sel]
+    L = float(ds.attrs["box_length"])
+    a = float(ds["radius"].values[sel].min())
+    return layering(pos, L, 1, min_spacing=a), layering(pos, L, 2, min_spacing=a)
+
+
+STATIONARITY_HEADER = ("| delta | alpha | phi | stress | seed | eta_r, strain 2-4 | eta_r, strain 4-6 | "
+                       "late / early | large: layer order y (spacing) | large: z | small: y | small: z |")
+#: large spheres whose final layer order along y is above this are counted as layered
+#: (45 random centres give about 0.05; a 4-layer stack in the N = 1000 box 0.4 to 0.9)
+LAYERED_LIMIT = 0.3
+
+
+def stationarity_rows(folder: Path) -> tuple[list[str], list[tuple[float, float, float]]]:
+    """Per flowing job of ``folder``: eta_r over the two halves of its steady state
+    (susp_cli.sim.observables.steady_halves) and the layering of each species'
+    final centres.  Returns the markdown rows and (stress, late/early, large
+    layer order y) per job."""
+    from susp_cli.sim.observables import steady_halves
+
+    found = []
+    for job in sorted((folder / "jobs").glob("*.nc")):
+        with xr.open_dataset(job) as ds:
+            if ds.attrs.get("status") != "ok" or "final_pos" not in ds or "ts_eta_r" not in ds:
+                continue
+            par = json.loads(ds.attrs["params_json"])
+            early, late = steady_halves(ds["ts_strain"].values, ds["ts_eta_r"].values, par["transient_strain"])
+            radius = ds["radius"].values
+            big = radius == radius.max()
+            ly, lz = species_layering(ds, big)
+            if radius.max() != radius.min():
+                sy, sz = species_layering(ds, ~big)
+                small = f"{sy.order:.3f} | {sz.order:.3f}"
+            else:
+                small = "- | -"
+            line = (f"| {par['delta']:g} | {par['alpha']:g} | {par['phi']:g} | {par['stress']:g} | {par['seed']} | "
+                    f"{early:.1f} | {late:.1f} | {late / early:.2f} | {ly.order:.3f} ({ly.spacing:.2f}) | "
+                    f"{lz.order:.3f} | {small} |")
+            found.append(((par["stress"], par["delta"], par["alpha"], par["phi"], par["seed"]), line,
+                          dict(stress=float(par["stress"]), delta=float(par["delta"]), alpha=float(par["alpha"]),
+                               phi=float(par["phi"]), early=early, late=late, layer=ly.order)))
+    found.sort(key=lambda f: f[0])
+    return [line for _, line, _ in found], [v for _, _, v in found]
+
+
+def stationarity_verdicts(values: list[dict]) -> list[str]:
+    """Per exact-limit branch: how the runs' eta_r moved between the halves of their
+    steady state and how many ended with layered large spheres; then, per mixture
+    line with three or more phi, phi_J fitted (susp_cli.model.fit.fit_branch, the
+    realizations' mean per phi, unweighted) through each half alone."""
+    from susp_cli.model.fit import fit_branch
+
+    lines = []
+    for stress, name in ((0.0, "frictionless (stress 0)"), (math.inf, "frictional (stress inf)")):
+        sub = [v for v in values if v["stress"] == stress]
+        if not sub:
+            continue
+        ratios = np.array([v["late"] / v["early"] for v in sub])
+        mixtures = [v for v in sub if v["alpha"] not in (0.0, 1.0)]
+        layered = sum(v["layer"] > LAYERED_LIMIT for v in mixtures)
+        lines.append(f"{name}: {len(sub)} runs, late / early median {np.median(ratios):.2f} "
+                     f"(range {ratios.min():.2f} to {ratios.max():.2f}), {int((ratios < 1).sum())} below 1; "
+                     f"large spheres layered along y (order > {LAYERED_LIMIT:g}) in {layered} of "
+                     f"{len(mixtures)} mixture runs")
+    for key in sorted({(v["stress"], v["delta"], v["alpha"]) for v in values}):
+        sub = [v for v in values if (v["stress"], v["delta"], v["alpha"]) == key]
+        phis = sorted({v["phi"] for v in sub})
+        if len(phis) < 3 or key[2] in (0.0, 1.0):
+            continue
+        fits = []
+        for half in ("early", "late"):
+            eta = [np.mean([v[half] for v in sub if v["phi"] == p]) for p in phis]
+            fits.append(fit_branch(np.array(phis), np.array(eta)).phi_j)
+        branch = "phi_J^0" if key[0] == 0 else "phi_J^mu"
+        lines.append(f"delta {key[1]:g}, alpha {key[2]:g}, {branch} through strain 2-4 alone {fits[0]:.3f}, "
+                     f"through strain 4-6 alone {fits[1]:.3f} ({len(phis)} phi)")
+    return lines
+
+
+def fig2_stationarity() -> None:
+    """Do Fig. 2's runs reach a steady state, and do they layer?"""
+    folder = DATA / "fig2_jamming"
+    print("\n## stationarity and layering of Fig. 2's runs (docs/data/fig2_jamming; final configurations)")
+    if not (folder / "jobs").is_dir():
+        print("no job files yet")
+        return
+    rows, values = stationarity_rows(folder)
+    print(STATIONARITY_HEADER)
+    print("| --- " * STATIONARITY_HEADER.count(" | ") + "| --- |")
+    for line in rows:
+        print(line)
+    for line in stationarity_verdicts(values):
+        print(line)
 
 
 def pure_end_order() -> None:

@@ -319,3 +319,25 @@ def test_eta_r_std_says_it_is_the_spread_of_the_samples():
     units, long_name = summary_vars()["eta_r_std"]
     assert "instantaneous eta_r in" not in long_name
     assert "samples" in long_name and "output_interval" in long_name
+
+
+def test_steady_halves_splits_the_steady_state_and_weights_by_strain():
+    """The two halves of the steady state (samples starting at or past the transient,
+    split halfway to the end): a constant series gives the same value twice, a
+    linear drift the means of its two halves, and a sample's weight is its strain."""
+    from susp_cli.sim.observables import steady_halves
+
+    strain_end = np.round(np.arange(0.05, 6.0001, 0.05), 10)
+    assert steady_halves(strain_end, np.full(strain_end.size, 7.0), 2.0) == (7.0, 7.0)
+    start = np.concatenate([[0.0], strain_end[:-1]])
+    drift = 100.0 - 10.0 * start  # falls by 10 per unit strain
+    first, second = steady_halves(strain_end, drift, 2.0)
+    assert first == pytest.approx(100 - 10 * np.mean(start[(start >= 2) & (start < 4)]), rel=1e-12)
+    assert second == pytest.approx(100 - 10 * np.mean(start[start >= 4]), rel=1e-12)
+    assert first - second == pytest.approx(20.0, rel=1e-9)
+    # unequal samples: the long one counts by its strain, not once
+    ends = np.array([1.0, 2.0, 3.0, 3.5, 4.0, 6.0])
+    vals = np.array([0.0, 0.0, 1.0, 2.0, 3.0, 10.0])
+    first, second = steady_halves(ends, vals, 2.0)
+    assert first == pytest.approx((1.0 * 1 + 2.0 * 0.5 + 3.0 * 0.5) / 2.0)  # samples starting at 2, 3, 3.5
+    assert second == 10.0  # the sample from 4 to 6

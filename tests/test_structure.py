@@ -88,3 +88,54 @@ def test_bad_arguments_are_refused():
         bond_order(pos, np.ones(4), 10.0, cutoff=1.0)
     with pytest.raises(ValueError):
         bond_order(pos, np.ones(4), 10.0, l=5)
+
+
+# ----------------------------------------------------------------- layering
+
+
+def test_layering_of_planes_is_one_at_their_spacing_and_random_centres_are_near_zero():
+    """Centres on planes y = k L/m give layer order 1 at spacing L/m (and not along z, where
+    they are spread at random); uniform random centres give about ln(M)/n."""
+    from susp_cli.sim.structure import layering
+
+    rng = np.random.default_rng(3)
+    L, n, planes = 30.0, 600, 6
+    pos = rng.uniform(0, L, (n, 3))
+    pos[:, 1] = (rng.integers(0, planes, n) + 0.5) * L / planes
+    lay = layering(pos, L, 1, min_spacing=2.0)
+    assert lay.order == pytest.approx(1.0, abs=1e-12) and lay.spacing == pytest.approx(L / planes)
+    across = layering(pos, L, 2, min_spacing=2.0)
+    M = int(L / 2.0)
+    assert across.order < 6 * np.log(M) / n
+    # blurred planes: the order falls as exp(-(2 pi s / spacing)^2) for a Gaussian spread s
+    s = 0.5
+    blurred = pos.copy()
+    blurred[:, 1] += rng.normal(0, s, n)
+    expected = np.exp(-(2 * np.pi * s / (L / planes)) ** 2)
+    assert layering(blurred, L, 1, min_spacing=2.0).order == pytest.approx(expected, abs=0.08)
+
+
+@settings(max_examples=25, deadline=None)
+@given(shift=st.floats(-100, 100), axis_shift=st.integers(0, 2), seed=st.integers(0, 10_000))
+def test_layering_is_unchanged_by_translations(shift, axis_shift, seed):
+    """A shift of every centre along any axis (the x shift of a Lees-Edwards image
+    included) changes only the phases: the layer order is the same, to round-off."""
+    from susp_cli.sim.structure import layering
+
+    rng = np.random.default_rng(seed)
+    L = 20.0
+    pos = rng.uniform(0, L, (200, 3))
+    pos[:100, 1] = np.round(pos[:100, 1] / 4.0) * 4.0  # half of them in planes 4 apart
+    moved = pos.copy()
+    moved[:, axis_shift] = np.mod(moved[:, axis_shift] + shift, L)
+    a, b = layering(pos, L, 1, min_spacing=1.0), layering(moved, L, 1, min_spacing=1.0)
+    assert b.order == pytest.approx(a.order, rel=1e-9, abs=1e-12) and b.spacing == a.spacing
+
+
+def test_layering_refuses_bad_input():
+    from susp_cli.sim.structure import layering
+
+    with pytest.raises(ValueError, match="min_spacing"):
+        layering(np.zeros((3, 3)), 10.0, 1, min_spacing=0.0)
+    with pytest.raises(ValueError, match="pos"):
+        layering(np.zeros((3, 2)), 10.0, 1, min_spacing=1.0)

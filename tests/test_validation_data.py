@@ -625,6 +625,17 @@ def test_fig2_table_and_claim3_verdicts_of_the_report(fig2):
     _assert_in_report(rows + vn.fig2_verdicts(jam))
 
 
+def test_fig2_stationarity_and_layering_rows_of_the_report(fig2):
+    """The report's table of eta_r over the two halves of each Fig. 2 run's steady state
+    and the layering of its final configuration, with the per-branch summary lines and
+    phi_J through each half alone, is the script's, line for line: a new run that drifts
+    or layers changes it until the text is updated."""
+    vn = _validation_numbers()
+    rows, values = vn.stationarity_rows(FIG2_RESULTS.parent)
+    assert len(rows) == len(values) > 0
+    _assert_in_report(rows + vn.stationarity_verdicts(values))
+
+
 def test_fig2_fit_window_rows_of_the_report(fig2):
     """The report's "fit window" table (each Fig. 2 jamming point through all its flowing phi
     and through the three densest only, `susp fit --densest 3`) is the script's, row for row."""

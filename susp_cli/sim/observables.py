@@ -203,6 +203,23 @@ def steady_samples(strain_end: np.ndarray, transient_strain: float) -> np.ndarra
     return start >= transient_strain - 1e-9
 
 
+def steady_halves(strain_end: np.ndarray, values: np.ndarray, transient_strain: float) -> tuple[float, float]:
+    """Strain-weighted means of a sample series over the first and the second half
+    of the steady state (:func:`steady_samples`; split at the strain halfway from
+    ``transient_strain`` to the last sample's end).  Their ratio is a stationarity
+    check: about 1 within the noise in a steady state, steadily below or above 1
+    where the run still drifts (structure still evolving, such as layering)."""
+    strain_end = np.asarray(strain_end, float)
+    values = np.asarray(values, float)
+    dg = np.diff(np.concatenate([[0.0], strain_end]))
+    steady = steady_samples(strain_end, transient_strain)
+    late = steady_samples(strain_end, 0.5 * (transient_strain + strain_end[-1]))
+    out = []
+    for sel in (steady & ~late, late):
+        out.append(float(np.sum(values[sel] * dg[sel]) / np.sum(dg[sel])) if sel.any() else math.nan)
+    return out[0], out[1]
+
+
 def _frictional_fraction(c: SteadyState) -> float:
     # per sample nfric/ncon; weighted by contacts x time
     classes = [k for k, _ in SCHEMES[scheme_of(c.state)]]

@@ -23,6 +23,14 @@ configurations stored in the job files.
   spheres by Auer & Frenkel 2004).  A few percent in a disordered packing,
   about 1 in a crystal.
 
+* ``layering``: shear also stacks spheres in layers normal to the gradient
+  direction y (sliding layers), which need not show in Q_6 or the crystal
+  share.  The layer order of a set of centres is
+  max_m |<exp(2 pi i m y_j / L)>|^2 over the harmonics m of the box with a
+  spacing L/m above ``min_spacing``: 1 for planes spaced L/m, about ln(M)/n
+  for n random centres and M harmonics.  Taken along the vorticity z as
+  well, it tells shear-induced layers (y only) from chance (both alike).
+
 Lengths in a_S (any unit, the same for positions, radii and box).  Spherical
 harmonics from SciPy (``scipy.special.sph_harm_y``).
 """
@@ -107,3 +115,29 @@ def bond_order(pos, radius, box_length: float, le_offset: float = 0.0, *, l: int
     np.add.at(links, pi[agree], 1.0)
     np.add.at(links, pj[agree], 1.0)
     return BondOrder(q_global, float(np.mean(links >= min_connections)), float(nb.mean()))
+
+
+class Layering(NamedTuple):
+    """Layer order of a set of centres along one axis."""
+
+    order: float    # max_m |<exp(2 pi i m x_j / L)>|^2 [1]: 1 for planes, ~ln(M)/n at random
+    spacing: float  # L/m of the harmonic that gives it [a_S]
+
+
+def layering(pos, box_length: float, axis: int = 1, *, min_spacing: float) -> Layering:
+    """Layer order of the centres ``pos`` (n, 3) [a_S] along ``axis`` (1: the
+    gradient direction y, 2: the vorticity z) in a periodic box of side
+    ``box_length`` [a_S], over the harmonics m = 1 .. L/``min_spacing``
+    [a_S] (module docstring).  Shifts along any axis and the Lees-Edwards
+    offset (an x shift) leave it unchanged.
+    """
+    pos = np.asarray(pos, dtype=float)
+    if pos.ndim != 2 or pos.shape[1] != 3 or pos.shape[0] < 1:
+        raise ValueError("layering: pos must be (n, 3) with n >= 1")
+    if not (0 < min_spacing <= box_length):
+        raise ValueError("layering: min_spacing must be in (0, box_length]")
+    m = np.arange(1, int(box_length / min_spacing) + 1)
+    phase = np.exp(2j * np.pi * np.outer(m, pos[:, axis]) / box_length)  # (M, n)
+    power = np.abs(phase.mean(axis=1)) ** 2
+    best = int(np.argmax(power))
+    return Layering(float(power[best]), float(box_length / m[best]))
