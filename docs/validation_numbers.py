@@ -441,12 +441,10 @@ def order_rows() -> list[tuple[str, float]]:
 def species_layering(ds: xr.Dataset, sel: np.ndarray):
     """Layer order (susp_cli.sim.structure.layering) of the final centres ``sel`` of a job
     file along the gradient y and the vorticity z, over spacings down to their radius."""
-    from susp_cli.sim.structure import layering
+    from susp_cli.sim.structure import species_layering
 
-    pos = ds["final_pos"].values[sel]
-    L = float(ds.attrs["box_length"])
-    a = float(ds["radius"].values[sel].min())
-    return layering(pos, L, 1, min_spacing=a), layering(pos, L, 2, min_spacing=a)
+    args = (ds["final_pos"].values, ds["radius"].values, sel, float(ds.attrs["box_length"]))
+    return species_layering(*args, axis=1), species_layering(*args, axis=2)
 
 
 STATIONARITY_HEADER = ("| delta | alpha | phi | stress | seed | eta_r, strain 2-4 | eta_r, strain 4-6 | "

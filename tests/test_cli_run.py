@@ -180,6 +180,27 @@ def test_show_summarises_grid_status_and_eta_r(reference, capsys):
     assert "frictional_fraction [1]" in capsys.readouterr().out
 
 
+def test_show_says_how_stationary_the_flowing_jobs_are_and_how_many_layered(reference, tmp_path, capsys):
+    """The campaign view ends with one line from results.nc's eta_r_late_over_early (the
+    median over flowing jobs, and how many fell below 0.9) and layer_order_y_large."""
+    assert exit_code(["show", str(reference / "results.nc")]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    ds = load(reference / "results.nc")
+    ratio = ds["eta_r_late_over_early"].values.ravel()
+    ratio = ratio[np.isfinite(ratio)]
+    assert ratio.size > 0
+    assert f"median {np.median(ratio):.2f} over {ratio.size} flowing jobs, {int((ratio < 0.9).sum())} below 0.9" in out
+    # a campaign whose runs all drift and layer says so in the counts
+    drifted = ds.copy(deep=True)
+    drifted["eta_r_late_over_early"].values[np.isfinite(drifted["eta_r_late_over_early"].values)] = 0.5
+    drifted["layer_order_y_large"].values[np.isfinite(drifted["layer_order_y_large"].values)] = 0.8
+    drifted.to_netcdf(tmp_path / "drifted.nc")
+    assert exit_code(["show", str(tmp_path / "drifted.nc")]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    n_jobs = int(np.isfinite(ds["layer_order_y_large"].values).sum())
+    assert f"{ratio.size} below 0.9" in out and f"; {n_jobs} with their large spheres layered" in out
+
+
 @pytest.mark.parametrize("args,message", [
     (["show", "nope.nc"], "RESULTS = nope.nc: file not found"),
     (["run", "SPEC", "--workers", "0"], "--workers = 0: must be an integer >= 1"),

@@ -341,3 +341,29 @@ def test_steady_halves_splits_the_steady_state_and_weights_by_strain():
     first, second = steady_halves(ends, vals, 2.0)
     assert first == pytest.approx((1.0 * 1 + 2.0 * 0.5 + 3.0 * 0.5) / 2.0)  # samples starting at 2, 3, 3.5
     assert second == 10.0  # the sample from 4 to 6
+
+
+def test_a_job_file_reports_its_stationarity_and_the_layering_of_each_species(tmp_path):
+    """eta_r_late_over_early is steady_halves' ratio of the job's own series, and each
+    layer_order_* is structure.layering of that species' final centres (brute force over
+    the harmonics here), so `susp show` and results.nc carry what docs/validation.md checks."""
+    from susp_cli.jobrun import run_job
+    from susp_cli.spec import parse_spec
+    from susp_cli.sweep.grid import expand
+
+    spec = parse_spec(yaml.safe_load(SPEC))
+    job = expand(spec)[0]
+    out = tmp_path / "job.nc"
+    run_job(job.params, out)
+    with xr.open_dataset(out) as ds:
+        early, late = observables.steady_halves(ds["ts_strain"].values, ds["ts_eta_r"].values,
+                                                job.params.transient_strain)
+        assert float(ds["eta_r_late_over_early"]) == pytest.approx(late / early, rel=1e-12)
+        L, pos, rad, sp = float(ds.attrs["box_length"]), ds["final_pos"].values, ds["radius"].values, ds["species"].values
+        for name, k in (("large", 1), ("small", 0)):
+            sel = sp == k
+            a = rad[sel].min()
+            for ax, axis in (("y", 1), ("z", 2)):
+                m = np.arange(1, int(L / a) + 1)
+                brute = max(abs(np.mean(np.exp(2j * np.pi * mm * pos[sel, axis] / L))) ** 2 for mm in m)
+                assert float(ds[f"layer_order_{ax}_{name}"]) == pytest.approx(brute, rel=1e-9), (ax, name)

@@ -152,6 +152,36 @@ def show(
     console.print("±: the larger of the spread over realizations and the jobs' own (blocking) errors pooled; one "
                   "realization: its own error.  A point where any realization jammed is jammed (as `susp plot` "
                   "draws it and `susp fit` counts it); failed and missing runs are left out.", markup=False)
+    note = stationarity_note(ds)
+    if note:
+        console.print(note, markup=False)
+
+
+#: a flowing job whose eta_r over the second half of its steady state is below this
+#: share of the first half's is counted as drifting; one whose large spheres' layer
+#: order along y exceeds LAYERED as layered (random centres: ~ln(M)/n, 0.05 for 45)
+DRIFTING, LAYERED = 0.9, 0.3
+
+
+def stationarity_note(ds) -> str:
+    """One line on the campaign's flowing jobs: how eta_r moved between the halves of
+    their steady state (``eta_r_late_over_early``) and how many ended with their large
+    spheres in layers along the gradient (``layer_order_y_large``); empty where the
+    results predate these variables."""
+    if "eta_r_late_over_early" not in ds:
+        return ""
+    ratio = np.asarray(ds["eta_r_late_over_early"].values, dtype=float).ravel()
+    ratio = ratio[np.isfinite(ratio)]
+    if ratio.size == 0:
+        return ""
+    text = (f"stationarity (eta_r_late_over_early: eta_r over the second half of each steady state over the "
+            f"first): median {np.median(ratio):.2f} over {ratio.size} flowing jobs, {int((ratio < DRIFTING).sum())} "
+            f"below {DRIFTING:g} (still drifting: run longer, or see docs/validation.md)")
+    if "layer_order_y_large" in ds:
+        layer = np.asarray(ds["layer_order_y_large"].values, dtype=float).ravel()
+        text += (f"; {int(np.sum(layer[np.isfinite(layer)] > LAYERED))} with their large spheres layered along "
+                 f"the gradient (layer_order_y_large > {LAYERED:g})")
+    return text
 
 
 def _show_job(ds, path: str, var: str) -> None:

@@ -280,6 +280,37 @@ def _class_entries(kind: str, what: str, sem: bool, schemes=("SL",)) -> list[Obs
     return out
 
 
+def _late_over_early(c: SteadyState) -> float:
+    """eta_r over the second half of the steady state over that of the first
+    (:func:`steady_halves`): about 1 when the run is steady."""
+    early, late = steady_halves(c.column("strain"), c.column("eta_r"), c.params.transient_strain)
+    return late / early if early > 0 else math.nan
+
+
+def _layer_order(p, s, species: int, axis: int) -> float:
+    """Layer order (``structure.layering``) of one species' final centres along
+    ``axis`` (1: gradient y, 2: vorticity z), over spacings down to its radius;
+    NaN for a PSD run or a species the box does not hold."""
+    if p.psd is not None:
+        return math.nan
+    sel = np.asarray(s.species) == species
+    if sel.sum() < 2:
+        return math.nan
+    from susp_cli.sim.structure import species_layering
+
+    return species_layering(s.pos, s.radius, sel, float(s.L), axis).order
+
+
+def _layer_entries() -> list[Observable]:
+    return [Observable(f"layer_order_{ax}_{name}", "1",
+                       f"layer order of the {name} spheres' final centres along {ax} ({what}): max over the box's "
+                       "harmonics of |<exp(2 pi i m x/L)>|^2, 1 for planes, ~ln(M)/n for n random centres; shear "
+                       "stacks monodisperse or few large spheres in layers along y (bidisperse runs; NaN for a PSD)",
+                       final=lambda p, s, sp=sp, axis=axis: _layer_order(p, s, sp, axis))
+            for name, sp in (("large", 1), ("small", 0)) for ax, axis, what in (("y", 1, "gradient"),
+                                                                                  ("z", 2, "vorticity"))]
+
+
 def _kn_used_last(s) -> float:
     """The stiffness the run's last steps used [F0/a_S^2].  Job files of runs that
     jammed during the transient until 2026-12-24 hold a kn steered at the close of
@@ -321,6 +352,10 @@ def _default_table() -> list[Observable]:
                    sample=lambda v: v.stress * v.t / v.g if v.g > 0 else math.inf,
                    steady=lambda c: c.params.stress_sim * c.T / c.G, sem="strain", jammed=lambda c: math.inf,
                    ts_long_name="relative viscosity sigma/(eta0 shear_rate) over the sample"),
+        Observable("eta_r_late_over_early", "1",
+                   "stationarity: strain-weighted eta_r over the second half of the steady state over that of "
+                   "the first; about 1 in a steady state, steadily below 1 where the structure still evolves "
+                   "(layering, a slow transient)", steady=_late_over_early),
         Observable("eta_r_std", ETA, "standard deviation of the steady-state samples of eta_r (ts_eta_r: each "
                                      "a mean over one output_interval of strain, not an instantaneous value)",
                    steady=lambda c: float(np.std(c.series("eta_r"))) if len(c.series("eta_r")) > 1 else math.nan),
@@ -382,6 +417,7 @@ def _default_table() -> list[Observable]:
                    "(and in job files written before it was kept: their jam_reason attribute gives it)",
                    final=lambda p, s: s.jam_creep_eta_r),
         Observable("wall_time", "s", "wall-clock time of the job", final=lambda p, s: s.wall_time),
+        *_layer_entries(),
         # the split of a polydisperse run between its three size classes: after
         # every older column, so that a bidisperse checkpoint of before (where
         # these are NaN) continues (PSD_ONLY_FIELDS, jobrun.inspect_checkpoint)

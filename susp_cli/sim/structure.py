@@ -141,3 +141,12 @@ def layering(pos, box_length: float, axis: int = 1, *, min_spacing: float) -> La
     power = np.abs(phase.mean(axis=1)) ** 2
     best = int(np.argmax(power))
     return Layering(float(power[best]), float(box_length / m[best]))
+
+
+def species_layering(pos, radius, select, box_length: float, axis: int = 1) -> Layering:
+    """:func:`layering` of the centres ``pos[select]`` (one species), over spacings
+    down to that species' radius [a_S]: the measure every susp output uses (the
+    job files' ``layer_order_*``, docs/validation_numbers.py)."""
+    pos = np.asarray(pos, dtype=float)
+    select = np.asarray(select, dtype=bool)
+    return layering(pos[select], box_length, axis, min_spacing=float(np.asarray(radius, dtype=float)[select].min()))
