@@ -360,7 +360,7 @@ def fig2_window_rows(res: xr.Dataset) -> list[str]:
     pooled fit, once)."""
     from susp_cli.model.fit import fit_jamming
 
-    full, fits = fit_jamming(res, source="results.nc")
+    _, fits = fit_jamming(res, source="results.nc")
     _, near = fit_jamming(res, source="results.nc", densest=FIG2_WINDOW)
     rows = [WINDOW_HEADER, "| --- " * WINDOW_HEADER.count(" | ") + "| --- |"]
     pure_done = set()
@@ -454,11 +454,12 @@ STATIONARITY_HEADER = ("| delta | alpha | phi | stress | seed | eta_r, strain 2-
 LAYERED_LIMIT = 0.3
 
 
-def stationarity_rows(folder: Path) -> tuple[list[str], list[tuple[float, float, float]]]:
+def stationarity_rows(folder: Path) -> tuple[list[str], list[dict]]:
     """Per flowing job of ``folder``: eta_r over the two halves of its steady state
-    (susp_cli.sim.observables.steady_halves) and the layering of each species'
-    final centres.  Returns the markdown rows and (stress, late/early, large
-    layer order y) per job."""
+    (susp_cli.sim.observables.steady_halves, as the job files' eta_r_late_over_early)
+    and the layering of each species' final centres (structure.species_layering, as
+    their layer_order_*).  Returns the markdown rows and, per job, a dict of its
+    point, the two halves and the large spheres' layer order along y."""
     from susp_cli.sim.observables import steady_halves
 
     found = []
