@@ -188,6 +188,7 @@ def main() -> None:
     fig2_n1000()
     pure_end_order()
     fig2_stationarity()
+    fig2_finite_size()
 
 
 def claim5_n1000() -> None:
@@ -534,6 +535,56 @@ def fig2_stationarity() -> None:
     for line in rows:
         print(line)
     for line in stationarity_verdicts(values):
+        print(line)
+
+
+FINITE_SIZE_HEADER = ("| N | box [large diameters] | large spheres | eta_r | eta_r, strain 2-4 | eta_r, strain 4-6 | "
+                      "late / early | large: layer order y (spacing) | large: z | small: y |")
+
+
+def finite_size_rows() -> list[str]:
+    """Each job of docs/data/fig2_finite_size (configs/fig2_finite_size.yaml) beside the
+    Fig. 2 job of the same point and seed at its N: eta_r, its two halves and the
+    layering of both species."""
+    from susp_cli.sim.observables import steady_halves
+
+    def point(ds):
+        par = json.loads(ds.attrs["params_json"])
+        return (par["delta"], par["alpha"], par["phi"], par["stress"], par["seed"]), par
+
+    base = {}
+    for job in sorted((DATA / "fig2_jamming" / "jobs").glob("*.nc")):
+        with xr.open_dataset(job) as ds:
+            base[point(ds)[0]] = job
+    rows = [FINITE_SIZE_HEADER, "| --- " * FINITE_SIZE_HEADER.count(" | ") + "| --- |"]
+    for job in sorted((DATA / "fig2_finite_size" / "jobs").glob("*.nc")):
+        with xr.open_dataset(job) as ds:
+            key = point(ds)[0]
+        for path in ([base[key]] if key in base else []) + [job]:
+            with xr.open_dataset(path) as ds:
+                _, par = point(ds)
+                if ds.attrs.get("status") != "ok":
+                    continue
+                early, late = steady_halves(ds["ts_strain"].values, ds["ts_eta_r"].values, par["transient_strain"])
+                radius = ds["radius"].values
+                big = radius == radius.max()
+                ly, lz = species_layering(ds, big)
+                sy, _ = species_layering(ds, ~big)
+                L = float(ds.attrs["box_length"])
+                rows.append(f"| {par['n_particles']} | {L / (2 * radius.max()):.2f} | {int(big.sum())} | "
+                            f"{float(ds['eta_r']):.1f} +- {float(ds['eta_r_sem']):.1f} | {early:.1f} | {late:.1f} | "
+                            f"{late / early:.2f} | {ly.order:.3f} ({ly.spacing:.2f}) | {lz.order:.3f} | "
+                            f"{sy.order:.3f} |")
+    return rows
+
+
+def fig2_finite_size() -> None:
+    """Fig. 2's frictionless point delta 4, alpha 0.25, phi 0.69 at N = 1000 and 2000."""
+    print("\n## finite size (docs/data/fig2_finite_size beside docs/data/fig2_jamming)")
+    if not (DATA / "fig2_finite_size" / "jobs").is_dir():
+        print("not run yet: susp run configs/fig2_finite_size.yaml --output docs/data/fig2_finite_size")
+        return
+    for line in finite_size_rows():
         print(line)
 
 

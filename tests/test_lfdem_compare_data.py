@@ -384,3 +384,26 @@ def test_first_unit_lean_at_n1000_stress1_is_lfdem_typo(harness, runs):
         fixed.append(means["susp"] / lf_fixed - 1)
     assert pick["hydro_share"] == pytest.approx(np.mean(shares), rel=1e-9)
     assert pick["first_unit_less_typo"] == pytest.approx(np.mean(fixed), rel=1e-9, abs=1e-12)
+
+
+def test_the_frictionless_check_gives_lfdem_the_frictionless_limit_of_the_susp_job(harness):
+    """benchmarks/frictionless_layering.py runs LF_DEM with the harness's parameters but
+    mu = 0, the job's stiffness (in the unit of stress 1, as susp's frictionless limit)
+    and step, its strain, and a binary configuration at the end to measure layers on."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    spec = importlib.util.spec_from_file_location("frictionless_layering", ROOT / "benchmarks" / "frictionless_layering.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    text = mod.lfdem_frictionless_parameters(81.25, 6.0, 2e-3, 0.05)
+    params = dict(line.rstrip(";").split(" = ", 1) for line in text.splitlines() if " = " in line)
+    assert params["mu_static"] == "0" and params["kn"] == "81.25cl" and params["disp_max"] == "0.002"
+    assert params["time_end"] == "6h" and params["time_interval_output_data"] == "0.05h"
+    assert params["out_binary_conf"] == "true" and params["time_interval_output_config"] == "6h"
+    # everything else is the harness's comparison model (lubrication, dashpot at contact)
+    base = dict(line.rstrip(";").split(" = ", 1) for line in harness.lfdem_parameters(1.0, 6.0, "lfdem").splitlines()
+                if " = " in line)
+    for key in ("lubrication_model", "lub_max_gap", "lub_reduce_parameter", "contact_relaxation_time",
+                "integration_method", "kt"):
+        assert params[key] == base[key], key
