@@ -448,7 +448,8 @@ def test_make_validation_figures_may_replace_every_shipped_figure():
 # docs/validation.md give the commands).
 SPEC_OF_FOLDER = {"validation": "validation.yaml", "validation_delta2": "validation_delta2.yaml",
                   "claim5": "claim5.yaml", "fig2_jamming": "fig2_jamming.yaml", "fig2c": "fig2c.yaml",
-                  "psd_check": "psd_check.yaml", "psd_check_twin": "psd_check_twin.yaml"}
+                  "psd_check": "psd_check.yaml", "psd_check_twin": "psd_check_twin.yaml",
+                  "fig2_finite_size": "fig2_finite_size.yaml"}
 
 
 def test_every_shipped_job_file_is_a_job_of_its_folders_spec():
@@ -634,6 +635,16 @@ def test_fig2_stationarity_and_layering_rows_of_the_report(fig2):
     rows, values = vn.stationarity_rows(FIG2_RESULTS.parent)
     assert len(rows) == len(values) > 0
     _assert_in_report(rows + vn.stationarity_verdicts(values))
+
+
+def test_fig2_finite_size_rows_of_the_report(fig2):
+    """The report's N = 1000 against N = 2000 table (configs/fig2_finite_size.yaml beside
+    the Fig. 2 job of the same point and seed) is the script's, row for row, and holds
+    both sizes."""
+    vn = _validation_numbers()
+    rows = vn.finite_size_rows()
+    assert {r.split(" | ")[0] for r in rows[2:]} == {"| 1000", "| 2000"}
+    _assert_in_report(rows)
 
 
 def test_fig2_fit_window_rows_of_the_report(fig2):
