@@ -36,12 +36,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lfdem_compare as lc  # noqa: E402  (the harness of issue 14: LF_DEM's files and axes)
 
 
-def lfdem_frictionless_parameters(kn: float, strain: float, disp_max: float, every: float) -> str:
+def lfdem_frictionless_parameters(kn: float, strain: float, disp_max: float, every: float,
+                                  config_every: float | None = None) -> str:
     """LF_DEM parameters of the frictionless limit: the harness's (lubrication, dashpot =
     lubrication at contact, Euler) with mu = 0, the stress 1 cl and ``kn`` in that unit
     (susp's frictionless limit imposes stress 1 with F0 := 6 pi a_S^2 sigma), a binary
-    configuration at the end."""
-    text = lc.lfdem_parameters(1.0, strain, "lfdem", every, config_every=strain, binary_conf=True)
+    configuration every ``config_every`` strain (default: at the end)."""
+    text = lc.lfdem_parameters(1.0, strain, "lfdem", every, config_every=config_every or strain, binary_conf=True)
     out = []
     for line in text.splitlines():
         key = line.split("=")[0].strip()
@@ -81,6 +82,11 @@ def main() -> None:
     ap.add_argument("--workdir", default=None)
     ap.add_argument("--strain", type=float, default=None,
                     help="stop LF_DEM at this strain (a smoke test; default the job's)")
+    ap.add_argument("--config-every", type=float, default=1.0,
+                    help="strain between LF_DEM's binary configurations (layers are measured on the last)")
+    ap.add_argument("--analyze", metavar="WORKDIR", default=None,
+                    help="run nothing: read an LF_DEM run folder of this script (finished or stopped) and "
+                         "compare what it reached")
     args = ap.parse_args()
 
     with xr.open_dataset(args.job) as ds:
@@ -94,19 +100,26 @@ def main() -> None:
     p = SimParams.model_validate(params)
     st = initial_state(p)
     strain_end = float(p.strain) if args.strain is None else args.strain
-    wd_params = lfdem_frictionless_parameters(kn, strain_end, float(p.disp_max), float(p.output_interval))
-    wd = Path(tempfile.mkdtemp(prefix="lfdem_frictionless_", dir=args.workdir))
-    lc.write_lfdem_conf(wd / "conf.dat", st.pos, st.radius, st.L, 0.0)
-    (wd / "params.txt").write_text(wd_params)
-    cmd = [os.path.abspath(args.lfdem), "-s", "1cl", "conf.dat", "params.txt"]
-    t0 = time.perf_counter()
-    with open(wd / "stdout.log", "w") as fo, open(wd / "stderr.log", "w") as fe:
-        rc = subprocess.call(cmd, cwd=wd, stdout=fo, stderr=fe,
-                             env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-                                  "OMP_THREAD_LIMIT": "1"})
-    wall = time.perf_counter() - t0
+    wd_params = lfdem_frictionless_parameters(kn, strain_end, float(p.disp_max), float(p.output_interval),
+                                              args.config_every)
+    if args.analyze:
+        wd = Path(args.analyze)
+        wd_params = (wd / "params.txt").read_text()
+        wall, rc = float("nan"), 0
+    else:
+        wd = Path(tempfile.mkdtemp(prefix="lfdem_frictionless_", dir=args.workdir))
+        lc.write_lfdem_conf(wd / "conf.dat", st.pos, st.radius, st.L, 0.0)
+        (wd / "params.txt").write_text(wd_params)
+        cmd = [os.path.abspath(args.lfdem), "-s", "1cl", "conf.dat", "params.txt"]
+        t0 = time.perf_counter()
+        with open(wd / "stdout.log", "w") as fo, open(wd / "stderr.log", "w") as fe:
+            rc = subprocess.call(cmd, cwd=wd, stdout=fo, stderr=fe,
+                                 env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                                      "OMP_THREAD_LIMIT": "1"})
+        wall = time.perf_counter() - t0
     datas = sorted(wd.glob("data_*.dat"))
-    confs = sorted(wd.glob("conf_*.bin"))
+    # the binary configurations in the order written (LF_DEM numbers them _1, _2, ...)
+    confs = sorted(wd.glob("conf_*.bin"), key=lambda f: int(f.stem.rsplit("_", 1)[-1]))
     if rc != 0 or not datas or not confs:
         raise SystemExit(f"LF_DEM failed (rc {rc}) in {wd}: {(wd / 'stderr.log').read_text()[-2000:]}")
     ser = lc.lfdem_series(lc.read_lfdem_data(datas[0]), 1.0)
@@ -116,7 +129,10 @@ def main() -> None:
     lf_halves = steady_halves(strain, eta, float(p.transient_strain))
     conf = lc.read_lfdem_binary_conf(confs[-1])
     lfdem = {"halves": lf_halves, "wall_time": wall, "layers": layers(conf["pos"], conf["radius"], conf["L"]),
-             "final_strain": float(strain[-1]), "workdir": str(wd), "params_file": wd_params}
+             "final_strain": float(strain[-1]), "configurations": len(confs), "workdir": str(wd),
+             "params_file": wd_params,
+             # eta_r per unit of strain, to set beside susp's where LF_DEM stopped early
+             "eta_r_per_unit": [float(np.mean(eta[(strain > k) & (strain <= k + 1)])) for k in range(int(strain[-1]))]}
     key = Path(args.job).stem
     out = Path(args.out)
     res = json.loads(out.read_text()) if out.exists() else {}
@@ -128,7 +144,7 @@ def main() -> None:
         e, l = r["halves"]
         lay = "; ".join(f"{s}: y {v['y']:.3f} (spacing {v['y_spacing']:.2f}), z {v['z']:.3f}"
                         for s, v in r["layers"].items())
-        print(f"{name}: eta_r strain 2-4 {e:.1f}, 4-6 {l:.1f}, late/early {l / e:.2f}; layers {lay}; "
+        print(f"{name}: eta_r first half {e:.1f}, second half {l:.1f} of the steady state, late/early {l / e:.2f}; layers {lay}; "
               f"wall {r['wall_time'] / 60:.1f} min")
 
 
