@@ -199,6 +199,14 @@ def test_show_says_how_stationary_the_flowing_jobs_are_and_how_many_layered(refe
     out = " ".join(capsys.readouterr().out.split())
     n_jobs = int(np.isfinite(ds["layer_order_y_large"].values).sum())
     assert f"{ratio.size} below 0.9" in out and f"; {n_jobs} with their large spheres layered" in out
+    # the limit scales with the number of large spheres: 0.1 is layered for 1000 of them
+    # (random: ~0.003), not for 45 (random: ~0.05)
+    for n_large, want in ((1000, n_jobs), (45, 0)):
+        drifted["layer_order_y_large"].values[np.isfinite(drifted["layer_order_y_large"].values)] = 0.1
+        drifted["n_large"].values[:] = n_large
+        drifted.to_netcdf(tmp_path / f"layered{n_large}.nc")
+        assert exit_code(["show", str(tmp_path / f"layered{n_large}.nc")]) == 0
+        assert f"; {want} with their large spheres layered" in " ".join(capsys.readouterr().out.split())
 
 
 @pytest.mark.parametrize("args,message", [

@@ -159,8 +159,10 @@ def show(
 
 #: a flowing job whose eta_r over the second half of its steady state is below this
 #: share of the first half's is counted as drifting; one whose large spheres' layer
-#: order along y exceeds LAYERED as layered (random centres: ~ln(M)/n, 0.05 for 45)
-DRIFTING, LAYERED = 0.9, 0.3
+#: order along y exceeds LAYERED, or LAYERED_PER_SPHERE / n for n large spheres, as
+#: layered (n random centres give ~ln(M)/n over M harmonics, ~3/n here: 0.05 for
+#: 45 large spheres, 0.003 for 1000 spheres of one size)
+DRIFTING, LAYERED, LAYERED_PER_SPHERE = 0.9, 0.3, 30.0
 
 
 def stationarity_note(ds) -> str:
@@ -179,8 +181,12 @@ def stationarity_note(ds) -> str:
             f"below {DRIFTING:g} (still drifting: run longer, or see docs/validation.md)")
     if "layer_order_y_large" in ds:
         layer = np.asarray(ds["layer_order_y_large"].values, dtype=float).ravel()
-        text += (f"; {int(np.sum(layer[np.isfinite(layer)] > LAYERED))} with their large spheres layered along "
-                 f"the gradient (layer_order_y_large > {LAYERED:g})")
+        n = (np.asarray(ds["n_large"].values, dtype=float).ravel() if "n_large" in ds
+             else np.full(layer.shape, np.nan))
+        limit = np.where(n > 0, np.minimum(LAYERED, LAYERED_PER_SPHERE / np.where(n > 0, n, 1.0)), LAYERED)
+        layered = np.isfinite(layer) & (layer > limit)
+        text += (f"; {int(layered.sum())} with their large spheres layered along the gradient "
+                 f"(layer_order_y_large above {LAYERED:g}, or {LAYERED_PER_SPHERE:g}/n for n large spheres)")
     return text
 
 
