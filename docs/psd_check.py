@@ -26,6 +26,7 @@ import xarray as xr
 
 from susp_cli.analysis import realization_stats
 from susp_cli.plotting.common import save
+from susp_cli.plotting.results import _finish, _mark_jammed
 from susp_cli.plotting.style import LABELS, STYLE
 from susp_cli.plotting.style import fmt as stress_text  # 0, 100, inf
 from validation_numbers import fmt as value_text  # docs/ is on the path when run as a script
@@ -91,22 +92,28 @@ def figure(rows: list[dict], path: str, name: str = "PSD") -> None:
     from matplotlib.figure import Figure
 
     with matplotlib.rc_context(STYLE):
-        fig = Figure(figsize=(4.8, 3.0), dpi=200, layout="constrained")
+        fig = Figure(figsize=(6.4, 3.0), dpi=200, layout="constrained")
         ax = fig.add_subplot(1, 1, 1)
         x = np.arange(len(rows))
+        any_jammed = False
         for key, shift, marker, color, name in (("psd", -0.12, "o", "C0", f"{name} (simulated)"),
-                                                 ("twin", 0.12, "s", "C1", "equivalent bidisperse (simulated)")):
+                                                 ("twin", 0.12, "s", "C1", "equivalent bidisperse\n(simulated)")):
             m = np.array([r[key]["mean"] if r[key]["n"] and not r[key]["jammed"] else np.nan for r in rows])
             e = np.array([r[key]["sem"] if r[key]["n"] else np.nan for r in rows])
             ax.errorbar(x + shift, m, yerr=np.where(np.isfinite(e), e, 0.0), ls="none", marker=marker,
                         color=color, capsize=2, elinewidth=0.8, label=name)
+            jam = np.array([bool(r[key]["jammed"]) for r in rows])
+            if jam.any():  # the jammed marker of every susp figure, at the top edge
+                _mark_jammed(ax, x + shift, jam, color)
+                any_jammed = True
         model = np.array([r["model"] for r in rows])
-        ax.plot(x, model, ls="none", marker="_", markersize=14, color="k", label="susp predict psd (model)")
+        ax.plot(x, model, ls="none", marker="_", markersize=14, color="k", label="susp predict psd\n(model)")
         ax.set_yscale("log")
         ax.set_xticks(x, [f"$\\phi$ {r['phi']:g}\n{stress_text(r['stress'])}" for r in rows])
         ax.set_xlabel(LABELS["stress"])
         ax.set_ylabel(LABELS["eta_r"])
-        ax.legend(loc="upper left", frameon=False)
+        n = [r[k]["n"] for r in rows for k in ("psd", "twin") if r[k]["n"]]
+        _finish(ax, any_jammed, (min(n), max(n)) if n else None)  # the legend of every susp figure
         save(fig, path)
 
 
