@@ -145,7 +145,7 @@ def test_densest_fits_only_the_points_nearest_jamming():
 
 
 def test_fit_jamming_densest_is_recorded_and_refuses_fewer_than_two():
-    ds = synthetic(4, noise=0.0)
+    ds = synthetic(4, noise=1e-12)
     jam, fits = fit_jamming(ds, densest=3)
     assert jam.attrs["fit_points"] == "the 3 densest flowing phi"
     assert fit_jamming(ds)[0].attrs["fit_points"] == "all flowing phi"
