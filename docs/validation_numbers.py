@@ -448,6 +448,22 @@ def species_layering(ds: xr.Dataset, sel: np.ndarray):
     return species_layering(*args, axis=1), species_layering(*args, axis=2)
 
 
+def job_measures(ds: xr.Dataset) -> dict:
+    """A flowing job's eta_r over the two halves of its steady state
+    (susp_cli.sim.observables.steady_halves, as its eta_r_late_over_early) and the
+    layering of its large (or only) and small spheres (as its layer_order_*)."""
+    from susp_cli.sim.observables import steady_halves
+
+    par = json.loads(ds.attrs["params_json"])
+    early, late = steady_halves(ds["ts_strain"].values, ds["ts_eta_r"].values, par["transient_strain"])
+    radius = ds["radius"].values
+    big = radius == radius.max()
+    ly, lz = species_layering(ds, big)
+    sy, sz = species_layering(ds, ~big) if radius.max() != radius.min() else (None, None)
+    return dict(par=par, early=early, late=late, large_y=ly, large_z=lz, small_y=sy, small_z=sz,
+                n_large=int(big.sum()), box=float(ds.attrs["box_length"]) / (2 * radius.max()))
+
+
 STATIONARITY_HEADER = ("| delta | alpha | phi | stress | seed | eta_r, strain 2-4 | eta_r, strain 4-6 | "
                        "late / early | large: layer order y (spacing) | large: z | small: y | small: z |")
 #: large spheres whose final layer order along y is above this are counted as layered
@@ -461,23 +477,14 @@ def stationarity_rows(folder: Path) -> tuple[list[str], list[dict]]:
     and the layering of each species' final centres (structure.species_layering, as
     their layer_order_*).  Returns the markdown rows and, per job, a dict of its
     point, the two halves and the large spheres' layer order along y."""
-    from susp_cli.sim.observables import steady_halves
-
     found = []
     for job in sorted((folder / "jobs").glob("*.nc")):
         with xr.open_dataset(job) as ds:
             if ds.attrs.get("status") != "ok" or "final_pos" not in ds or "ts_eta_r" not in ds:
                 continue
-            par = json.loads(ds.attrs["params_json"])
-            early, late = steady_halves(ds["ts_strain"].values, ds["ts_eta_r"].values, par["transient_strain"])
-            radius = ds["radius"].values
-            big = radius == radius.max()
-            ly, lz = species_layering(ds, big)
-            if radius.max() != radius.min():
-                sy, sz = species_layering(ds, ~big)
-                small = f"{sy.order:.3f} | {sz.order:.3f}"
-            else:
-                small = "- | -"
+            m = job_measures(ds)
+            par, early, late, ly, lz = m["par"], m["early"], m["late"], m["large_y"], m["large_z"]
+            small = f"{m['small_y'].order:.3f} | {m['small_z'].order:.3f}" if m["small_y"] else "- | -"
             line = (f"| {par['delta']:g} | {par['alpha']:g} | {par['phi']:g} | {par['stress']:g} | {par['seed']} | "
                     f"{early:.1f} | {late:.1f} | {late / early:.2f} | {ly.order:.3f} ({ly.spacing:.2f}) | "
                     f"{lz.order:.3f} | {small} |")
@@ -546,8 +553,6 @@ def finite_size_rows() -> list[str]:
     """Each job of docs/data/fig2_finite_size (configs/fig2_finite_size.yaml) beside the
     Fig. 2 job of the same point and seed at its N: eta_r, its two halves and the
     layering of both species."""
-    from susp_cli.sim.observables import steady_halves
-
     def point(ds):
         par = json.loads(ds.attrs["params_json"])
         return (par["delta"], par["alpha"], par["phi"], par["stress"], par["seed"]), par
@@ -562,19 +567,14 @@ def finite_size_rows() -> list[str]:
             key = point(ds)[0]
         for path in ([base[key]] if key in base else []) + [job]:
             with xr.open_dataset(path) as ds:
-                _, par = point(ds)
                 if ds.attrs.get("status") != "ok":
                     continue
-                early, late = steady_halves(ds["ts_strain"].values, ds["ts_eta_r"].values, par["transient_strain"])
-                radius = ds["radius"].values
-                big = radius == radius.max()
-                ly, lz = species_layering(ds, big)
-                sy, _ = species_layering(ds, ~big)
-                L = float(ds.attrs["box_length"])
-                rows.append(f"| {par['n_particles']} | {L / (2 * radius.max()):.2f} | {int(big.sum())} | "
+                m = job_measures(ds)
+                early, late, ly = m["early"], m["late"], m["large_y"]
+                rows.append(f"| {m['par']['n_particles']} | {m['box']:.2f} | {m['n_large']} | "
                             f"{float(ds['eta_r']):.1f} +- {float(ds['eta_r_sem']):.1f} | {early:.1f} | {late:.1f} | "
-                            f"{late / early:.2f} | {ly.order:.3f} ({ly.spacing:.2f}) | {lz.order:.3f} | "
-                            f"{sy.order:.3f} |")
+                            f"{late / early:.2f} | {ly.order:.3f} ({ly.spacing:.2f}) | {m['large_z'].order:.3f} | "
+                            f"{m['small_y'].order:.3f} |")
     return rows
 
 
