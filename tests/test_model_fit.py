@@ -261,6 +261,39 @@ def test_fit_uses_the_exact_limits_by_default_and_says_so():
     assert "standing in for" in finite.attrs["low_branch"]
 
 
+def test_a_file_of_one_exact_limit_fits_only_its_own_branch(tmp_path, capsys):
+    """A campaign run only at stress 0 (or only at inf) has no frictional (frictionless)
+    branch: that branch is NaN, with the reason in its note, in jamming.nc's attributes
+    and in `susp fit`'s caption, not the other limit's phi_J written twice; naming that
+    stress for the other branch is refused (exit 2, one line naming the option)."""
+    import math
+
+    from cli_helpers import run
+
+    phi = [0.45, 0.5, 0.55]
+    ds = empty_results([2.0], [0.5], phi, [0.0, math.inf], 1)
+    p = np.asarray(phi)
+    for s, pj in ((0.0, 0.66), (math.inf, 0.60)):
+        ds["eta_r"].loc[dict(stress=s)] = ((1 - p / pj) ** -2)[None, None, :, None]
+        ds["eta_r_sem"].loc[dict(stress=s)] = 0.01 * ((1 - p / pj) ** -2)[None, None, :, None]
+    ds["status"][:] = "ok"
+    for only, fitted, pj, absent in ((0.0, "phi_j0", 0.66, "phi_jmu"), (math.inf, "phi_jmu", 0.60, "phi_j0")):
+        jam, fits = fit_jamming(ds.sel(stress=[only]), source="one.nc")
+        assert float(jam[fitted].squeeze()) == pytest.approx(pj, rel=1e-6)
+        assert np.isnan(float(jam[absent].squeeze())) and int(jam[absent + "_npoints"].squeeze()) == 0
+        assert str(jam[absent + "_note"].values.squeeze()).startswith("not fitted: one.nc has no stress")
+        attr = "high_branch" if absent == "phi_jmu" else "low_branch"
+        assert jam.attrs[attr].startswith("not fitted")
+        assert np.isnan(fits[("mu" if absent == "phi_jmu" else "0", 2.0, 0.5)].phi_j)
+    path = tmp_path / "results.nc"
+    ds.sel(stress=[0.0]).to_netcdf(path)
+    code, out, err = run(["fit", str(path)], capsys)
+    assert code == 0, err
+    assert "phi_J^mu not fitted" in " ".join(out.split())
+    code, _, err = run(["fit", str(path), "--high-stress", "0"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "--high-stress = 0" in err
+
+
 def _limits_dataset(pure_at, realizations=2, seed=0):
     """eta_r = (1 - phi/phi_J)^-2 (1 + 5 % noise) at stress 0 and inf over delta 2, 3, 4 and
     alpha 0, 0.5, 1; the pure ends (phi_J 0.64 / 0.57) run only at the deltas in ``pure_at``

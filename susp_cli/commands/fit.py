@@ -101,8 +101,12 @@ def print_jamming(jam, console, title: str) -> None:
     # a file of an older susp has the branch stresses but not their names
     low = jam.attrs.get("low_branch") or branch_kind(float(jam.attrs.get("low_stress", "nan")), "frictionless")
     high = jam.attrs.get("high_branch") or branch_kind(float(jam.attrs.get("high_stress", "nan")), "frictional")
+    def source_of(symbol: str, kind: str) -> str:
+        # a branch `susp fit` could not fit says why ("not fitted: ..."), a fitted one where from
+        return f"{symbol} {kind}" if kind.startswith("not fitted") else f"{symbol} from the {kind}"
+
     t = Table(title=f"{title}: eta_r = (1 - phi/phi_J)^-2 per ({', '.join(comp)})",
-              caption=(f"phi_J^0 from the {low}, phi_J^mu from the {high} "
+              caption=(f"{source_of('phi_J^0', low)}, {source_of('phi_J^mu', high)} "
                        "(stress sigma/sigma0); n = flowing phi values used"),
               title_justify="left", caption_justify="left")
     # a PSD: its name, then its equivalent bidisperse mixture's delta and alpha (for reference)

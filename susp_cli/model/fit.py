@@ -228,6 +228,19 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
         raise InputError(f"{given} = {value:g}: the frictionless branch (--low-stress, here {s_lo:g}) must not be "
                          f"at a higher stress than the frictional one (--high-stress, here {s_hi:g}); {source} "
                          f"has stresses {', '.join(f'{v:g}' for v in stresses)}")
+    # an exact limit stands for its own branch only: stress 0 is not a frictional
+    # branch, nor stress inf a frictionless one (a file of one such stress fits one branch)
+    missing = {}
+    for option, given, s, branch, other in (("--high-stress", high_stress, s_hi, "mu", 0.0),
+                                            ("--low-stress", low_stress, s_lo, "0", math.inf)):
+        if s == other:
+            if given is not None:
+                kind = "frictionless" if branch == "mu" else "frictional"
+                raise InputError(f"{option} = {given:g}: stress {s:g} is the exact {kind} limit, not a "
+                                 f"{'frictional' if branch == 'mu' else 'frictionless'} branch; {source} has "
+                                 f"stresses {', '.join(f'{v:g}' for v in stresses)}")
+            missing[branch] = (f"not fitted: {source} has no stress "
+                               f"{'above 0' if branch == 'mu' else 'below inf'}")
     mean, sem = realization_mean(ds)
     comp = composition_dims(ds)
     out = jamming_for(ds, attrs={
@@ -237,8 +250,8 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
                    "jammed points bound phi_J from above (fits above the bound are clipped and flagged)"),
         "low_stress": s_lo,
         "high_stress": s_hi,
-        "low_branch": branch_kind(s_lo, "frictionless"),
-        "high_branch": branch_kind(s_hi, "frictional"),
+        "low_branch": missing.get("0") or branch_kind(s_lo, "frictionless"),
+        "high_branch": missing.get("mu") or branch_kind(s_hi, "frictional"),
         "stress_unit": "sigma0 = F0/(6 pi a_S^2)",
         "fit_points": "all flowing phi" if densest is None else f"the {densest} densest flowing phi",
         "susp_version": __version__,
@@ -256,10 +269,20 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
     fits: dict = {}
     phi = np.asarray(ds["phi"].values, dtype=float)
     for branch, s in (("0", s_lo), ("mu", s_hi)):
+        key = f"phi_j{branch}"
+        if branch in missing:
+            notes[branch][...] = missing[branch]
+            out[key + "_stress"].values[...] = np.nan
+            for var, v in ((key, np.nan), (key + "_err", np.nan), (key + "_npoints", 0)):
+                out[var].values[...] = v
+            for ij in np.ndindex(*shape):
+                where = tuple(out[c].values[k] for c, k in zip(comp, ij))
+                fits[(branch, *(v if isinstance(v, str) else float(v) for v in where))] = BranchFit(
+                    math.nan, math.nan, 0, math.nan, missing[branch])
+            continue
         m = mean.sel(stress=s).transpose(*comp, "phi").values
         e = sem.sel(stress=s).transpose(*comp, "phi").values
         fv_all = fric.sel(stress=s).transpose(*comp, "phi").values if fric is not None else None
-        key = f"phi_j{branch}"
         pure = pooled_monodisperse(ds, s) if comp == ("delta", "alpha") else None
         if pure is not None:
             out.attrs[f"{key}_monodisperse"] = (
