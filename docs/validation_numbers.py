@@ -189,6 +189,7 @@ def main() -> None:
     pure_end_order()
     fig2_stationarity()
     fig2_finite_size()
+    fig2_quasimono()
 
 
 def claim5_n1000() -> None:
@@ -585,6 +586,67 @@ def fig2_finite_size() -> None:
         print("not run yet: susp run configs/fig2_finite_size.yaml --output docs/data/fig2_finite_size")
         return
     for line in finite_size_rows():
+        print(line)
+
+
+#: the frictionless jamming point of the 50:50 a / 1.4 a mixture in the field's simulations
+QUASIMONO_LITERATURE = (0.64, 0.66)
+
+
+def quasimono_lines() -> list[str]:
+    """configs/fig2_quasimono.yaml (the 50:50 a / 1.4 a mixture, frictionless limit)
+    beside Fig. 2's pooled monodisperse frictionless fit: per job its two halves and
+    layering (as the stationarity table), its crystal-like share, then phi_J^0 of both
+    through all flowing phi and through the 3 densest (``susp fit``, ``--densest 3``)."""
+    from susp_cli.model.fit import fit_branch, fit_jamming
+    from susp_cli.sim.structure import bond_order
+
+    folder = DATA / "fig2_quasimono"
+    rows, _ = stationarity_rows(folder)
+    lines = [STATIONARITY_HEADER, "| --- " * STATIONARITY_HEADER.count(" | ") + "| --- |"] + rows
+    shares = []
+    for job in sorted((folder / "jobs").glob("*.nc")):
+        with xr.open_dataset(job) as ds:
+            if "final_pos" not in ds:
+                continue
+            par = json.loads(ds.attrs["params_json"])
+            bo = bond_order(ds["final_pos"].values, ds["radius"].values, float(ds.attrs["box_length"]),
+                            float(ds.attrs["final_le_offset"]))
+            shares.append((par["phi"], f"{par['phi']:g}: {bo.crystal_fraction:.3f}"))
+    lines.append("crystal-like share of the final configurations, per phi: " + ", ".join(c for _, c in sorted(shares)))
+    fig2 = DATA / "fig2_jamming" / "results.nc"
+    for name, path, delta, alphas in (("50:50 a / 1.4 a", folder / "results.nc", 1.4, [0.5]),
+                                      ("monodisperse (alpha 0 and 1 pooled)", fig2, 2.0, [0.0, 1.0]),
+                                      ("Fig. 2, delta 4, alpha 0.25", fig2, 4.0, [0.25])):
+        res = xr.open_dataset(path).load()
+        cells = []
+        for densest in (None, FIG2_WINDOW):
+            bf = fit_jamming(res, source="results.nc", densest=densest)[1][("0", delta, alphas[0])]
+            cells.append(f"{bf.phi_j:.3f} +- {bf.err:.3f} ({bf.npoints} phi)" if densest is None
+                         else f"the {densest} densest {bf.phi_j:.3f} +- {bf.err:.3f}")
+        # the local phi_J of each pair of neighbouring phi (realizations, and alpha 0 and 1,
+        # pooled as `susp fit` pools them): it falls as the pair nears jamming where
+        # eta_r^-1/2 bends, which a fit through points far from jamming does not see
+        sub = res.sel(stress=0.0, delta=delta, alpha=alphas)
+        eta = sub["eta_r"].where(sub["status"] == "ok").mean(("alpha", "realization")).values
+        phi = sub["phi"].values[np.isfinite(eta)]
+        eta = eta[np.isfinite(eta)]
+        pairs = [f"{phi[i]:g}-{phi[i + 1]:g} {fit_branch(phi[i:i + 2], eta[i:i + 2]).phi_j:.3f}"
+                 for i in range(len(phi) - 1)]
+        lines.append(f"phi_J^0, {name}: " + "; ".join(cells) + f"; eta_r up to {eta.max():.0f}; "
+                     "through each pair of neighbouring phi: " + ", ".join(pairs))
+    lo, hi = QUASIMONO_LITERATURE
+    lines.append(f"the field's value for the 50:50 a / 1.4 a mixture: {lo:g} to {hi:g}")
+    return lines
+
+
+def fig2_quasimono() -> None:
+    """Is the pure frictionless value the engine's or the layering monodisperse spheres'?"""
+    print("\n## the 50:50 a / 1.4 a mixture, frictionless (docs/data/fig2_quasimono beside docs/data/fig2_jamming)")
+    if not (DATA / "fig2_quasimono" / "results.nc").exists():
+        print("not run yet: susp run configs/fig2_quasimono.yaml --output docs/data/fig2_quasimono")
+        return
+    for line in quasimono_lines():
         print(line)
 
 

@@ -449,7 +449,7 @@ def test_make_validation_figures_may_replace_every_shipped_figure():
 SPEC_OF_FOLDER = {"validation": "validation.yaml", "validation_delta2": "validation_delta2.yaml",
                   "claim5": "claim5.yaml", "fig2_jamming": "fig2_jamming.yaml", "fig2c": "fig2c.yaml",
                   "psd_check": "psd_check.yaml", "psd_check_twin": "psd_check_twin.yaml",
-                  "fig2_finite_size": "fig2_finite_size.yaml"}
+                  "fig2_finite_size": "fig2_finite_size.yaml", "fig2_quasimono": "fig2_quasimono.yaml"}
 
 
 def test_every_shipped_job_file_is_a_job_of_its_folders_spec():
@@ -645,6 +645,21 @@ def test_fig2_finite_size_rows_of_the_report(fig2):
     rows = vn.finite_size_rows()
     assert {r.split(" | ")[0] for r in rows[2:]} == {"| 1000", "| 2000"}
     _assert_in_report(rows)
+
+
+def test_fig2_quasimono_lines_of_the_report(fig2):
+    """The report's check of the pure frictionless value against the 50:50 a / 1.4 a
+    mixture (configs/fig2_quasimono.yaml) is the script's, line for line; that mixture
+    does not layer (its large spheres' order along y stays below the layered mark of the
+    stationarity table), so its phi_J^0 is that of a disordered suspension."""
+    vn = _validation_numbers()
+    folder = DATA / "fig2_quasimono"
+    if not (folder / "results.nc").exists():
+        pytest.skip("configs/fig2_quasimono.yaml not run")
+    rows, values = vn.stationarity_rows(folder)
+    assert len(values) >= 3
+    assert all(v["layer"] < vn.LAYERED_LIMIT for v in values), [v["layer"] for v in values]
+    _assert_in_report(vn.quasimono_lines())
 
 
 def test_fig2_fit_window_rows_of_the_report(fig2):
