@@ -579,14 +579,21 @@ def finite_size_rows() -> list[str]:
     return rows
 
 
+def print_section(title: str, needs: Path, spec: str, make_lines) -> None:
+    """One section of the output: its title, then ``make_lines()``, or how to run
+    ``configs/<spec>.yaml`` where ``needs`` is not there yet."""
+    print(f"\n## {title}")
+    if not needs.exists():
+        print(f"not run yet: susp run configs/{spec}.yaml --output docs/data/{spec}")
+        return
+    for line in make_lines():
+        print(line)
+
+
 def fig2_finite_size() -> None:
     """Fig. 2's frictionless point delta 4, alpha 0.25, phi 0.69 at N = 1000 and 2000."""
-    print("\n## finite size (docs/data/fig2_finite_size beside docs/data/fig2_jamming)")
-    if not (DATA / "fig2_finite_size" / "jobs").is_dir():
-        print("not run yet: susp run configs/fig2_finite_size.yaml --output docs/data/fig2_finite_size")
-        return
-    for line in finite_size_rows():
-        print(line)
+    print_section("finite size (docs/data/fig2_finite_size beside docs/data/fig2_jamming)",
+                  DATA / "fig2_finite_size" / "jobs", "fig2_finite_size", finite_size_rows)
 
 
 #: the frictionless jamming point of the 50:50 a / 1.4 a mixture in the field's simulations
@@ -642,12 +649,8 @@ def quasimono_lines() -> list[str]:
 
 def fig2_quasimono() -> None:
     """Is the pure frictionless value the engine's or the layering monodisperse spheres'?"""
-    print("\n## the 50:50 a / 1.4 a mixture, frictionless (docs/data/fig2_quasimono beside docs/data/fig2_jamming)")
-    if not (DATA / "fig2_quasimono" / "results.nc").exists():
-        print("not run yet: susp run configs/fig2_quasimono.yaml --output docs/data/fig2_quasimono")
-        return
-    for line in quasimono_lines():
-        print(line)
+    print_section("the 50:50 a / 1.4 a mixture, frictionless (docs/data/fig2_quasimono beside docs/data/fig2_jamming)",
+                  DATA / "fig2_quasimono" / "results.nc", "fig2_quasimono", quasimono_lines)
 
 
 def pure_end_order() -> None:
