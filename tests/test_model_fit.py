@@ -1,6 +1,7 @@
 """Jamming-point fits recover known phi_J from synthetic results datasets."""
 
 import numpy as np
+import xarray as xr
 import pytest
 
 from susp_cli.errors import InputError
@@ -338,23 +339,58 @@ def test_pure_ends_pool_over_deltas_at_the_exact_limits():
         np.testing.assert_allclose(vals, vals[0, 0], rtol=0, atol=0)  # one fit for every delta and both ends
         assert vals[0, 0] == pytest.approx(truth, abs=0.01)
         assert "pooled" in jam.attrs[f"{var}_monodisperse"]
-    # brute force: the pooled fit is the fit to the 4 runs (alpha 0 and 1 at delta 2) as realizations
+    # brute force: realization r has one seed, so alpha 0 and 1 at delta 2 are one packing
+    # (copies: one sample, their mean with their mean own error); the pooled fit is the
+    # fit to the 2 realizations' samples
     for k, (var, s) in enumerate((("phi_j0", 0.0), ("phi_jmu", np.inf))):
-        eta = ds["eta_r"].sel(delta=2.0, alpha=[0.0, 1.0], stress=s).transpose("phi", "alpha", "realization")
-        runs = eta.values.reshape(eta.shape[0], -1)
+        eta = ds["eta_r"].sel(delta=2.0, alpha=[0.0, 1.0], stress=s).transpose("phi", "realization", "alpha")
+        runs = eta.values.mean(axis=2)
+        own_r = (0.05 * np.abs(eta.values)).mean(axis=2)
         jammed = np.isinf(runs).any(axis=1)
         mean = np.where(jammed, np.inf, runs.mean(axis=1))
         with np.errstate(invalid="ignore"):
-            spread = runs.std(axis=1, ddof=1) / 2.0
-        own = np.sqrt(((0.05 * runs) ** 2).sum(axis=1)) / 4.0
+            spread = runs.std(axis=1, ddof=1) / np.sqrt(2.0)
+        own = np.sqrt((own_r ** 2).sum(axis=1)) / 2.0
         sem = np.where(jammed, np.nan, np.fmax(spread, own))
         assert float(jam[var].sel(delta=4.0, alpha=1.0)) == pytest.approx(fit_branch(ds["phi"].values, mean, sem).phi_j,
                                                                            rel=1e-12)
         pooled = pooled_monodisperse(ds, s)
-        assert pooled[2] == 4
+        assert pooled[2] == 2
     # the mixture keeps its own fit, per delta
     own = fit_jamming(ds.sel(alpha=[0.5]))[0]
     np.testing.assert_array_equal(jam["phi_j0"].sel(alpha=0.5).values, own["phi_j0"].sel(alpha=0.5).values)
+
+
+def test_pure_end_copies_of_one_packing_count_once():
+    """A campaign's realization r has one seed at every (delta, alpha): at an exact limit
+    its pure ends at every delta and at alpha 0 and 1, with the same N, start from one
+    packing scaled and run one trajectory.  Pooled, such copies are one sample: run at
+    three deltas (six copies per realization), the pooled mean and error bar are those
+    of one copy per realization, not sqrt(6) times smaller; runs of another N are other
+    packings and count as samples of their own."""
+    from susp_cli.model.fit import pooled_monodisperse
+
+    one = _limits_dataset(pure_at=(2.0,))
+    ends = [0.0, 1.0]
+    # every pure end an exact copy of (delta 2, alpha 0), realization by realization
+    many = _limits_dataset(pure_at=(2.0, 3.0, 4.0))
+    src = one.sel(delta=2.0, alpha=0.0)
+    for var in ("eta_r", "eta_r_sem", "status"):
+        for d in many["delta"].values:
+            for a in ends:
+                many[var].loc[dict(delta=d, alpha=a)] = src[var].values
+    single = one.copy(deep=True)
+    single["status"].loc[dict(alpha=1.0)] = "not_in_grid"
+    for s in (0.0, np.inf):
+        m_many, e_many, n_many = pooled_monodisperse(many, s)
+        m_one, e_one, n_one = pooled_monodisperse(single, s)
+        np.testing.assert_allclose(m_many, m_one, rtol=1e-12)
+        np.testing.assert_allclose(e_many, e_one, rtol=1e-12)
+        assert n_many == n_one == 2
+    # N recorded, and different at delta 4: those runs are other packings
+    many["n_particles"] = xr.full_like(many["eta_r"], 1000.0)
+    many["n_particles"].loc[dict(delta=4.0)] = 2000.0
+    assert pooled_monodisperse(many, 0.0)[2] == 4
 
 
 def test_pure_ends_are_not_pooled_at_a_finite_stress():

@@ -34,6 +34,7 @@ all can be fitted is an error.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,6 +45,7 @@ import xarray as xr
 from susp_cli import __version__
 from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
+from susp_cli.schema import NOT_IN_GRID
 from susp_cli.schema import check_results, composition_dims, jamming_for
 from susp_cli.sim.params import limit_of
 
@@ -159,7 +161,8 @@ def pooled_monodisperse(ds: xr.Dataset, stress: float) -> tuple[np.ndarray, np.n
     small) are the same suspension at every delta.  Their realizations are
     pooled into one sample per phi (the statistic of
     :func:`susp_cli.analysis.realization_stats`), so a campaign runs the pure
-    ends once, not once per delta.  Returns ``(mean, sem, n_runs)`` over the
+    ends once, not once per delta.  Runs of one realization with the same N
+    are copies of one packing (one seed) and count once (:func:`_distinct_packings`).  Returns ``(mean, sem, n_runs)`` over the
     dataset's phi (mean inf where any pooled run jammed), or None where the
     branch is a finite stress or the dataset has no pure end.
     """
@@ -170,12 +173,66 @@ def pooled_monodisperse(ds: xr.Dataset, stress: float) -> tuple[np.ndarray, np.n
         return None
     names = [v for v in ("eta_r", "eta_r_sem", "status") if v in ds]
     sub = ds[names].sel(alpha=ends).sel(stress=[stress])
-    pool = sub.stack(pooled=("delta", "alpha", "realization"))
-    pool = pool.drop_vars(["pooled", "delta", "alpha", "realization"]).rename({"pooled": "realization"})
+    n = ds["n_particles"].sel(alpha=ends).sel(stress=[stress]) if "n_particles" in ds else None
+    pool = _distinct_packings(sub, n)
     st = realization_stats(pool, "eta_r")
     mean = xr.where(st["jammed"], np.inf, st["mean"]).isel(stress=0).transpose("phi").values
     sem = st["sem"].isel(stress=0).transpose("phi").values
     return mean, sem, int(st["n_total"].max())
+
+
+def _distinct_packings(sub: xr.Dataset, n_particles: xr.DataArray | None) -> xr.Dataset:
+    """The pure-end runs of ``sub`` (over delta, alpha, phi, stress, realization) as one
+    sample per distinct initial packing, along ``realization``.
+
+    A campaign's realization r has the same seed at every (delta, alpha), so at an
+    exact limit its pure ends at every delta and at alpha 0 and 1 with the same N
+    start from one packing scaled, and run the same trajectory (to round-off, and
+    then chaos: eta_r within 0.1 % at delta 2, N = 1000, phi 0.535 and 0.57).
+    Pooled as separate realizations they would shrink the error bar by the square
+    root of the number of copies.  Per (phi, realization, N) the copies become one
+    sample: jammed if any copy jammed, else the mean of the flowing copies (eta_r and
+    its own error); N unknown (an older file) counts as one N."""
+    eta = sub["eta_r"].values
+    sem = sub["eta_r_sem"].values if "eta_r_sem" in sub else np.full(eta.shape, np.nan)
+    status = sub["status"].values.astype(str) if "status" in sub else np.where(np.isnan(eta), "missing", "ok")
+    nd, na, nphi, ns, nr = eta.shape
+    npart = (np.nan_to_num(n_particles.values, nan=-1.0) if n_particles is not None
+             else np.zeros(eta.shape))  # -1: not recorded
+    samples: dict[tuple[int, int], list[tuple[float, float, str]]] = {}
+    for ip, js, r in itertools.product(range(nphi), range(ns), range(nr)):
+        groups: dict[float, list[tuple[float, float, str]]] = {}
+        unknown = []  # jobs not run yet (or failed) record no N
+        for i, j in itertools.product(range(nd), range(na)):
+            st = status[i, j, ip, js, r]
+            if st in (NOT_IN_GRID, ""):  # no job here
+                continue
+            run = (float(eta[i, j, ip, js, r]), float(sem[i, j, ip, js, r]), st)
+            n = float(npart[i, j, ip, js, r])
+            (groups.setdefault(n, []) if n >= 0 else unknown).append(run)
+        if unknown:  # a copy of the one known packing, else one more sample
+            (next(iter(groups.values())) if len(groups) == 1 else groups.setdefault(-1.0, [])).extend(unknown)
+        for copies in groups.values():
+            jammed = any(c[2] == "jammed" or np.isposinf(c[0]) for c in copies)
+            ok = [c for c in copies if c[2] == "ok" and np.isfinite(c[0])]
+            if jammed:
+                one = (np.inf, np.nan, "jammed")
+            elif ok:
+                one = (float(np.mean([c[0] for c in ok])), float(np.mean([c[1] for c in ok])), "ok")
+            else:  # not run yet, or failed
+                one = (np.nan, np.nan, "failed" if any(c[2] == "failed" for c in copies) else "missing")
+            samples.setdefault((ip, js), []).append(one)
+    width = max([len(v) for v in samples.values()] + [1])
+    out_eta = np.full((nphi, ns, width), np.nan)
+    out_sem = np.full((nphi, ns, width), np.nan)
+    out_status = np.full((nphi, ns, width), NOT_IN_GRID, dtype=object)
+    for (ip, js), vals in samples.items():
+        for k, (e, se, st) in enumerate(vals):
+            out_eta[ip, js, k], out_sem[ip, js, k], out_status[ip, js, k] = e, se, st
+    dims = ("phi", "stress", "realization")
+    coords = {"phi": sub["phi"].values, "stress": sub["stress"].values}
+    return xr.Dataset({"eta_r": (dims, out_eta), "eta_r_sem": (dims, out_sem),
+                       "status": (dims, out_status.astype(str))}, coords=coords)
 
 
 def _pick_stress(stresses: np.ndarray, value: float | None, option: str, lowest: bool) -> float:
