@@ -45,8 +45,7 @@ import xarray as xr
 from susp_cli import __version__
 from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
-from susp_cli.schema import NOT_IN_GRID
-from susp_cli.schema import check_results, composition_dims, jamming_for
+from susp_cli.schema import NOT_IN_GRID, check_results, composition_dims, jamming_for
 from susp_cli.sim.params import limit_of
 
 
@@ -162,7 +161,8 @@ def pooled_monodisperse(ds: xr.Dataset, stress: float) -> tuple[np.ndarray, np.n
     pooled into one sample per phi (the statistic of
     :func:`susp_cli.analysis.realization_stats`), so a campaign runs the pure
     ends once, not once per delta.  Runs of one realization with the same N
-    are copies of one packing (one seed) and count once (:func:`_distinct_packings`).  Returns ``(mean, sem, n_runs)`` over the
+    are copies of one packing (one seed) and count once
+    (:func:`_distinct_packings`).  Returns ``(mean, sem, n_runs)`` over the
     dataset's phi (mean inf where any pooled run jammed), or None where the
     branch is a finite stress or the dataset has no pure end.
     """
