@@ -605,7 +605,7 @@ def quasimono_lines() -> list[str]:
     beside Fig. 2's pooled monodisperse frictionless fit: per job its two halves and
     layering (as the stationarity table), its crystal-like share, then phi_J^0 of both
     through all flowing phi and through the 3 densest (``susp fit``, ``--densest 3``)."""
-    from susp_cli.model.fit import fit_branch, fit_jamming
+    from susp_cli.model.fit import fit_branch, fit_jamming, pooled_monodisperse, realization_mean
     from susp_cli.sim.structure import bond_order
 
     folder = DATA / "fig2_quasimono"
@@ -622,21 +622,21 @@ def quasimono_lines() -> list[str]:
             shares.append((par["phi"], f"{par['phi']:g}: {bo.crystal_fraction:.3f}"))
     lines.append("crystal-like share of the final configurations, per phi: " + ", ".join(c for _, c in sorted(shares)))
     fig2 = DATA / "fig2_jamming" / "results.nc"
-    for name, path, delta, alphas in (("50:50 a / 1.4 a", folder / "results.nc", 1.4, [0.5]),
-                                      ("monodisperse (alpha 0 and 1 pooled)", fig2, 2.0, [0.0, 1.0]),
-                                      ("Fig. 2, delta 4, alpha 0.25", fig2, 4.0, [0.25])):
+    for name, path, delta, alpha in (("50:50 a / 1.4 a", folder / "results.nc", 1.4, 0.5),
+                                     ("monodisperse (alpha 0 and 1 pooled)", fig2, 2.0, 0.0),
+                                     ("Fig. 2, delta 4, alpha 0.25", fig2, 4.0, 0.25)):
         res = xr.open_dataset(path).load()
         cells = []
         for densest in (None, FIG2_WINDOW):
-            bf = fit_jamming(res, source="results.nc", densest=densest)[1][("0", delta, alphas[0])]
+            bf = fit_jamming(res, source="results.nc", densest=densest)[1][("0", delta, alpha)]
             cells.append(f"{bf.phi_j:.3f} +- {bf.err:.3f} ({bf.npoints} phi)" if densest is None
                          else f"the {densest} densest {bf.phi_j:.3f} +- {bf.err:.3f}")
-        # the local phi_J of each pair of neighbouring phi (realizations, and alpha 0 and 1,
-        # pooled as `susp fit` pools them): it falls as the pair nears jamming where
-        # eta_r^-1/2 bends, which a fit through points far from jamming does not see
-        sub = res.sel(stress=0.0, delta=delta, alpha=alphas)
-        eta = sub["eta_r"].where(sub["status"] == "ok").mean(("alpha", "realization")).values
-        phi = sub["phi"].values[np.isfinite(eta)]
+        # the local phi_J of each pair of neighbouring phi, from the means `susp fit` fits
+        # (the pure ends pooled): it falls as the pair nears jamming where eta_r^-1/2
+        # bends, which a fit through points far from jamming does not see
+        eta = (pooled_monodisperse(res, 0.0)[0] if alpha in (0.0, 1.0)
+               else realization_mean(res)[0].sel(stress=0.0, delta=delta, alpha=alpha).values)
+        phi = res["phi"].values[np.isfinite(eta)]
         eta = eta[np.isfinite(eta)]
         pairs = [f"{phi[i]:g}-{phi[i + 1]:g} {fit_branch(phi[i:i + 2], eta[i:i + 2]).phi_j:.3f}"
                  for i in range(len(phi) - 1)]

@@ -43,7 +43,7 @@ import numpy as np
 import xarray as xr
 
 from susp_cli import __version__
-from susp_cli.analysis import realization_stats
+from susp_cli.analysis import job_status, realization_stats
 from susp_cli.errors import InputError
 from susp_cli.schema import NOT_IN_GRID, check_results, composition_dims, jamming_for
 from susp_cli.sim.params import limit_of
@@ -195,7 +195,7 @@ def _distinct_packings(sub: xr.Dataset, n_particles: xr.DataArray | None) -> xr.
     its own error); N unknown (an older file) counts as one N."""
     eta = sub["eta_r"].values
     sem = sub["eta_r_sem"].values if "eta_r_sem" in sub else np.full(eta.shape, np.nan)
-    status = sub["status"].values.astype(str) if "status" in sub else np.where(np.isnan(eta), "missing", "ok")
+    status = job_status(sub).values
     nd, na, nphi, ns, nr = eta.shape
     npart = (np.nan_to_num(n_particles.values, nan=-1.0) if n_particles is not None
              else np.zeros(eta.shape))  # -1: not recorded
@@ -327,20 +327,11 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
     phi = np.asarray(ds["phi"].values, dtype=float)
     for branch, s in (("0", s_lo), ("mu", s_hi)):
         key = f"phi_j{branch}"
-        if branch in missing:
-            notes[branch][...] = missing[branch]
-            out[key + "_stress"].values[...] = np.nan
-            for var, v in ((key, np.nan), (key + "_err", np.nan), (key + "_npoints", 0)):
-                out[var].values[...] = v
-            for ij in np.ndindex(*shape):
-                where = tuple(out[c].values[k] for c, k in zip(comp, ij))
-                fits[(branch, *(v if isinstance(v, str) else float(v) for v in where))] = BranchFit(
-                    math.nan, math.nan, 0, math.nan, missing[branch])
-            continue
+        absent = missing.get(branch)  # no stress for this branch: every cell NaN, with the reason
         m = mean.sel(stress=s).transpose(*comp, "phi").values
         e = sem.sel(stress=s).transpose(*comp, "phi").values
-        fv_all = fric.sel(stress=s).transpose(*comp, "phi").values if fric is not None else None
-        pure = pooled_monodisperse(ds, s) if comp == ("delta", "alpha") else None
+        fv_all = fric.sel(stress=s).transpose(*comp, "phi").values if fric is not None and not absent else None
+        pure = pooled_monodisperse(ds, s) if comp == ("delta", "alpha") and not absent else None
         if pure is not None:
             out.attrs[f"{key}_monodisperse"] = (
                 f"alpha 0 and 1 at every delta: one fit to their runs pooled (up to {pure[2]} per phi), the "
@@ -348,14 +339,15 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
         alpha_index = comp.index("alpha") if "alpha" in comp else None
         for ij in np.ndindex(*shape):
             is_pure = pure is not None and float(out["alpha"].values[ij[alpha_index]]) in (0.0, 1.0)
-            bf = (fit_branch(phi, pure[0], pure[1], densest) if is_pure
+            bf = (BranchFit(math.nan, math.nan, 0, math.nan, absent) if absent
+                  else fit_branch(phi, pure[0], pure[1], densest) if is_pure
                   else fit_branch(phi, m[ij], e[ij], densest))
             where = tuple(out[c].values[k] for c, k in zip(comp, ij))
             fits[(branch, *(v if isinstance(v, str) else float(v) for v in where))] = bf
             out[key].values[ij] = bf.phi_j
             out[key + "_err"].values[ij] = bf.err
             out[key + "_npoints"].values[ij] = bf.npoints
-            out[key + "_stress"].values[ij] = s
+            out[key + "_stress"].values[ij] = math.nan if absent else s
             notes[branch][ij] = bf.note
             bounds[branch][ij] = bf.jammed_bound
             if fv_all is not None:
