@@ -42,6 +42,9 @@ grid:                         # lists (a single value is a one-element list); ev
                               # 0 and .inf are the exact frictionless and frictional limits
   realizations: 2             # independent initial configurations per state point [1], in [1, 1000];
                               # realization r uses a seed derived from (run.seed, r) (listed by --dry-run)
+  first_realization: 0        # index of the first realization [1], in [0, 999]: the grid runs realizations
+                              # first_realization ... first_realization + realizations - 1 (a line that adds
+                              # packings of its own to another's; configs/fig2_jamming.yaml's pure ends)
 # grid may also be a list of such mappings: the union of their combinations runs, each job once
 # (near jamming each branch and alpha needs its own phi: configs/fig2_jamming.yaml),
 # and results.nc spans the union (its points no grid names: status not_in_grid)

@@ -40,7 +40,11 @@
 # copies those that finished there instead of running them again.
 # The pure ends run once, at delta 2: at the exact limits alpha 0 and 1 are
 # the same suspension at every delta, and `susp fit` pools them for every
-# delta (README, "susp fit").
+# delta (README, "susp fit").  A realization has one seed at every (delta,
+# alpha), so alpha 1 of realization r would be alpha 0's packing scaled (eta_r
+# 22.990 and 22.988 at phi 0.535, series correlated 0.99998): alpha 1 runs
+# realizations 2 and 3 (first_realization), four packings per phi in all.
+# Those run after every point's realizations 0 and 1 (order: realization).
 #
 # N: 1000, raised per (delta, alpha) so that every box holds at least ten
 # large spheres (min_large_spheres), up to 2500 (max_particles): delta 3,
@@ -70,8 +74,10 @@ system: {n_particles: 1000, min_large_spheres: 10, max_particles: 2500, mu: 1.0}
 grid:
   - {delta: [4], alpha: [0.25], phi: [0.625, 0.655, 0.675, 0.69, 0.715, 0.735], stress: [0], realizations: 2}   # Yu-Standish 0.767
   - {delta: [4], alpha: [0.25], phi: [0.515, 0.55, 0.58, 0.6], stress: [.inf], realizations: 2}   # estimate 0.624 (Yu-Standish 0.697); 0.58, 0.60 shared with claim5
-  - {delta: [2], alpha: [0, 1], phi: [0.535, 0.57, 0.595, 0.615], stress: [0], realizations: 2}   # monodisperse 0.645
-  - {delta: [2], alpha: [0, 1], phi: [0.465, 0.5, 0.525, 0.545], stress: [.inf], realizations: 2}   # monodisperse 0.575
+  - {delta: [2], alpha: [0], phi: [0.535, 0.57, 0.595, 0.615], stress: [0], realizations: 2}   # monodisperse 0.645
+  - {delta: [2], alpha: [1], phi: [0.535, 0.57, 0.595, 0.615], stress: [0], realizations: 2, first_realization: 2}
+  - {delta: [2], alpha: [0], phi: [0.465, 0.5, 0.525, 0.545], stress: [.inf], realizations: 2}   # monodisperse 0.575
+  - {delta: [2], alpha: [1], phi: [0.465, 0.5, 0.525, 0.545], stress: [.inf], realizations: 2, first_realization: 2}
   - {delta: [4], alpha: [0.5], phi: [0.58, 0.61, 0.63, 0.645, 0.67, 0.69], stress: [0], realizations: 2}   # Yu-Standish 0.722
   - {delta: [4], alpha: [0.5], phi: [0.5, 0.535, 0.56, 0.58], stress: [.inf], realizations: 2}   # estimate 0.609 (Yu-Standish 0.659); 0.58 shared with claim5
   - {delta: [2], alpha: [0.25], phi: [0.555, 0.585, 0.605, 0.62, 0.645, 0.665], stress: [0], realizations: 2}   # Yu-Standish 0.695

@@ -221,11 +221,15 @@ def realization_spread_rows(res: xr.Dataset) -> list[str]:
     from scipy.stats import chi2
 
     ok = (res["status"].astype(str) == "ok") & np.isfinite(res["eta_r"])
-    both = ok.sum("realization") == 2
-    eta, sem = res["eta_r"].where(both), res["eta_r_sem"].where(both)
-    z = (eta.isel(realization=0) - eta.isel(realization=1)) / np.hypot(sem.isel(realization=0),
-                                                                      sem.isel(realization=1))
-    z = z.values[np.isfinite(z.values)]
+    both = ok.sum("realization") == 2  # whichever two realizations flowed (a grid may start past 0)
+    pair = ok & both
+    eta = res["eta_r"].where(pair).transpose(..., "realization").values
+    sem = res["eta_r_sem"].where(pair).transpose(..., "realization").values
+    first = np.argsort(np.isnan(eta), axis=-1, kind="stable")[..., :2]  # the two flowing ones, in order
+    e, se = np.take_along_axis(eta, first, -1), np.take_along_axis(sem, first, -1)
+    z = ((e[..., 0] - e[..., 1]) / np.hypot(se[..., 0], se[..., 1]) if e.shape[-1] == 2
+         else np.empty(0))  # one realization: no pair
+    z = z[np.isfinite(z)]
     rows = [SPREAD_HEADER, "| --- " * SPREAD_HEADER.count(" | ") + "| --- |"]
     if z.size:
         z2 = float(np.mean(z**2))

@@ -226,6 +226,28 @@ class GridSpec(_Section):
     realizations: int = Field(1, ge=1, le=1000,
                               description="number of independent initial configurations per state point [1], "
                                           "in [1, 1000]; realization r uses a seed derived from run.seed and r")
+    # a realization's seed is the same at every (delta, alpha): at an exact limit the pure
+    # ends alpha 0 and 1 of one realization are one packing scaled, so a line of one of
+    # them starts past the other's realizations to run packings of its own
+    first_realization: int = Field(0, ge=0, le=999,
+                                   description="index of the first realization [1], in [0, 999]: the "
+                                               "grid runs realizations first_realization ... first_realization "
+                                               "+ realizations - 1 (e.g. a line that adds packings to "
+                                               "another's, with seeds of their own)")
+
+    @field_validator("first_realization")
+    @classmethod
+    def _check_last_index(cls, v: int, info: ValidationInfo) -> int:
+        # one index range for every grid, so that the union of a list of grids is a grid too
+        n = info.data.get("realizations")
+        if n is not None and v + n > 1000:
+            raise ValueError(f"with realizations = {n} the last index would be {v + n - 1}; indices run 0 to 999")
+        return v
+
+    @property
+    def realization_indices(self) -> range:
+        """The realizations this grid runs: ``first_realization`` onwards, ``realizations`` of them."""
+        return range(self.first_realization, self.first_realization + self.realizations)
 
     @field_validator(*GRID_FIELDS, mode="before")
     @classmethod
@@ -332,7 +354,10 @@ class SweepSpec(_Section):
             given = [getattr(b, key) for b in blocks if getattr(b, key) is not None]
             if given:
                 union[key] = sorted({v for values in given for v in values})
-        union["realizations"] = max(b.realizations for b in blocks)
+        # the union spans every block's realizations (a gap between blocks is not in any grid)
+        first = min(b.first_realization for b in blocks)
+        union["first_realization"] = first
+        union["realizations"] = max(b.realization_indices.stop for b in blocks) - first
         return {**data, "grid": GridSpec.model_validate(union), "grid_blocks": blocks}
 
     @model_serializer(mode="wrap")
@@ -472,7 +497,7 @@ class SweepSpec(_Section):
             phi = max(self.grid.phi)
             for pt in self._psd_points:
                 pp = pt.fields.get("psd")
-                for r in range(self.grid.realizations):
+                for r in self.grid.realization_indices:
                     seed = realization_seed(self.run.seed, r)
                     if pp is None:  # a two-class PSD is a bidisperse suspension
                         why = box_too_small(n, pt.fields["alpha"], pt.fields["delta"], phi)

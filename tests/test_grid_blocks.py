@@ -22,7 +22,7 @@ from susp_cli.analysis import realization_stats
 from susp_cli.errors import InputError
 from susp_cli.schema import NOT_IN_GRID
 from susp_cli.spec import parse_spec
-from susp_cli.sweep.grid import expand
+from susp_cli.sweep.grid import expand, realization_seed
 from susp_cli.sweep.runner import run_campaign
 
 FAKE = "sweep_fakes:fake_job"
@@ -40,8 +40,10 @@ def spec_of(grid, **extra):
 
 
 def product_points(block):
+    first = block.get("first_realization", 0)
     return {(d, a, p, s, r) for d, a, p, s, r in itertools.product(
-        block["delta"], block["alpha"], block["phi"], block["stress"], range(block.get("realizations", 1)))}
+        block["delta"], block["alpha"], block["phi"], block["stress"],
+        range(first, first + block.get("realizations", 1)))}
 
 
 def test_the_union_of_the_grids_runs_each_job_once_with_the_ids_of_a_single_grid():
@@ -67,14 +69,68 @@ def test_the_union_of_the_grids_runs_each_job_once_with_the_ids_of_a_single_grid
     "alpha": st.lists(st.sampled_from([0.0, 0.25, 0.5, 1.0]), min_size=1, max_size=3, unique=True),
     "phi": st.lists(st.sampled_from([0.3, 0.4, 0.5, 0.55]), min_size=1, max_size=3, unique=True),
     "stress": st.lists(st.sampled_from([0.0, 1.0, math.inf]), min_size=1, max_size=2, unique=True),
-    "realizations": st.integers(1, 3)}), min_size=1, max_size=4))
+    "realizations": st.integers(1, 3), "first_realization": st.integers(0, 3)}), min_size=1, max_size=4))
 def test_overlapping_grids_give_exactly_the_union_of_their_points(blocks):
     blocks = [{"delta": [2.0], **b} for b in blocks]
-    jobs = expand(spec_of(blocks))
+    spec = spec_of(blocks)
+    jobs = expand(spec)
     got = [(j.delta, j.alpha, j.phi, j.stress, j.realization) for j in jobs]
     want = set().union(*(product_points(b) for b in blocks))
     assert len(got) == len(set(got)) and set(got) == want
     assert len({j.job_id for j in jobs}) == len(jobs)
+    # the union's realizations span every block's, from the lowest index to the highest
+    real = {p[-1] for p in want}
+    assert list(spec.grid.realization_indices) == list(range(min(real), max(real) + 1))
+    assert {j.params.seed for j in jobs} == {realization_seed(spec.run.seed, r) for r in real}
+
+
+def test_a_grid_that_starts_at_a_later_realization_runs_packings_of_its_own(tmp_path):
+    """first_realization: a grid runs realizations first ... first + n - 1, with their
+    own seeds; another grid's jobs keep their ids, and results.nc spans both sets of
+    indices, each point's others not_in_grid.  (At an exact limit the pure ends alpha 0
+    and 1 of one realization are one packing scaled: configs/fig2_jamming.yaml runs
+    alpha 1 from realization 2.  The fake job needs a finite stress.)"""
+    ends = [{"delta": [2], "alpha": [0.0], "phi": [0.3, 0.4], "stress": [1], "realizations": 2},
+            {"delta": [2], "alpha": [1.0], "phi": [0.3, 0.4], "stress": [1], "realizations": 2,
+             "first_realization": 2}]
+    spec = spec_of(ends)
+    jobs = expand(spec)
+    assert sorted({(j.alpha, j.realization) for j in jobs}) == [(0.0, 0), (0.0, 1), (1.0, 2), (1.0, 3)]
+    for j in jobs:
+        assert j.params.seed == realization_seed(spec.run.seed, j.realization)
+    # four seeds in all: no (phi, seed) runs twice
+    assert len({(j.phi, j.params.seed) for j in jobs}) == len(jobs) == 8
+    # alpha 0's jobs are those of a spec without the key; alpha 1's are not realizations 0, 1
+    plain = {j.job_id for j in expand(spec_of(ends[0]))}
+    assert plain == {j.job_id for j in jobs if j.alpha == 0.0}
+    assert not {j.job_id for j in expand(spec_of({**ends[1], "first_realization": 0}))} & {j.job_id for j in jobs}
+    # one grid on its own: results over its indices only
+    one = spec_of(ends[1])
+    assert list(one.grid.realization_indices) == [2, 3]
+    out = tmp_path / "out"
+    text = yaml.safe_dump({**BASE, "grid": ends})
+    assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=Console(file=io.StringIO())) == 0
+    with xr.open_dataset(out / "results.nc") as f:
+        ds = f.load()
+    assert ds["realization"].values.tolist() == [0, 1, 2, 3]
+    status = ds["status"].astype(str).sel(delta=2.0, stress=1.0)
+    assert set(status.sel(alpha=0.0, realization=[2, 3]).values.ravel()) == {NOT_IN_GRID}
+    assert set(status.sel(alpha=1.0, realization=[0, 1]).values.ravel()) == {NOT_IN_GRID}
+    assert set(status.sel(alpha=1.0, realization=[2, 3]).values.ravel()) == {"ok"}
+    for j in jobs:
+        assert float(ds["eta_r"].sel(**j.point)) == pytest.approx(fake_eta_r(j.params), rel=1e-12)
+    assert int(realization_stats(ds)["n_total"].sel(delta=2.0, alpha=1.0, phi=0.3, stress=1.0)) == 2
+
+
+@pytest.mark.parametrize("block, message", [
+    ({"first_realization": -1}, "grid.first_realization = -1: must be"),
+    ({"first_realization": 999, "realizations": 2},
+     "grid.first_realization = 999: with realizations = 2 the last index would be 1000; indices run 0 to 999"),
+])
+def test_a_bad_first_realization_is_named(block, message):
+    with pytest.raises(InputError) as exc:
+        spec_of({**BLOCKS[1], **block})
+    assert message in str(exc.value) and "\n" not in str(exc.value)
 
 
 def test_a_list_of_grids_round_trips_through_its_json_and_one_grid_serialises_as_before():

@@ -262,6 +262,15 @@ def test_issue10_campaign_specs_cover_what_the_issue_asks():
             n_large = species_counts(n, a, d)[1]
             assert n_large >= 10 or n == jam.system.max_particles or a == 1.0, (d, a, n, n_large)
     assert not any(a in (0.0, 1.0) for d, a, _ in branches if d != 2.0)  # the pure ends once
+    # and with packings of their own: a realization's alpha 0 and 1 at an exact limit (same seed,
+    # same N) would be one packing scaled, which susp fit counts once
+    ends: dict = {}
+    for j in expand(jam):
+        if j.alpha in (0.0, 1.0):
+            ends.setdefault((j.phi, j.stress), []).append((j.params.seed, j.params.n_particles))
+    assert len(ends) == 8
+    for runs in ends.values():
+        assert len(runs) == len(set(runs)) == 4
     c5, _ = load_spec(CONFIGS / "claim5.yaml")
     assert c5.grid.delta == [4.0] and c5.grid.phi == [0.58, 0.60, 0.65] and c5.grid.stress == [100.0, math.inf]
     assert c5.grid.alpha == [0.0, 0.25, 0.4, 0.5, 1.0]

@@ -68,14 +68,14 @@ def expand(spec: SweepSpec) -> list[Job]:
 
     for g in spec.blocks:
         if spec.is_psd:
-            for pt, phi, stress, r in itertools.product(spec.psd_points, g.phi, g.stress, range(g.realizations)):
+            for pt, phi, stress, r in itertools.product(spec.psd_points, g.phi, g.stress, g.realization_indices):
                 f = pt.fields
                 params = spec.sim_params(f["delta"], f["alpha"], phi, stress, realization_seed(spec.run.seed, r),
                                          psd=f.get("psd"))
                 add(Job(job_id(params), f["delta"], f["alpha"], phi, stress, r, params, psd=pt.name))
             continue
         for delta, alpha, phi, stress, r in itertools.product(g.delta, g.alpha, g.phi, g.stress,
-                                                              range(g.realizations)):
+                                                              g.realization_indices):
             params = spec.sim_params(delta, alpha, phi, stress, realization_seed(spec.run.seed, r))
             add(Job(job_id(params), delta, alpha, phi, stress, r, params))
     return jobs

@@ -303,9 +303,9 @@ def combine(spec: SweepSpec, spec_text: str, jobs: list[Job], campdir: CampaignD
         from susp_cli.sim.polydisperse import psd_summary
 
         ds = empty_psd_results([{"name": pt.name, **psd_summary(pt.distribution)} for pt in spec.psd_points],
-                               g.phi, g.stress, g.realizations)
+                               g.phi, g.stress, list(g.realization_indices))
     else:
-        ds = empty_results(g.delta, g.alpha, g.phi, g.stress, g.realizations)
+        ds = empty_results(g.delta, g.alpha, g.phi, g.stress, list(g.realization_indices))
     dims = results_dims(ds)
 
     def key(d, v):
