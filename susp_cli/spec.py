@@ -262,6 +262,8 @@ class GridSpec(_Section):
             for k in ("delta", "alpha"):
                 if data.get(k, 0) is None:
                     del data[k]
+            if data.get("first_realization") == 0:  # the default: a spec's JSON as before the key
+                del data["first_realization"]
         return data
 
 

@@ -104,9 +104,12 @@ def test_a_grid_that_starts_at_a_later_realization_runs_packings_of_its_own(tmp_
     plain = {j.job_id for j in expand(spec_of(ends[0]))}
     assert plain == {j.job_id for j in jobs if j.alpha == 0.0}
     assert not {j.job_id for j in expand(spec_of({**ends[1], "first_realization": 0}))} & {j.job_id for j in jobs}
-    # one grid on its own: results over its indices only
+    # one grid on its own: results over its indices only; the key survives the spec's JSON
     one = spec_of(ends[1])
     assert list(one.grid.realization_indices) == [2, 3]
+    for s in (spec, one):
+        assert [j.job_id for j in expand(parse_spec(json.loads(s.model_dump_json())))] == \
+            [j.job_id for j in expand(s)]
     out = tmp_path / "out"
     text = yaml.safe_dump({**BASE, "grid": ends})
     assert run_campaign(spec, text, out, workers=1, job_fn=FAKE, console=Console(file=io.StringIO())) == 0
