@@ -303,8 +303,13 @@ def _branch_cells(jam: xr.Dataset, res: xr.Dataset, branch: str, d: float, a: fl
     n = int(jam[f"{var}_npoints"].sel(delta=d, alpha=a))
     used = f"{n} ({flowing.max():.0f})" if flowing.size else f"{n}"
     fit = f"{v:.3f} +- {e:.3f}" if np.isfinite(v) else "-"
-    if np.isfinite(v) and note != "ok":
-        fit += f" ({note})"
+    # the fit's flags, the misfit (error scaled by it where above 1) said in short
+    parts = [p for p in note.split("; ") if p != "ok" and not p.startswith("points off the line")]
+    chi2_red = float(jam[f"{var}_chi2_red"].sel(delta=d, alpha=a)) if f"{var}_chi2_red" in jam else np.nan
+    if chi2_red > 1:
+        parts.append(f"chi2/dof {chi2_red:.3g}")
+    if np.isfinite(v) and parts:
+        fit += f" ({'; '.join(parts)})"
     return [fit, used, f"{ys:.3f}" if np.isfinite(ys) else "-"]
 
 

@@ -364,10 +364,14 @@ JAMMING_VARS: dict[str, tuple[str, str]] = {
     "phi_j0": ("1", "frictionless jamming point phi_J^0 (low-stress branch)"),
     "phi_j0_err": ("1", "standard error of phi_j0"),
     "phi_j0_npoints": ("1", "number of flowing state points used in the phi_j0 fit"),
+    "phi_j0_chi2_red": ("1", "reduced chi-square of the weighted phi_j0 fit; phi_j0_err is scaled by "
+                         "its square root where it exceeds 1 (NaN: unweighted, or two points)"),
     "phi_j0_stress": ("sigma0", "stress of the branch used for phi_j0"),
     "phi_jmu": ("1", "frictional jamming point phi_J^mu (high-stress branch)"),
     "phi_jmu_err": ("1", "standard error of phi_jmu"),
     "phi_jmu_npoints": ("1", "number of flowing state points used in the phi_jmu fit"),
+    "phi_jmu_chi2_red": ("1", "reduced chi-square of the weighted phi_jmu fit; phi_jmu_err is scaled by "
+                         "its square root where it exceeds 1 (NaN: unweighted, or two points)"),
     "phi_jmu_stress": ("sigma0", "stress of the branch used for phi_jmu"),
 }
 

@@ -3,6 +3,8 @@
 import numpy as np
 import xarray as xr
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from susp_cli.errors import InputError
 from susp_cli.model.fit import fit_branch, fit_jamming, realization_mean, wls_line
@@ -404,3 +406,85 @@ def test_pure_ends_are_not_pooled_at_a_finite_stress():
     jam, _ = fit_jamming(finite)
     assert "phi_j0_monodisperse" not in jam.attrs
     assert float(jam["phi_j0"].sel(delta=2.0, alpha=1.0)) != float(jam["phi_j0"].sel(delta=3.0, alpha=1.0))
+
+
+def _delta_method_err(a, b, cov):
+    grad = np.array([-1.0 / b, a / b**2])
+    return float(np.sqrt(grad @ cov @ grad))
+
+
+def _line_fits(phi, eta, sem):
+    """(a, b) and both covariances of eta^-1/2 = a + b phi from scipy's curve_fit: with the
+    errors taken as absolute, and scaled by the reduced chi-square."""
+    from scipy.optimize import curve_fit
+
+    y, sy = eta**-0.5, 0.5 * eta**-1.5 * sem
+    line = lambda x, a, b: a + b * x  # noqa: E731
+    (a, b), absolute = curve_fit(line, phi, y, p0=(1.0, -1.0), sigma=sy, absolute_sigma=True)
+    _, scaled = curve_fit(line, phi, y, p0=(1.0, -1.0), sigma=sy, absolute_sigma=False)
+    chi2_red = float(np.sum(((y - a - b * phi) / sy) ** 2)) / (len(phi) - 2)
+    return a, b, absolute, scaled, chi2_red
+
+
+def test_a_misfit_beyond_the_errors_scales_the_error_by_the_reduced_chi_square():
+    """Points that bend off the line eta_r^-1/2 = a + b phi by far more than their errors
+    (here eta_r = (1 - phi/0.66)^-2.5, 0.5 % errors): phi_J's error is the one of scipy's
+    curve_fit with the covariance scaled by the misfit, not the far smaller one its errors
+    alone give, and the note says so.  On the law itself the error is the errors' own."""
+    phi = np.array([0.50, 0.53, 0.56, 0.59, 0.62])
+    eta = (1 - phi / 0.66) ** -2.5
+    sem = 0.005 * eta
+    bf = fit_branch(phi, eta, sem)
+    a, b, absolute, scaled, chi2_red = _line_fits(phi, eta, sem)
+    assert chi2_red > 10
+    assert bf.phi_j == pytest.approx(-a / b, rel=1e-9)
+    assert bf.chi2_red == pytest.approx(chi2_red, rel=1e-6)
+    assert bf.err == pytest.approx(_delta_method_err(a, b, scaled), rel=1e-6)
+    assert bf.err == pytest.approx(np.sqrt(chi2_red) * _delta_method_err(a, b, absolute), rel=1e-6)
+    assert "points off the line beyond their errors" in bf.note
+    # the law with its errors: nothing to scale, nothing to say
+    on = (1 - phi / 0.66) ** -2.0
+    bf_on = fit_branch(phi, on, 0.005 * on)
+    a, b, absolute, _, chi2_on = _line_fits(phi, on, 0.005 * on)
+    assert chi2_on < 1e-12 and bf_on.note == "ok"
+    assert bf_on.err == pytest.approx(_delta_method_err(a, b, absolute), rel=1e-6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(3, 7), seed=st.integers(0, 10**6), noise=st.floats(0.001, 0.2))
+def test_the_error_is_never_below_what_the_errors_alone_give(n, seed, noise):
+    """Any weighted fit of three or more points: the error is the absolute-sigma one where the
+    points scatter less than their errors (chi2/dof <= 1), and the misfit-scaled one
+    otherwise: never smaller than either of the two that apply."""
+    rng = np.random.default_rng(seed)
+    phi = np.sort(rng.uniform(0.40, 0.62, n))
+    if np.min(np.diff(phi)) < 1e-3:
+        return
+    clean = (1 - phi / 0.66) ** -2
+    sem = noise * clean * rng.uniform(0.5, 2.0, n)
+    eta = clean * (1 + noise * rng.standard_normal(n))
+    if np.any(eta <= 0):
+        return
+    bf = fit_branch(phi, eta, sem)
+    if not np.isfinite(bf.phi_j) or bf.phi_j <= phi.max():
+        return
+    a, b, absolute, scaled, chi2_red = _line_fits(phi, eta, sem)
+    assert bf.chi2_red == pytest.approx(chi2_red, rel=1e-6)
+    want = _delta_method_err(a, b, scaled if chi2_red > 1 else absolute)
+    assert bf.err == pytest.approx(want, rel=1e-5)
+    assert bf.err >= _delta_method_err(a, b, absolute) * (1 - 1e-6)
+
+
+def test_the_reduced_chi_square_is_written_beside_each_fit():
+    ds = synthetic(3, noise=0.03)
+    jam, fits = fit_jamming(ds)
+    for var, branch in (("phi_j0", "0"), ("phi_jmu", "mu")):
+        assert jam[var + "_chi2_red"].attrs["units"] == "1"
+        for d in DELTAS:
+            for a in ALPHAS:
+                got = float(jam[var + "_chi2_red"].sel(delta=d, alpha=a))
+                assert got == pytest.approx(fits[(branch, d, a)].chi2_red, rel=1e-12)
+                assert np.isfinite(got) and got > 0
+    # two points: no degree of freedom left, NaN
+    two = fit_branch(np.array([0.5, 0.55]), np.array([10.0, 20.0]), np.array([0.5, 1.0]))
+    assert np.isfinite(two.phi_j) and np.isnan(two.chi2_red)

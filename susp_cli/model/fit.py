@@ -17,8 +17,12 @@ the layout from ``schema.composition_dims``):
    where the line reaches zero, its standard error follows from the
    covariance of (a, b).  Weights are 1/var(eta_r^-1/2), propagated from the
    standard error of the realization mean (the larger of the spread between
-   realizations and the reported ``eta_r_sem``); where any point has no
-   uncertainty the fit is unweighted and its covariance scaled by the
+   realizations and the reported ``eta_r_sem``); with three or more points
+   the covariance is multiplied by the reduced chi-square where it exceeds 1
+   (points off the line beyond their errors: the law bends far from jamming,
+   and one run's blocking error understates the spread between packings),
+   and the reduced chi-square is written beside the fit.  Where any point has
+   no uncertainty the fit is unweighted and its covariance scaled by the
    residuals (which needs three or more points);
 4. jammed points bound phi_J from above: a fitted phi_J above the smallest
    jammed phi is clipped to it and flagged;
@@ -58,6 +62,7 @@ class BranchFit:
     npoints: int            # flowing phi values used
     jammed_bound: float     # smallest jammed phi [1] (inf if none)
     note: str               # "ok", or why it is NaN / flagged
+    chi2_red: float = math.nan  # reduced chi-square of the weighted fit [1] (NaN: unweighted, or two points)
 
 
 def wls_line(x, y, sigma=None) -> tuple[np.ndarray, np.ndarray]:
@@ -123,8 +128,15 @@ def fit_branch(phi, eta_mean, eta_sem=None, densest: int | None = None) -> Branc
     else:
         sigma_y = None
     (a, b), cov = wls_line(x, y, sigma_y)
+    chi2_red = math.nan
+    if sigma_y is not None and n > 2:
+        # points off the line beyond their errors (the law bends far from jamming, or the
+        # errors understate the spread): the covariance is scaled by the misfit, never shrunk
+        # (Birge ratio; scipy's curve_fit with absolute_sigma=False scales it either way)
+        chi2_red = float(np.sum(((y - a - b * x) / sigma_y) ** 2)) / (n - 2)
+        cov = cov * max(1.0, chi2_red)
     if not b < 0:
-        return BranchFit(math.nan, math.nan, n, jammed_bound, "eta_r does not increase with phi")
+        return BranchFit(math.nan, math.nan, n, jammed_bound, "eta_r does not increase with phi", chi2_red)
     phi_j = -a / b
     # delta method for phi_J = -a/b
     grad = np.array([-1.0 / b, a / b**2])
@@ -137,7 +149,14 @@ def fit_branch(phi, eta_mean, eta_sem=None, densest: int | None = None) -> Branc
         phi_j = jammed_bound
     if phi_j <= x.max():
         notes.append(f"phi_J below the largest flowing phi {x.max():g}")
-    return BranchFit(float(phi_j), err, n, jammed_bound, "; ".join(notes) or "ok")
+    if chi2_red > 1.0:
+        from scipy.stats import chi2
+
+        p = float(chi2.sf(chi2_red * (n - 2), n - 2))
+        if p < 1e-3:  # the misfit is beyond chance: say so, since the line is then not the law
+            notes.append(f"points off the line beyond their errors (chi2/dof {chi2_red:.3g}, p {p:.1g}): "
+                         f"error scaled by {math.sqrt(chi2_red):.3g}, compare --densest 3")
+    return BranchFit(float(phi_j), err, n, jammed_bound, "; ".join(notes) or "ok", chi2_red)
 
 
 def realization_mean(ds: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
@@ -347,6 +366,7 @@ def fit_jamming(ds: xr.Dataset, low_stress: float | None = None, high_stress: fl
             out[key].values[ij] = bf.phi_j
             out[key + "_err"].values[ij] = bf.err
             out[key + "_npoints"].values[ij] = bf.npoints
+            out[key + "_chi2_red"].values[ij] = bf.chi2_red
             out[key + "_stress"].values[ij] = math.nan if absent else s
             notes[branch][ij] = bf.note
             bounds[branch][ij] = bf.jammed_bound
