@@ -16,4 +16,5 @@ grid:
   realizations: 2
 # samples every 0.05 strain (80 in the average): the job files stay small enough to ship
 run: {strain: 6.0, transient_strain: 2.0, seed: 1, checkpoint_interval: 0.25, output_interval: 0.05}
-execution: {workers: 2, threads_per_worker: 1}
+# realization 0 of every (delta, stress) first: a whole one-realization Fig. 2c to plot before the repeats
+execution: {workers: 2, threads_per_worker: 1, order: realization}
