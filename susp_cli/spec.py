@@ -619,6 +619,11 @@ MAX_JOBS = 100_000
 
 
 def _fmt(v: Any) -> str:
+    # a value as YAML spells it (true, null), not as Python does (True, None)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if v is None:
+        return "null"
     if isinstance(v, float):
         return f"{v:g}"
     if isinstance(v, str):

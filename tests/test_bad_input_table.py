@@ -174,7 +174,7 @@ CASES = [
      "numname.yaml: name = 2024: must be text, and YAML reads this as a number: put it in quotes (\"2024\")"),
     ("run-overflow", ["run", "huge.yaml"], "1e400: too large for a number"),
     ("run-tiny-stress", ["run", "tiny_stress.yaml"], "grid.stress[0] = 1e-09: must be 0, inf, or a number in"),
-    ("run-bool-int", ["run", "boolreal.yaml"], "grid.realizations = True: must be an integer in [1, 1000]"),
+    ("run-bool-int", ["run", "boolreal.yaml"], "grid.realizations = true: must be an integer in [1, 1000]"),
     ("run-string-int", ["run", "strn.yaml"], "system.n_particles = '500': must be an integer"),
     ("run-small-box", ["run", "smallbox.yaml"], "system.n_particles = 50:"),
     ("run-unknown-key", ["run", "unknown.yaml"], "run.strian: unknown key (did you mean strain?)"),

@@ -127,6 +127,9 @@ def test_a_grid_that_starts_at_a_later_realization_runs_packings_of_its_own(tmp_
 
 @pytest.mark.parametrize("block, message", [
     ({"first_realization": -1}, "grid.first_realization = -1: must be"),
+    # the value as YAML spells it
+    ({"first_realization": None}, "grid.first_realization = null: must be an integer in [0, 999]"),
+    ({"first_realization": True}, "grid.first_realization = true: must be an integer in [0, 999]"),
     ({"first_realization": 999, "realizations": 2},
      "grid.first_realization = 999: with realizations = 2 the last index would be 1000; indices run 0 to 999"),
 ])
