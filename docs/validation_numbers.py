@@ -286,7 +286,7 @@ def _branch_cells(jam: xr.Dataset, res: xr.Dataset, branch: str, d: float, a: fl
     """One branch of a fig2 row: the fit with its flag, how many phi it used and
     the densest flowing eta_r among them (pooled pure ends as ``susp fit`` pools them)."""
     from susp_cli.analysis import realization_stats
-    from susp_cli.model.fit import pooled_monodisperse
+    from susp_cli.model.fit import MISFIT_NOTE, pooled_monodisperse
 
     var = f"phi_j{branch}"
     v, e = float(jam[var].sel(delta=d, alpha=a)), float(jam[f"{var}_err"].sel(delta=d, alpha=a))
@@ -304,7 +304,7 @@ def _branch_cells(jam: xr.Dataset, res: xr.Dataset, branch: str, d: float, a: fl
     used = f"{n} ({flowing.max():.0f})" if flowing.size else f"{n}"
     fit = f"{v:.3f} +- {e:.3f}" if np.isfinite(v) else "-"
     # the fit's flags, the misfit (error scaled by it where above 1) said in short
-    parts = [p for p in note.split("; ") if p != "ok" and not p.startswith("points off the line")]
+    parts = [p for p in note.split("; ") if p != "ok" and not p.startswith(MISFIT_NOTE)]
     chi2_red = float(jam[f"{var}_chi2_red"].sel(delta=d, alpha=a)) if f"{var}_chi2_red" in jam else np.nan
     if chi2_red > 1:
         parts.append(f"chi2/dof {chi2_red:.3g}")

@@ -499,7 +499,8 @@ class SweepSpec(_Section):
             phi = max(self.grid.phi)
             for pt in self._psd_points:
                 pp = pt.fields.get("psd")
-                for r in self.grid.realization_indices:
+                # the realizations some grid runs (the union's range may have gaps between grids)
+                for r in sorted({r for b in self.blocks for r in b.realization_indices}):
                     seed = realization_seed(self.run.seed, r)
                     if pp is None:  # a two-class PSD is a bidisperse suspension
                         why = box_too_small(n, pt.fields["alpha"], pt.fields["delta"], phi)

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from susp_cli.errors import InputError
-from susp_cli.model.fit import fit_branch, fit_jamming, realization_mean, wls_line
+from susp_cli.model.fit import MISFIT_NOTE, fit_branch, fit_jamming, realization_mean, wls_line
 from susp_cli.schema import empty_results
 
 DELTAS = (2.0, 4.0)
@@ -441,7 +441,7 @@ def test_a_misfit_beyond_the_errors_scales_the_error_by_the_reduced_chi_square()
     assert bf.chi2_red == pytest.approx(chi2_red, rel=1e-6)
     assert bf.err == pytest.approx(_delta_method_err(a, b, scaled), rel=1e-6)
     assert bf.err == pytest.approx(np.sqrt(chi2_red) * _delta_method_err(a, b, absolute), rel=1e-6)
-    assert "points off the line beyond their errors" in bf.note
+    assert MISFIT_NOTE in bf.note and "points off the line beyond their errors" in bf.note
     # the law with its errors: nothing to scale, nothing to say
     on = (1 - phi / 0.66) ** -2.0
     bf_on = fit_branch(phi, on, 0.005 * on)

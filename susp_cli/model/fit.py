@@ -53,6 +53,11 @@ from susp_cli.schema import NOT_IN_GRID, check_results, composition_dims, jammin
 from susp_cli.sim.params import limit_of
 
 
+# the note of a fit whose points lie off the line beyond chance (its error is scaled by the
+# misfit); readers that state the misfit themselves (phi_j*_chi2_red) recognise it by this
+MISFIT_NOTE = "points off the line beyond their errors"
+
+
 @dataclass(frozen=True)
 class BranchFit:
     """phi_J of one branch at one (delta, alpha)."""
@@ -154,7 +159,7 @@ def fit_branch(phi, eta_mean, eta_sem=None, densest: int | None = None) -> Branc
 
         p = float(chi2.sf(chi2_red * (n - 2), n - 2))
         if p < 1e-3:  # the misfit is beyond chance: say so, since the line is then not the law
-            notes.append(f"points off the line beyond their errors (chi2/dof {chi2_red:.3g}, p {p:.1g}): "
+            notes.append(f"{MISFIT_NOTE} (chi2/dof {chi2_red:.3g}, p {p:.1g}): "
                          f"error scaled by {math.sqrt(chi2_red):.3g}, compare --densest 3")
     return BranchFit(float(phi_j), err, n, jammed_bound, "; ".join(notes) or "ok", chi2_red)
 
