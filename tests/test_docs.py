@@ -4,6 +4,7 @@ outside the repository (PHYSICS.md, MODEL.md, VALIDATION.md) as if they were in 
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -65,9 +66,27 @@ def test_physics_model_and_validation_targets_are_in_the_repository():
         assert "Where th" in text and "design notes" in text, name  # each says where it departs from them
 
 
+def project_files() -> list[Path]:
+    """Every file of the project, not of what lives beside it in the checkout: hidden folders
+    (.git, .venv, caches), __pycache__, and build output are skipped without being walked."""
+    skip = {"__pycache__", "build", "dist", "node_modules"}
+    out = []
+    for dirpath, dirnames, filenames in os.walk(ROOT):
+        dirnames[:] = [d for d in dirnames if not d.startswith(".") and d not in skip
+                       and not d.endswith(".egg-info")]
+        out.extend(Path(dirpath) / f for f in filenames)
+    return out
+
+
+def test_project_files_skip_the_environment_and_keep_the_sources():
+    files = {p.relative_to(ROOT).as_posix() for p in project_files()}
+    assert {"README.md", "susp_cli/cli.py", "tests/test_docs.py", "configs/quick.yaml"} <= files
+    assert not any(f.startswith((".venv/", ".git/")) or "/__pycache__/" in f for f in files)
+
+
 def test_no_bare_citation_of_the_design_notes():
-    files = [p for p in ROOT.rglob("*") if p.suffix in (".py", ".md", ".yaml", ".sh", ".toml")
-             and ".git" not in p.parts and "data" not in p.relative_to(ROOT).parts[:2]]
+    files = [p for p in project_files() if p.suffix in (".py", ".md", ".yaml", ".sh", ".toml")
+             and "data" not in p.relative_to(ROOT).parts[:2]]
     hits = []
     for p in files:
         for k, line in enumerate(p.read_text(errors="replace").splitlines(), 1):
