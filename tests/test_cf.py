@@ -12,6 +12,10 @@ types, strings, provenance) read back as the readers expect.
 
 from __future__ import annotations
 
+import contextlib
+import copy
+import functools
+import inspect
 import shutil
 import textwrap
 import warnings
@@ -38,6 +42,47 @@ SUITE = "cf:1.8"
 _suite = None
 
 
+@contextlib.contextmanager
+def _memoized_dataset_queries():
+    """The checker's dataset queries (``compliance_checker.cf.util``'s functions of ``nc``),
+    each computed once per file for the duration of one run.
+
+    The checker asks the same questions of every variable again and again: "which are the
+    auxiliary coordinates?" walks every attribute of every variable through the netCDF C
+    library, once per variable, so a job file of ~120 variables took ~45 s of which ~40 s were
+    these repeats. The dataset is read-only during a run, so each answer is the same each time;
+    a copy is handed out so that a caller that changes its list changes nothing else.
+    ``test_memoizing_the_checker_changes_none_of_its_findings`` checks the findings are the same.
+    """
+    from compliance_checker.cf import util
+
+    originals = {name: f for name, f in vars(util).items()
+                 if inspect.isfunction(f) and f.__module__ == util.__name__
+                 and next(iter(inspect.signature(f).parameters), None) == "nc"}
+    cache: dict = {}
+
+    def memo(name, f):
+        @functools.wraps(f)
+        def wrapper(nc, *args, **kwargs):
+            key = (name, id(nc), args, tuple(sorted(kwargs.items())))
+            try:
+                hit = key in cache
+            except TypeError:  # an argument that cannot be a key: ask the checker
+                return f(nc, *args, **kwargs)
+            if not hit:
+                cache[key] = f(nc, *args, **kwargs)
+            return copy.deepcopy(cache[key])
+        return wrapper
+
+    for name, f in originals.items():
+        setattr(util, name, memo(name, f))
+    try:
+        yield
+    finally:
+        for name, f in originals.items():
+            setattr(util, name, f)
+
+
 def cf_problems(path: Path) -> dict[str, list[str]]:
     """The checker's failed checks of ``path``: {"errors": [...], "warnings": [...], "info": [...]}."""
     global _suite
@@ -48,7 +93,8 @@ def cf_problems(path: Path) -> dict[str, list[str]]:
             _suite.load_all_available_checkers()
     ds = _suite.load_dataset(str(path))
     try:
-        groups, errors = _suite.run_all(ds, [SUITE], skip_checks=[])[SUITE]
+        with _memoized_dataset_queries():
+            groups, errors = _suite.run_all(ds, [SUITE], skip_checks=[])[SUITE]
     finally:
         ds.close()
     out = {3: [], 2: [], 1: []}
@@ -136,6 +182,29 @@ def test_results_file_is_cf(campaign):
 @pytest.mark.parametrize("kind", ["jamming", "fines", "coarse", "flow_curve", "psd", "psd_add"])
 def test_fit_and_predict_outputs_are_cf(model_files, kind):
     assert_cf(model_files[kind])
+
+
+def test_memoizing_the_checker_changes_none_of_its_findings(tmp_path, monkeypatch):
+    """The same errors, warnings and notes, with and without the memo, on a small file with
+    faults of several kinds (unknown units, a dangling and a real auxiliary coordinate, a bad
+    standard name, a time axis without a calendar, a dimension without a coordinate, a
+    variable without units beside a flag, which only a per-variable answer tells apart)."""
+    path = tmp_path / "faulty.nc"
+    ds = xr.Dataset(
+        {"eta_r": (("sample",), np.arange(4.0), {"units": "1 (eta/eta0)", "coordinates": "strain gone"}),
+         "strain": (("sample",), np.linspace(0, 1, 4), {"units": "1", "standard_name": "no_such_name"}),
+         "time": (("t",), np.arange(3.0), {"units": "days since 2000-01-01", "axis": "T"}),
+         "x": (("x",), np.arange(2.0), {"units": "m", "axis": "X"}),
+         "grid": (("t", "x"), np.zeros((3, 2)), {"units": "furlong"}),
+         "pressure": (("sample",), np.ones(4)),  # no units: an error only for a geophysical variable
+         "flag": (("sample",), np.zeros(4, "i1"), {"flag_values": np.array([0, 1], "i1"),
+                                                    "flag_meanings": "flowing jammed"})},
+        attrs={"Conventions": "CF-1.8"})
+    ds.to_netcdf(path)
+    memoized = cf_problems(path)
+    monkeypatch.setattr(__import__(__name__), "_memoized_dataset_queries", contextlib.nullcontext)
+    assert cf_problems(path) == memoized
+    assert memoized["errors"] and memoized["warnings"], "the file's faults should be found (else this tests nothing)"
 
 
 def test_a_file_from_before_the_conventions_is_cf_once_written_again(tmp_path):
