@@ -345,3 +345,23 @@ def test_single_precision_pardiso_checks_its_residual_by_sampling():
             b = rng.standard_normal(A.shape[0])
             x = s.solve(b)
         assert len(set(checked)) >= be.VERIFY_EVERY
+
+
+def test_pypardiso_is_pointed_at_the_wheels_mkl_rt_and_a_users_choice_is_kept(monkeypatch):
+    """The mkl wheel's mkl_rt is handed to pypardiso directly (its own search globs all of
+    sys.prefix, ~1.5 s per job process); a PYPARDISO_MKL_RT the user set is left alone."""
+    import os
+    import sys
+    from pathlib import Path
+
+    pytest.importorskip("pypardiso")
+    monkeypatch.delenv("PYPARDISO_MKL_RT", raising=False)
+    S._point_pypardiso_at_mkl_rt()
+    found = os.environ.get("PYPARDISO_MKL_RT")
+    wheel = sorted(Path(sys.prefix).glob("lib/libmkl_rt.so*")) + sorted(Path(sys.prefix).glob("lib/libmkl_rt*.dylib"))
+    if not wheel:
+        pytest.skip("mkl_rt is not where the mkl wheel puts it (pypardiso's own search finds it)")
+    assert found and Path(found).is_file() and Path(found).resolve().is_relative_to(Path(sys.prefix).resolve())
+    monkeypatch.setenv("PYPARDISO_MKL_RT", "/the/users/libmkl_rt.so")
+    S._point_pypardiso_at_mkl_rt()
+    assert os.environ["PYPARDISO_MKL_RT"] == "/the/users/libmkl_rt.so"

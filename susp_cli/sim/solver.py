@@ -54,6 +54,9 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import os
+import sys
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -162,6 +165,24 @@ class _Backend:
 _MKL_DOMAIN_PARDISO = 4
 
 
+def _point_pypardiso_at_mkl_rt() -> None:
+    """Tell pypardiso where the mkl wheel put mkl_rt, unless the user did (PYPARDISO_MKL_RT).
+
+    Without it pypardiso finds the library by a recursive glob of all of sys.prefix,
+    once on import and once per PyPardisoSolver: ~1.5 s each in a virtual environment
+    with the test and cluster extras, paid by every job process.  The wheel's place
+    ({prefix}/lib, or Library/bin on Windows) is looked at directly; anything else
+    is left to pypardiso's own search.
+    """
+    if os.environ.get("PYPARDISO_MKL_RT"):
+        return
+    prefix = Path(sys.prefix)
+    found = sorted((str(p) for pattern in ("lib/libmkl_rt.so*", "lib/libmkl_rt*.dylib", "Library/bin/mkl_rt*.dll")
+                    for p in prefix.glob(pattern)), key=len)
+    if found:
+        os.environ["PYPARDISO_MKL_RT"] = found[0]
+
+
 class _PardisoBackend(_Backend):
     """MKL PARDISO, real SPD (mtype 2), upper-triangle CSR, zero-based indices."""
 
@@ -170,6 +191,7 @@ class _PardisoBackend(_Backend):
     _dtype = np.float64
 
     def __init__(self, threads: int | None = None):
+        _point_pypardiso_at_mkl_rt()
         import pypardiso  # locates and loads mkl_rt
 
         if _PardisoBackend._lib is None:
