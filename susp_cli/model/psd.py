@@ -458,7 +458,7 @@ def lognormal_psd(d50: float, sigma_ln: float, n_classes: int = 100, size_unit: 
     ``n_classes`` classes of equal width in ln(d); each class sits at its
     geometric centre and holds the (renormalised) volume between its edges.
     """
-    from scipy.stats import norm
+    from scipy.special import ndtr  # the normal CDF, as scipy.stats.norm.cdf, without importing scipy.stats (~2.5 s)
 
     unit = _check_unit(size_unit, unit_option)
     if not (math.isfinite(d50) and d50 > 0):
@@ -467,7 +467,7 @@ def lognormal_psd(d50: float, sigma_ln: float, n_classes: int = 100, size_unit: 
         raise InputError(f"{option} SIGMA_LN = {sigma_ln}: must be in (0, 3]")
     _check_n(n_classes)
     z = np.linspace(-4.0, 4.0, int(n_classes) + 1)
-    x = np.diff(norm.cdf(z))
+    x = np.diff(ndtr(z))
     d = d50 * np.exp(sigma_ln * 0.5 * (z[1:] + z[:-1]))
     return PSD.from_classes(d / 2.0, x / x.sum(), unit,
                             source=f"log-normal D50 = {d50:g} {unit}, sigma_ln = {sigma_ln:g}",
