@@ -200,8 +200,9 @@ def test_the_refit_script_writes_a_model_that_loads(tmp_path):
                    + "".join(f"{n},pardiso32,{2e-2 * n ** 1.3},0.002\n" for n in (100, 400, 1600)))
     out = tmp_path / "model.json"
     script = REPO / "benchmarks" / "cost_model.py"
-    r = subprocess.run([sys.executable, str(script), "--csv", str(csv), "--out", str(out)],
-                       capture_output=True, text=True)
+    # no job files: the state factor's fit over the shipped ones is test_cost_model's (30 s here)
+    r = subprocess.run([sys.executable, str(script), "--csv", str(csv), "--out", str(out),
+                        "--jobs", str(tmp_path / "none" / "*.nc")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     m = load_cost_model(out)
     assert m.exponent == pytest.approx(1.3, rel=1e-9) and m.disp_max == 1e-3
