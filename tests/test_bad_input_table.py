@@ -68,10 +68,10 @@ PSDS = {
 }
 
 
-@pytest.fixture
-def userdir(tmp_path, monkeypatch):
-    """A working folder with the user's own files and a finished campaign's outputs."""
-    d = tmp_path / "work"
+@pytest.fixture(scope="module")
+def userdir_template(tmp_path_factory) -> Path:
+    """The working folder of ``userdir``, built once (its PSD campaign's results.nc takes seconds)."""
+    d = tmp_path_factory.mktemp("template") / "work"
     d.mkdir()
     (d / "mine.nc").write_bytes(b"CDF\x01 my own data, not susp's")
     (d / "mine.png").write_bytes(b"\x89PNG\r\n\x1a\n my own picture")
@@ -102,6 +102,15 @@ def userdir(tmp_path, monkeypatch):
     spec, text = load_spec(d / "psdcamp" / "psd.yaml")
     combine(spec, text, expand(spec), CampaignDir(d / "psdcamp"))
     shutil.copy(d / "psdcamp" / "results.nc", d / "psd_results.nc")
+    return d
+
+
+@pytest.fixture
+def userdir(userdir_template, tmp_path, monkeypatch):
+    """A working folder with the user's own files and a finished campaign's outputs: a fresh
+    copy of the template for each case, so that no case sees what another did."""
+    d = tmp_path / "work"
+    shutil.copytree(userdir_template, d)
     monkeypatch.chdir(d)
     return d
 
