@@ -420,6 +420,23 @@ ORDER_HEADER = ("| campaign | N | alpha | phi | stress | seed | status | strain 
 CRYSTAL_SHARE_LIMIT = 0.05
 
 
+def _pure_end_jobs(folder: Path) -> list[Path]:
+    """The job files of ``folder`` at its grid's pure ends (alpha 0 or 1, or delta 1), read
+    from its results.nc so that the mixtures' files are not opened (~0.1 s each, 148 files);
+    every job file where the folder has no results.nc.  A campaign over PSDs has none."""
+    jobs = folder / "jobs"
+    results = folder / "results.nc"
+    if not results.exists():
+        return sorted(jobs.glob("*.nc"))
+    with xr.open_dataset(results) as res:
+        if "alpha" not in res.dims or "delta" not in res.dims:
+            return []
+        ids = res["job_id"].astype(str)
+        pure = (res["alpha"] == 0) | (res["alpha"] == 1) | (res["delta"] == 1)
+        chosen = {str(v) for v in ids.where(pure, "").values.ravel() if str(v)}
+    return sorted(p for p in (jobs / f"{i}.nc" for i in chosen) if p.exists())
+
+
 def order_rows() -> list[tuple[str, float]]:
     """Bond-orientational order of the final configuration of every shipped pure-end
     (monodisperse) job (susp_cli.sim.structure): the markdown rows of the table of
@@ -429,7 +446,7 @@ def order_rows() -> list[tuple[str, float]]:
     rows = []
     for folder in sorted(p for p in DATA.iterdir() if (p / "jobs").is_dir()):
         found = []
-        for job in sorted((folder / "jobs").glob("*.nc")):
+        for job in _pure_end_jobs(folder):
             with xr.open_dataset(job) as ds:
                 if "final_pos" not in ds or "radius" not in ds:
                     continue
