@@ -161,8 +161,10 @@ def test_mass_and_volume_fractions_invert_each_other(w, rho_solid, rho_liquid):
     phi = phi_of_mass_fraction(w, rho_solid, rho_liquid)
     assert 0 < phi < 1
     assert mass_fraction_of_phi(phi, rho_solid, rho_liquid) == pytest.approx(w, rel=1e-12)
-    # denser solids take less volume for the same mass
-    assert (phi < w) == (rho_solid > rho_liquid) or rho_solid == rho_liquid
+    # denser solids take less volume for the same mass (where the densities differ by more
+    # than round-off: at rho_solid = 0.5000000000000001, rho_liquid = 0.5 phi is w to the last bit)
+    if abs(rho_solid / rho_liquid - 1) > 1e-9:
+        assert (phi < w) == (rho_solid > rho_liquid)
     assert phi_of_mass_fraction(w, rho_liquid, rho_liquid) == pytest.approx(w, rel=1e-14)
 
 
