@@ -259,3 +259,22 @@ def test_a_creeping_job_is_expected_to_end_at_the_pace_check_its_engine_names():
     state.progress(a, {"strain": 0.01 * STRAIN, "strain_target": STRAIN, "steps": 2100,
                        "ends_at_pace_check": False, "steps_to_pace_check": 1900, "steps_to_pace_end": None})
     assert state.remaining_s(a) > 10 * 200.0  # its strain pace again: 1 % in 100 s
+
+
+def test_the_folders_finished_jobs_weigh_in_the_calibration_as_its_prior():
+    """With 100 s of finished jobs in the folder (prior_s, which the estimates fit: k = 1 on
+    them), a first job estimated at 10 s that takes 50 s gives k = (50 + 100) / (10 + 100),
+    not 5: one slow job moves the ETA by its share of all that is measured.  Without a prior
+    it is 5, as before."""
+    jobs = some_jobs(3)
+    ids = [j.job_id for j in jobs]
+    for prior, k in ((100.0, 150.0 / 110.0), (0.0, 5.0)):
+        clock = FakeClock()
+        state = CampaignProgress(jobs={j.job_id: j for j in jobs}, cost=dict.fromkeys(ids, 10.0), total=3,
+                                 already_done=0, to_run=ids, slots=1, clock=clock, prior_s=prior)
+        assert state.calibration() == pytest.approx(1.0)
+        state.start(ids[0])
+        clock.advance(50.0)
+        state.finish(ids[0], True, "ok")
+        assert state.calibration() == pytest.approx(k)
+        assert state.eta_s() == pytest.approx(2 * 10.0 * k)  # the two queued jobs, one worker

@@ -391,6 +391,26 @@ def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
     assert p.cost.job_seconds(60, 0.5, 0.5 * p.cost.disp_max) == pytest.approx(2 * p.cost.job_seconds(60, 0.5))
 
 
+def test_the_eta_of_a_run_weighs_the_folders_finished_jobs(tmp_path, monkeypatch):
+    """The progress state of a run into a folder with finished flowing jobs gets their wall
+    time as the calibration's prior (display.CampaignProgress.prior_s)."""
+    from susp_cli.sweep import runner
+
+    spec, text = make_spec(alpha=(0.0, 0.5), stress=(1.0,), realizations=1)
+    out, _ = _ran_with_walls(tmp_path, spec, text, "alpha", {0.0: 10.0, 0.5: 30.0})
+    seen = []
+
+    class Recorded(runner.CampaignProgress):
+        def __post_init__(self):
+            super().__post_init__()
+            seen.append(self)
+
+    monkeypatch.setattr(runner, "CampaignProgress", Recorded)
+    bigger, bigger_text = make_spec(alpha=(0.0, 0.5, 1.0), stress=(1.0,), realizations=1)
+    assert run_campaign(bigger, bigger_text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
+    assert len(seen) == 1 and seen[0].prior_s == pytest.approx(40.0)
+
+
 def test_a_point_that_jammed_costs_its_other_realizations_what_the_jam_took(tmp_path):
     """A jammed run stops early: the other realizations of its point cost what it
     took, not a flowing run's time; the scale (measured over modelled) comes from

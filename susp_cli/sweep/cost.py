@@ -25,8 +25,8 @@ rms of their times (the N-only model: 2.7 about its median, which is itself
 1.9 times too low, and 3 to 5 times too low on claim 5's dense points):
 still an order of magnitude, as the predicted eta_r is.
 ``susp run --dry-run`` calibrates it by the finished jobs of the output folder
-(``runner.Plan``), and the ETA of a run by the jobs finished and running in it
-(``display.CampaignProgress``).
+(``runner.Plan``), and the ETA of a run by the jobs finished and running in it,
+pooled with the folder's finished ones (``display.CampaignProgress``).
 """
 
 from __future__ import annotations

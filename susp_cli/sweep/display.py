@@ -90,6 +90,12 @@ class CampaignProgress:
       that check left, at its own seconds per step, and is left out of the
       calibration (its strain pace says nothing of what a flowing job costs).
 
+    ``prior_s`` [s]: the wall time of the output folder's finished flowing jobs, which
+    the estimates already fit (``runner.Plan``).  They count in ``k`` as measured =
+    estimated, so that this session's first jobs move ``k`` by their share of all that
+    is measured, not alone: two slow pure ends on top of 20 finished jobs made a
+    session's ETA read 58-82 days where the folder's jobs, as ``--dry-run``, gave 5.
+
     Times are from ``clock`` [s] (``time.time``; tests pass a fake one).
     """
 
@@ -108,6 +114,7 @@ class CampaignProgress:
     stopping: str | None = None
     slots: int | None = None          # jobs run at once (the pool's workers); None: as many as seen running
     clock: Callable[[], float] = time.time
+    prior_s: float = 0.0              # finished flowing jobs of the folder [s]: k's prior weight at k = 1
     _measured_s: float = 0.0          # wall time of the jobs finished in this session [s]
     _estimated_s: float = 0.0         # what the estimate said those jobs (or their parts run here) cost [s]
     _max_running: int = 0
@@ -173,9 +180,9 @@ class CampaignProgress:
         """k = measured / estimated wall time of this session's jobs: the finished
         ones whole, the running ones for the time and the share of their
         strain since their first progress report (1 before anything is
-        measured).  Counting the running ones matters: at any moment the
+        measured), each sum with ``prior_s`` added.  Counting the running ones matters: at any moment the
         finished jobs are the short ones, the long ones are still running."""
-        measured, estimated = self._measured_s, self._estimated_s
+        measured, estimated = self._measured_s + self.prior_s, self._estimated_s + self.prior_s
         for j, r in self.running.items():
             if r.t_first is None or r.t_last is None or r.f_first is None or r.steps_to_pace_end is not None:
                 continue

@@ -518,7 +518,8 @@ def _execute(ctx: RunContext, p: Plan, todo: list[Job], signals: _Signals, execu
         log.warning(n)
         console.print(f"note: {n}", markup=False)
     state = CampaignProgress(jobs=jobs_by_id, cost={j.job_id: p.seconds(j) for j in todo}, total=len(p.jobs),
-                             already_done=len(p.jobs) - len(todo), to_run=[j.job_id for j in todo])
+                             already_done=len(p.jobs) - len(todo), to_run=[j.job_id for j in todo],
+                             prior_s=float(sum(p.measured.values())))
     started: set[str] = set()
     lost: dict[str, int] = {}
     pending: dict = {}
