@@ -368,7 +368,7 @@ def _ran_with_walls(tmp_path, spec, text, key: str, walls: dict):
 def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
     """A point that ran in another realization costs what that run took; a new point costs
     the benchmark model scaled by the median measured/modelled ratio of the finished jobs."""
-    from susp_cli.sweep.runner import plan
+    from susp_cli.sweep.runner import plan, progress_state
 
     spec, text = make_spec(alpha=(0.0, 0.5), stress=(1.0,), realizations=1)
     out, jobs = _ran_with_walls(tmp_path, spec, text, "alpha", {0.0: 10.0, 0.5: 30.0})
@@ -384,31 +384,14 @@ def test_cost_estimate_is_calibrated_by_the_finished_jobs(tmp_path):
     assert est[(0.0, 1)] == pytest.approx(10.0) and est[(0.5, 1)] == pytest.approx(30.0)
     assert est[(1.0, 0)] == pytest.approx(p.scale * model(first[1.0])) == est[(1.0, 1)]
     assert "calibrated by the 2 finished job(s)" in p.describe_cost()
+    # the ETA of a run of the rest weighs the folder's finished jobs: its calibration's prior
+    state = progress_state(p, p.to_run())
+    assert state.prior_s == pytest.approx(10.0 + 30.0) and set(state.to_run) == {j.job_id for j in p.to_run()}
     # an empty folder: the cost model alone
     fresh = plan(bigger, tmp_path / "fresh")
     assert fresh.scale == 1.0 and fresh.seconds(first[1.0]) == pytest.approx(model(first[1.0]))
     # steps per strain scale as 1/disp_max: a job at half the step costs twice as much
     assert p.cost.job_seconds(60, 0.5, 0.5 * p.cost.disp_max) == pytest.approx(2 * p.cost.job_seconds(60, 0.5))
-
-
-def test_the_eta_of_a_run_weighs_the_folders_finished_jobs(tmp_path, monkeypatch):
-    """The progress state of a run into a folder with finished flowing jobs gets their wall
-    time as the calibration's prior (display.CampaignProgress.prior_s)."""
-    from susp_cli.sweep import runner
-
-    spec, text = make_spec(alpha=(0.0, 0.5), stress=(1.0,), realizations=1)
-    out, _ = _ran_with_walls(tmp_path, spec, text, "alpha", {0.0: 10.0, 0.5: 30.0})
-    seen = []
-
-    class Recorded(runner.CampaignProgress):
-        def __post_init__(self):
-            super().__post_init__()
-            seen.append(self)
-
-    monkeypatch.setattr(runner, "CampaignProgress", Recorded)
-    bigger, bigger_text = make_spec(alpha=(0.0, 0.5, 1.0), stress=(1.0,), realizations=1)
-    assert run_campaign(bigger, bigger_text, out, workers=1, job_fn=FAKE, console=quiet()) == 0
-    assert len(seen) == 1 and seen[0].prior_s == pytest.approx(40.0)
 
 
 def test_a_point_that_jammed_costs_its_other_realizations_what_the_jam_took(tmp_path):

@@ -506,6 +506,15 @@ def _resummarize(p: Plan, campdir: CampaignDir, log, console: Console) -> None:
     log.info(msg)
 
 
+def progress_state(p: Plan, todo: list[Job]) -> CampaignProgress:
+    """The progress (counts, ETA) of a run of the jobs ``todo`` of plan ``p``: each job's
+    estimate from the plan, and the folder's finished flowing jobs as the ETA
+    calibration's prior (``CampaignProgress.prior_s``)."""
+    return CampaignProgress(jobs={j.job_id: j for j in p.jobs}, cost={j.job_id: p.seconds(j) for j in todo},
+                            total=len(p.jobs), already_done=len(p.jobs) - len(todo),
+                            to_run=[j.job_id for j in todo], prior_s=float(sum(p.measured.values())))
+
+
 def _execute(ctx: RunContext, p: Plan, todo: list[Job], signals: _Signals, executor: Executor,
              notes: list[str]) -> str | None:
     """Submit the jobs ``todo`` of plan ``p`` to ``executor`` and follow them; return a
@@ -517,9 +526,7 @@ def _execute(ctx: RunContext, p: Plan, todo: list[Job], signals: _Signals, execu
     for n in notes:
         log.warning(n)
         console.print(f"note: {n}", markup=False)
-    state = CampaignProgress(jobs=jobs_by_id, cost={j.job_id: p.seconds(j) for j in todo}, total=len(p.jobs),
-                             already_done=len(p.jobs) - len(todo), to_run=[j.job_id for j in todo],
-                             prior_s=float(sum(p.measured.values())))
+    state = progress_state(p, todo)
     started: set[str] = set()
     lost: dict[str, int] = {}
     pending: dict = {}
