@@ -58,7 +58,7 @@ run:                          # run length, seed and numerics of every job
   output_interval: 0.01       # strain between time-series samples [1]
   snapshot_interval: null     # strain between configuration snapshots (jobs/<id>.xyz) [1]; null: none
   checkpoint_interval: 0.5    # strain between checkpoints (jobs/<id>.ckpt) [1]; a rerun continues from them
-  checkpoint_steps: 50000     # also a checkpoint at the first sample after this many steps since the last [1]
+  checkpoint_steps: 50000     # also a checkpoint this many steps after the last, inside a sample if need be [1]
   max_steps: 50000000         # hard cap on the number of time steps [1]
   jam_strain_window: 0.02     # jamming test: strain the suspension must advance [1] while the solvent
                               # alone would advance jam_eta_r times as much

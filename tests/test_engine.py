@@ -120,9 +120,11 @@ def test_checkpoint_resume_equals_uninterrupted(tmp_path):
 
 def test_step_checkpoints_of_a_slow_run_resume_bit_for_bit(tmp_path):
     """A run whose strain checkpoints are far apart (a creeping one) is also
-    checkpointed at the first sample boundary ``checkpoint_steps`` after the
-    last checkpoint; killed after such a checkpoint, it resumes there and ends
-    bit for bit as the uninterrupted run, and the job id does not depend on it."""
+    checkpointed ``checkpoint_steps`` after the last checkpoint, inside a sample
+    if that is where it falls (a creeping run's sample can span 1e5 steps): the
+    open sample's integrals go with it.  Killed after such a checkpoint, it resumes
+    there and ends bit for bit as the uninterrupted run, and the job id does not
+    depend on it."""
     from susp_cli.sweep.grid import job_id
 
     probe = run_job(small(strain=0.1, checkpoint_interval=10.0), tmp_path / "probe.nc")
@@ -130,11 +132,11 @@ def test_step_checkpoints_of_a_slow_run_resume_bit_for_bit(tmp_path):
     p = small(strain=0.1, checkpoint_interval=10.0, checkpoint_steps=every)
     assert job_id(p) == job_id(small(strain=0.1, checkpoint_interval=10.0))
     saved = _killed_then_resumed(p, tmp_path)
-    # both by steps (no strain checkpoint before 10), each at a sample boundary: the last
-    # sample closed at the checkpoint's strain (nothing half-accumulated is lost)
-    assert saved[0][0] >= every and saved[1][0] - saved[0][0] >= every
-    for _, strain, last_sample in saved:
-        assert strain < 0.1 and last_sample == strain
+    # both by steps (no strain checkpoint before 10), exactly every `every` steps; at
+    # least one inside a sample (after the last closed sample's strain)
+    assert [step for step, _, _ in saved] == [every, 2 * every]
+    assert all(strain < 0.1 for _, strain, _ in saved)
+    assert any(last_sample < strain for _, strain, last_sample in saved)
 
 
 def test_checkpoint_of_other_params_is_not_used(tmp_path):

@@ -221,9 +221,13 @@ class SimState:
     size_classes: str = "SL"
     # eta_r [eta0] of the creep over which a jam test ended the run (NaN unless jammed)
     jam_creep_eta_r: float = float("nan")
+    # the time integrals of the sample still open at a checkpoint (empty: none, the
+    # checkpoint is at a sample boundary): a creeping run is checkpointed every
+    # checkpoint_steps even where one sample spans far more steps
+    sample_acc: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     ARRAYS = ("pos", "radius", "species", "pi", "pj", "ut", "samples", "na_disp", "ab_vel", "ab_vt", "ab_obs",
-              "size_class")
+              "size_class", "sample_acc")
     SCALARS = ("L", "strain", "time", "step", "kn", "jam_tau_mark", "jam_strain_mark",
                "max_overlap", "status", "alpha_realized", "phi_realized", "wall_time", "strain_at_build",
                "ab_rate", "ab_dt", "size_classes", "jam_creep_eta_r")
@@ -366,6 +370,8 @@ class Simulation:
         self._ab2 = params.integrator == "ab2"
         self._lever_gap = 0.5 if params.contact_lever == "contact_point" else 0.0
         self._acc = np.zeros(N_ACC)
+        if s.sample_acc.shape == (N_ACC,):  # resumed from a checkpoint inside a sample
+            self._acc[:] = s.sample_acc
         n6 = 6 * self.n
         self._b = np.zeros((n6, 2))
         self._data = None
@@ -644,18 +650,21 @@ class Simulation:
                 if sn_next is not None and snapshot is not None and s.strain >= sn_next:
                     snapshot(s)
                     sn_next = (math.floor(s.strain / p.snapshot_interval + 1e-9) + 1) * p.snapshot_interval
-                if ((s.strain >= ck_next or s.step - ck_step >= p.checkpoint_steps)
-                        and s.strain < p.strain and s.status == "running"):
-                    if checkpoint is not None:
-                        s.wall_time = _time.perf_counter() - t_wall0
-                        checkpoint(s)
-                    # a run resumed from here starts with a fresh solver (new
-                    # ordering): so does this one, checkpointed or not, so
-                    # that both continue bit for bit
-                    self.solver.forget_ordering()
-                    self._install_pairs()
-                    ck_next = (math.floor(s.strain / p.checkpoint_interval + 1e-9) + 1) * p.checkpoint_interval
-                    ck_step = s.step
+            # at a strain checkpoint (a sample boundary), or checkpoint_steps after the
+            # last one wherever that falls: a creeping run's sample can span 1e5 steps
+            if ((s.strain >= ck_next or s.step - ck_step >= p.checkpoint_steps)
+                    and s.strain < p.strain and s.status == "running"):
+                if checkpoint is not None:
+                    s.wall_time = _time.perf_counter() - t_wall0
+                    s.sample_acc = self._acc.copy() if self._acc[A_STEPS] > 0 else np.zeros(0)
+                    checkpoint(s)
+                # a run resumed from here starts with a fresh solver (new
+                # ordering): so does this one, checkpointed or not, so
+                # that both continue bit for bit
+                self.solver.forget_ordering()
+                self._install_pairs()
+                ck_next = (math.floor(s.strain / p.checkpoint_interval + 1e-9) + 1) * p.checkpoint_interval
+                ck_step = s.step
             now = _time.perf_counter()
             if progress is not None and now - t_last >= progress_every:
                 t_last = now

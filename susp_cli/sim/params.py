@@ -155,9 +155,10 @@ class SimParams(BaseModel):
                                                description="strain between configuration snapshots [1]; None: none")
     checkpoint_interval: float = Field(0.5, gt=0.0, description="strain between checkpoints [1]")
     checkpoint_steps: int = Field(50_000, ge=1,
-                                  description="also checkpoint at the first sample boundary this many steps after "
-                                              "the last checkpoint [1]: a creeping run, whose strain checkpoints "
-                                              "are hours apart, loses little when stopped")
+                                  description="also checkpoint this many steps after the last checkpoint [1], "
+                                              "inside a sample if need be (its open integrals are saved): a "
+                                              "creeping run, whose strain checkpoints and even samples are hours "
+                                              "apart, loses little when stopped")
     max_steps: int = Field(50_000_000, ge=1, description="hard cap on the number of time steps [1]")
     jam_strain_window: float = Field(0.02, gt=0.0,
                                      description="jamming test: strain the suspension must advance [1] while the "
