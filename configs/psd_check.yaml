@@ -27,5 +27,8 @@ run:
   strain: 6
   transient_strain: 2
   seed: 1
+  # phi 0.58 at stress 100 creeps (samples of 0.01 strain an hour or more apart): a checkpoint
+  # every 20,000 steps, not 50,000, loses less when a session ends; not part of a job's identity
+  checkpoint_steps: 20000
 # one numba thread per job, as the other campaigns here run beside each other on two cores
 execution: {workers: 2, threads_per_worker: 1}
