@@ -372,6 +372,7 @@ class Simulation:
         self._acc = np.zeros(N_ACC)
         if s.sample_acc.shape == (N_ACC,):  # resumed from a checkpoint inside a sample
             self._acc[:] = s.sample_acc
+            s.sample_acc = np.zeros(0)  # the open sample lives in _acc from here; a checkpoint saves it again
         n6 = 6 * self.n
         self._b = np.zeros((n6, 2))
         self._data = None
