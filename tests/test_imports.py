@@ -86,3 +86,18 @@ def test_no_import_cycles_in_the_package():
 
 def test_pair_kernels_do_not_import_the_assembly():
     assert "susp_cli.sim.assembly" not in import_graph()["susp_cli.sim.lubrication"]
+
+
+def test_the_cli_starts_without_the_heavy_libraries():
+    """Every ``susp`` command, ``--help`` and each bad-input error pay for
+    ``import susp_cli.cli``: it must not load xarray (and through it pandas),
+    numba or scipy, ~1.5 s of the 2.4 s it took when ``susp show`` imported
+    the read side at the top.  Each command imports them when it runs."""
+    import subprocess
+    import sys
+
+    heavy = ("xarray", "pandas", "numba", "scipy", "netCDF4", "dask", "matplotlib")
+    code = ("import sys, susp_cli.cli; "
+            f"print(','.join(m for m in {heavy!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.strip() == "", f"import susp_cli.cli loads {out.stdout.strip()}"

@@ -20,10 +20,8 @@ import numpy as np
 import typer
 
 from susp_cli.commands.options import TEXT, table_console
-from susp_cli.analysis import job_status, realization_stats
 from susp_cli.errors import InputError
 from susp_cli.ownership import NETCDF_KINDS, kind_of_title
-from susp_cli.schema import NOT_IN_GRID, PSD_VARS, STATUS_VALUES, SUMMARY_VARS, composition_dims, display_units, results_dims
 
 
 def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total: int,
@@ -60,8 +58,10 @@ def show(
     the table `susp fit` printed when it wrote it."""
     from rich.table import Table
 
+    from susp_cli.analysis import job_status, realization_stats
     from susp_cli.model.io import open_dataset
-    from susp_cli.schema import check_results
+    from susp_cli.schema import (NOT_IN_GRID, PSD_VARS, STATUS_VALUES, SUMMARY_VARS, check_results,
+                                 composition_dims, display_units, results_dims)
 
     ds = open_dataset(results, "RESULTS", "a results.nc written by `susp run`")
     kind = kind_of_title(ds.attrs.get("title"))  # the file is open: its title, not a second read
@@ -196,6 +196,7 @@ def _show_job(ds, path: str, var: str) -> None:
     with its standard error (blocking, over the averaging window) and units."""
     from rich.table import Table
 
+    from susp_cli.schema import SUMMARY_VARS, display_units
     from susp_cli.sim.params import SimParams
 
     try:
