@@ -9,6 +9,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 import susp_cli
 
 ROOT = Path(susp_cli.__file__).resolve().parent
@@ -101,3 +103,23 @@ def test_the_cli_starts_without_the_heavy_libraries():
             f"print(','.join(m for m in {heavy!r} if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     assert out.stdout.strip() == "", f"import susp_cli.cli loads {out.stdout.strip()}"
+
+
+@pytest.mark.parametrize("argv", [
+    ["simulate", "--delta", "2", "--alpha", "1.5", "--phi", "0.5", "--stress", "1"],
+    ["predict", "flow-curve", "--alpha", "2", "--phi", "0.5"],
+], ids=["simulate", "predict"])
+def test_a_bad_option_is_refused_before_the_engine_or_xarray_load(argv):
+    """Bad input is refused at once: the one-line error and exit 2 come before
+    numba (the engine) or xarray (the datasets) is imported."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from susp_cli.cli import main\n"
+            "try:\n    main(sys.argv[1:])\n"
+            "except SystemExit as e:\n"
+            "    print(e.code, ','.join(m for m in ('xarray', 'numba', 'netCDF4') if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, timeout=120)
+    assert out.stderr.strip().startswith("Error: --alpha"), out.stderr
+    assert out.stdout.split() == ["2"], f"exit code and modules loaded: {out.stdout!r}"

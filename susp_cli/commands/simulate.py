@@ -124,10 +124,6 @@ def simulate(
     Lees-Edwards box.  Stress in sigma0 = F0/(6 pi a_S^2).  Prints a progress
     bar and a one-line summary; writes OUTPUT (NetCDF, atomically).
     """
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
-    from susp_cli.jobrun import run_job
-
     if psd is None and lognormal is None and normal is None and n_classes is not None:
         raise InputError(f"--n-classes = {n_classes}: only with --lognormal or --normal (the classes of a "
                          "size distribution)")
@@ -210,6 +206,11 @@ def simulate(
         snapshots = snapshots if given else output.with_suffix(".xyz")
         check_output_path(snapshots, "--snapshots" if given else "--snapshots (default OUTPUT with .xyz)",
                           (".xyz",))
+
+    # the engine (numba, xarray) only now: a bad option is refused without waiting for it
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from susp_cli.jobrun import run_job
 
     with Progress(TextColumn("[bold]strain {task.completed:.3f}/{task.total:.2f}"), BarColumn(),
                   TextColumn("eta_r {task.fields[eta]}"), TextColumn("steps {task.fields[steps]}"),

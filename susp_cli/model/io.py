@@ -12,12 +12,14 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from pathlib import Path
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from susp_cli.atomic import atomic_paths
 from susp_cli.errors import InputError
 from susp_cli.ownership import figure_metadata, refuse_foreign
+
+if TYPE_CHECKING:
+    import xarray as xr  # imported where a file is opened: options are checked without it
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -32,6 +34,8 @@ def open_dataset(path, option: str, what: str) -> xr.Dataset:
         raise InputError(f"{option} = {path}: a folder, not a file (needs {what}){hint}")
     if not p.is_file():
         raise InputError(f"{option} = {path}: file not found (needs {what})")
+    import xarray as xr
+
     try:
         with xr.open_dataset(p) as ds:
             from susp_cli.schema import upgrade_dataset

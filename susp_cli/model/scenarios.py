@@ -27,12 +27,15 @@ Outputs are xarray Datasets whose variables carry ``units`` and ``long_name``.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from susp_cli import __version__
 from susp_cli.model.wyart_cates import WyartCates
+
+if TYPE_CHECKING:
+    import xarray as xr  # imported where a dataset is built: the CLI checks its options without it
 
 SCENARIOS = ("fines", "coarse")
 PATHS = ("fixed-liquid", "replace-liquid", "constant-phi")
@@ -125,6 +128,8 @@ def predict_addition(model: WyartCates, scenario: str, delta: float, phi_init: S
     jammed = jammed | unreachable
     state = state._replace(eta_r=eta, jammed=jammed)
     dims = ("phi_init", "stress", "alpha")
+    import xarray as xr
+
     data = _state_vars(state, dims)
     data["phi"] = (dims, phi.copy(), {"units": "1", "long_name": "total solids volume fraction along the path "
                                                                 "(NaN: unreachable, phi would exceed 1)"})
@@ -153,6 +158,8 @@ def predict_flow_curve(model: WyartCates, delta: float, alpha: Sequence[float], 
     s = np.asarray(stress, dtype=float)
     state = model.evaluate(delta, a[:, None, None], p[None, :, None], s[None, None, :])
     dims = ("alpha", "phi", "stress")
+    import xarray as xr
+
     ds = xr.Dataset(_state_vars(state, dims), coords={
         "alpha": ("alpha", a, {"units": "1", "long_name": "volume fraction of the solids that is small particles"}),
         "phi": ("phi", p, {"units": "1", "long_name": "total solids volume fraction"}),
