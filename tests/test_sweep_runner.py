@@ -257,6 +257,34 @@ def test_order_realization_runs_a_whole_first_pass_before_any_repeat(tmp_path):
     assert listed == [(str(k), i) for k, i in enumerate(started, 1)]
 
 
+def test_dry_run_says_where_a_checkpointed_job_resumes_and_counts_only_the_strain_left(tmp_path, monkeypatch):
+    """A job checkpointed a quarter of the way (strain 0.125 of 0.5, ten minutes in) is
+    listed as resuming there, and only the three quarters left count in its estimate
+    and in the campaign's, as the live ETA counts a resumed job."""
+    from susp_cli.sweep.runner import Plan, dry_run
+
+    spec, _ = make_spec(alpha=(0.5,), stress=(1.0, 10.0))
+    part_way, fresh = expand(spec)
+    out = tmp_path / "out"
+    (out / "jobs").mkdir(parents=True)
+    np.savez(out / "jobs" / f"{part_way.job_id}.ckpt.npz", strain=np.float64(0.125), wall_time=np.float64(600.0))
+    (out / "jobs" / f"{part_way.job_id}.ckpt.npz").rename(out / "jobs" / f"{part_way.job_id}.ckpt")
+    monkeypatch.setattr(Plan, "seconds", lambda self, job: 1000.0)  # every whole job: 16m40s
+    buf = io.StringIO()
+    assert dry_run(spec, out, workers=1, console=Console(file=buf, width=250)) == 0
+    text = buf.getvalue()
+    rows = {r[1]: r for r in ([c.strip() for c in ln.strip("│").split("│")] for ln in text.splitlines()
+                              if ln.startswith("│"))}
+    assert rows[part_way.job_id][-2:] == ["resume at strain 0.125, 10m00s in", "12m30s"]
+    assert rows[fresh.job_id][-2:] == ["to run", "16m40s"]
+    assert "estimate: 29m10s of job time" in text
+    # a checkpoint that cannot be read is resumed (or started again) by the run: estimated whole
+    (out / "jobs" / f"{part_way.job_id}.ckpt").write_text("not a checkpoint")
+    buf = io.StringIO()
+    assert dry_run(spec, out, workers=1, console=Console(file=buf, width=250)) == 0
+    assert "resume (checkpoint)" in buf.getvalue() and "estimate: 33m20s of job time" in buf.getvalue()
+
+
 @pytest.mark.parametrize("order", ["cost", "grid"])
 def test_jobs_start_in_the_order_the_spec_asks_checkpointed_ones_first(tmp_path, order):
     # the third job of the spec is the costliest (min_large_spheres raises its N ~30-fold);

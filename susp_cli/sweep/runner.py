@@ -249,13 +249,26 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     if len(shown) < len(p.jobs):
         table.caption += (f"; the first {len(shown)} of {len(p.jobs)} jobs (the counts and the estimate below "
                           "cover them all)")
+    # a checkpointed job resumes part-way: its label says where, and only the strain left
+    # counts (the share of its estimate, as the live ETA counts a resumed job)
+    campdir = CampaignDir(output)
+    resume_at = {j.job_id: got for j in todo if p.states[j.job_id] == "checkpoint"
+                 and (got := campdir.checkpoint_progress(j.job_id)) is not None}
+
+    def left_s(j: Job) -> float:
+        got = resume_at.get(j.job_id)
+        share = 1.0 if got is None else max(0.0, 1.0 - got[0] / j.params.strain)
+        return p.seconds(j) * share
+
     for j in shown:
         state = p.states[j.job_id]
         label = {"done": "done", "checkpoint": "resume (checkpoint)", "failed": "retry (failed before)",
                  "todo": "to run"}[state]
+        if (got := resume_at.get(j.job_id)) is not None:
+            label = f"resume at strain {got[0]:.3g}" + (f", {fmt_duration(got[1])} in" if math.isfinite(got[1]) else "")
         if j.job_id in reused:
             state, label = "done", f"copy from {reused[j.job_id].parent.parent}"
-        est = "-" if state == "done" else fmt_duration(p.seconds(j))
+        est = "-" if state == "done" else fmt_duration(left_s(j))
         cells = ((j.psd, f"{j.delta:.4g}", f"{j.alpha:.4g}") if spec.is_psd else (f"{j.delta:g}", f"{j.alpha:g}"))
         n = (str(j.params.n_particles),) if spec.is_psd else (
             str(j.params.n_particles), str(species_counts(j.params.n_particles, j.alpha, j.delta)[1]))
@@ -264,7 +277,7 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
     console.print(table)
     states = {jid: "copy" if jid in reused else v for jid, v in p.states.items()}
     counts = {s: sum(1 for v in states.values() if v == s) for s in ("done", "copy", "checkpoint", "failed", "todo")}
-    cpu = sum(p.seconds(j) for j in todo)
+    cpu = sum(left_s(j) for j in todo)
     console.print(f"done: {counts['done']}, "
                   + (f"to copy from --reuse-from: {counts['copy']}, " if reuse_from else "")
                   + f"to resume from a checkpoint: {counts['checkpoint']}, "
@@ -284,7 +297,7 @@ def dry_run(spec: SweepSpec, output: str | Path, *, workers: int | None = None, 
                       f"benchmark's threads per job), spread over the workers of {scheduler}")
     else:
         w, t, notes = plan_local(len(todo), workers, spec.execution.threads_per_worker)
-        longest = max(p.seconds(j) for j in todo)
+        longest = max(left_s(j) for j in todo)
         wall = max(cpu / w, longest)  # costliest-first scheduling is within this bound plus one job
         console.print(f"estimate: {fmt_duration(cpu)} of job time ({cpu / 3600:.3g} job-hours); about "
                       f"{fmt_duration(wall)} on {w} worker(s) x "

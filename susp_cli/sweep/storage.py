@@ -106,6 +106,21 @@ class CampaignDir:
             return "failed"
         return "todo"
 
+    def checkpoint_progress(self, job_id: str) -> tuple[float, float] | None:
+        """(strain [1] reached, wall time [s] spent so far) of the job's
+        checkpoint, read without loading its state (the job resumes there);
+        None without a readable checkpoint."""
+        import numpy as np
+
+        try:
+            with np.load(self.paths(job_id).checkpoint, allow_pickle=False) as z:
+                strain, wall = float(z["strain"]), float(z["wall_time"])
+        except (OSError, KeyError, ValueError, EOFError):
+            return None
+        if not (math.isfinite(strain) and strain >= 0):
+            return None
+        return strain, wall if math.isfinite(wall) and wall >= 0 else math.nan
+
     def foreign_job_files(self, job_ids) -> list[Path]:
         """Finished job files (``jobs/<id>.nc``) whose id is none of ``job_ids``.
 
