@@ -16,14 +16,13 @@ import xarray as xr
 
 from susp_cli.atomic import atomic_path
 from susp_cli.io.netcdf import write_netcdf
+from susp_cli.ownership import CHECKPOINT_FORMAT
 from susp_cli.provenance import code_version, library_versions
 from susp_cli.schema import SUMMARY_VARS, add_history, at_limit_units, cf_header, upgrade_dataset, var_attrs
 from susp_cli.sim.box import le_offset
 from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation, SimState, summarize
 from susp_cli.sim.observables import PSD_ONLY_FIELDS, series_vars
 from susp_cli.sim.params import SimParams, identity_json, params_from_json
-
-CHECKPOINT_FORMAT = "susp-checkpoint-1"
 
 # which force sets the scale of a run (recorded in its job file)
 FORCE_SCALE = {

@@ -26,6 +26,10 @@ import susp_cli
 #: the mark in a figure's metadata; a prefix, so that any version's figures count
 FIGURE_MARK = "susp"
 
+#: the ``format`` entry of a job's checkpoint (``jobs/<id>.ckpt``, an .npz): written by
+#: :func:`susp_cli.jobrun.save_checkpoint`, read by the engine's resume and by ``susp show``
+CHECKPOINT_FORMAT = "susp-checkpoint-1"
+
 
 def figure_metadata(fmt: str) -> dict[str, str]:
     """The metadata matplotlib's ``savefig`` writes into a susp figure of format ``fmt``."""

@@ -150,3 +150,52 @@ def test_a_run_too_short_for_an_error_bar_says_so_instead_of_nan(tmp_path, capsy
         assert not float(ds["eta_r_sem"]) == float(ds["eta_r_sem"])  # NaN: a single sample
     line = next(ln for ln in stdout.splitlines() if ln.startswith("eta_r = "))
     assert "nan" not in line and "no error bar: too few samples" in line, line
+
+
+def test_show_reads_a_checkpoint_of_a_run_that_is_still_going(tmp_path, capsys):
+    """`susp show JOB.ckpt` tells how far a run has got and what its last samples
+    are, so that a long (creeping) run is watched without stopping it: the state
+    point, strain / steps / job time, and the last 10 samples' eta_r as saved."""
+    import numpy as np
+
+    from susp_cli.jobrun import save_checkpoint
+    from susp_cli.sim.engine import SAMPLE_FIELDS, Simulation
+    from susp_cli.sim.params import SimParams
+
+    params = SimParams(delta=1.4, alpha=0.5, phi=0.5, stress=10.0, n_particles=60, strain=0.2,
+                       transient_strain=0.04, seed=2, kn=2000.0, output_interval=0.01, checkpoint_interval=0.12)
+    ckpt = tmp_path / "job.ckpt"
+
+    class Stop(Exception):
+        pass
+
+    def save_and_stop(state):  # the run is stopped at its first checkpoint, as by a kill after it
+        save_checkpoint(ckpt, params, state)
+        raise Stop
+
+    with pytest.raises(Stop):
+        Simulation(params).run(checkpoint=save_and_stop)
+    with np.load(ckpt) as z:
+        strain, step, samples = float(z["strain"]), int(z["step"]), z["samples"]
+    assert samples.shape[0] == 12
+    code, stdout, _ = run(["show", str(ckpt)], capsys)
+    assert code == 0, stdout
+    assert (f"{ckpt}: checkpoint of one job, delta 1.4, alpha 0.5, phi 0.5, stress 10 (sigma/sigma0), N = 60, "
+            "seed 2, strain 0.2") in stdout
+    assert f"reached: strain {strain:.4g} of 0.2 in {step:,} steps" in stdout
+    assert "last 10 of 12 samples" in stdout
+    rows = [[c.strip() for c in ln.strip("│").split("│")] for ln in stdout.splitlines() if ln.startswith("│ ")]
+    i = SAMPLE_FIELDS.index("eta_r")
+    assert [r[1] for r in rows] == [f"{v:.4g}" for v in samples[-10:, i]]
+    assert [r[0] for r in rows] == [f"{v:.4g}" for v in samples[-10:, SAMPLE_FIELDS.index("strain")]]
+    # --var adds a column of the samples; one that is none is refused with the allowed ones
+    code, stdout, _ = run(["show", str(ckpt), "--var", "N1"], capsys)
+    header = next([c.strip() for c in ln.strip("┃").split("┃")] for ln in stdout.splitlines() if ln.startswith("┃"))
+    assert code == 0 and header[:3] == ["strain", "N1", "eta_r"]
+    code, _, err = run(["show", str(ckpt), "--var", "bogus"], capsys)
+    assert code == 2 and err.count("\n") == 1 and "--var = bogus: not a sample column" in err
+    # not a checkpoint: one line, exit 2
+    (tmp_path / "other.ckpt").write_text("not one")
+    code, _, err = run(["show", str(tmp_path / "other.ckpt")], capsys)
+    assert code == 2 and err.strip() == f"Error: RESULTS = {tmp_path / 'other.ckpt'}: not a susp checkpoint " \
+                                        "(written by `susp run` or `susp simulate --checkpoint`)"

@@ -21,7 +21,7 @@ import typer
 
 from susp_cli.commands.options import TEXT, table_console
 from susp_cli.errors import InputError
-from susp_cli.ownership import NETCDF_KINDS, kind_of_title
+from susp_cli.ownership import CHECKPOINT_FORMAT, NETCDF_KINDS, kind_of_title
 
 
 def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total: int,
@@ -45,8 +45,9 @@ def _cell(mean: float, sem: float, n: int, n_jammed: int, n_failed: int, n_total
 
 def show(
     results: Annotated[str, typer.Argument(help="results.nc of a campaign (written by `susp run`), one "
-                                                "job's file (`susp simulate`, a campaign's jobs/), or a "
-                                                "jamming.nc (`susp fit`)",
+                                                "job's file (`susp simulate`, a campaign's jobs/), a "
+                                                "jamming.nc (`susp fit`), or a running job's checkpoint "
+                                                "(jobs/<id>.ckpt)",
                                            show_default=False, metavar="RESULTS")],
     var: Annotated[str, typer.Option("--var", metavar=TEXT, help="summary variable to tabulate, e.g. "
                                                                  "shear_rate, eta_r_contact_LS, "
@@ -55,7 +56,8 @@ def show(
     """Summarise a campaign's results.nc: grid, status counts, and --var (eta_r) with its standard error
     over realizations, per (delta, alpha, phi) or (psd, phi) and stress.  Given one job's file: its
     state point, status and every steady-state variable with its error, --var first.  Given a jamming.nc:
-    the table `susp fit` printed when it wrote it."""
+    the table `susp fit` printed when it wrote it.  Given a checkpoint (.ckpt): how far its run has got
+    (strain, steps, job time) and its last samples (strain, --var, eta_r, contacts), read while it runs."""
     from rich.table import Table
 
     from susp_cli.analysis import job_status, realization_stats
@@ -63,6 +65,8 @@ def show(
     from susp_cli.schema import (NOT_IN_GRID, PSD_VARS, STATUS_VALUES, SUMMARY_VARS, check_results,
                                  composition_dims, display_units, results_dims)
 
+    if str(results).endswith(".ckpt"):  # a running (or stopped) job's checkpoint: how far it has got
+        return _show_checkpoint(results, var)
     ds = open_dataset(results, "RESULTS", "a results.nc written by `susp run`")
     kind = kind_of_title(ds.attrs.get("title"))  # the file is open: its title, not a second read
     if kind == "susp jamming":  # susp fit's output: its table again
@@ -235,6 +239,67 @@ def _show_job(ds, path: str, var: str) -> None:
     if undefined:
         console.print(f"not defined for this run (NaN), left out: {', '.join(undefined)}", markup=False,
                       soft_wrap=True)
+
+
+CHECKPOINT_SAMPLES_SHOWN = 10  # the last samples of a checkpoint that `susp show` lists
+
+
+def _show_checkpoint(path: str, var: str) -> None:
+    """A job's checkpoint (a campaign's ``jobs/<id>.ckpt``, or ``susp simulate
+    --checkpoint``): the run it belongs to, how far it has got (strain, steps,
+    job time) and its last samples, so that a long run can be watched while
+    it runs (is it creeping towards a jam, or flowing?) without stopping it.
+    Reads the checkpoint only; the engine is not loaded."""
+    from pathlib import Path
+
+    from rich.table import Table
+
+    from susp_cli.sim.params import params_from_json
+    from susp_cli.sweep.display import fmt_duration
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"RESULTS = {path}: file not found (needs a job's checkpoint, jobs/<id>.ckpt)")
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            if str(z["format"]) != CHECKPOINT_FORMAT:
+                raise KeyError("format")
+            params = params_from_json(str(z["params_json"]))
+            strain, step, wall = float(z["strain"]), int(z["step"]), float(z["wall_time"])
+            samples = np.asarray(z["samples"], dtype=float)
+            fields = tuple(str(f) for f in z["sample_fields"]) if "sample_fields" in z.files else None
+    except (OSError, KeyError, ValueError, EOFError):
+        raise InputError(f"RESULTS = {path}: not a susp checkpoint (written by `susp run` or "
+                         "`susp simulate --checkpoint`)") from None
+    console = table_console()
+    where = (f"PSD {params.psd.name} (equivalent delta {params.delta:.4g}, alpha {params.alpha:.4g})"
+             if params.psd is not None else f"delta {params.delta:g}, alpha {params.alpha:g}")
+    console.print(f"{path}: checkpoint of one job, {where}, phi {params.phi:g}, stress {params.stress:g} "
+                  f"(sigma/sigma0), N = {params.n_particles}, seed {params.seed}, strain {params.strain:g} "
+                  f"({params.transient_strain:g} discarded)", markup=False, soft_wrap=True)
+    per_step = f" ({1000 * wall / step:.3g} ms per step)" if step > 0 and math.isfinite(wall) else ""
+    console.print(f"reached: strain {strain:.4g} of {params.strain:g} in {step:,} steps and "
+                  f"{fmt_duration(wall)} of job time{per_step}; the run resumes from here", markup=False,
+                  soft_wrap=True)
+    if fields is None or samples.ndim != 2 or samples.shape[0] == 0 or samples.shape[1] != len(fields):
+        console.print("no samples yet" if samples.size == 0 else "samples in a layout this susp does not "
+                      "list (an older checkpoint)", markup=False)
+        return
+    if var not in fields:
+        raise InputError(f"--var = {var}: not a sample column of {path}; allowed: "
+                         f"{', '.join(f for f in fields if f not in ('strain', 'n_steps'))}")
+    cols = [c for c in ("strain", var, "eta_r", "contacts_per_particle", "frictional_fraction", "n_steps")
+            if c in fields]
+    cols = list(dict.fromkeys(cols))  # var may be one of the defaults
+    last = samples[-CHECKPOINT_SAMPLES_SHOWN:]
+    table = Table(title=f"last {len(last)} of {samples.shape[0]} samples (means over {params.output_interval:g} "
+                        "strain each; n_steps: steps taken)", title_justify="left")
+    for c in cols:
+        table.add_column(c, justify="right")
+    for row in last:
+        table.add_row(*[f"{int(row[fields.index(c)]):,}" if c == "n_steps" else f"{row[fields.index(c)]:.4g}"
+                        for c in cols])
+    console.print(table, markup=False)
 
 
 def register(app: typer.Typer) -> None:
