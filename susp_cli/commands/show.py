@@ -194,6 +194,14 @@ def stationarity_note(ds) -> str:
     return text
 
 
+def _state_point(params) -> str:
+    """A job's state point and run length in one phrase (the header of a job file's or a checkpoint's show)."""
+    where = (f"PSD {params.psd.name} (equivalent delta {params.delta:.4g}, alpha {params.alpha:.4g})"
+             if params.psd is not None else f"delta {params.delta:g}, alpha {params.alpha:g}")
+    return (f"{where}, phi {params.phi:g}, stress {params.stress:g} (sigma/sigma0), N = {params.n_particles}, "
+            f"seed {params.seed}, strain {params.strain:g} ({params.transient_strain:g} discarded)")
+
+
 def _show_job(ds, path: str, var: str) -> None:
     """One job's file (``susp simulate`` writes one; a campaign keeps one per job in
     ``jobs/``): its state point, status and every steady-state summary variable
@@ -212,11 +220,7 @@ def _show_job(ds, path: str, var: str) -> None:
     if var not in present:
         raise InputError(f"--var = {var}: not a summary variable of {path}; allowed: {', '.join(present)}")
     console = table_console()
-    where = (f"PSD {params.psd.name} (equivalent delta {params.delta:.4g}, alpha {params.alpha:.4g})"
-             if params.psd is not None else f"delta {params.delta:g}, alpha {params.alpha:g}")
-    console.print(f"{path}: one job, {where}, phi {params.phi:g}, stress {params.stress:g} (sigma/sigma0), "
-                  f"N = {params.n_particles}, seed {params.seed}, strain {params.strain:g} "
-                  f"({params.transient_strain:g} discarded); susp {ds.attrs.get('code_version', '?')}",
+    console.print(f"{path}: one job, {_state_point(params)}; susp {ds.attrs.get('code_version', '?')}",
                   markup=False, soft_wrap=True)  # one line whatever the path's length, for grep
     status = str(ds.attrs.get("status", ds["status"].values if "status" in ds else "?"))
     reason = ds.attrs.get("jam_reason", "")
@@ -272,11 +276,7 @@ def _show_checkpoint(path: str, var: str) -> None:
         raise InputError(f"RESULTS = {path}: not a susp checkpoint (written by `susp run` or "
                          "`susp simulate --checkpoint`)") from None
     console = table_console()
-    where = (f"PSD {params.psd.name} (equivalent delta {params.delta:.4g}, alpha {params.alpha:.4g})"
-             if params.psd is not None else f"delta {params.delta:g}, alpha {params.alpha:g}")
-    console.print(f"{path}: checkpoint of one job, {where}, phi {params.phi:g}, stress {params.stress:g} "
-                  f"(sigma/sigma0), N = {params.n_particles}, seed {params.seed}, strain {params.strain:g} "
-                  f"({params.transient_strain:g} discarded)", markup=False, soft_wrap=True)
+    console.print(f"{path}: checkpoint of one job, {_state_point(params)}", markup=False, soft_wrap=True)
     per_step = f" ({1000 * wall / step:.3g} ms per step)" if step > 0 and math.isfinite(wall) else ""
     console.print(f"reached: strain {strain:.4g} of {params.strain:g} in {step:,} steps and "
                   f"{fmt_duration(wall)} of job time{per_step}; the run resumes from here", markup=False,
